@@ -1,0 +1,11 @@
+// Blinn-Phong, thesis Eq 3.9: I = Ia + Id Il (N.L) + Il (N.H)^m, the material colour c
+// scaling the ambient and diffuse terms, specular white. Twin of reference::blinn_phong.
+vec3 blinn_phong(vec3 c, vec3 n, vec3 l, vec3 v) {
+    vec3 hs = l + v;
+    vec3 h = dot(hs, hs) > 1e-24 ? normalize(hs) : vec3(0.0);
+    float nl = max(dot(n, l), 0.0);
+    float nh = max(dot(n, h), 0.0);
+    float spec = nh > 0.0 ? P.material.y * pow(nh, P.light_dir.w) : 0.0;
+    vec3 lc = P.light_color.rgb;
+    return clamp(c * (P.light_color.w + P.material.x * lc * nl) + lc * spec, 0.0, 1.0);
+}

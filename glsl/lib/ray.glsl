@@ -1,0 +1,33 @@
+// Camera rays and bounding-box entry/exit, the twins of Frame::ray and intersect_box in
+// src/scene/camera.rs.
+
+// Ray through the pixel centre at gl_FragCoord.xy (which already carries the +0.5).
+void camera_ray(vec2 frag, vec2 viewport, out vec3 origin, out vec3 dir) {
+    vec2 ndc = vec2(frag.x / viewport.x * 2.0 - 1.0, 1.0 - frag.y / viewport.y * 2.0);
+    if (P.eye.w > 0.5) {
+        origin = P.eye.xyz;
+        dir = normalize(P.forward.xyz + P.right.xyz * (ndc.x * P.right.w) + P.up.xyz * (ndc.y * P.up.w));
+    } else {
+        origin = P.eye.xyz + P.right.xyz * (ndc.x * P.right.w) + P.up.xyz * (ndc.y * P.up.w);
+        dir = P.forward.xyz;
+    }
+}
+
+// Slab test. Returns (t_near, t_far); a miss has t_near >= t_far. An axis the ray runs
+// parallel to never divides: it misses when the origin is outside that slab.
+vec2 intersect_box(vec3 o, vec3 d, vec3 bmin, vec3 bmax) {
+    float t0 = -3.0e38;
+    float t1 = 3.0e38;
+    for (int a = 0; a < 3; ++a) {
+        if (abs(d[a]) < 1e-12) {
+            if (o[a] < bmin[a] || o[a] > bmax[a]) return vec2(1.0, 0.0);
+            continue;
+        }
+        float inv = 1.0 / d[a];
+        float ta = (bmin[a] - o[a]) * inv;
+        float tb = (bmax[a] - o[a]) * inv;
+        t0 = max(t0, min(ta, tb));
+        t1 = min(t1, max(ta, tb));
+    }
+    return vec2(t0, t1);
+}

@@ -1,0 +1,31 @@
+#version 450
+// The volume's bounding box as proxy geometry: 12 triangles generated from gl_VertexIndex,
+// wound counter-clockwise seen from outside. The pipeline culls front faces, so every pixel
+// the box covers gets one fragment, also with the camera inside the box. Projection follows
+// src/scene/camera.rs; depth is not used.
+#include "lib/params.glsl"
+
+const int FACES[36] = int[36](
+    0, 4, 6,  0, 6, 2,   // -x
+    1, 3, 7,  1, 7, 5,   // +x
+    0, 1, 5,  0, 5, 4,   // -y
+    2, 6, 7,  2, 7, 3,   // +y
+    0, 2, 3,  0, 3, 1,   // -z
+    4, 5, 7,  4, 7, 6    // +z
+);
+
+void main() {
+    int c = FACES[gl_VertexIndex];
+    vec3 corner = vec3(c & 1, (c >> 1) & 1, (c >> 2) & 1);
+    vec3 p = mix(P.box_min.xyz, P.box_max.xyz, corner);
+    vec3 rel = p - P.eye.xyz;
+    float x = dot(rel, P.right.xyz) / P.right.w;
+    float y = -dot(rel, P.up.xyz) / P.up.w;
+    float z = dot(rel, P.forward.xyz);
+    if (P.eye.w > 0.5) {
+        const float NEAR = 1e-5;
+        gl_Position = vec4(x, y, z - NEAR, z);
+    } else {
+        gl_Position = vec4(x, y, 0.5, 1.0);
+    }
+}

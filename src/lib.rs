@@ -1,0 +1,16 @@
+//! voltex: a Vulkan-native, low-level volume renderer implementing C. M. Miller,
+//! "Hardware Accelerated Volume Texturing" (Swansea, 2006). See ../shared/REFERENCE.md for
+//! the map of the thesis.
+//!
+//! Layers, each importing only those below it:
+//! - ground floor: `vk` (explicit Vulkan), `volume`, `classify`, `frame`;
+//! - `scene`: the single description of a frame;
+//! - `render` (GPU command-buffer builders) and `reference` (the f64 CPU yardstick).
+
+pub mod classify;
+pub mod frame;
+pub mod reference;
+pub mod render;
+pub mod scene;
+pub mod vk;
+pub mod volume;

@@ -1,0 +1,178 @@
+//! The f64 CPU reference renderer: the accuracy yardstick for every GPU technique.
+//!
+//! Same camera, same sample positions (entry + i * step from an integer count), the same
+//! trilinear reconstruction with clamp-to-edge, the same classification (linear TF lookup,
+//! opacity correction Eq 2.20, associated colour Eq 2.17), front-to-back compositing
+//! (Eq 2.19), early ray termination and Blinn-Phong lighting (Eq 3.9), in double precision,
+//! one thread per core.
+
+use crate::classify::{correct_opacity, TransferFunction};
+use crate::scene::camera::{intersect_box, Frame};
+use crate::scene::{Classification, Light, Prepared, Scene};
+use crate::volume::{trilinear, Field};
+use glam::DVec3;
+
+/// Premultiplied RGBA, row-major from the top-left pixel.
+#[derive(Clone, Debug)]
+pub struct Image {
+    pub width: u32,
+    pub height: u32,
+    pub rgba: Vec<[f64; 4]>,
+}
+
+/// What a ray needs, resolved once per frame.
+struct Setup<'a> {
+    scene: &'a Scene,
+    field: &'a Field,
+    normals: Option<&'a [[f32; 3]]>,
+    tf: &'a TransferFunction,
+    frame: Frame,
+    bmin: DVec3,
+    bmax: DVec3,
+    step: f64,
+    ratio: f64,
+    light_dir: DVec3,
+}
+
+/// Blinn-Phong as in thesis Eq 3.9, I = Ia + Id Il (N.L) + Il (N.H)^m, with the material
+/// colour scaling the ambient and diffuse terms; clamped to [0, 1]. Twin of
+/// glsl/lib/lighting.glsl.
+pub fn blinn_phong(c: [f64; 3], n: DVec3, l: DVec3, v: DVec3, light: &Light) -> [f64; 3] {
+    let h = (l + v).normalize_or_zero();
+    let nl = n.dot(l).max(0.0);
+    let nh = n.dot(h).max(0.0);
+    let spec = light.specular * nh.powf(light.shininess);
+    [0, 1, 2].map(|i| {
+        (c[i] * (light.ambient + light.diffuse * light.color[i] * nl) + light.color[i] * spec)
+            .clamp(0.0, 1.0)
+    })
+}
+
+impl Setup<'_> {
+    fn scalar(&self, tc: [f64; 3]) -> f64 {
+        let (idx, w) = trilinear(self.field.dims, tc);
+        (0..8)
+            .map(|k| w[k] * self.field.values[idx[k]] as f64)
+            .sum()
+    }
+
+    /// Outward surface normal: minus the interpolated gradient normal, or the view vector
+    /// where the gradient vanishes (flat regions must not give NaN).
+    fn normal(&self, tc: [f64; 3], v: DVec3) -> DVec3 {
+        let normals = self.normals.expect("lit scene without normals");
+        let (idx, w) = trilinear(self.field.dims, tc);
+        let mut g = DVec3::ZERO;
+        for k in 0..8 {
+            let n = normals[idx[k]];
+            g += w[k] * DVec3::new(n[0] as f64, n[1] as f64, n[2] as f64);
+        }
+        if g.length() < self.scene.normal_epsilon() {
+            v
+        } else {
+            -g.normalize()
+        }
+    }
+
+    fn ray(&self, px: u32, py: u32) -> [f64; 4] {
+        let s = self.scene;
+        let (o, d) = self.frame.ray(px, py, s.width, s.height);
+        let (t0, t1) = intersect_box(o, d, self.bmin, self.bmax);
+        let t0 = t0.max(0.0);
+        if t0 >= t1 {
+            return [0.0; 4];
+        }
+        let n = (((t1 - t0) / self.step).floor() as u64 + 1).min(s.max_samples_per_ray() as u64);
+        let ext = self.bmax - self.bmin;
+        let v = -d;
+        let mut acc = [0.0f64; 4];
+        for i in 0..n {
+            let p = o + d * (t0 + i as f64 * self.step);
+            let tcv = (p - self.bmin) / ext;
+            let tc = [tcv.x, tcv.y, tcv.z];
+            let scalar = self.scalar(tc);
+            match s.classification {
+                Classification::Post => {
+                    let c = self.tf.lookup(scalar);
+                    let a = correct_opacity(c[3], self.ratio);
+                    if a <= 0.0 {
+                        continue;
+                    }
+                    let rgb = if s.lighting {
+                        blinn_phong(
+                            [c[0], c[1], c[2]],
+                            self.normal(tc, v),
+                            self.light_dir,
+                            v,
+                            &s.light,
+                        )
+                    } else {
+                        [c[0], c[1], c[2]]
+                    };
+                    let w = (1.0 - acc[3]) * a;
+                    for k in 0..3 {
+                        acc[k] += w * rgb[k];
+                    }
+                    acc[3] += w;
+                    if acc[3] > s.ert {
+                        break;
+                    }
+                }
+                Classification::Iso => {
+                    if scalar >= s.iso {
+                        let rgb = blinn_phong(
+                            s.iso_color,
+                            self.normal(tc, v),
+                            self.light_dir,
+                            v,
+                            &s.light,
+                        );
+                        return [rgb[0], rgb[1], rgb[2], 1.0];
+                    }
+                }
+            }
+        }
+        acc
+    }
+}
+
+/// Render `scene` on the CPU in f64.
+pub fn render(scene: &Scene, prep: &Prepared) -> Image {
+    let e = prep.field.box_extent();
+    let half = DVec3::new(e[0], e[1], e[2]) * 0.5;
+    let frame = scene.camera.frame(scene.width, scene.height);
+    let setup = Setup {
+        scene,
+        field: &prep.field,
+        normals: prep.normals.as_deref(),
+        tf: &prep.tf,
+        frame,
+        bmin: -half,
+        bmax: half,
+        step: scene.step(),
+        ratio: scene.step() / prep.field.reference_step(),
+        light_dir: frame.view_to_world(scene.light.direction),
+    };
+    let (w, h) = (scene.width as usize, scene.height as usize);
+    let mut rgba = vec![[0.0; 4]; w * h];
+    let threads = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1)
+        .min(h.max(1));
+    let rows_per = h.div_ceil(threads);
+    std::thread::scope(|sc| {
+        for (chunk_i, chunk) in rgba.chunks_mut(rows_per * w).enumerate() {
+            let setup = &setup;
+            sc.spawn(move || {
+                for (k, px) in chunk.iter_mut().enumerate() {
+                    let y = chunk_i * rows_per + k / w;
+                    *px = setup.ray((k % w) as u32, y as u32);
+                }
+            });
+        }
+    });
+    Image {
+        width: scene.width,
+        height: scene.height,
+        rgba,
+    }
+}

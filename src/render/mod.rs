@@ -1,0 +1,96 @@
+//! The GPU techniques, each its own command-buffer builder (thesis Chapter 3):
+//! `ios` (image-order single-pass ray casting) now; `oop` and `iom` join beside it.
+
+pub mod ios;
+
+use crate::frame::RgbaImage;
+use crate::scene::{Prepared, Scene, Technique};
+use crate::vk::{Context, PassResult, ShaderCompiler, Variant, VkError};
+
+/// One rendered frame: the float image as read back, and per-pass GPU numbers.
+#[derive(Clone, Debug)]
+pub struct FrameResult {
+    pub image: RgbaImage,
+    pub passes: Vec<PassResult>,
+    /// CPU wall time from queue submit to fence signal, ms.
+    pub cpu_submit_ms: f64,
+}
+
+impl FrameResult {
+    pub fn gpu_ms(&self) -> f64 {
+        self.passes.iter().map(|p| p.gpu_ms).sum()
+    }
+}
+
+/// A GPU resource a renderer created: what `voltex check` lists and tests inspect.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Resource {
+    pub name: String,
+    pub kind: String,
+    pub bytes: u64,
+}
+
+impl Resource {
+    pub fn image(name: &str, img: &crate::vk::Image) -> Self {
+        let e = img.extent;
+        Self {
+            name: name.into(),
+            kind: format!(
+                "{:?} {}x{}x{} {:?}",
+                img.ty, e.width, e.height, e.depth, img.format
+            ),
+            bytes: img.bytes,
+        }
+    }
+    pub fn buffer(name: &str, bytes: u64) -> Self {
+        Self {
+            name: name.into(),
+            kind: "buffer".into(),
+            bytes,
+        }
+    }
+}
+
+/// The technique a scene names, built for that scene.
+pub enum Renderer {
+    Ios(ios::IosRenderer),
+}
+
+impl Renderer {
+    pub fn new(
+        ctx: &Context,
+        shaders: &ShaderCompiler,
+        scene: &Scene,
+        prep: &Prepared,
+    ) -> Result<Self, VkError> {
+        match scene.technique {
+            Technique::Ios => Ok(Renderer::Ios(ios::IosRenderer::new(
+                ctx, shaders, scene, prep,
+            )?)),
+        }
+    }
+
+    pub fn render(&mut self, ctx: &Context, scene: &Scene) -> Result<FrameResult, VkError> {
+        match self {
+            Renderer::Ios(r) => r.render(ctx, scene),
+        }
+    }
+
+    pub fn resources(&self) -> &[Resource] {
+        match self {
+            Renderer::Ios(r) => &r.resources,
+        }
+    }
+
+    pub fn variants(&self) -> Vec<Variant> {
+        match self {
+            Renderer::Ios(r) => vec![r.variants.0.clone(), r.variants.1.clone()],
+        }
+    }
+
+    pub fn destroy(self, ctx: &Context) {
+        match self {
+            Renderer::Ios(r) => r.destroy(ctx),
+        }
+    }
+}

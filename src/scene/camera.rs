@@ -1,0 +1,176 @@
+//! The camera model shared, formula for formula, by the GPU shaders (glsl/lib/ray.glsl) and
+//! the f64 reference: an orbit around the volume's centre, orthographic or perspective.
+//!
+//! Pixel (px, py) maps to ndc = ((px + 0.5) / w * 2 - 1, 1 - (py + 0.5) / h * 2). An
+//! orthographic ray starts at eye + right * ndc.x * sx + up * ndc.y * sy and runs along
+//! forward; a perspective ray starts at the eye, along forward + right * ndc.x * sx + up *
+//! ndc.y * sy (normalised). sx, sy are the half extents (orthographic) or the tangents of the
+//! half field of view (perspective).
+
+use glam::{DMat3, DVec3};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Projection {
+    Orthographic,
+    Perspective,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Camera {
+    pub projection: Projection,
+    /// Rotation about the vertical axis, degrees.
+    pub yaw: f64,
+    /// Rotation about the horizontal axis, degrees.
+    pub pitch: f64,
+    /// Magnification: halves the visible extent at 2.
+    pub zoom: f64,
+    /// Vertical field of view of the perspective camera, degrees.
+    pub fov_y: f64,
+    /// Eye distance from the volume centre (perspective; divided by zoom).
+    pub distance: f64,
+}
+
+impl Default for Camera {
+    fn default() -> Self {
+        Self {
+            projection: Projection::Orthographic,
+            yaw: 0.0,
+            pitch: 0.0,
+            zoom: 1.0,
+            fov_y: 40.0,
+            distance: 2.6,
+        }
+    }
+}
+
+/// The world-space frame a camera resolves to for one viewport.
+#[derive(Clone, Copy, Debug)]
+pub struct Frame {
+    pub eye: DVec3,
+    pub right: DVec3,
+    pub up: DVec3,
+    pub forward: DVec3,
+    pub sx: f64,
+    pub sy: f64,
+    pub perspective: bool,
+}
+
+/// Half the height the orthographic camera shows at zoom 1: just over the half-diagonal of
+/// the unit box, so a rotated volume stays in view.
+pub const ORTHO_HALF_HEIGHT: f64 = 0.9;
+
+impl Camera {
+    pub fn frame(&self, width: u32, height: u32) -> Frame {
+        let aspect = width as f64 / height as f64;
+        let rot = DMat3::from_rotation_y(self.yaw.to_radians())
+            * DMat3::from_rotation_x(-self.pitch.to_radians());
+        let right = rot * DVec3::X;
+        let up = rot * DVec3::Y;
+        let back = rot * DVec3::Z;
+        let zoom = if self.zoom > 0.0 { self.zoom } else { 1.0 };
+        match self.projection {
+            Projection::Orthographic => {
+                let sy = ORTHO_HALF_HEIGHT / zoom;
+                Frame {
+                    eye: back * 4.0,
+                    right,
+                    up,
+                    forward: -back,
+                    sx: sy * aspect,
+                    sy,
+                    perspective: false,
+                }
+            }
+            Projection::Perspective => {
+                let sy = (self.fov_y.to_radians() / 2.0).tan();
+                Frame {
+                    eye: back * (self.distance / zoom),
+                    right,
+                    up,
+                    forward: -back,
+                    sx: sy * aspect,
+                    sy,
+                    perspective: true,
+                }
+            }
+        }
+    }
+}
+
+impl Frame {
+    /// Ray origin and unit direction through the centre of pixel (px, py).
+    pub fn ray(&self, px: u32, py: u32, width: u32, height: u32) -> (DVec3, DVec3) {
+        let nx = (px as f64 + 0.5) / width as f64 * 2.0 - 1.0;
+        let ny = 1.0 - (py as f64 + 0.5) / height as f64 * 2.0;
+        if self.perspective {
+            let d = self.forward + self.right * (nx * self.sx) + self.up * (ny * self.sy);
+            (self.eye, d.normalize())
+        } else {
+            (
+                self.eye + self.right * (nx * self.sx) + self.up * (ny * self.sy),
+                self.forward,
+            )
+        }
+    }
+
+    /// A view-space direction (x right, y up, z toward the viewer) in world space.
+    pub fn view_to_world(&self, v: [f64; 3]) -> DVec3 {
+        (self.right * v[0] + self.up * v[1] - self.forward * v[2]).normalize_or_zero()
+    }
+}
+
+/// Ray / axis-aligned box intersection (slab method). Returns (t_near, t_far); a miss has
+/// t_near >= t_far. Axes the ray runs parallel to constrain nothing when the origin lies
+/// within that slab, and miss otherwise, so a zero direction component never divides.
+pub fn intersect_box(o: DVec3, d: DVec3, bmin: DVec3, bmax: DVec3) -> (f64, f64) {
+    let mut t0 = f64::NEG_INFINITY;
+    let mut t1 = f64::INFINITY;
+    for a in 0..3 {
+        if d[a].abs() < 1e-12 {
+            if o[a] < bmin[a] || o[a] > bmax[a] {
+                return (1.0, 0.0);
+            }
+            continue;
+        }
+        let inv = 1.0 / d[a];
+        let (mut ta, mut tb) = ((bmin[a] - o[a]) * inv, (bmax[a] - o[a]) * inv);
+        if ta > tb {
+            std::mem::swap(&mut ta, &mut tb);
+        }
+        t0 = t0.max(ta);
+        t1 = t1.min(tb);
+    }
+    (t0, t1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_camera_looks_down_minus_z() {
+        let f = Camera::default().frame(64, 64);
+        assert!((f.forward - DVec3::NEG_Z).length() < 1e-12);
+        let (o, d) = f.ray(32, 32, 64, 64);
+        let (t0, t1) = intersect_box(o, d, DVec3::splat(-0.5), DVec3::splat(0.5));
+        assert!(t1 > t0 && (t1 - t0 - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn parallel_ray_on_a_face_plane_does_not_divide_by_zero() {
+        let (t0, t1) = intersect_box(
+            DVec3::new(0.5, 0.0, 2.0),
+            DVec3::NEG_Z,
+            DVec3::splat(-0.5),
+            DVec3::splat(0.5),
+        );
+        assert!(t0.is_finite() && t1.is_finite() && t1 > t0);
+        let (t0, t1) = intersect_box(
+            DVec3::new(0.6, 0.0, 2.0),
+            DVec3::NEG_Z,
+            DVec3::splat(-0.5),
+            DVec3::splat(0.5),
+        );
+        assert!(t0 >= t1);
+    }
+}

@@ -1,0 +1,198 @@
+//! Query pools: timestamps, precise occlusion and pipeline statistics, per pass.
+//!
+//! Timestamps are masked by the queue's `timestampValidBits` and scaled by the device's
+//! `timestampPeriod`. On lavapipe they are CPU clock readings taken after a flush: the study
+//! pairs them with the clock-independent counts gathered here.
+
+use super::{Context, VkError};
+use ash::vk;
+
+/// Statistics gathered per pass (the order of the values in a result).
+pub const PIPELINE_STATISTICS: vk::QueryPipelineStatisticFlags =
+    vk::QueryPipelineStatisticFlags::from_raw(
+        vk::QueryPipelineStatisticFlags::FRAGMENT_SHADER_INVOCATIONS.as_raw()
+            | vk::QueryPipelineStatisticFlags::CLIPPING_PRIMITIVES.as_raw(),
+    );
+
+/// Results of one pass.
+#[derive(Clone, Debug, Default)]
+pub struct PassResult {
+    pub name: String,
+    pub gpu_ms: f64,
+    /// Fragment shader invocations (pipeline statistics), when the device has them.
+    pub fragment_invocations: Option<u64>,
+    pub clipping_primitives: Option<u64>,
+    /// Samples that passed the per-fragment tests (precise occlusion query).
+    pub occlusion_samples: Option<u64>,
+}
+
+/// Up to `capacity` passes: two timestamps, one statistics and one occlusion query each.
+pub struct PassQueries {
+    timestamps: vk::QueryPool,
+    statistics: Option<vk::QueryPool>,
+    occlusion: vk::QueryPool,
+    capacity: u32,
+    names: Vec<String>,
+    period_ns: f64,
+    valid_mask: u64,
+    precise: bool,
+}
+
+impl PassQueries {
+    pub fn new(ctx: &Context, capacity: u32) -> Result<Self, VkError> {
+        let ts = vk::QueryPoolCreateInfo::default()
+            .query_type(vk::QueryType::TIMESTAMP)
+            .query_count(2 * capacity);
+        let oc = vk::QueryPoolCreateInfo::default()
+            .query_type(vk::QueryType::OCCLUSION)
+            .query_count(capacity);
+        let st = vk::QueryPoolCreateInfo::default()
+            .query_type(vk::QueryType::PIPELINE_STATISTICS)
+            .query_count(capacity)
+            .pipeline_statistics(PIPELINE_STATISTICS);
+        let bits = ctx.info.timestamp_valid_bits;
+        if bits == 0 {
+            return Err(VkError::Setup(format!(
+                "{} has no timestamp support on its graphics queue",
+                ctx.info.name
+            )));
+        }
+        // SAFETY: valid device and create infos.
+        unsafe {
+            Ok(Self {
+                timestamps: ctx.device.create_query_pool(&ts, None)?,
+                statistics: if ctx.has_pipeline_statistics {
+                    Some(ctx.device.create_query_pool(&st, None)?)
+                } else {
+                    None
+                },
+                occlusion: ctx.device.create_query_pool(&oc, None)?,
+                capacity,
+                names: Vec::new(),
+                period_ns: ctx.info.timestamp_period as f64,
+                valid_mask: if bits >= 64 {
+                    u64::MAX
+                } else {
+                    (1u64 << bits) - 1
+                },
+                precise: ctx.has_precise_occlusion,
+            })
+        }
+    }
+
+    /// Reset every query; record once per frame, outside any rendering.
+    pub fn reset(&mut self, ctx: &Context, cmd: vk::CommandBuffer) {
+        self.names.clear();
+        // SAFETY: recording outside a render pass instance.
+        unsafe {
+            ctx.device
+                .cmd_reset_query_pool(cmd, self.timestamps, 0, 2 * self.capacity);
+            ctx.device
+                .cmd_reset_query_pool(cmd, self.occlusion, 0, self.capacity);
+            if let Some(p) = self.statistics {
+                ctx.device.cmd_reset_query_pool(cmd, p, 0, self.capacity);
+            }
+        }
+    }
+
+    /// Begin a named pass: start timestamp, then the statistics and occlusion queries.
+    /// Record outside the pass's rendering instance; returns the pass index.
+    pub fn begin(&mut self, ctx: &Context, cmd: vk::CommandBuffer, name: &str) -> u32 {
+        let i = self.names.len() as u32;
+        assert!(
+            i < self.capacity,
+            "more passes than the query pools were sized for"
+        );
+        self.names.push(name.to_string());
+        let flags = if self.precise {
+            vk::QueryControlFlags::PRECISE
+        } else {
+            vk::QueryControlFlags::empty()
+        };
+        // SAFETY: query indices are within the pools, which were reset this frame.
+        unsafe {
+            ctx.device.cmd_write_timestamp2(
+                cmd,
+                vk::PipelineStageFlags2::TOP_OF_PIPE,
+                self.timestamps,
+                2 * i,
+            );
+            if let Some(p) = self.statistics {
+                ctx.device
+                    .cmd_begin_query(cmd, p, i, vk::QueryControlFlags::empty());
+            }
+            ctx.device.cmd_begin_query(cmd, self.occlusion, i, flags);
+        }
+        i
+    }
+
+    pub fn end(&self, ctx: &Context, cmd: vk::CommandBuffer, i: u32) {
+        // SAFETY: matches a `begin` with the same index in this command buffer.
+        unsafe {
+            ctx.device.cmd_end_query(cmd, self.occlusion, i);
+            if let Some(p) = self.statistics {
+                ctx.device.cmd_end_query(cmd, p, i);
+            }
+            ctx.device.cmd_write_timestamp2(
+                cmd,
+                vk::PipelineStageFlags2::ALL_COMMANDS,
+                self.timestamps,
+                2 * i + 1,
+            );
+        }
+    }
+
+    /// Read the results of the passes recorded this frame (after the frame's fence).
+    pub fn results(&self, ctx: &Context) -> Result<Vec<PassResult>, VkError> {
+        let n = self.names.len();
+        if n == 0 {
+            return Ok(Vec::new());
+        }
+        let mut ts = vec![0u64; 2 * n];
+        let mut oc = vec![0u64; n];
+        let mut st = vec![0u64; 2 * n];
+        let wait = vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT;
+        // SAFETY: the frame's fence has signalled; the slices match the query counts.
+        unsafe {
+            ctx.device
+                .get_query_pool_results(self.timestamps, 0, &mut ts, wait)?;
+            ctx.device
+                .get_query_pool_results(self.occlusion, 0, &mut oc, wait)?;
+            if let Some(p) = self.statistics {
+                // Two statistics per query: results come as consecutive u64 pairs.
+                let pairs: &mut [[u64; 2]] =
+                    std::slice::from_raw_parts_mut(st.as_mut_ptr() as *mut [u64; 2], n);
+                ctx.device.get_query_pool_results(p, 0, pairs, wait)?;
+            }
+        }
+        Ok((0..n)
+            .map(|i| {
+                let t0 = ts[2 * i] & self.valid_mask;
+                let t1 = ts[2 * i + 1] & self.valid_mask;
+                // Wrap-around of a narrow counter: the difference modulo 2^validBits.
+                let ticks = t1.wrapping_sub(t0) & self.valid_mask;
+                // Statistics are written in increasing bit order: CLIPPING_PRIMITIVES (0x40)
+                // before FRAGMENT_SHADER_INVOCATIONS (0x80).
+                let (clip, frag) = (st[2 * i], st[2 * i + 1]);
+                PassResult {
+                    name: self.names[i].clone(),
+                    gpu_ms: ticks as f64 * self.period_ns * 1e-6,
+                    fragment_invocations: self.statistics.map(|_| frag),
+                    clipping_primitives: self.statistics.map(|_| clip),
+                    occlusion_samples: Some(oc[i]),
+                }
+            })
+            .collect())
+    }
+
+    pub fn destroy(self, ctx: &Context) {
+        // SAFETY: no command buffer using the pools is pending.
+        unsafe {
+            ctx.device.destroy_query_pool(self.timestamps, None);
+            ctx.device.destroy_query_pool(self.occlusion, None);
+            if let Some(p) = self.statistics {
+                ctx.device.destroy_query_pool(p, None);
+            }
+        }
+    }
+}
