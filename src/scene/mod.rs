@@ -174,7 +174,7 @@ impl Scene {
                 self.iso
             ));
         }
-        if !(self.ert > 0.0) {
+        if self.ert.is_nan() || self.ert <= 0.0 {
             return Err(format!(
                 "ert = {}: the early-ray-termination threshold must be > 0 (>= 1 disables it)",
                 self.ert

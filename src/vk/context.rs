@@ -470,6 +470,12 @@ impl Context {
         &self.messages
     }
 
+    /// A handle on the counter that outlives the context, so that messages emitted while
+    /// the device is destroyed (leaked objects) are counted too.
+    pub fn message_counter(&self) -> Arc<MessageCounter> {
+        self.messages.clone()
+    }
+
     /// Format features of `format` with optimal tiling.
     pub fn format_features(&self, format: vk::Format) -> vk::FormatFeatureFlags {
         // SAFETY: valid physical device.

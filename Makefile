@@ -1,0 +1,32 @@
+# voltex: set-up, build, test, render. Every target that needs the system packages runs
+# `setup` first, which installs only what is missing (tools/setup.sh).
+
+export XDG_RUNTIME_DIR ?= /tmp
+CARGO ?= cargo
+OUT ?= voltex.png
+
+.PHONY: setup build release test render lint clean
+
+setup:
+	bash tools/setup.sh
+
+build: setup
+	$(CARGO) build
+
+release: setup
+	$(CARGO) build --release
+
+# The whole suite on lavapipe with the Khronos validation layer required.
+test: setup
+	$(CARGO) test
+
+# The embedded default: hydrogen 64^3, IOS, lit post-classification, 512x512, 256 samples.
+render: release
+	$(CARGO) run --release --quiet -- render --frames 5 -o $(OUT)
+
+lint:
+	$(CARGO) fmt --all -- --check
+	$(CARGO) clippy --all-targets -- -D warnings
+
+clean:
+	$(CARGO) clean

@@ -1,0 +1,106 @@
+//! Shared test harness: a validated Vulkan context per test, and the GPU-vs-reference check.
+#![allow(dead_code)]
+
+use voltex::frame::{ImageError, RgbaImage};
+use voltex::render::{FrameResult, Renderer};
+use voltex::scene::{Prepared, Scene};
+use voltex::vk::{Context, ContextOptions, DeviceChoice, ShaderCompiler, Sources, Validation};
+
+/// Run `f` with a context that has the Khronos validation layer (required), then destroy
+/// everything and fail on any validation error, including those reported at teardown.
+/// Without a loader or a device this panics with what to install: it never passes silently.
+pub fn with_gpu<T>(f: impl FnOnce(&Context, &ShaderCompiler) -> T) -> T {
+    std::env::set_var(
+        "XDG_RUNTIME_DIR",
+        std::env::var("XDG_RUNTIME_DIR").unwrap_or_else(|_| "/tmp".into()),
+    );
+    let device = std::env::var("VOLTEX_DEVICE")
+        .ok()
+        .map(|d| DeviceChoice::parse(&d))
+        .unwrap_or_default();
+    let ctx = Context::new(&ContextOptions {
+        validation: Validation::Required,
+        device,
+    })
+    .unwrap_or_else(|e| panic!("GPU tests need Vulkan with validation: {e}"));
+    let counter = ctx.message_counter();
+    let shaders = ShaderCompiler::new(Sources::Embedded).expect("shaderc");
+    let out = f(&ctx, &shaders);
+    drop(shaders);
+    drop(ctx);
+    assert_eq!(
+        counter.errors(),
+        0,
+        "validation errors:\n{}",
+        counter.messages().join("\n")
+    );
+    out
+}
+
+/// Render a scene on the GPU (one frame).
+pub fn gpu_render(
+    ctx: &Context,
+    shaders: &ShaderCompiler,
+    scene: &Scene,
+    prep: &Prepared,
+) -> FrameResult {
+    let mut r =
+        Renderer::new(ctx, shaders, scene, prep).unwrap_or_else(|e| panic!("renderer: {e}"));
+    let out = r.render(ctx, scene);
+    r.destroy(ctx);
+    out.unwrap_or_else(|e| panic!("render: {e}"))
+}
+
+pub fn reference(scene: &Scene, prep: &Prepared) -> RgbaImage {
+    let r = voltex::reference::render(scene, prep);
+    RgbaImage::from_f64(r.width, r.height, &r.rgba)
+}
+
+/// The visible-difference level used for the pixel-percentage metric: 2/255.
+pub const VISIBLE: f64 = 2.0 / 255.0;
+
+/// Tolerances for one comparison.
+#[derive(Clone, Copy, Debug)]
+pub struct Tolerance {
+    pub rmse: f64,
+    pub max_abs: f64,
+    /// Largest share of pixels (percent) allowed over VISIBLE.
+    pub pct_over: f64,
+}
+
+/// Render on the GPU and in the f64 reference, check finiteness, coverage and tolerance.
+pub fn check_against_reference(
+    ctx: &Context,
+    shaders: &ShaderCompiler,
+    scene: &Scene,
+    tol: Tolerance,
+    min_coverage: f64,
+) -> ImageError {
+    let prep = Prepared::new(scene).expect("prepare");
+    let gpu = gpu_render(ctx, shaders, scene, &prep);
+    assert!(
+        gpu.image.first_non_finite().is_none(),
+        "NaN/Inf in GPU output at {:?}",
+        gpu.image.first_non_finite()
+    );
+    let r = reference(scene, &prep);
+    assert!(
+        r.first_non_finite().is_none(),
+        "NaN/Inf in reference output"
+    );
+    let cov = r.coverage();
+    assert!(
+        cov >= min_coverage,
+        "reference coverage {cov:.3} below {min_coverage}: the view shows too little to test"
+    );
+    let err = gpu.image.error(&r, VISIBLE);
+    eprintln!(
+        "{:?} {:?}: {err}",
+        scene.classification, scene.camera.projection
+    );
+    assert!(
+        err.rmse <= tol.rmse && err.max_abs <= tol.max_abs && err.pct_over <= tol.pct_over,
+        "GPU vs f64 reference outside tolerance {tol:?}: {err}"
+    );
+    err
+}
