@@ -11,15 +11,8 @@ fn collect(dir: &Path, root: &Path, out: &mut Vec<(String, String)>) {
         if p.is_dir() {
             collect(&p, root, out);
         } else {
-            let rel = p
-                .strip_prefix(root)
-                .unwrap()
-                .to_string_lossy()
-                .replace('\\', "/");
-            out.push((
-                rel,
-                p.canonicalize().unwrap().to_string_lossy().into_owned(),
-            ));
+            let rel = p.strip_prefix(root).unwrap().to_string_lossy().replace('\\', "/");
+            out.push((rel, p.canonicalize().unwrap().to_string_lossy().into_owned()));
         }
     }
 }

@@ -16,6 +16,14 @@ layout(set = 0, binding = 2) uniform sampler1D tf_tex;
 #if LIGHTING || CLASSIFY_ISO
 #include "lib/lighting.glsl"
 #endif
+// Effects plug in here: src/scene/effects.rs generates the include from the EFFECTS define
+// (the scene's effect list). Without effects no effect code is compiled.
+#ifdef EFFECTS
+#include "generated/effects.glsl"
+#define EFFECT_SHADE(c, p) c = effect_shade(c, p)
+#else
+#define EFFECT_SHADE(c, p)
+#endif
 
 layout(location = 0) out vec4 out_color;
 
@@ -46,7 +54,9 @@ void main() {
 #if LIGHTING
         c.rgb = blinn_phong(c.rgb, surface_normal(v, view), P.light_dir.xyz, view);
 #endif
-        float w = (1.0 - acc.a) * a;
+        c.a = a;
+        EFFECT_SHADE(c, o + d * (t.x + float(i) * dt));
+        float w = (1.0 - acc.a) * c.a;
         acc.rgb += w * c.rgb;
         acc.a += w;
         if (acc.a > P.material.z) break;
@@ -55,7 +65,8 @@ void main() {
 #elif CLASSIFY_ISO
     bool hit = false;
     vec4 texel = vec4(0.0);
-    for (uint i = 0u; i < n; ++i) {
+    uint i = 0u;
+    for (; i < n; ++i) {
         texel = texture(volume_tex, tc0 + float(i) * dtc);
         if (SCALAR(texel) >= P.iso.w) {
             hit = true;
@@ -63,7 +74,9 @@ void main() {
         }
     }
     if (hit) {
-        out_color = vec4(blinn_phong(P.iso.rgb, surface_normal(texel, view), P.light_dir.xyz, view), 1.0);
+        vec4 c = vec4(blinn_phong(P.iso.rgb, surface_normal(texel, view), P.light_dir.xyz, view), 1.0);
+        EFFECT_SHADE(c, o + d * (t.x + float(i) * dt));
+        out_color = vec4(c.rgb, 1.0);
     }
 #else
 #error "ios.frag needs CLASSIFY_POST or CLASSIFY_ISO"

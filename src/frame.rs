@@ -34,11 +34,7 @@ impl std::fmt::Display for ImageError {
 
 impl RgbaImage {
     pub fn from_f64(width: u32, height: u32, px: &[[f64; 4]]) -> Self {
-        Self {
-            width,
-            height,
-            data: px.iter().map(|p| p.map(|v| v as f32)).collect(),
-        }
+        Self { width, height, data: px.iter().map(|p| p.map(|v| v as f32)).collect() }
     }
 
     /// The first pixel holding a NaN or an infinity, as (x, y).
@@ -51,17 +47,12 @@ impl RgbaImage {
 
     /// Fraction of pixels with alpha above 1/255.
     pub fn coverage(&self) -> f64 {
-        self.data.iter().filter(|p| p[3] > 1.0 / 255.0).count() as f64
-            / self.data.len().max(1) as f64
+        self.data.iter().filter(|p| p[3] > 1.0 / 255.0).count() as f64 / self.data.len().max(1) as f64
     }
 
     /// Error against `reference` (same size); `threshold` is the visible-difference level.
     pub fn error(&self, reference: &RgbaImage, threshold: f64) -> ImageError {
-        assert_eq!(
-            (self.width, self.height),
-            (reference.width, reference.height),
-            "image sizes differ"
-        );
+        assert_eq!((self.width, self.height), (reference.width, reference.height), "image sizes differ");
         let mut sum = 0.0;
         let mut max_abs: f64 = 0.0;
         let mut over = 0usize;
@@ -83,11 +74,7 @@ impl RgbaImage {
         ImageError {
             rmse,
             max_abs,
-            psnr_db: if rmse > 0.0 {
-                20.0 * (1.0 / rmse).log10()
-            } else {
-                f64::INFINITY
-            },
+            psnr_db: if rmse > 0.0 { 20.0 * (1.0 / rmse).log10() } else { f64::INFINITY },
             pct_over: 100.0 * over as f64 / n,
             threshold,
         }
@@ -108,12 +95,6 @@ impl RgbaImage {
     }
 
     pub fn save_png(&self, path: &Path, background: [f64; 3]) -> Result<(), image::ImageError> {
-        image::save_buffer(
-            path,
-            &self.to_rgb8(background),
-            self.width,
-            self.height,
-            image::ExtendedColorType::Rgb8,
-        )
+        image::save_buffer(path, &self.to_rgb8(background), self.width, self.height, image::ExtendedColorType::Rgb8)
     }
 }

@@ -5,10 +5,7 @@ use std::process::Command;
 
 fn voltex() -> Command {
     let mut c = Command::new(env!("CARGO_BIN_EXE_voltex"));
-    c.env(
-        "XDG_RUNTIME_DIR",
-        std::env::var("XDG_RUNTIME_DIR").unwrap_or_else(|_| "/tmp".into()),
-    );
+    c.env("XDG_RUNTIME_DIR", std::env::var("XDG_RUNTIME_DIR").unwrap_or_else(|_| "/tmp".into()));
     c
 }
 
@@ -22,126 +19,102 @@ fn out_dir() -> std::path::PathBuf {
 fn render_writes_a_png_showing_the_volume() {
     let png = out_dir().join("default.png");
     let out = voltex()
-        .args([
-            "render",
-            "--validation",
-            "on",
-            "--width",
-            "64",
-            "--height",
-            "64",
-            "--samples",
-            "64",
-            "--compare",
-            "-o",
-        ])
+        .args(["render", "--validation", "on", "--set", "viewport.width=64", "--set", "viewport.height=64"])
+        .args(["--set", "samples=64", "--compare", "-o"])
         .arg(&png)
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
-    assert!(
-        out.status.success(),
-        "stdout:\n{stdout}\nstderr:\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(
-        stdout.contains("pass raycast: GPU"),
-        "per-pass GPU time is printed: {stdout}"
-    );
+    assert!(out.status.success(), "stdout:\n{stdout}\nstderr:\n{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("pass raycast: GPU"), "per-pass GPU time is printed: {stdout}");
     assert!(stdout.contains("reference (f64 CPU"), "{stdout}");
     let img = image::open(&png).unwrap().to_rgb8();
     assert_eq!(img.dimensions(), (64, 64));
     let lit = img.pixels().filter(|p| p.0.iter().any(|&c| c > 8)).count();
-    assert!(
-        lit > 64 * 64 / 20,
-        "only {lit} visible pixels: the PNG does not show the volume"
-    );
+    assert!(lit > 64 * 64 / 20, "only {lit} visible pixels: the PNG does not show the volume");
 }
 
 #[test]
 fn render_iso_perspective() {
     let png = out_dir().join("iso.png");
     let out = voltex()
-        .args([
-            "render",
-            "--dataset",
-            "bucky",
-            "--classification",
-            "iso",
-            "--iso",
-            "0.4",
-        ])
-        .args([
-            "--projection",
-            "perspective",
-            "--width",
-            "64",
-            "--height",
-            "48",
-            "--validation",
-            "on",
-            "-o",
-        ])
+        .arg("render")
+        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/assets/scenes/bucky-iso.toml"))
+        .args(["--set", "viewport.width=64", "--set", "viewport.height=48", "--validation", "on", "-o"])
         .arg(&png)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(std::fs::metadata(&png).unwrap().len() > 100);
 }
 
 #[test]
-fn help_documents_every_option() {
+fn help_documents_every_option_and_scene_key() {
     let out = voltex().args(["render", "--help"]).output().unwrap();
     let help = String::from_utf8_lossy(&out.stdout);
     for opt in [
+        "--set",
         "--output",
-        "--dataset",
-        "--size",
-        "--raw",
-        "--dims",
-        "--type",
-        "--endian",
-        "--spacing",
-        "--window",
-        "--technique",
-        "--classification",
-        "--tf",
-        "--iso",
-        "--no-lighting",
-        "--samples",
-        "--ert",
-        "--volume-precision",
-        "--width",
-        "--height",
-        "--projection",
-        "--yaw",
-        "--pitch",
-        "--zoom",
-        "--fov",
-        "--distance",
-        "--background",
+        "--print-scene",
         "--frames",
         "--compare",
         "--reference-out",
         "--device",
         "--validation",
+        "technique",
+        "classification",
+        "samples",
+        "precision",
+        "[dataset]",
+        "[camera]",
+        "[light]",
+        "[accel]",
+        "[[effects]]",
+        "[viewport]",
     ] {
         assert!(help.contains(opt), "--help lacks {opt}:\n{help}");
     }
+}
+
+#[test]
+fn check_reports_variants_resources_and_passes() {
+    let out = voltex()
+        .args(["check", concat!(env!("CARGO_MANIFEST_DIR"), "/assets/scenes/hydrogen-depth-cue.toml")])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let s = String::from_utf8_lossy(&out.stdout);
+    for needle in [
+        "valid",
+        "glsl/ios.frag",
+        "-DEFFECTS=depth-cue",
+        "volume",
+        "R16G16B16A16_UNORM",
+        "transfer function",
+        "effect params",
+        "passes: raycast",
+        "strength=0.7",
+    ] {
+        assert!(s.contains(needle), "check output lacks {needle}:\n{s}");
+    }
+}
+
+#[test]
+fn print_scene_output_renders_the_same_scene() {
+    let out = voltex().args(["render", "--print-scene", "--set", "samples=77"]).output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    let s = voltex::scene::file::parse(&text, "printed", None, &[]).unwrap();
+    assert_eq!(s.samples, 77);
+    let default = voltex::scene::Scene { samples: 77, ..Default::default() };
+    assert_eq!(s, default);
 }
 
 fn fails_with(args: &[&str], needle: &str) {
     let out = voltex().args(args).output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success(), "{args:?} should fail");
-    assert!(
-        err.contains(needle),
-        "{args:?}: stderr lacks `{needle}`:\n{err}"
-    );
+    assert!(err.contains(needle), "{args:?}: stderr lacks `{needle}`:\n{err}");
     assert!(!err.contains("panicked"), "{args:?} panicked:\n{err}");
 }
 
@@ -150,42 +123,20 @@ fn bad_input_gives_one_clear_error() {
     let raw = out_dir().join("small.raw");
     std::fs::write(&raw, [0u8; 10]).unwrap();
     let raw = raw.to_str().unwrap();
-    fails_with(
-        &["render", "--raw", raw, "--dims", "4,4,4", "--type", "u8"],
-        "size",
-    );
-    fails_with(&["render", "--raw", raw], "--dims");
-    fails_with(
-        &[
-            "render",
-            "--raw",
-            "/nonexistent.raw",
-            "--dims",
-            "2,2,2",
-            "--type",
-            "u8",
-        ],
-        "/nonexistent.raw",
-    );
-    fails_with(&["render", "--samples", "0"], "samples");
-    fails_with(
-        &["render", "--iso", "1.5", "--classification", "iso"],
-        "iso",
-    );
-    fails_with(&["render", "--tf", "no-such-tf"], "no-such-tf");
-    fails_with(
-        &[
-            "render",
-            "--device",
-            "no-such-gpu",
-            "--width",
-            "8",
-            "--height",
-            "8",
-        ],
-        "no-such-gpu",
-    );
-    fails_with(&["render", "--dims", "1,2"], "3 comma-separated");
+    let raw_scene = out_dir().join("raw.toml");
+    std::fs::write(
+        &raw_scene,
+        format!("[dataset]\nkind = \"raw\"\npath = \"{raw}\"\ndims = [4, 4, 4]\ntype = \"u8\"\n"),
+    )
+    .unwrap();
+    fails_with(&["render", raw_scene.to_str().unwrap()], "raw.toml:3: dataset.path");
+    fails_with(&["check", raw_scene.to_str().unwrap()], "64");
+    fails_with(&["render", "/nonexistent/scene.toml"], "/nonexistent/scene.toml");
+    fails_with(&["render", "--set", "samples=0"], "samples");
+    fails_with(&["render", "--set", "iso=1.5"], "iso");
+    fails_with(&["render", "--set", "tf=no-such-tf", "--set", "viewport.width=8"], "no-such-tf");
+    fails_with(&["render", "--device", "no-such-gpu", "--set", "viewport.width=8"], "no-such-gpu");
+    fails_with(&["check", "--set", "samplse=3"], "did you mean `samples`");
 }
 
 #[test]

@@ -15,40 +15,23 @@
 mod common;
 use common::*;
 use voltex::classify::TransferFunction;
-use voltex::scene::{Camera, Classification, Dataset, Prepared, Projection, Scene};
+use voltex::scene::{Camera, Classification, DatasetDesc, DatasetKind, Prepared, Projection, Scene, Viewport};
 use voltex::volume::raw::{Endian, RawSpec};
 use voltex::volume::texture::Precision;
 use voltex::volume::{synth, VoxelType, Voxels};
 
-const POST: Tolerance = Tolerance {
-    rmse: 5e-4,
-    max_abs: 0.02,
-    pct_over: 0.1,
-};
-const ISO: Tolerance = Tolerance {
-    rmse: 0.01,
-    max_abs: f64::INFINITY,
-    pct_over: 1.0,
-};
-const POST_8BIT: Tolerance = Tolerance {
-    rmse: 2e-3,
-    max_abs: 0.05,
-    pct_over: 1.0,
-};
+const POST: Tolerance = Tolerance { rmse: 5e-4, max_abs: 0.02, pct_over: 0.1 };
+const ISO: Tolerance = ISO_TOL;
+const POST_8BIT: Tolerance = Tolerance { rmse: 2e-3, max_abs: 0.05, pct_over: 1.0 };
 
-fn scene(dataset: Dataset, classification: Classification, tf: &str) -> Scene {
+fn scene(dataset: DatasetDesc, classification: Classification, tf: &str) -> Scene {
     Scene {
         dataset,
         classification,
         tf: tf.into(),
-        width: 96,
-        height: 96,
+        viewport: Viewport { width: 96, height: 96 },
         samples: 128,
-        camera: Camera {
-            yaw: 30.0,
-            pitch: 20.0,
-            ..Camera::default()
-        },
+        camera: Camera { yaw: 30.0, pitch: 20.0, ..Camera::default() },
         ..Scene::default()
     }
 }
@@ -56,11 +39,7 @@ fn scene(dataset: Dataset, classification: Classification, tf: &str) -> Scene {
 #[test]
 fn post_lit_orthographic_rotated() {
     with_gpu(|ctx, sh| {
-        let s = scene(
-            Dataset::Hydrogen { size: 48 },
-            Classification::Post,
-            "hydrogen",
-        );
+        let s = scene(DatasetDesc::synthetic(DatasetKind::Hydrogen, 48), Classification::Post, "hydrogen");
         check_against_reference(ctx, sh, &s, POST, 0.2);
     });
 }
@@ -68,7 +47,7 @@ fn post_lit_orthographic_rotated() {
 #[test]
 fn post_unlit_orthographic_axis_aligned() {
     with_gpu(|ctx, sh| {
-        let mut s = scene(Dataset::Bucky { size: 32 }, Classification::Post, "bucky");
+        let mut s = scene(DatasetDesc::synthetic(DatasetKind::Bucky, 32), Classification::Post, "bucky");
         s.lighting = false;
         s.camera = Camera::default();
         check_against_reference(ctx, sh, &s, POST, 0.1);
@@ -78,13 +57,8 @@ fn post_unlit_orthographic_axis_aligned() {
 #[test]
 fn post_lit_perspective_rotated() {
     with_gpu(|ctx, sh| {
-        let mut s = scene(Dataset::Bucky { size: 32 }, Classification::Post, "bucky");
-        s.camera = Camera {
-            projection: Projection::Perspective,
-            yaw: -40.0,
-            pitch: 35.0,
-            ..Camera::default()
-        };
+        let mut s = scene(DatasetDesc::synthetic(DatasetKind::Bucky, 32), Classification::Post, "bucky");
+        s.camera = Camera { projection: Projection::Perspective, yaw: -40.0, pitch: 35.0, ..Camera::default() };
         check_against_reference(ctx, sh, &s, POST, 0.1);
     });
 }
@@ -92,7 +66,7 @@ fn post_lit_perspective_rotated() {
 #[test]
 fn iso_orthographic_rotated() {
     with_gpu(|ctx, sh| {
-        let mut s = scene(Dataset::Bucky { size: 32 }, Classification::Iso, "bucky");
+        let mut s = scene(DatasetDesc::synthetic(DatasetKind::Bucky, 32), Classification::Iso, "bucky");
         s.iso = 0.4;
         check_against_reference(ctx, sh, &s, ISO, 0.1);
     });
@@ -101,18 +75,9 @@ fn iso_orthographic_rotated() {
 #[test]
 fn iso_perspective_rotated() {
     with_gpu(|ctx, sh| {
-        let mut s = scene(
-            Dataset::Hydrogen { size: 48 },
-            Classification::Iso,
-            "hydrogen",
-        );
+        let mut s = scene(DatasetDesc::synthetic(DatasetKind::Hydrogen, 48), Classification::Iso, "hydrogen");
         s.iso = 0.3;
-        s.camera = Camera {
-            projection: Projection::Perspective,
-            yaw: 60.0,
-            pitch: -25.0,
-            ..Camera::default()
-        };
+        s.camera = Camera { projection: Projection::Perspective, yaw: 60.0, pitch: -25.0, ..Camera::default() };
         check_against_reference(ctx, sh, &s, ISO, 0.05);
     });
 }
@@ -120,36 +85,20 @@ fn iso_perspective_rotated() {
 #[test]
 fn perspective_camera_inside_the_volume_covers_every_pixel() {
     with_gpu(|ctx, sh| {
-        let mut s = scene(
-            Dataset::Hydrogen { size: 48 },
-            Classification::Post,
-            "hydrogen",
-        );
-        s.camera = Camera {
-            projection: Projection::Perspective,
-            distance: 0.3,
-            fov_y: 70.0,
-            ..Camera::default()
-        };
+        let mut s = scene(DatasetDesc::synthetic(DatasetKind::Hydrogen, 48), Classification::Post, "hydrogen");
+        s.camera = Camera { projection: Projection::Perspective, distance: 0.3, fov_y: 70.0, ..Camera::default() };
         check_against_reference(ctx, sh, &s, POST, 0.2);
         // Every pixel must get a fragment from the box's back faces.
         let prep = Prepared::new(&s).unwrap();
         let f = gpu_render(ctx, sh, &s, &prep);
-        assert_eq!(
-            f.passes[0].occlusion_samples,
-            Some((s.width * s.height) as u64)
-        );
+        assert_eq!(f.passes[0].occlusion_samples, Some((s.width() * s.height()) as u64));
     });
 }
 
 #[test]
 fn volume_precision_8_and_32_bits() {
     with_gpu(|ctx, sh| {
-        let mut s = scene(
-            Dataset::Hydrogen { size: 48 },
-            Classification::Post,
-            "hydrogen",
-        );
+        let mut s = scene(DatasetDesc::synthetic(DatasetKind::Hydrogen, 48), Classification::Post, "hydrogen");
         s.volume_precision = Precision::Float32;
         check_against_reference(ctx, sh, &s, POST, 0.2);
         s.volume_precision = Precision::Unorm8;
@@ -165,9 +114,7 @@ fn anisotropic_odd_sized_raw_volume() {
     let path = dir.join("blobs.raw");
     // 40 x 36 x 13 voxels, i16 big-endian: blobs of the bucky generator resampled.
     let src = synth::bucky_ball(40);
-    let Voxels::U8(v) = &src.voxels else {
-        unreachable!()
-    };
+    let Voxels::U8(v) = &src.voxels else { unreachable!() };
     let (nx, ny, nz) = (40usize, 36usize, 13usize);
     let mut bytes = Vec::new();
     for z in 0..nz {
@@ -180,26 +127,19 @@ fn anisotropic_odd_sized_raw_volume() {
         }
     }
     std::fs::write(&path, bytes).unwrap();
-    let spec = RawSpec {
-        dims: [nx, ny, nz],
-        ty: VoxelType::I16,
-        endian: Endian::Big,
-        spacing: [1.0, 1.0, 2.0],
-    };
+    let spec = RawSpec { dims: [nx, ny, nz], ty: VoxelType::I16, endian: Endian::Big, spacing: [1.0, 1.0, 2.0] };
     with_gpu(|ctx, sh| {
-        let mut s = scene(
-            Dataset::Raw {
-                path: path.clone(),
-                spec: spec.clone(),
-            },
-            Classification::Post,
-            "bucky",
-        );
-        s.camera = Camera {
-            yaw: 70.0,
-            pitch: 10.0,
-            ..Camera::default()
+        let dataset = DatasetDesc {
+            kind: DatasetKind::Raw,
+            path: Some(path.clone()),
+            dims: Some(spec.dims),
+            voxel_type: Some(spec.ty),
+            endian: spec.endian,
+            spacing: spec.spacing,
+            ..DatasetDesc::default()
         };
+        let mut s = scene(dataset, Classification::Post, "bucky");
+        s.camera = Camera { yaw: 70.0, pitch: 10.0, ..Camera::default() };
         check_against_reference(ctx, sh, &s, POST, 0.05);
         s.classification = Classification::Iso;
         s.iso = 0.45;
@@ -213,7 +153,7 @@ fn anisotropic_odd_sized_raw_volume() {
 #[test]
 fn tolerance_detects_a_wrong_camera_or_sample_count() {
     with_gpu(|ctx, sh| {
-        let s = scene(Dataset::Bucky { size: 32 }, Classification::Post, "bucky");
+        let s = scene(DatasetDesc::synthetic(DatasetKind::Bucky, 32), Classification::Post, "bucky");
         let prep = Prepared::new(&s).unwrap();
         let gpu = gpu_render(ctx, sh, &s, &prep);
         let mut turned = s.clone();
@@ -238,24 +178,17 @@ fn tolerance_detects_a_wrong_camera_or_sample_count() {
 #[test]
 fn ert_bias_is_bounded_by_the_remaining_transmittance() {
     with_gpu(|ctx, sh| {
-        let mut s = scene(Dataset::Bucky { size: 32 }, Classification::Post, "ramp");
-        s.ert = 0.9;
+        let mut s = scene(DatasetDesc::synthetic(DatasetKind::Bucky, 32), Classification::Post, "ramp");
+        s.accel.ert = 0.9;
         let prep = Prepared::new(&s).unwrap();
         let with = gpu_render(ctx, sh, &s, &prep);
         let mut off = s.clone();
-        off.ert = 1.0;
+        off.accel.ert = 1.0;
         let without = gpu_render(ctx, sh, &off, &prep);
         let e = with.image.error(&without.image, VISIBLE);
         eprintln!("ERT 0.9 bias against no ERT: {e}");
-        assert!(
-            e.max_abs <= 1.0 - s.ert + 1e-4,
-            "ERT bias {} exceeds 1 - threshold",
-            e.max_abs
-        );
-        assert!(
-            e.max_abs > 0.0,
-            "the ramp TF should terminate some rays early"
-        );
+        assert!(e.max_abs <= 1.0 - s.accel.ert + 1e-4, "ERT bias {} exceeds 1 - threshold", e.max_abs);
+        assert!(e.max_abs > 0.0, "the ramp TF should terminate some rays early");
     });
 }
 
@@ -264,7 +197,7 @@ fn ert_bias_is_bounded_by_the_remaining_transmittance() {
 #[test]
 fn queries_report_passes_and_counters() {
     with_gpu(|ctx, sh| {
-        let s = scene(Dataset::Bucky { size: 16 }, Classification::Post, "bucky");
+        let s = scene(DatasetDesc::synthetic(DatasetKind::Bucky, 16), Classification::Post, "bucky");
         let prep = Prepared::new(&s).unwrap();
         let f = gpu_render(ctx, sh, &s, &prep);
         assert_eq!(f.passes.len(), 1);
@@ -272,12 +205,9 @@ fn queries_report_passes_and_counters() {
         assert_eq!(p.name, "raycast");
         assert!(p.gpu_ms.is_finite() && p.gpu_ms >= 0.0);
         let occ = p.occlusion_samples.unwrap();
-        assert!(occ > 0 && occ <= (s.width * s.height) as u64);
+        assert!(occ > 0 && occ <= (s.width() * s.height()) as u64);
         if let Some(frag) = p.fragment_invocations {
-            assert!(
-                frag >= occ,
-                "fragment invocations {frag} < covered samples {occ}"
-            );
+            assert!(frag >= occ, "fragment invocations {frag} < covered samples {occ}");
         }
     });
 }
@@ -287,39 +217,25 @@ fn queries_report_passes_and_counters() {
 #[test]
 fn variants_and_resources_follow_the_scene() {
     with_gpu(|ctx, sh| {
-        let mut s = scene(Dataset::Bucky { size: 16 }, Classification::Iso, "bucky");
+        let mut s = scene(DatasetDesc::synthetic(DatasetKind::Bucky, 16), Classification::Iso, "bucky");
         let prep = Prepared::new(&s).unwrap();
         let r = voltex::render::Renderer::new(ctx, sh, &s, &prep).unwrap();
         let names: Vec<_> = r.resources().iter().map(|x| x.name.clone()).collect();
         assert!(!names.iter().any(|n| n.contains("transfer")), "{names:?}");
         let fs = r.variants()[1].clone();
-        assert_eq!(
-            fs.defines.get("CLASSIFY_ISO").map(String::as_str),
-            Some("1")
-        );
+        assert_eq!(fs.defines.get("CLASSIFY_ISO").map(String::as_str), Some("1"));
         assert!(!fs.defines.contains_key("CLASSIFY_POST"));
         r.destroy(ctx);
 
         s.classification = Classification::Post;
         s.lighting = false;
         let prep = Prepared::new(&s).unwrap();
-        assert!(
-            prep.normals.is_none(),
-            "unlit post must not compute gradients"
-        );
+        assert!(prep.normals.is_none(), "unlit post must not compute gradients");
         let r = voltex::render::Renderer::new(ctx, sh, &s, &prep).unwrap();
-        let vol = r
-            .resources()
-            .iter()
-            .find(|x| x.name == "volume")
-            .unwrap()
-            .clone();
+        let vol = r.resources().iter().find(|x| x.name == "volume").unwrap().clone();
         assert!(vol.kind.contains("R16_UNORM"), "{vol:?}");
         assert_eq!(vol.bytes, 16 * 16 * 16 * 2);
-        assert_eq!(
-            r.variants()[1].defines.get("LIGHTING").map(String::as_str),
-            Some("0")
-        );
+        assert_eq!(r.variants()[1].defines.get("LIGHTING").map(String::as_str), Some("0"));
         r.destroy(ctx);
         let _ = TransferFunction::load("bucky").unwrap();
     });

@@ -14,28 +14,15 @@ fn tmp(name: &str, bytes: &[u8]) -> PathBuf {
 }
 
 fn spec(dims: [usize; 3], ty: VoxelType) -> RawSpec {
-    RawSpec {
-        dims,
-        ty,
-        endian: Endian::Little,
-        spacing: [1.0; 3],
-    }
+    RawSpec { dims, ty, endian: Endian::Little, spacing: [1.0; 3] }
 }
 
 #[test]
 fn size_mismatch_names_file_expected_and_actual() {
     let p = tmp("short.raw", &[0u8; 100]);
-    let e = load(&p, &spec([4, 4, 4], VoxelType::U16))
-        .unwrap_err()
-        .to_string();
-    assert!(
-        e.contains("short.raw") && e.contains("size") && e.contains("100") && e.contains("128"),
-        "{e}"
-    );
-    assert!(
-        e.contains("50 u16 voxels"),
-        "the hint says what the file holds: {e}"
-    );
+    let e = load(&p, &spec([4, 4, 4], VoxelType::U16)).unwrap_err().to_string();
+    assert!(e.contains("short.raw") && e.contains("size") && e.contains("100") && e.contains("128"), "{e}");
+    assert!(e.contains("50 u16 voxels"), "the hint says what the file holds: {e}");
 }
 
 #[test]
@@ -64,11 +51,7 @@ fn bad_spacing_is_rejected() {
 
 #[test]
 fn missing_file_and_directory() {
-    let e = load(
-        &PathBuf::from("/nonexistent/volume.raw"),
-        &spec([2, 2, 2], VoxelType::U8),
-    )
-    .unwrap_err();
+    let e = load(&PathBuf::from("/nonexistent/volume.raw"), &spec([2, 2, 2], VoxelType::U8)).unwrap_err();
     assert_eq!(e.field, "file");
     assert!(e.to_string().contains("/nonexistent/volume.raw"));
     let e = load(&std::env::temp_dir(), &spec([2, 2, 2], VoxelType::U8)).unwrap_err();
@@ -97,10 +80,7 @@ fn endianness_and_types_decode() {
     s.endian = Endian::Big;
     let v = load(&p, &s).unwrap();
     assert_eq!(v.voxels, Voxels::I16(vals.to_vec()));
-    let le: Vec<u8> = [1u16, 65535, 2, 3, 4, 5, 6, 7]
-        .iter()
-        .flat_map(|v| v.to_le_bytes())
-        .collect();
+    let le: Vec<u8> = [1u16, 65535, 2, 3, 4, 5, 6, 7].iter().flat_map(|v| v.to_le_bytes()).collect();
     let p = tmp("le.raw", &le);
     let v = load(&p, &spec([2, 2, 2], VoxelType::U16)).unwrap();
     assert_eq!(v.voxels, Voxels::U16(vec![1, 65535, 2, 3, 4, 5, 6, 7]));

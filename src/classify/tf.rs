@@ -39,9 +39,7 @@ impl TransferFunction {
     /// Piecewise-linear interpolation of control points (scalar in [0, 1], RGBA in [0, 1]).
     pub fn from_points(name: &str, points: &[(f64, [f64; 4])]) -> Result<Self, TfError> {
         if points.is_empty() {
-            return Err(TfError(format!(
-                "{name}: a transfer function needs at least one control point"
-            )));
+            return Err(TfError(format!("{name}: a transfer function needs at least one control point")));
         }
         let mut pts = points.to_vec();
         pts.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -53,21 +51,14 @@ impl TransferFunction {
                     Some(0) => pts[0].1,
                     Some(k) => {
                         let (a, b) = (pts[k - 1], pts[k]);
-                        let t = if b.0 > a.0 {
-                            (s - a.0) / (b.0 - a.0)
-                        } else {
-                            1.0
-                        };
+                        let t = if b.0 > a.0 { (s - a.0) / (b.0 - a.0) } else { 1.0 };
                         [0, 1, 2, 3].map(|c| a.1[c] + t * (b.1[c] - a.1[c]))
                     }
                 };
                 c.map(|v| v.clamp(0.0, 1.0) as f32)
             })
             .collect();
-        Ok(Self {
-            name: name.into(),
-            entries,
-        })
+        Ok(Self { name: name.into(), entries })
     }
 
     /// Parse the text format of assets/tf/*.tf: one control point a line,
@@ -79,11 +70,8 @@ impl TransferFunction {
             if line.is_empty() {
                 continue;
             }
-            let vals: Result<Vec<f64>, _> =
-                line.split_whitespace().map(str::parse::<f64>).collect();
-            let vals = vals.map_err(|e| {
-                TfError(format!("{name}:{}: {e}; expected `scalar r g b a`", ln + 1))
-            })?;
+            let vals: Result<Vec<f64>, _> = line.split_whitespace().map(str::parse::<f64>).collect();
+            let vals = vals.map_err(|e| TfError(format!("{name}:{}: {e}; expected `scalar r g b a`", ln + 1)))?;
             if vals.len() != 5 {
                 return Err(TfError(format!(
                     "{name}:{}: {} numbers; expected 5: `scalar r g b a`",
@@ -107,10 +95,7 @@ impl TransferFunction {
         let path = Path::new(spec);
         let text = std::fs::read_to_string(path).map_err(|e| {
             let names: Vec<_> = PRESETS.iter().map(|p| p.0).collect();
-            TfError(format!(
-                "{spec}: not a preset ({}) and not a readable file: {e}",
-                names.join(", ")
-            ))
+            TfError(format!("{spec}: not a preset ({}) and not a readable file: {e}", names.join(", ")))
         })?;
         Self::parse(spec, &text)
     }
@@ -126,11 +111,7 @@ impl TransferFunction {
 
     /// RGBA32F texels for the GPU.
     pub fn texels(&self) -> Vec<u8> {
-        self.entries
-            .iter()
-            .flatten()
-            .flat_map(|v| v.to_le_bytes())
-            .collect()
+        self.entries.iter().flatten().flat_map(|v| v.to_le_bytes()).collect()
     }
 }
 

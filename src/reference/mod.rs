@@ -8,6 +8,7 @@
 
 use crate::classify::{correct_opacity, TransferFunction};
 use crate::scene::camera::{intersect_box, Frame};
+use crate::scene::effects::{self, EffectDef, ShadeInput};
 use crate::scene::{Classification, Light, Prepared, Scene};
 use crate::volume::{trilinear, Field};
 use glam::DVec3;
@@ -32,6 +33,7 @@ struct Setup<'a> {
     step: f64,
     ratio: f64,
     light_dir: DVec3,
+    effects: Vec<(&'static EffectDef, Vec<f64>)>,
 }
 
 /// Blinn-Phong as in thesis Eq 3.9, I = Ia + Id Il (N.L) + Il (N.H)^m, with the material
@@ -42,18 +44,14 @@ pub fn blinn_phong(c: [f64; 3], n: DVec3, l: DVec3, v: DVec3, light: &Light) -> 
     let nl = n.dot(l).max(0.0);
     let nh = n.dot(h).max(0.0);
     let spec = light.specular * nh.powf(light.shininess);
-    [0, 1, 2].map(|i| {
-        (c[i] * (light.ambient + light.diffuse * light.color[i] * nl) + light.color[i] * spec)
-            .clamp(0.0, 1.0)
-    })
+    [0, 1, 2]
+        .map(|i| (c[i] * (light.ambient + light.diffuse * light.color[i] * nl) + light.color[i] * spec).clamp(0.0, 1.0))
 }
 
 impl Setup<'_> {
     fn scalar(&self, tc: [f64; 3]) -> f64 {
         let (idx, w) = trilinear(self.field.dims, tc);
-        (0..8)
-            .map(|k| w[k] * self.field.values[idx[k]] as f64)
-            .sum()
+        (0..8).map(|k| w[k] * self.field.values[idx[k]] as f64).sum()
     }
 
     /// Outward surface normal: minus the interpolated gradient normal, or the view vector
@@ -73,9 +71,19 @@ impl Setup<'_> {
         }
     }
 
+    /// The scene's effect hooks (f64 twins), in scene order; returns the RGB.
+    fn shade_effects(&self, p: DVec3, c: [f64; 4]) -> [f64; 3] {
+        if self.effects.is_empty() {
+            return [c[0], c[1], c[2]];
+        }
+        let input = ShadeInput { world_pos: p, eye: self.frame.eye, forward: self.frame.forward };
+        let c = effects::reference_shade(&self.effects, &input, c);
+        [c[0], c[1], c[2]]
+    }
+
     fn ray(&self, px: u32, py: u32) -> [f64; 4] {
         let s = self.scene;
-        let (o, d) = self.frame.ray(px, py, s.width, s.height);
+        let (o, d) = self.frame.ray(px, py, s.width(), s.height());
         let (t0, t1) = intersect_box(o, d, self.bmin, self.bmax);
         let t0 = t0.max(0.0);
         if t0 >= t1 {
@@ -98,34 +106,27 @@ impl Setup<'_> {
                         continue;
                     }
                     let rgb = if s.lighting {
-                        blinn_phong(
-                            [c[0], c[1], c[2]],
-                            self.normal(tc, v),
-                            self.light_dir,
-                            v,
-                            &s.light,
-                        )
+                        blinn_phong([c[0], c[1], c[2]], self.normal(tc, v), self.light_dir, v, &s.light)
                     } else {
                         [c[0], c[1], c[2]]
                     };
+                    let rgb = self.shade_effects(p, [rgb[0], rgb[1], rgb[2], a]);
                     let w = (1.0 - acc[3]) * a;
                     for k in 0..3 {
                         acc[k] += w * rgb[k];
                     }
                     acc[3] += w;
-                    if acc[3] > s.ert {
+                    if acc[3] > s.accel.ert {
                         break;
                     }
                 }
+                Classification::Pre | Classification::MultiIso => {
+                    unreachable!("Scene::validate rejects classifications without a builder")
+                }
                 Classification::Iso => {
                     if scalar >= s.iso {
-                        let rgb = blinn_phong(
-                            s.iso_color,
-                            self.normal(tc, v),
-                            self.light_dir,
-                            v,
-                            &s.light,
-                        );
+                        let rgb = blinn_phong(s.iso_color, self.normal(tc, v), self.light_dir, v, &s.light);
+                        let rgb = self.shade_effects(p, [rgb[0], rgb[1], rgb[2], 1.0]);
                         return [rgb[0], rgb[1], rgb[2], 1.0];
                     }
                 }
@@ -139,7 +140,7 @@ impl Setup<'_> {
 pub fn render(scene: &Scene, prep: &Prepared) -> Image {
     let e = prep.field.box_extent();
     let half = DVec3::new(e[0], e[1], e[2]) * 0.5;
-    let frame = scene.camera.frame(scene.width, scene.height);
+    let frame = scene.camera.frame(scene.width(), scene.height());
     let setup = Setup {
         scene,
         field: &prep.field,
@@ -151,13 +152,11 @@ pub fn render(scene: &Scene, prep: &Prepared) -> Image {
         step: scene.step(),
         ratio: scene.step() / prep.field.reference_step(),
         light_dir: frame.view_to_world(scene.light.direction),
+        effects: effects::active(scene),
     };
-    let (w, h) = (scene.width as usize, scene.height as usize);
+    let (w, h) = (scene.width() as usize, scene.height() as usize);
     let mut rgba = vec![[0.0; 4]; w * h];
-    let threads = std::thread::available_parallelism()
-        .map(|n| n.get())
-        .unwrap_or(1)
-        .min(h.max(1));
+    let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1).min(h.max(1));
     let rows_per = h.div_ceil(threads);
     std::thread::scope(|sc| {
         for (chunk_i, chunk) in rgba.chunks_mut(rows_per * w).enumerate() {
@@ -170,9 +169,5 @@ pub fn render(scene: &Scene, prep: &Prepared) -> Image {
             });
         }
     });
-    Image {
-        width: scene.width,
-        height: scene.height,
-        rgba,
-    }
+    Image { width: scene.width(), height: scene.height(), rgba }
 }

@@ -8,8 +8,9 @@
 //! (thesis Table 3.5: BP 32 for IOS).
 
 use super::{FrameResult, Resource};
+use crate::classify::tf::TF_SIZE;
 use crate::frame::RgbaImage;
-use crate::scene::{Classification, Prepared, Scene};
+use crate::scene::{effects, Classification, Prepared, Scene};
 use crate::vk::memory::{barrier, record_readback};
 use crate::vk::{Buffer, Context, Image, PassQueries, ShaderCompiler, Stage, Variant, VkError};
 use crate::volume::texture::{self, Precision};
@@ -18,6 +19,8 @@ use gpu_allocator::MemoryLocation;
 
 /// The RGBA32F target: IOS composites in the shader, so the target only stores the result.
 pub const TARGET_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
+/// The 256-entry transfer function: non-associated RGBA in float32.
+pub const TF_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
 
 /// std140 mirror of `Params` in glsl/lib/params.glsl.
 #[repr(C)]
@@ -53,17 +56,56 @@ pub fn variants(scene: &Scene) -> (Variant, Variant) {
     let vs = Variant::new("proxy_box.vert", Stage::Vertex);
     let mut fs = Variant::new("ios.frag", Stage::Fragment)
         .define("VOLUME_GRADIENT", enc.gradient as u32)
-        .define(
-            "VOLUME_REMAPPED",
-            (enc.gradient && enc.precision.remapped()) as u32,
-        );
+        .define("VOLUME_REMAPPED", (enc.gradient && enc.precision.remapped()) as u32);
     fs = match scene.classification {
-        Classification::Post => fs
-            .define("CLASSIFY_POST", 1)
-            .define("LIGHTING", scene.lighting as u32),
+        Classification::Post => fs.define("CLASSIFY_POST", 1).define("LIGHTING", scene.lighting as u32),
         Classification::Iso => fs.define("CLASSIFY_ISO", 1),
+        Classification::Pre | Classification::MultiIso => unreachable!("rejected by Scene::validate"),
     };
+    if let Some(list) = effects::effects_define(scene) {
+        fs = fs.define("EFFECTS", list);
+    }
     (vs, fs)
+}
+
+/// What IOS compiles, allocates and runs for a scene, computed without a device: the
+/// builder creates exactly this (tests compare it with what was created), and `voltex
+/// check` prints it.
+pub struct Plan {
+    pub variants: Vec<Variant>,
+    pub resources: Vec<Resource>,
+    pub passes: Vec<&'static str>,
+}
+
+fn image_resource(name: &str, ty: vk::ImageType, format: vk::Format, extent: [u32; 3]) -> Resource {
+    Resource {
+        name: name.into(),
+        kind: format!("{ty:?} {}x{}x{} {format:?}", extent[0], extent[1], extent[2]),
+        bytes: extent.iter().map(|&e| e as u64).product::<u64>() * crate::vk::memory::texel_size(format),
+    }
+}
+
+pub fn plan(scene: &Scene) -> Plan {
+    let enc = scene.encoding();
+    let [nx, ny, nz] = scene.dataset.dims();
+    let (vs, fs) = variants(scene);
+    let mut resources = vec![image_resource(
+        "volume",
+        vk::ImageType::TYPE_3D,
+        volume_format(enc.precision, enc.gradient),
+        [nx as u32, ny as u32, nz as u32],
+    )];
+    if scene.classification == Classification::Post {
+        resources.push(image_resource("transfer function", vk::ImageType::TYPE_1D, TF_FORMAT, [TF_SIZE as u32, 1, 1]));
+    }
+    resources.push(Resource::buffer("params (uniform)", std::mem::size_of::<Params>() as u64));
+    let effect_params = effects::gpu_params(scene);
+    if !effect_params.is_empty() {
+        resources.push(Resource::buffer("effect params (uniform)", 16 * effect_params.len() as u64));
+    }
+    resources.push(image_resource("target", vk::ImageType::TYPE_2D, TARGET_FORMAT, [scene.width(), scene.height(), 1]));
+    resources.push(Resource::buffer("readback", scene.width() as u64 * scene.height() as u64 * 16));
+    Plan { variants: vec![vs, fs], resources, passes: vec!["raycast"] }
 }
 
 pub struct IosRenderer {
@@ -77,6 +119,7 @@ pub struct IosRenderer {
     volume_sampler: vk::Sampler,
     tf: Option<(Image, vk::Sampler)>,
     ubo: Buffer,
+    effect_ubo: Option<Buffer>,
     target: Image,
     readback: Buffer,
     queries: PassQueries,
@@ -87,12 +130,7 @@ pub struct IosRenderer {
 }
 
 impl IosRenderer {
-    pub fn new(
-        ctx: &Context,
-        shaders: &ShaderCompiler,
-        scene: &Scene,
-        prep: &Prepared,
-    ) -> Result<Self, VkError> {
+    pub fn new(ctx: &Context, shaders: &ShaderCompiler, scene: &Scene, prep: &Prepared) -> Result<Self, VkError> {
         let enc = scene.encoding();
         let mut resources = Vec::new();
 
@@ -110,17 +148,10 @@ impl IosRenderer {
             "volume",
             vk::ImageType::TYPE_3D,
             vformat,
-            vk::Extent3D {
-                width: nx as u32,
-                height: ny as u32,
-                depth: nz as u32,
-            },
+            vk::Extent3D { width: nx as u32, height: ny as u32, depth: nz as u32 },
             vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
         )?;
-        volume.upload(
-            ctx,
-            &texture::pack(&prep.field, prep.normals.as_deref(), enc),
-        )?;
+        volume.upload(ctx, &texture::pack(&prep.field, prep.normals.as_deref(), enc))?;
         resources.push(Resource::image("volume", &volume));
         let volume_sampler = linear_clamp_sampler(ctx)?;
 
@@ -130,12 +161,8 @@ impl IosRenderer {
                 ctx,
                 "transfer function",
                 vk::ImageType::TYPE_1D,
-                vk::Format::R32G32B32A32_SFLOAT,
-                vk::Extent3D {
-                    width: prep.tf.entries.len() as u32,
-                    height: 1,
-                    depth: 1,
-                },
+                TF_FORMAT,
+                vk::Extent3D { width: prep.tf.entries.len() as u32, height: 1, depth: 1 },
                 vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
             )?;
             img.upload(ctx, &prep.tf.texels())?;
@@ -153,27 +180,33 @@ impl IosRenderer {
             MemoryLocation::CpuToGpu,
         )?;
         resources.push(Resource::buffer("params (uniform)", ubo.size));
+        // Effect parameters: one block for every effect the scene names, none without.
+        let effect_params = effects::gpu_params(scene);
+        let effect_ubo = if effect_params.is_empty() {
+            None
+        } else {
+            let b = Buffer::new(
+                ctx,
+                "effect params",
+                16 * effect_params.len() as u64,
+                vk::BufferUsageFlags::UNIFORM_BUFFER,
+                MemoryLocation::CpuToGpu,
+            )?;
+            resources.push(Resource::buffer("effect params (uniform)", b.size));
+            Some(b)
+        };
 
         let target = Image::new(
             ctx,
             "ios target",
             vk::ImageType::TYPE_2D,
             TARGET_FORMAT,
-            vk::Extent3D {
-                width: scene.width,
-                height: scene.height,
-                depth: 1,
-            },
+            vk::Extent3D { width: scene.width(), height: scene.height(), depth: 1 },
             vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
         )?;
         resources.push(Resource::image("target", &target));
-        let readback = Buffer::new(
-            ctx,
-            "readback",
-            target.bytes,
-            vk::BufferUsageFlags::TRANSFER_DST,
-            MemoryLocation::GpuToCpu,
-        )?;
+        let readback =
+            Buffer::new(ctx, "readback", target.bytes, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?;
         resources.push(Resource::buffer("readback", readback.size));
 
         // Descriptors: params, volume, and the TF only where the variant samples it.
@@ -198,6 +231,15 @@ impl IosRenderer {
                     .stage_flags(vk::ShaderStageFlags::FRAGMENT),
             );
         }
+        if effect_ubo.is_some() {
+            bindings.push(
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(3)
+                    .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+                    .descriptor_count(1)
+                    .stage_flags(vk::ShaderStageFlags::FRAGMENT),
+            );
+        }
         let variants = variants(scene);
         let vs = shaders.module(&ctx.device, &variants.0)?;
         let fs = match shaders.module(&ctx.device, &variants.1) {
@@ -217,36 +259,21 @@ impl IosRenderer {
                 None,
             )?;
             let layouts = [set_layout];
-            let pipeline_layout = ctx.device.create_pipeline_layout(
-                &vk::PipelineLayoutCreateInfo::default().set_layouts(&layouts),
-                None,
-            )?;
+            let pipeline_layout = ctx
+                .device
+                .create_pipeline_layout(&vk::PipelineLayoutCreateInfo::default().set_layouts(&layouts), None)?;
             let sizes = [
-                vk::DescriptorPoolSize {
-                    ty: vk::DescriptorType::UNIFORM_BUFFER,
-                    descriptor_count: 1,
-                },
-                vk::DescriptorPoolSize {
-                    ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-                    descriptor_count: 2,
-                },
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 2 },
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, descriptor_count: 2 },
             ];
             let descriptor_pool = ctx.device.create_descriptor_pool(
-                &vk::DescriptorPoolCreateInfo::default()
-                    .max_sets(1)
-                    .pool_sizes(&sizes),
+                &vk::DescriptorPoolCreateInfo::default().max_sets(1).pool_sizes(&sizes),
                 None,
             )?;
             let set = ctx.device.allocate_descriptor_sets(
-                &vk::DescriptorSetAllocateInfo::default()
-                    .descriptor_pool(descriptor_pool)
-                    .set_layouts(&layouts),
+                &vk::DescriptorSetAllocateInfo::default().descriptor_pool(descriptor_pool).set_layouts(&layouts),
             )?[0];
-            let ubo_info = [vk::DescriptorBufferInfo {
-                buffer: ubo.raw,
-                offset: 0,
-                range: ubo.size,
-            }];
+            let ubo_info = [vk::DescriptorBufferInfo { buffer: ubo.raw, offset: 0, range: ubo.size }];
             let vol_info = [vk::DescriptorImageInfo {
                 sampler: volume_sampler,
                 image_view: volume.view,
@@ -280,6 +307,17 @@ impl IosRenderer {
                         .image_info(info),
                 );
             }
+            let effect_info =
+                effect_ubo.as_ref().map(|b| [vk::DescriptorBufferInfo { buffer: b.raw, offset: 0, range: b.size }]);
+            if let Some(info) = &effect_info {
+                writes.push(
+                    vk::WriteDescriptorSet::default()
+                        .dst_set(set)
+                        .dst_binding(3)
+                        .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER)
+                        .buffer_info(info),
+                );
+            }
             ctx.device.update_descriptor_sets(&writes, &[]);
 
             let pipeline = build_pipeline(ctx, pipeline_layout, vs, fs);
@@ -299,6 +337,7 @@ impl IosRenderer {
                 volume_sampler,
                 tf,
                 ubo,
+                effect_ubo,
                 target,
                 readback,
                 queries: PassQueries::new(ctx, 1)?,
@@ -310,7 +349,7 @@ impl IosRenderer {
     }
 
     fn params(&self, scene: &Scene) -> Params {
-        let f = scene.camera.frame(scene.width, scene.height);
+        let f = scene.camera.frame(scene.width(), scene.height());
         let v3 = |v: glam::DVec3, w: f64| [v.x as f32, v.y as f32, v.z as f32, w as f32];
         let l = f.view_to_world(scene.light.direction);
         let lc = scene.light.color;
@@ -323,25 +362,15 @@ impl IosRenderer {
             box_min: [-h[0] as f32, -h[1] as f32, -h[2] as f32, 0.0],
             box_max: [h[0] as f32, h[1] as f32, h[2] as f32, scene.step() as f32],
             light_dir: v3(l, scene.light.shininess),
-            light_color: [
-                lc[0] as f32,
-                lc[1] as f32,
-                lc[2] as f32,
-                scene.light.ambient as f32,
-            ],
+            light_color: [lc[0] as f32, lc[1] as f32, lc[2] as f32, scene.light.ambient as f32],
             material: [
                 scene.light.diffuse as f32,
                 scene.light.specular as f32,
-                scene.ert as f32,
+                scene.accel.ert as f32,
                 (scene.step() / self.reference_step) as f32,
             ],
-            iso: [
-                scene.iso_color[0] as f32,
-                scene.iso_color[1] as f32,
-                scene.iso_color[2] as f32,
-                scene.iso as f32,
-            ],
-            counts: [scene.max_samples_per_ray(), scene.width, scene.height, 0],
+            iso: [scene.iso_color[0] as f32, scene.iso_color[1] as f32, scene.iso_color[2] as f32, scene.iso as f32],
+            counts: [scene.max_samples_per_ray(), scene.width(), scene.height(), 0],
         }
     }
 
@@ -349,23 +378,21 @@ impl IosRenderer {
     /// scene the renderer was built for; the dataset, classification and viewport may not).
     pub fn render(&mut self, ctx: &Context, scene: &Scene) -> Result<FrameResult, VkError> {
         assert_eq!(
-            (scene.width, scene.height),
+            (scene.width(), scene.height()),
             (self.target.extent.width, self.target.extent.height),
             "viewport changed: build a new renderer"
         );
         let params = self.params(scene);
         // SAFETY: Params is plain old data (repr(C), no padding between 16-byte fields).
-        let bytes = unsafe {
-            std::slice::from_raw_parts(
-                &params as *const Params as *const u8,
-                std::mem::size_of::<Params>(),
-            )
-        };
+        let bytes =
+            unsafe { std::slice::from_raw_parts(&params as *const Params as *const u8, std::mem::size_of::<Params>()) };
         self.ubo.write(bytes);
-        let extent = vk::Extent2D {
-            width: scene.width,
-            height: scene.height,
-        };
+        if let Some(b) = &mut self.effect_ubo {
+            let packed: Vec<u8> = effects::gpu_params(scene).iter().flatten().flat_map(|v| v.to_le_bytes()).collect();
+            assert_eq!(packed.len() as u64, b.size, "the scene's effects changed: build a new renderer");
+            b.write(&packed);
+        }
+        let extent = vk::Extent2D { width: scene.width(), height: scene.height() };
         let queries = &mut self.queries;
         let (target, readback) = (&self.target, &self.readback);
         let (pipeline, layout, set) = (self.pipeline, self.pipeline_layout, self.set);
@@ -375,11 +402,7 @@ impl IosRenderer {
                 ctx,
                 cmd,
                 target.raw,
-                (
-                    vk::PipelineStageFlags2::NONE,
-                    vk::AccessFlags2::NONE,
-                    vk::ImageLayout::UNDEFINED,
-                ),
+                (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE, vk::ImageLayout::UNDEFINED),
                 (
                     vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
                     vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
@@ -392,21 +415,15 @@ impl IosRenderer {
                 .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
                 .load_op(vk::AttachmentLoadOp::CLEAR)
                 .store_op(vk::AttachmentStoreOp::STORE)
-                .clear_value(vk::ClearValue {
-                    color: vk::ClearColorValue { float32: [0.0; 4] },
-                })];
+                .clear_value(vk::ClearValue { color: vk::ClearColorValue { float32: [0.0; 4] } })];
             let rendering = vk::RenderingInfo::default()
-                .render_area(vk::Rect2D {
-                    offset: vk::Offset2D::default(),
-                    extent,
-                })
+                .render_area(vk::Rect2D { offset: vk::Offset2D::default(), extent })
                 .layer_count(1)
                 .color_attachments(&color);
             // SAFETY: all bound objects are alive; the command buffer is recording.
             unsafe {
                 ctx.device.cmd_begin_rendering(cmd, &rendering);
-                ctx.device
-                    .cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
+                ctx.device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
                 ctx.device.cmd_set_viewport(
                     cmd,
                     0,
@@ -419,22 +436,8 @@ impl IosRenderer {
                         max_depth: 1.0,
                     }],
                 );
-                ctx.device.cmd_set_scissor(
-                    cmd,
-                    0,
-                    &[vk::Rect2D {
-                        offset: vk::Offset2D::default(),
-                        extent,
-                    }],
-                );
-                ctx.device.cmd_bind_descriptor_sets(
-                    cmd,
-                    vk::PipelineBindPoint::GRAPHICS,
-                    layout,
-                    0,
-                    &[set],
-                    &[],
-                );
+                ctx.device.cmd_set_scissor(cmd, 0, &[vk::Rect2D { offset: vk::Offset2D::default(), extent }]);
+                ctx.device.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, layout, 0, &[set], &[]);
                 ctx.device.cmd_draw(cmd, 36, 1, 0, 0);
                 ctx.device.cmd_end_rendering(cmd);
             }
@@ -448,11 +451,7 @@ impl IosRenderer {
                     vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
                     vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
                 ),
-                (
-                    vk::PipelineStageFlags2::COPY,
-                    vk::AccessFlags2::TRANSFER_READ,
-                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                ),
+                (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_READ, vk::ImageLayout::TRANSFER_SRC_OPTIMAL),
             );
             record_readback(ctx, cmd, target, readback);
             let host = [vk::BufferMemoryBarrier2::default()
@@ -464,10 +463,7 @@ impl IosRenderer {
                 .size(vk::WHOLE_SIZE)];
             // SAFETY: recording; the buffer is alive.
             unsafe {
-                ctx.device.cmd_pipeline_barrier2(
-                    cmd,
-                    &vk::DependencyInfo::default().buffer_memory_barriers(&host),
-                )
+                ctx.device.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().buffer_memory_barriers(&host))
             };
         })?;
         let passes = self.queries.results(ctx)?;
@@ -475,18 +471,10 @@ impl IosRenderer {
             .readback
             .mapped()
             .chunks_exact(16)
-            .map(|c| {
-                [0, 1, 2, 3].map(|k| {
-                    f32::from_le_bytes([c[4 * k], c[4 * k + 1], c[4 * k + 2], c[4 * k + 3]])
-                })
-            })
+            .map(|c| [0, 1, 2, 3].map(|k| f32::from_le_bytes([c[4 * k], c[4 * k + 1], c[4 * k + 2], c[4 * k + 3]])))
             .collect();
         Ok(FrameResult {
-            image: RgbaImage {
-                width: scene.width,
-                height: scene.height,
-                data,
-            },
+            image: RgbaImage { width: scene.width(), height: scene.height(), data },
             passes,
             cpu_submit_ms: cpu_ms,
         })
@@ -497,12 +485,9 @@ impl IosRenderer {
         unsafe {
             let _ = ctx.device.device_wait_idle();
             ctx.device.destroy_pipeline(self.pipeline, None);
-            ctx.device
-                .destroy_pipeline_layout(self.pipeline_layout, None);
-            ctx.device
-                .destroy_descriptor_pool(self.descriptor_pool, None);
-            ctx.device
-                .destroy_descriptor_set_layout(self.set_layout, None);
+            ctx.device.destroy_pipeline_layout(self.pipeline_layout, None);
+            ctx.device.destroy_descriptor_pool(self.descriptor_pool, None);
+            ctx.device.destroy_descriptor_set_layout(self.set_layout, None);
             ctx.device.destroy_sampler(self.volume_sampler, None);
             if let Some((img, sampler)) = self.tf {
                 ctx.device.destroy_sampler(sampler, None);
@@ -511,6 +496,9 @@ impl IosRenderer {
         }
         self.volume.destroy(ctx);
         self.ubo.destroy(ctx);
+        if let Some(b) = self.effect_ubo {
+            b.destroy(ctx);
+        }
         self.target.destroy(ctx);
         self.readback.destroy(ctx);
         self.queries.destroy(ctx);
@@ -541,21 +529,13 @@ unsafe fn build_pipeline(
     fs: vk::ShaderModule,
 ) -> Result<vk::Pipeline, VkError> {
     let stages = [
-        vk::PipelineShaderStageCreateInfo::default()
-            .stage(vk::ShaderStageFlags::VERTEX)
-            .module(vs)
-            .name(c"main"),
-        vk::PipelineShaderStageCreateInfo::default()
-            .stage(vk::ShaderStageFlags::FRAGMENT)
-            .module(fs)
-            .name(c"main"),
+        vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::VERTEX).module(vs).name(c"main"),
+        vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::FRAGMENT).module(fs).name(c"main"),
     ];
     let vertex_input = vk::PipelineVertexInputStateCreateInfo::default();
-    let input_assembly = vk::PipelineInputAssemblyStateCreateInfo::default()
-        .topology(vk::PrimitiveTopology::TRIANGLE_LIST);
-    let viewport = vk::PipelineViewportStateCreateInfo::default()
-        .viewport_count(1)
-        .scissor_count(1);
+    let input_assembly =
+        vk::PipelineInputAssemblyStateCreateInfo::default().topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+    let viewport = vk::PipelineViewportStateCreateInfo::default().viewport_count(1).scissor_count(1);
     // Front faces (wound counter-clockwise from outside) are culled: the back faces cover
     // the box's footprint exactly once, whether the eye is outside or inside.
     let raster = vk::PipelineRasterizationStateCreateInfo::default()
@@ -563,8 +543,8 @@ unsafe fn build_pipeline(
         .cull_mode(vk::CullModeFlags::FRONT)
         .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
         .line_width(1.0);
-    let multisample = vk::PipelineMultisampleStateCreateInfo::default()
-        .rasterization_samples(vk::SampleCountFlags::TYPE_1);
+    let multisample =
+        vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(vk::SampleCountFlags::TYPE_1);
     let blend_attachment = [vk::PipelineColorBlendAttachmentState::default()
         .blend_enable(false)
         .color_write_mask(vk::ColorComponentFlags::RGBA)];
@@ -572,8 +552,7 @@ unsafe fn build_pipeline(
     let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
     let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
     let formats = [TARGET_FORMAT];
-    let mut rendering =
-        vk::PipelineRenderingCreateInfo::default().color_attachment_formats(&formats);
+    let mut rendering = vk::PipelineRenderingCreateInfo::default().color_attachment_formats(&formats);
     let info = vk::GraphicsPipelineCreateInfo::default()
         .stages(&stages)
         .vertex_input_state(&vertex_input)

@@ -4,8 +4,27 @@
 pub mod ios;
 
 use crate::frame::RgbaImage;
+use crate::scene::effects;
 use crate::scene::{Prepared, Scene, Technique};
-use crate::vk::{Context, PassResult, ShaderCompiler, Variant, VkError};
+use crate::vk::{Context, PassResult, ShaderCompiler, Sources, Variant, VkError};
+use std::sync::Arc;
+
+/// The shader compiler with the generator of `generated/effects.glsl` installed: the one
+/// place where the effect registry reaches the shaders.
+pub fn shader_compiler(sources: Sources) -> Result<ShaderCompiler, VkError> {
+    Ok(ShaderCompiler::new(sources)?.with_generator(Arc::new(|name: &str, variant: &Variant| {
+        (name == "generated/effects.glsl")
+            .then(|| effects::generated_glsl(variant.defines.get("EFFECTS").map(String::as_str).unwrap_or("")))
+    })))
+}
+
+/// What a technique compiles, allocates and runs for a scene, without a device.
+pub fn plan(scene: &Scene) -> Result<ios::Plan, String> {
+    match scene.technique {
+        Technique::Ios => Ok(ios::plan(scene)),
+        t => Err(format!("technique {t:?} has no builder yet")),
+    }
+}
 
 /// One rendered frame: the float image as read back, and per-pass GPU numbers.
 #[derive(Clone, Debug)]
@@ -35,19 +54,12 @@ impl Resource {
         let e = img.extent;
         Self {
             name: name.into(),
-            kind: format!(
-                "{:?} {}x{}x{} {:?}",
-                img.ty, e.width, e.height, e.depth, img.format
-            ),
+            kind: format!("{:?} {}x{}x{} {:?}", img.ty, e.width, e.height, e.depth, img.format),
             bytes: img.bytes,
         }
     }
     pub fn buffer(name: &str, bytes: u64) -> Self {
-        Self {
-            name: name.into(),
-            kind: "buffer".into(),
-            bytes,
-        }
+        Self { name: name.into(), kind: "buffer".into(), bytes }
     }
 }
 
@@ -57,16 +69,12 @@ pub enum Renderer {
 }
 
 impl Renderer {
-    pub fn new(
-        ctx: &Context,
-        shaders: &ShaderCompiler,
-        scene: &Scene,
-        prep: &Prepared,
-    ) -> Result<Self, VkError> {
+    pub fn new(ctx: &Context, shaders: &ShaderCompiler, scene: &Scene, prep: &Prepared) -> Result<Self, VkError> {
         match scene.technique {
-            Technique::Ios => Ok(Renderer::Ios(ios::IosRenderer::new(
-                ctx, shaders, scene, prep,
-            )?)),
+            Technique::Ios => Ok(Renderer::Ios(ios::IosRenderer::new(ctx, shaders, scene, prep)?)),
+            Technique::Oop | Technique::Iom => {
+                Err(VkError::Setup(format!("technique {:?} has no builder yet", scene.technique)))
+            }
         }
     }
 

@@ -8,14 +8,18 @@
 //! half field of view (perspective).
 
 use glam::{DMat3, DVec3};
+use serde::{Deserialize, Serialize};
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Projection {
+    #[serde(alias = "ortho")]
     Orthographic,
     Perspective,
 }
 
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Camera {
     pub projection: Projection,
     /// Rotation about the vertical axis, degrees.
@@ -25,6 +29,7 @@ pub struct Camera {
     /// Magnification: halves the visible extent at 2.
     pub zoom: f64,
     /// Vertical field of view of the perspective camera, degrees.
+    #[serde(rename = "fov")]
     pub fov_y: f64,
     /// Eye distance from the volume centre (perspective; divided by zoom).
     pub distance: f64,
@@ -32,14 +37,7 @@ pub struct Camera {
 
 impl Default for Camera {
     fn default() -> Self {
-        Self {
-            projection: Projection::Orthographic,
-            yaw: 0.0,
-            pitch: 0.0,
-            zoom: 1.0,
-            fov_y: 40.0,
-            distance: 2.6,
-        }
+        Self { projection: Projection::Orthographic, yaw: 0.0, pitch: 0.0, zoom: 1.0, fov_y: 40.0, distance: 2.6 }
     }
 }
 
@@ -62,8 +60,7 @@ pub const ORTHO_HALF_HEIGHT: f64 = 0.9;
 impl Camera {
     pub fn frame(&self, width: u32, height: u32) -> Frame {
         let aspect = width as f64 / height as f64;
-        let rot = DMat3::from_rotation_y(self.yaw.to_radians())
-            * DMat3::from_rotation_x(-self.pitch.to_radians());
+        let rot = DMat3::from_rotation_y(self.yaw.to_radians()) * DMat3::from_rotation_x(-self.pitch.to_radians());
         let right = rot * DVec3::X;
         let up = rot * DVec3::Y;
         let back = rot * DVec3::Z;
@@ -71,15 +68,7 @@ impl Camera {
         match self.projection {
             Projection::Orthographic => {
                 let sy = ORTHO_HALF_HEIGHT / zoom;
-                Frame {
-                    eye: back * 4.0,
-                    right,
-                    up,
-                    forward: -back,
-                    sx: sy * aspect,
-                    sy,
-                    perspective: false,
-                }
+                Frame { eye: back * 4.0, right, up, forward: -back, sx: sy * aspect, sy, perspective: false }
             }
             Projection::Perspective => {
                 let sy = (self.fov_y.to_radians() / 2.0).tan();
@@ -106,10 +95,7 @@ impl Frame {
             let d = self.forward + self.right * (nx * self.sx) + self.up * (ny * self.sy);
             (self.eye, d.normalize())
         } else {
-            (
-                self.eye + self.right * (nx * self.sx) + self.up * (ny * self.sy),
-                self.forward,
-            )
+            (self.eye + self.right * (nx * self.sx) + self.up * (ny * self.sy), self.forward)
         }
     }
 
@@ -158,19 +144,9 @@ mod tests {
 
     #[test]
     fn parallel_ray_on_a_face_plane_does_not_divide_by_zero() {
-        let (t0, t1) = intersect_box(
-            DVec3::new(0.5, 0.0, 2.0),
-            DVec3::NEG_Z,
-            DVec3::splat(-0.5),
-            DVec3::splat(0.5),
-        );
+        let (t0, t1) = intersect_box(DVec3::new(0.5, 0.0, 2.0), DVec3::NEG_Z, DVec3::splat(-0.5), DVec3::splat(0.5));
         assert!(t0.is_finite() && t1.is_finite() && t1 > t0);
-        let (t0, t1) = intersect_box(
-            DVec3::new(0.6, 0.0, 2.0),
-            DVec3::NEG_Z,
-            DVec3::splat(-0.5),
-            DVec3::splat(0.5),
-        );
+        let (t0, t1) = intersect_box(DVec3::new(0.6, 0.0, 2.0), DVec3::NEG_Z, DVec3::splat(-0.5), DVec3::splat(0.5));
         assert!(t0 >= t1);
     }
 }

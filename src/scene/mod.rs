@@ -1,53 +1,183 @@
-//! The scene: the single description of a frame that the GPU builders and the f64 reference
-//! both render. (The TOML scene file that fills it arrives with the Scenes issue; the CLI
-//! fills it from flags for now.)
+//! The scene: the single description of a frame. The GPU builders and the f64 reference
+//! render it; a TOML scene file (see `file.rs` and assets/scenes/) fills it, and it prints
+//! back fully resolved (`voltex render --print-scene`). The renderer builds exactly what a
+//! scene names: shader variants, textures, tables and passes follow from it.
 
 pub mod camera;
+pub mod effects;
+pub mod file;
 
 use crate::classify::TransferFunction;
-use crate::volume::raw::{self, RawSpec};
+use crate::volume::raw::{self, Endian, RawSpec};
 use crate::volume::texture::{Encoding, Precision};
-use crate::volume::{gradient, synth, Field, Volume, Window};
+use crate::volume::{gradient, synth, Field, Volume, VoxelType, Window};
 pub use camera::{Camera, Projection};
+pub use effects::EffectSpec;
+pub use file::SceneError;
+use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Technique {
-    /// Image-order single-pass ray casting (thesis Sect. 3.4.9-3.4.12).
+    /// Object-order proxy slices (thesis Sect. 3.4.1-3.4.4): not built yet.
+    Oop,
+    /// Image-order multi-pass ray casting (Sect. 3.4.5-3.4.8): not built yet.
+    Iom,
+    /// Image-order single-pass ray casting (Sect. 3.4.9-3.4.12).
     Ios,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Classification {
     /// Post-classification with a 1D TF, slice sampling (Fig 3.39).
     Post,
+    /// Pre-integrated classification, slab sampling (Fig 3.40): not built yet.
+    Pre,
     /// The first sample at or above the iso-value, lit with deferred shading (Fig 3.41).
     Iso,
+    /// Interpolated and multiple iso-surfaces (Fig 3.42): not built yet.
+    MultiIso,
 }
 
-#[derive(Clone, Debug, PartialEq)]
-pub enum Dataset {
-    Bucky { size: usize },
-    Hydrogen { size: usize },
-    SphereDist { size: usize },
-    SphereMeso { dims: [usize; 3] },
-    Raw { path: PathBuf, spec: RawSpec },
+/// Precision of a blend target, for the techniques that blend in hardware.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BlendPrecision {
+    Rgba8,
+    Rgba16f,
+    Rgba32f,
 }
 
-impl Dataset {
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DatasetKind {
+    /// BuckyBall-like: 60 atoms of a truncated icosahedron (thesis: 32^3, 8 bit).
+    Bucky,
+    /// Hydrogen 3d_z2 orbital density (thesis AvsHydrogen: 64^3, 8 bit).
+    Hydrogen,
+    /// Signed distance to a sphere, float (thesis SphereDist: 256^3).
+    SphereDist,
+    /// A slab of small spheres as a distance field, float (thesis SphereMeso: 256x256x16).
+    SphereMeso,
+    /// A headerless file: `path`, `dims`, `type`, `endian`, `spacing`.
+    Raw,
+}
+
+/// `[dataset]`: a synthetic generator with its size, or a raw file with its loader options.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct DatasetDesc {
+    pub kind: DatasetKind,
+    /// Edge length of a synthetic volume (bucky, hydrogen, sphere-dist).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub size: Option<usize>,
+    /// Dimensions of a raw file or of sphere-meso.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dims: Option<[usize; 3]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub path: Option<PathBuf>,
+    #[serde(rename = "type", skip_serializing_if = "Option::is_none")]
+    pub voxel_type: Option<VoxelType>,
+    pub endian: Endian,
+    pub spacing: [f64; 3],
+    /// Raw value window [lo, hi] mapped to [0, 1]; absent: the type range for u8/u16, the
+    /// data range for i16/f32.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub window: Option<[f64; 2]>,
+    /// Map the windowed value v to 1 - v: turns a distance field (positive outside) into
+    /// an inside-high field whose iso-surface `scalar >= iso` is the solid.
+    pub invert: bool,
+}
+
+impl Default for DatasetDesc {
+    fn default() -> Self {
+        Self {
+            kind: DatasetKind::Hydrogen,
+            size: None,
+            dims: None,
+            path: None,
+            voxel_type: None,
+            endian: Endian::Little,
+            spacing: [1.0; 3],
+            window: None,
+            invert: false,
+        }
+    }
+}
+
+impl DatasetDesc {
+    pub fn synthetic(kind: DatasetKind, size: usize) -> Self {
+        Self { kind, size: Some(size), ..Self::default() }
+    }
+
+    /// The thesis size of each synthetic dataset.
+    pub fn default_size(kind: DatasetKind) -> usize {
+        match kind {
+            DatasetKind::Bucky => 32,
+            DatasetKind::Hydrogen => 64,
+            DatasetKind::SphereDist | DatasetKind::SphereMeso => 256,
+            DatasetKind::Raw => 0,
+        }
+    }
+
+    /// Dimensions without loading anything (what `voltex check` reports).
+    pub fn dims(&self) -> [usize; 3] {
+        let n = self.size.unwrap_or(Self::default_size(self.kind));
+        match self.kind {
+            DatasetKind::SphereMeso => self.dims.unwrap_or([n, n, (n / 16).max(1)]),
+            DatasetKind::Raw => self.dims.unwrap_or([0; 3]),
+            _ => [n; 3],
+        }
+    }
+
+    pub fn raw_spec(&self) -> Option<RawSpec> {
+        Some(RawSpec { dims: self.dims?, ty: self.voxel_type?, endian: self.endian, spacing: self.spacing })
+    }
+
+    pub fn window(&self) -> Window {
+        self.window.map(|w| Window::Range(w[0], w[1])).unwrap_or(Window::Auto)
+    }
+
     pub fn load(&self) -> Result<Volume, raw::LoadError> {
-        Ok(match self {
-            Dataset::Bucky { size } => synth::bucky_ball(*size),
-            Dataset::Hydrogen { size } => synth::hydrogen(*size),
-            Dataset::SphereDist { size } => synth::sphere_dist(*size),
-            Dataset::SphereMeso { dims } => synth::sphere_meso(dims[0], dims[1], dims[2]),
-            Dataset::Raw { path, spec } => raw::load(path, spec)?,
-        })
+        let [nx, ny, nz] = self.dims();
+        let mut v = match self.kind {
+            DatasetKind::Bucky => synth::bucky_ball(nx),
+            DatasetKind::Hydrogen => synth::hydrogen(nx),
+            DatasetKind::SphereDist => synth::sphere_dist(nx),
+            DatasetKind::SphereMeso => synth::sphere_meso(nx, ny, nz),
+            DatasetKind::Raw => {
+                let path = self.path.clone().unwrap_or_default();
+                let spec = self.raw_spec().ok_or_else(|| raw::LoadError {
+                    file: path.clone(),
+                    field: "dataset",
+                    message: "a raw dataset needs `dims` and `type`".into(),
+                })?;
+                return raw::load(&path, &spec);
+            }
+        };
+        v.spacing = self.spacing;
+        Ok(v)
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Viewport {
+    pub width: u32,
+    pub height: u32,
+}
+
+impl Default for Viewport {
+    fn default() -> Self {
+        Self { width: 512, height: 512 }
     }
 }
 
 /// Blinn-Phong light and material of thesis Eq 3.9.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Light {
     /// Direction toward the light in view space (x right, y up, z toward the viewer).
     pub direction: [f64; 3],
@@ -71,37 +201,61 @@ impl Default for Light {
     }
 }
 
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Leaping {
+    Off,
+}
+
+/// `[accel]`: accelerations.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Accel {
+    /// Early ray termination: stop once accumulated opacity exceeds this (thesis: 0.98).
+    /// 1.0 or more disables it.
+    pub ert: f64,
+    /// Empty-space leaping; only "off" until the leaping issue lands.
+    pub leaping: Leaping,
+}
+
+impl Default for Accel {
+    fn default() -> Self {
+        Self { ert: 0.98, leaping: Leaping::Off }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct Scene {
-    pub dataset: Dataset,
-    pub window: Window,
     pub technique: Technique,
     pub classification: Classification,
-    /// TF preset name or .tf path (post-classification).
+    /// TF preset name (bucky, hydrogen, ramp, spiky) or .tf path (post-classification).
     pub tf: String,
     /// Iso-value in the normalised [0, 1] scalar range.
     pub iso: f64,
     pub iso_color: [f64; 3],
+    /// Blinn-Phong lighting of post-classified samples (iso-surfaces are always lit).
     pub lighting: bool,
     /// Samples across the volume's largest axis: the step is 1 / samples in world units.
     pub samples: u32,
-    pub width: u32,
-    pub height: u32,
+    /// Blend target precision; IOS blends in float32 in the shader, so only rgba32f.
+    pub precision: BlendPrecision,
+    /// Volume texel precision: unorm8, unorm16 or float32.
+    pub volume_precision: Precision,
+    /// Background colour the PNG is composited over.
+    pub background: [f64; 3],
+    pub dataset: DatasetDesc,
+    pub viewport: Viewport,
     pub camera: Camera,
     pub light: Light,
-    /// Early ray termination: stop once accumulated opacity exceeds this (thesis: 0.98).
-    /// 1.0 or more disables it.
-    pub ert: f64,
-    pub volume_precision: Precision,
-    pub background: [f64; 3],
+    pub accel: Accel,
+    pub effects: Vec<EffectSpec>,
 }
 
 impl Default for Scene {
-    /// The embedded default: the hydrogen-like 64^3 dataset, IOS, lit post-classification.
+    /// The embedded default (assets/scenes/default.toml): hydrogen 64^3, IOS, lit post.
     fn default() -> Self {
         Self {
-            dataset: Dataset::Hydrogen { size: 64 },
-            window: Window::Auto,
             technique: Technique::Ios,
             classification: Classification::Post,
             tf: "hydrogen".into(),
@@ -109,32 +263,45 @@ impl Default for Scene {
             iso_color: [0.9, 0.85, 0.7],
             lighting: true,
             samples: 256,
-            width: 512,
-            height: 512,
-            camera: Camera {
-                yaw: 30.0,
-                pitch: 20.0,
-                ..Camera::default()
-            },
-            light: Light::default(),
-            ert: 0.98,
+            precision: BlendPrecision::Rgba32f,
             volume_precision: Precision::Unorm16,
             background: [0.0; 3],
+            dataset: DatasetDesc::synthetic(DatasetKind::Hydrogen, 64),
+            viewport: Viewport::default(),
+            camera: Camera { yaw: 30.0, pitch: 20.0, ..Camera::default() },
+            light: Light::default(),
+            accel: Accel::default(),
+            effects: Vec::new(),
         }
     }
 }
 
+/// A scene value outside its range: the key path and what to do.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Invalid {
+    pub key: String,
+    pub message: String,
+}
+
+fn invalid(key: &str, message: String) -> Invalid {
+    Invalid { key: key.into(), message }
+}
+
 impl Scene {
+    pub fn width(&self) -> u32 {
+        self.viewport.width
+    }
+    pub fn height(&self) -> u32 {
+        self.viewport.height
+    }
+
     /// Whether the volume texture needs gradients: lit post-classification and iso-surfaces.
     pub fn needs_gradient(&self) -> bool {
         self.lighting || self.classification == Classification::Iso
     }
 
     pub fn encoding(&self) -> Encoding {
-        Encoding {
-            precision: self.volume_precision,
-            gradient: self.needs_gradient(),
-        }
+        Encoding { precision: self.volume_precision, gradient: self.needs_gradient() }
     }
 
     /// Length below which an interpolated gradient normal counts as zero (then the view
@@ -157,39 +324,146 @@ impl Scene {
         (3f64.sqrt() * self.samples.max(1) as f64).ceil() as u32 + 2
     }
 
-    /// Check the values a user can get wrong; every message names the field and the fix.
-    pub fn validate(&self) -> Result<(), String> {
-        if self.width == 0 || self.height == 0 || self.width > 8192 || self.height > 8192 {
-            return Err(format!(
-                "viewport {}x{}: width and height must be in 1..=8192",
-                self.width, self.height
-            ));
+    /// Check every value a user can get wrong; each error names the key and the fix.
+    pub fn validate(&self) -> Result<(), Invalid> {
+        let v = &self.viewport;
+        if v.width == 0 || v.width > 8192 {
+            return Err(invalid("viewport.width", format!("{} is outside 1..=8192", v.width)));
+        }
+        if v.height == 0 || v.height > 8192 {
+            return Err(invalid("viewport.height", format!("{} is outside 1..=8192", v.height)));
         }
         if self.samples == 0 || self.samples > 65536 {
-            return Err(format!("samples = {}: must be in 1..=65536", self.samples));
+            return Err(invalid("samples", format!("{} is outside 1..=65536", self.samples)));
         }
         if !(0.0..=1.0).contains(&self.iso) {
-            return Err(format!(
-                "iso = {}: the iso-value is a normalised scalar in [0, 1]",
-                self.iso
-            ));
+            return Err(invalid("iso", format!("{} is outside [0, 1]: iso-values are normalised scalars", self.iso)));
         }
-        if self.ert.is_nan() || self.ert <= 0.0 {
-            return Err(format!(
-                "ert = {}: the early-ray-termination threshold must be > 0 (>= 1 disables it)",
-                self.ert
-            ));
+        for (key, c) in
+            [("iso_color", self.iso_color), ("background", self.background), ("light.color", self.light.color)]
+        {
+            if c.iter().any(|x| !(0.0..=1.0).contains(x)) {
+                return Err(invalid(key, format!("{c:?}: colour components must be in [0, 1]")));
+            }
         }
-        if !(self.camera.zoom > 0.0 && self.camera.zoom.is_finite()) {
-            return Err(format!(
-                "camera zoom = {}: must be positive",
-                self.camera.zoom
-            ));
+        if self.accel.ert.is_nan() || self.accel.ert <= 0.0 {
+            return Err(invalid("accel.ert", format!("{} must be > 0 (1 or more disables ERT)", self.accel.ert)));
         }
-        if !(self.camera.fov_y > 0.0 && self.camera.fov_y < 179.0) {
-            return Err(format!(
-                "camera fov = {}: must be in (0, 179) degrees",
-                self.camera.fov_y
+        let c = &self.camera;
+        if !(c.zoom > 0.0 && c.zoom.is_finite()) {
+            return Err(invalid("camera.zoom", format!("{} must be positive", c.zoom)));
+        }
+        if !(c.fov_y > 0.0 && c.fov_y < 179.0) {
+            return Err(invalid("camera.fov", format!("{} must be in (0, 179) degrees", c.fov_y)));
+        }
+        if !(c.distance > 0.0 && c.distance.is_finite()) {
+            return Err(invalid("camera.distance", format!("{} must be positive", c.distance)));
+        }
+        if !(c.yaw.is_finite() && c.pitch.is_finite()) {
+            return Err(invalid("camera", "yaw and pitch must be finite".into()));
+        }
+        let l = &self.light;
+        for (key, x) in [("light.ambient", l.ambient), ("light.diffuse", l.diffuse), ("light.specular", l.specular)] {
+            if !(0.0..=4.0).contains(&x) {
+                return Err(invalid(key, format!("{x} is outside [0, 4]")));
+            }
+        }
+        if !(l.shininess >= 1.0 && l.shininess <= 1024.0) {
+            return Err(invalid("light.shininess", format!("{} is outside [1, 1024]", l.shininess)));
+        }
+        if l.direction.iter().all(|x| *x == 0.0) || l.direction.iter().any(|x| !x.is_finite()) {
+            return Err(invalid("light.direction", format!("{:?} must be a finite non-zero vector", l.direction)));
+        }
+        self.validate_dataset()?;
+        self.validate_technique()?;
+        effects::validate(self)
+    }
+
+    fn validate_dataset(&self) -> Result<(), Invalid> {
+        let d = &self.dataset;
+        if d.spacing.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
+            return Err(invalid("dataset.spacing", format!("{:?}: spacings must be finite and positive", d.spacing)));
+        }
+        if let Some(w) = d.window {
+            if !(w[0].is_finite() && w[1].is_finite() && w[1] > w[0]) {
+                return Err(invalid("dataset.window", format!("{w:?}: needs lo < hi")));
+            }
+        }
+        match d.kind {
+            DatasetKind::Raw => {
+                if d.path.is_none() {
+                    return Err(invalid("dataset.path", "a raw dataset needs `path = \"file.raw\"`".into()));
+                }
+                if d.dims.is_none() {
+                    return Err(invalid("dataset.dims", "a raw dataset needs `dims = [x, y, z]`".into()));
+                }
+                if d.voxel_type.is_none() {
+                    return Err(invalid(
+                        "dataset.type",
+                        "a raw dataset needs `type = \"u8\" | \"u16\" | \"i16\" | \"f32\"`".into(),
+                    ));
+                }
+                if d.size.is_some() {
+                    return Err(invalid(
+                        "dataset.size",
+                        "`size` is for synthetic datasets; a raw one uses `dims`".into(),
+                    ));
+                }
+            }
+            kind => {
+                if let Some(n) = d.size {
+                    if !(2..=1024).contains(&n) {
+                        return Err(invalid("dataset.size", format!("{n} is outside 2..=1024")));
+                    }
+                }
+                if d.path.is_some() || d.voxel_type.is_some() {
+                    return Err(invalid(
+                        "dataset.path",
+                        format!("`path` and `type` are for kind = \"raw\", not {kind:?}"),
+                    ));
+                }
+                if d.dims.is_some() && kind != DatasetKind::SphereMeso {
+                    return Err(invalid(
+                        "dataset.dims",
+                        "`dims` is for raw and sphere-meso datasets; use `size`".into(),
+                    ));
+                }
+            }
+        }
+        let dims = d.dims();
+        if dims.contains(&0) || dims.iter().any(|&n| n > 4096) {
+            return Err(invalid("dataset.dims", format!("{dims:?}: each axis must be in 1..=4096")));
+        }
+        Ok(())
+    }
+
+    fn validate_technique(&self) -> Result<(), Invalid> {
+        match self.technique {
+            Technique::Ios => {}
+            Technique::Oop | Technique::Iom => {
+                return Err(invalid(
+                    "technique",
+                    format!("{:?} has not landed yet; use technique = \"ios\"", self.technique).to_lowercase(),
+                ))
+            }
+        }
+        match self.classification {
+            Classification::Post | Classification::Iso => {}
+            Classification::Pre | Classification::MultiIso => {
+                return Err(invalid(
+                    "classification",
+                    format!("{:?} classification has not landed yet; use \"post\" or \"iso\"", self.classification),
+                ))
+            }
+        }
+        if self.technique == Technique::Ios && self.precision != BlendPrecision::Rgba32f {
+            return Err(invalid(
+                "precision",
+                format!(
+                    "{:?}: IOS blends in float32 inside the shader and has no blend-target choice; use \"rgba32f\" (the choice is OOP's)",
+                    self.precision
+                )
+                .to_lowercase(),
             ));
         }
         Ok(())
@@ -207,16 +481,14 @@ pub struct Prepared {
 
 impl Prepared {
     pub fn new(scene: &Scene) -> anyhow::Result<Self> {
-        scene.validate().map_err(anyhow::Error::msg)?;
+        scene.validate().map_err(|e| anyhow::anyhow!("{}: {}", e.key, e.message))?;
         let volume = scene.dataset.load()?;
-        let field = volume.to_field(scene.window);
+        let mut field = volume.to_field(scene.dataset.window());
+        if scene.dataset.invert {
+            field.values.iter_mut().for_each(|v| *v = 1.0 - *v);
+        }
         let normals = scene.needs_gradient().then(|| gradient::normals(&field));
         let tf = TransferFunction::load(&scene.tf)?;
-        Ok(Self {
-            volume_name: volume.name,
-            field,
-            normals,
-            tf,
-        })
+        Ok(Self { volume_name: volume.name, field, normals, tf })
     }
 }

@@ -53,10 +53,7 @@ pub struct ContextOptions {
 
 impl Default for ContextOptions {
     fn default() -> Self {
-        Self {
-            validation: Validation::IfInstalled,
-            device: DeviceChoice::Auto,
-        }
+        Self { validation: Validation::IfInstalled, device: DeviceChoice::Auto }
     }
 }
 
@@ -93,9 +90,7 @@ unsafe extern "system" fn debug_callback(
     let msg = if data.is_null() || (*data).p_message.is_null() {
         String::from("<no message>")
     } else {
-        CStr::from_ptr((*data).p_message)
-            .to_string_lossy()
-            .into_owned()
+        CStr::from_ptr((*data).p_message).to_string_lossy().into_owned()
     };
     let label = if severity.contains(vk::DebugUtilsMessageSeverityFlagsEXT::ERROR) {
         counter.errors.fetch_add(1, Ordering::SeqCst);
@@ -180,21 +175,13 @@ fn device_type_name(t: vk::PhysicalDeviceType) -> &'static str {
 }
 
 fn version_string(v: u32) -> String {
-    format!(
-        "{}.{}.{}",
-        vk::api_version_major(v),
-        vk::api_version_minor(v),
-        vk::api_version_patch(v)
-    )
+    format!("{}.{}.{}", vk::api_version_major(v), vk::api_version_minor(v), vk::api_version_patch(v))
 }
 
 fn load_entry() -> Result<ash::Entry, VkError> {
     // SAFETY: loading the system Vulkan loader library; ash checks the symbols it needs.
-    unsafe { ash::Entry::load() }.map_err(|e| {
-        VkError::Setup(format!(
-            "no Vulkan loader could be loaded ({e}); {INSTALL_HINT}"
-        ))
-    })
+    unsafe { ash::Entry::load() }
+        .map_err(|e| VkError::Setup(format!("no Vulkan loader could be loaded ({e}); {INSTALL_HINT}")))
 }
 
 fn create_instance(entry: &ash::Entry, layers: &[&CStr]) -> Result<ash::Instance, VkError> {
@@ -231,11 +218,8 @@ type Candidate = (vk::PhysicalDevice, DeviceInfo, vk::PhysicalDeviceType);
 
 fn enumerate(instance: &ash::Instance) -> Result<Vec<Candidate>, VkError> {
     // SAFETY: valid instance.
-    let physicals = unsafe { instance.enumerate_physical_devices() }.map_err(|e| {
-        VkError::Setup(format!(
-            "vkEnumeratePhysicalDevices failed ({e}); {INSTALL_HINT}"
-        ))
-    })?;
+    let physicals = unsafe { instance.enumerate_physical_devices() }
+        .map_err(|e| VkError::Setup(format!("vkEnumeratePhysicalDevices failed ({e}); {INSTALL_HINT}")))?;
     let mut out = Vec::new();
     for (index, &pd) in physicals.iter().enumerate() {
         let mut driver = vk::PhysicalDeviceDriverProperties::default();
@@ -245,26 +229,15 @@ fn enumerate(instance: &ash::Instance) -> Result<Vec<Candidate>, VkError> {
         let props = props2.properties;
         // SAFETY: valid physical device.
         let families = unsafe { instance.get_physical_device_queue_family_properties(pd) };
-        let graphics = families
-            .iter()
-            .find(|f| f.queue_flags.contains(vk::QueueFlags::GRAPHICS));
-        let name = props
-            .device_name_as_c_str()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default();
+        let graphics = families.iter().find(|f| f.queue_flags.contains(vk::QueueFlags::GRAPHICS));
+        let name = props.device_name_as_c_str().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
         let info = DeviceInfo {
             index,
             name,
             device_type: device_type_name(props.device_type).into(),
             api_version: version_string(props.api_version),
-            driver_name: driver
-                .driver_name_as_c_str()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_default(),
-            driver_info: driver
-                .driver_info_as_c_str()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_default(),
+            driver_name: driver.driver_name_as_c_str().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(),
+            driver_info: driver.driver_info_as_c_str().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(),
             timestamp_period: props.limits.timestamp_period,
             timestamp_valid_bits: graphics.map(|f| f.timestamp_valid_bits).unwrap_or(0),
         };
@@ -286,37 +259,20 @@ fn type_rank(t: vk::PhysicalDeviceType) -> u32 {
 }
 
 fn choose(cands: Vec<Candidate>, choice: &DeviceChoice) -> Result<Candidate, VkError> {
-    let listing = || {
-        cands
-            .iter()
-            .map(|c| format!("  {}", c.1))
-            .collect::<Vec<_>>()
-            .join("\n")
-    };
+    let listing = || cands.iter().map(|c| format!("  {}", c.1)).collect::<Vec<_>>().join("\n");
     if cands.is_empty() {
-        return Err(VkError::Setup(format!(
-            "no Vulkan 1.3 device with a graphics queue was found; {INSTALL_HINT}"
-        )));
+        return Err(VkError::Setup(format!("no Vulkan 1.3 device with a graphics queue was found; {INSTALL_HINT}")));
     }
     let found = match choice {
-        DeviceChoice::Auto => cands
-            .iter()
-            .min_by_key(|c| (type_rank(c.2), c.1.index))
-            .cloned(),
+        DeviceChoice::Auto => cands.iter().min_by_key(|c| (type_rank(c.2), c.1.index)).cloned(),
         DeviceChoice::Index(i) => cands.iter().find(|c| c.1.index == *i).cloned(),
         DeviceChoice::Name(n) => {
             let n = n.to_lowercase();
-            cands
-                .iter()
-                .find(|c| c.1.name.to_lowercase().contains(&n))
-                .cloned()
+            cands.iter().find(|c| c.1.name.to_lowercase().contains(&n)).cloned()
         }
     };
     found.ok_or_else(|| {
-        VkError::Setup(format!(
-            "--device {choice:?} matches no Vulkan 1.3 device; available:\n{}",
-            listing()
-        ))
+        VkError::Setup(format!("--device {choice:?} matches no Vulkan 1.3 device; available:\n{}", listing()))
     })
 }
 
@@ -325,9 +281,7 @@ impl Context {
         let entry = load_entry()?;
         // SAFETY: plain enumeration.
         let layers = unsafe { entry.enumerate_instance_layer_properties() }.unwrap_or_default();
-        let have_validation = layers
-            .iter()
-            .any(|l| l.layer_name_as_c_str().ok() == Some(VALIDATION_LAYER));
+        let have_validation = layers.iter().any(|l| l.layer_name_as_c_str().ok() == Some(VALIDATION_LAYER));
         let validation_enabled = match opts.validation {
             Validation::Off => false,
             Validation::IfInstalled => have_validation,
@@ -340,11 +294,7 @@ impl Context {
             }
             Validation::Required => true,
         };
-        let enabled_layers: Vec<&CStr> = if validation_enabled {
-            vec![VALIDATION_LAYER]
-        } else {
-            vec![]
-        };
+        let enabled_layers: Vec<&CStr> = if validation_enabled { vec![VALIDATION_LAYER] } else { vec![] };
         let instance = create_instance(&entry, &enabled_layers)?;
 
         let messages = Arc::new(MessageCounter::default());
@@ -352,8 +302,7 @@ impl Context {
             let loader = ash::ext::debug_utils::Instance::new(&entry, &instance);
             let info = vk::DebugUtilsMessengerCreateInfoEXT::default()
                 .message_severity(
-                    vk::DebugUtilsMessageSeverityFlagsEXT::ERROR
-                        | vk::DebugUtilsMessageSeverityFlagsEXT::WARNING,
+                    vk::DebugUtilsMessageSeverityFlagsEXT::ERROR | vk::DebugUtilsMessageSeverityFlagsEXT::WARNING,
                 )
                 .message_type(
                     vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
@@ -363,9 +312,8 @@ impl Context {
                 .pfn_user_callback(Some(debug_callback))
                 .user_data(Arc::as_ptr(&messages) as *mut c_void);
             // SAFETY: the user-data pointer stays valid until the messenger is destroyed in Drop.
-            let m = unsafe { loader.create_debug_utils_messenger(&info, None) }.map_err(|e| {
-                VkError::Setup(format!("vkCreateDebugUtilsMessengerEXT failed: {e}"))
-            })?;
+            let m = unsafe { loader.create_debug_utils_messenger(&info, None) }
+                .map_err(|e| VkError::Setup(format!("vkCreateDebugUtilsMessengerEXT failed: {e}")))?;
             Some((loader, m))
         } else {
             None
@@ -394,34 +342,21 @@ impl Context {
         };
         let queue_family = families
             .iter()
-            .position(|f| {
-                f.queue_flags
-                    .contains(vk::QueueFlags::GRAPHICS | vk::QueueFlags::COMPUTE)
-            })
-            .or_else(|| {
-                families
-                    .iter()
-                    .position(|f| f.queue_flags.contains(vk::QueueFlags::GRAPHICS))
-            })
-            .expect("enumerate() only keeps devices with a graphics queue")
-            as u32;
+            .position(|f| f.queue_flags.contains(vk::QueueFlags::GRAPHICS | vk::QueueFlags::COMPUTE))
+            .or_else(|| families.iter().position(|f| f.queue_flags.contains(vk::QueueFlags::GRAPHICS)))
+            .expect("enumerate() only keeps devices with a graphics queue") as u32;
 
         let has_pipeline_statistics = features.pipeline_statistics_query == vk::TRUE;
         let has_precise_occlusion = features.occlusion_query_precise == vk::TRUE;
         let core = vk::PhysicalDeviceFeatures::default()
             .pipeline_statistics_query(has_pipeline_statistics)
             .occlusion_query_precise(has_precise_occlusion);
-        let mut f13 = vk::PhysicalDeviceVulkan13Features::default()
-            .dynamic_rendering(true)
-            .synchronization2(true);
+        let mut f13 = vk::PhysicalDeviceVulkan13Features::default().dynamic_rendering(true).synchronization2(true);
         let priorities = [1.0f32];
-        let queue_info = [vk::DeviceQueueCreateInfo::default()
-            .queue_family_index(queue_family)
-            .queue_priorities(&priorities)];
-        let dinfo = vk::DeviceCreateInfo::default()
-            .queue_create_infos(&queue_info)
-            .enabled_features(&core)
-            .push_next(&mut f13);
+        let queue_info =
+            [vk::DeviceQueueCreateInfo::default().queue_family_index(queue_family).queue_priorities(&priorities)];
+        let dinfo =
+            vk::DeviceCreateInfo::default().queue_create_infos(&queue_info).enabled_features(&core).push_next(&mut f13);
         // SAFETY: the create info and its chain live across the call.
         let device = unsafe { instance.create_device(physical, &dinfo, None) }.map_err(|e| {
             VkError::Setup(format!(
@@ -479,11 +414,7 @@ impl Context {
     /// Format features of `format` with optimal tiling.
     pub fn format_features(&self, format: vk::Format) -> vk::FormatFeatureFlags {
         // SAFETY: valid physical device.
-        unsafe {
-            self.instance
-                .get_physical_device_format_properties(self.physical, format)
-        }
-        .optimal_tiling_features
+        unsafe { self.instance.get_physical_device_format_properties(self.physical, format) }.optimal_tiling_features
     }
 
     /// Record commands into a fresh primary command buffer, submit, and wait on a fence.
@@ -497,14 +428,11 @@ impl Context {
         // the command buffer, which is freed afterwards.
         unsafe {
             let cmd = self.device.allocate_command_buffers(&alloc)?[0];
-            let begin = vk::CommandBufferBeginInfo::default()
-                .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
+            let begin = vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
             self.device.begin_command_buffer(cmd, &begin)?;
             record(cmd);
             self.device.end_command_buffer(cmd)?;
-            let fence = self
-                .device
-                .create_fence(&vk::FenceCreateInfo::default(), None)?;
+            let fence = self.device.create_fence(&vk::FenceCreateInfo::default(), None)?;
             let cmds = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
             let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cmds)];
             let t0 = std::time::Instant::now();

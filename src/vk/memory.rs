@@ -22,24 +22,18 @@ impl Buffer {
         usage: vk::BufferUsageFlags,
         location: MemoryLocation,
     ) -> Result<Self, VkError> {
-        let info = vk::BufferCreateInfo::default()
-            .size(size.max(4))
-            .usage(usage);
+        let info = vk::BufferCreateInfo::default().size(size.max(4)).usage(usage);
         // SAFETY: valid device and create info; memory is bound before any use.
         unsafe {
             let raw = ctx.device.create_buffer(&info, None)?;
             let requirements = ctx.device.get_buffer_memory_requirements(raw);
-            let allocation = ctx
-                .allocator
-                .lock()
-                .unwrap()
-                .allocate(&AllocationCreateDesc {
-                    name,
-                    requirements,
-                    location,
-                    linear: true,
-                    allocation_scheme: AllocationScheme::GpuAllocatorManaged,
-                });
+            let allocation = ctx.allocator.lock().unwrap().allocate(&AllocationCreateDesc {
+                name,
+                requirements,
+                location,
+                linear: true,
+                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+            });
             let allocation = match allocation {
                 Ok(a) => a,
                 Err(e) => {
@@ -47,13 +41,8 @@ impl Buffer {
                     return Err(VkError::Memory(format!("{name}: {e}")));
                 }
             };
-            ctx.device
-                .bind_buffer_memory(raw, allocation.memory(), allocation.offset())?;
-            Ok(Self {
-                raw,
-                size,
-                allocation: Some(allocation),
-            })
+            ctx.device.bind_buffer_memory(raw, allocation.memory(), allocation.offset())?;
+            Ok(Self { raw, size, allocation: Some(allocation) })
         }
     }
 
@@ -131,50 +120,33 @@ impl Image {
         };
         // SAFETY: valid device and create infos; memory is bound before the view is made.
         unsafe {
-            let raw = ctx.device.create_image(&info, None).map_err(|e| {
-                VkError::Memory(format!(
-                    "{name}: vkCreateImage {format:?} {extent:?} failed: {e}"
-                ))
-            })?;
+            let raw = ctx
+                .device
+                .create_image(&info, None)
+                .map_err(|e| VkError::Memory(format!("{name}: vkCreateImage {format:?} {extent:?} failed: {e}")))?;
             let requirements = ctx.device.get_image_memory_requirements(raw);
-            let allocation = match ctx
-                .allocator
-                .lock()
-                .unwrap()
-                .allocate(&AllocationCreateDesc {
-                    name,
-                    requirements,
-                    location: MemoryLocation::GpuOnly,
-                    linear: false,
-                    allocation_scheme: AllocationScheme::GpuAllocatorManaged,
-                }) {
+            let allocation = match ctx.allocator.lock().unwrap().allocate(&AllocationCreateDesc {
+                name,
+                requirements,
+                location: MemoryLocation::GpuOnly,
+                linear: false,
+                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+            }) {
                 Ok(a) => a,
                 Err(e) => {
                     ctx.device.destroy_image(raw, None);
                     return Err(VkError::Memory(format!("{name}: {e}")));
                 }
             };
-            ctx.device
-                .bind_image_memory(raw, allocation.memory(), allocation.offset())?;
+            ctx.device.bind_image_memory(raw, allocation.memory(), allocation.offset())?;
             let view_info = vk::ImageViewCreateInfo::default()
                 .image(raw)
                 .view_type(view_type)
                 .format(format)
                 .subresource_range(color_range());
             let view = ctx.device.create_image_view(&view_info, None)?;
-            let bytes = extent.width as u64
-                * extent.height as u64
-                * extent.depth as u64
-                * texel_size(format);
-            Ok(Self {
-                raw,
-                view,
-                format,
-                extent,
-                ty,
-                bytes,
-                allocation: Some(allocation),
-            })
+            let bytes = extent.width as u64 * extent.height as u64 * extent.depth as u64 * texel_size(format);
+            Ok(Self { raw, view, format, extent, ty, bytes, allocation: Some(allocation) })
         }
     }
 
@@ -191,11 +163,7 @@ impl Image {
 
     /// Upload tightly packed texels and leave the image in SHADER_READ_ONLY_OPTIMAL.
     pub fn upload(&self, ctx: &Context, texels: &[u8]) -> Result<(), VkError> {
-        assert_eq!(
-            texels.len() as u64,
-            self.bytes,
-            "upload size does not match the image"
-        );
+        assert_eq!(texels.len() as u64, self.bytes, "upload size does not match the image");
         let mut staging = Buffer::new(
             ctx,
             "staging upload",
@@ -209,20 +177,14 @@ impl Image {
                 ctx,
                 cmd,
                 self.raw,
-                (
-                    vk::PipelineStageFlags2::NONE,
-                    vk::AccessFlags2::NONE,
-                    vk::ImageLayout::UNDEFINED,
-                ),
+                (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE, vk::ImageLayout::UNDEFINED),
                 (
                     vk::PipelineStageFlags2::COPY,
                     vk::AccessFlags2::TRANSFER_WRITE,
                     vk::ImageLayout::TRANSFER_DST_OPTIMAL,
                 ),
             );
-            let region = vk::BufferImageCopy::default()
-                .image_subresource(color_layers())
-                .image_extent(self.extent);
+            let region = vk::BufferImageCopy::default().image_subresource(color_layers()).image_extent(self.extent);
             // SAFETY: the staging buffer and the image are alive and sized for the copy.
             unsafe {
                 ctx.device.cmd_copy_buffer_to_image(
@@ -243,8 +205,7 @@ impl Image {
                     vk::ImageLayout::TRANSFER_DST_OPTIMAL,
                 ),
                 (
-                    vk::PipelineStageFlags2::FRAGMENT_SHADER
-                        | vk::PipelineStageFlags2::COMPUTE_SHADER,
+                    vk::PipelineStageFlags2::FRAGMENT_SHADER | vk::PipelineStageFlags2::COMPUTE_SHADER,
                     vk::AccessFlags2::SHADER_SAMPLED_READ,
                     vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
                 ),
@@ -256,16 +217,11 @@ impl Image {
 }
 
 pub fn color_range() -> vk::ImageSubresourceRange {
-    vk::ImageSubresourceRange::default()
-        .aspect_mask(vk::ImageAspectFlags::COLOR)
-        .level_count(1)
-        .layer_count(1)
+    vk::ImageSubresourceRange::default().aspect_mask(vk::ImageAspectFlags::COLOR).level_count(1).layer_count(1)
 }
 
 pub fn color_layers() -> vk::ImageSubresourceLayers {
-    vk::ImageSubresourceLayers::default()
-        .aspect_mask(vk::ImageAspectFlags::COLOR)
-        .layer_count(1)
+    vk::ImageSubresourceLayers::default().aspect_mask(vk::ImageAspectFlags::COLOR).layer_count(1)
 }
 
 /// One synchronization2 image barrier: (stage, access, layout) before and after.
@@ -294,17 +250,9 @@ pub fn barrier(
 
 /// Copy a 2D image (in TRANSFER_SRC_OPTIMAL) into a host-visible buffer, recorded into `cmd`.
 pub fn record_readback(ctx: &Context, cmd: vk::CommandBuffer, image: &Image, dst: &Buffer) {
-    let region = vk::BufferImageCopy::default()
-        .image_subresource(color_layers())
-        .image_extent(image.extent);
+    let region = vk::BufferImageCopy::default().image_subresource(color_layers()).image_extent(image.extent);
     // SAFETY: the buffer was sized for the image by the caller.
     unsafe {
-        ctx.device.cmd_copy_image_to_buffer(
-            cmd,
-            image.raw,
-            vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-            dst.raw,
-            &[region],
-        )
+        ctx.device.cmd_copy_image_to_buffer(cmd, image.raw, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, dst.raw, &[region])
     };
 }

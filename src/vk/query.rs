@@ -8,11 +8,10 @@ use super::{Context, VkError};
 use ash::vk;
 
 /// Statistics gathered per pass (the order of the values in a result).
-pub const PIPELINE_STATISTICS: vk::QueryPipelineStatisticFlags =
-    vk::QueryPipelineStatisticFlags::from_raw(
-        vk::QueryPipelineStatisticFlags::FRAGMENT_SHADER_INVOCATIONS.as_raw()
-            | vk::QueryPipelineStatisticFlags::CLIPPING_PRIMITIVES.as_raw(),
-    );
+pub const PIPELINE_STATISTICS: vk::QueryPipelineStatisticFlags = vk::QueryPipelineStatisticFlags::from_raw(
+    vk::QueryPipelineStatisticFlags::FRAGMENT_SHADER_INVOCATIONS.as_raw()
+        | vk::QueryPipelineStatisticFlags::CLIPPING_PRIMITIVES.as_raw(),
+);
 
 /// Results of one pass.
 #[derive(Clone, Debug, Default)]
@@ -40,22 +39,15 @@ pub struct PassQueries {
 
 impl PassQueries {
     pub fn new(ctx: &Context, capacity: u32) -> Result<Self, VkError> {
-        let ts = vk::QueryPoolCreateInfo::default()
-            .query_type(vk::QueryType::TIMESTAMP)
-            .query_count(2 * capacity);
-        let oc = vk::QueryPoolCreateInfo::default()
-            .query_type(vk::QueryType::OCCLUSION)
-            .query_count(capacity);
+        let ts = vk::QueryPoolCreateInfo::default().query_type(vk::QueryType::TIMESTAMP).query_count(2 * capacity);
+        let oc = vk::QueryPoolCreateInfo::default().query_type(vk::QueryType::OCCLUSION).query_count(capacity);
         let st = vk::QueryPoolCreateInfo::default()
             .query_type(vk::QueryType::PIPELINE_STATISTICS)
             .query_count(capacity)
             .pipeline_statistics(PIPELINE_STATISTICS);
         let bits = ctx.info.timestamp_valid_bits;
         if bits == 0 {
-            return Err(VkError::Setup(format!(
-                "{} has no timestamp support on its graphics queue",
-                ctx.info.name
-            )));
+            return Err(VkError::Setup(format!("{} has no timestamp support on its graphics queue", ctx.info.name)));
         }
         // SAFETY: valid device and create infos.
         unsafe {
@@ -70,11 +62,7 @@ impl PassQueries {
                 capacity,
                 names: Vec::new(),
                 period_ns: ctx.info.timestamp_period as f64,
-                valid_mask: if bits >= 64 {
-                    u64::MAX
-                } else {
-                    (1u64 << bits) - 1
-                },
+                valid_mask: if bits >= 64 { u64::MAX } else { (1u64 << bits) - 1 },
                 precise: ctx.has_precise_occlusion,
             })
         }
@@ -85,10 +73,8 @@ impl PassQueries {
         self.names.clear();
         // SAFETY: recording outside a render pass instance.
         unsafe {
-            ctx.device
-                .cmd_reset_query_pool(cmd, self.timestamps, 0, 2 * self.capacity);
-            ctx.device
-                .cmd_reset_query_pool(cmd, self.occlusion, 0, self.capacity);
+            ctx.device.cmd_reset_query_pool(cmd, self.timestamps, 0, 2 * self.capacity);
+            ctx.device.cmd_reset_query_pool(cmd, self.occlusion, 0, self.capacity);
             if let Some(p) = self.statistics {
                 ctx.device.cmd_reset_query_pool(cmd, p, 0, self.capacity);
             }
@@ -99,27 +85,14 @@ impl PassQueries {
     /// Record outside the pass's rendering instance; returns the pass index.
     pub fn begin(&mut self, ctx: &Context, cmd: vk::CommandBuffer, name: &str) -> u32 {
         let i = self.names.len() as u32;
-        assert!(
-            i < self.capacity,
-            "more passes than the query pools were sized for"
-        );
+        assert!(i < self.capacity, "more passes than the query pools were sized for");
         self.names.push(name.to_string());
-        let flags = if self.precise {
-            vk::QueryControlFlags::PRECISE
-        } else {
-            vk::QueryControlFlags::empty()
-        };
+        let flags = if self.precise { vk::QueryControlFlags::PRECISE } else { vk::QueryControlFlags::empty() };
         // SAFETY: query indices are within the pools, which were reset this frame.
         unsafe {
-            ctx.device.cmd_write_timestamp2(
-                cmd,
-                vk::PipelineStageFlags2::TOP_OF_PIPE,
-                self.timestamps,
-                2 * i,
-            );
+            ctx.device.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::TOP_OF_PIPE, self.timestamps, 2 * i);
             if let Some(p) = self.statistics {
-                ctx.device
-                    .cmd_begin_query(cmd, p, i, vk::QueryControlFlags::empty());
+                ctx.device.cmd_begin_query(cmd, p, i, vk::QueryControlFlags::empty());
             }
             ctx.device.cmd_begin_query(cmd, self.occlusion, i, flags);
         }
@@ -133,12 +106,7 @@ impl PassQueries {
             if let Some(p) = self.statistics {
                 ctx.device.cmd_end_query(cmd, p, i);
             }
-            ctx.device.cmd_write_timestamp2(
-                cmd,
-                vk::PipelineStageFlags2::ALL_COMMANDS,
-                self.timestamps,
-                2 * i + 1,
-            );
+            ctx.device.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::ALL_COMMANDS, self.timestamps, 2 * i + 1);
         }
     }
 
@@ -154,14 +122,11 @@ impl PassQueries {
         let wait = vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT;
         // SAFETY: the frame's fence has signalled; the slices match the query counts.
         unsafe {
-            ctx.device
-                .get_query_pool_results(self.timestamps, 0, &mut ts, wait)?;
-            ctx.device
-                .get_query_pool_results(self.occlusion, 0, &mut oc, wait)?;
+            ctx.device.get_query_pool_results(self.timestamps, 0, &mut ts, wait)?;
+            ctx.device.get_query_pool_results(self.occlusion, 0, &mut oc, wait)?;
             if let Some(p) = self.statistics {
                 // Two statistics per query: results come as consecutive u64 pairs.
-                let pairs: &mut [[u64; 2]] =
-                    std::slice::from_raw_parts_mut(st.as_mut_ptr() as *mut [u64; 2], n);
+                let pairs: &mut [[u64; 2]] = std::slice::from_raw_parts_mut(st.as_mut_ptr() as *mut [u64; 2], n);
                 ctx.device.get_query_pool_results(p, 0, pairs, wait)?;
             }
         }

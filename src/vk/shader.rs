@@ -44,11 +44,7 @@ pub struct Variant {
 
 impl Variant {
     pub fn new(file: &str, stage: Stage) -> Self {
-        Self {
-            file: file.into(),
-            stage,
-            defines: BTreeMap::new(),
-        }
+        Self { file: file.into(), stage, defines: BTreeMap::new() }
     }
     pub fn define(mut self, name: &str, value: impl ToString) -> Self {
         self.defines.insert(name.into(), value.to_string());
@@ -84,18 +80,20 @@ impl Sources {
 
     pub fn read(&self, rel: &str) -> Option<String> {
         match self {
-            Sources::Embedded => GLSL_SOURCES
-                .iter()
-                .find(|(p, _)| *p == rel)
-                .map(|(_, s)| s.to_string()),
+            Sources::Embedded => GLSL_SOURCES.iter().find(|(p, _)| *p == rel).map(|(_, s)| s.to_string()),
             Sources::Dir(d) => std::fs::read_to_string(d.join(rel)).ok(),
         }
     }
 }
 
+/// Produces the text of virtual includes under `generated/` for a variant, e.g. the effect
+/// dispatcher built from the variant's `EFFECTS` define. `None`: not a generated file.
+pub type Generator = dyn Fn(&str, &Variant) -> Option<Result<String, String>> + Send + Sync;
+
 pub struct ShaderCompiler {
     compiler: shaderc::Compiler,
     sources: Sources,
+    generator: Option<Arc<Generator>>,
     cache: Mutex<HashMap<Variant, Arc<Vec<u32>>>>,
     compiled: Mutex<Vec<Variant>>,
 }
@@ -108,21 +106,20 @@ fn resolve(sources: &Sources, requested: &str, including: &str) -> Option<(Strin
         candidates.push(format!("{dir}/{requested}"));
     }
     candidates.push(requested.to_string());
-    candidates
-        .into_iter()
-        .find_map(|c| sources.read(&c).map(|s| (c, s)))
+    candidates.into_iter().find_map(|c| sources.read(&c).map(|s| (c, s)))
 }
 
 impl ShaderCompiler {
     pub fn new(sources: Sources) -> Result<Self, VkError> {
-        let compiler = shaderc::Compiler::new()
-            .map_err(|e| VkError::Shader(format!("shaderc could not be initialised: {e}")))?;
-        Ok(Self {
-            compiler,
-            sources,
-            cache: Mutex::default(),
-            compiled: Mutex::default(),
-        })
+        let compiler =
+            shaderc::Compiler::new().map_err(|e| VkError::Shader(format!("shaderc could not be initialised: {e}")))?;
+        Ok(Self { compiler, sources, generator: None, cache: Mutex::default(), compiled: Mutex::default() })
+    }
+
+    /// Install the generator of `generated/...` includes.
+    pub fn with_generator(mut self, g: Arc<Generator>) -> Self {
+        self.generator = Some(g);
+        self
     }
 
     /// Compile (or fetch from the cache) the SPIR-V words of a variant.
@@ -131,51 +128,40 @@ impl ShaderCompiler {
             return Ok(words.clone());
         }
         let source = self.sources.read(&variant.file).ok_or_else(|| {
-            VkError::Shader(format!(
-                "shader source glsl/{} not found ({:?})",
-                variant.file, self.sources
-            ))
+            VkError::Shader(format!("shader source glsl/{} not found ({:?})", variant.file, self.sources))
         })?;
-        let mut opts = shaderc::CompileOptions::new()
-            .map_err(|e| VkError::Shader(format!("shaderc options: {e}")))?;
-        opts.set_target_env(
-            shaderc::TargetEnv::Vulkan,
-            shaderc::EnvVersion::Vulkan1_3 as u32,
-        );
+        let mut opts = shaderc::CompileOptions::new().map_err(|e| VkError::Shader(format!("shaderc options: {e}")))?;
+        opts.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_3 as u32);
         opts.set_optimization_level(shaderc::OptimizationLevel::Performance);
         opts.set_generate_debug_info();
         for (k, v) in &variant.defines {
             opts.add_macro_definition(k, Some(v));
         }
         let sources = self.sources.clone();
+        let generator = self.generator.clone();
+        let this_variant = variant.clone();
         opts.set_include_callback(move |requested, _ty, including, _depth| {
+            if requested.starts_with("generated/") {
+                let g = generator.as_ref().and_then(|g| g(requested, &this_variant));
+                return match g {
+                    Some(Ok(content)) => Ok(shaderc::ResolvedInclude { resolved_name: requested.into(), content }),
+                    Some(Err(e)) => Err(format!("generating {requested}: {e}")),
+                    None => Err(format!("no generator for #include \"{requested}\" (from {including})")),
+                };
+            }
             resolve(&sources, requested, including)
-                .map(|(name, content)| shaderc::ResolvedInclude {
-                    resolved_name: name,
-                    content,
-                })
-                .ok_or_else(|| {
-                    format!("#include \"{requested}\" not found under glsl/ (from {including})")
-                })
+                .map(|(name, content)| shaderc::ResolvedInclude { resolved_name: name, content })
+                .ok_or_else(|| format!("#include \"{requested}\" not found under glsl/ (from {including})"))
         });
         let artifact = self
             .compiler
-            .compile_into_spirv(
-                &source,
-                variant.stage.kind(),
-                &variant.file,
-                "main",
-                Some(&opts),
-            )
+            .compile_into_spirv(&source, variant.stage.kind(), &variant.file, "main", Some(&opts))
             .map_err(|e| {
                 // glslang's messages already read "file:line: error: ..."; say which variant.
                 VkError::Shader(format!("compiling {variant} failed:\n{e}"))
             })?;
         let words = Arc::new(artifact.as_binary().to_vec());
-        self.cache
-            .lock()
-            .unwrap()
-            .insert(variant.clone(), words.clone());
+        self.cache.lock().unwrap().insert(variant.clone(), words.clone());
         self.compiled.lock().unwrap().push(variant.clone());
         Ok(words)
     }
@@ -185,11 +171,7 @@ impl ShaderCompiler {
         self.compiled.lock().unwrap().clone()
     }
 
-    pub fn module(
-        &self,
-        device: &ash::Device,
-        variant: &Variant,
-    ) -> Result<vk::ShaderModule, VkError> {
+    pub fn module(&self, device: &ash::Device, variant: &Variant) -> Result<vk::ShaderModule, VkError> {
         let words = self.spirv(variant)?;
         let info = vk::ShaderModuleCreateInfo::default().code(&words);
         // SAFETY: `words` is SPIR-V produced by shaderc.

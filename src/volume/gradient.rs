@@ -26,8 +26,7 @@ pub fn central_differences(field: &Field) -> Vec<[f32; 3]> {
                     lo[a] = p[a].saturating_sub(1);
                     hi[a] = (p[a] + 1).min(n[a] - 1);
                     let d = (hi[a] - lo[a]) as f64 * field.spacing[a];
-                    let diff =
-                        field.at(hi[0], hi[1], hi[2]) as f64 - field.at(lo[0], lo[1], lo[2]) as f64;
+                    let diff = field.at(hi[0], hi[1], hi[2]) as f64 - field.at(lo[0], lo[1], lo[2]) as f64;
                     g[a] = (diff / d) as f32;
                 }
                 out[field.index(x, y, z)] = g;
@@ -49,10 +48,7 @@ pub fn normalize(g: [f32; 3]) -> [f32; 3] {
 
 /// Unit (or zero) gradient normals of a field.
 pub fn normals(field: &Field) -> Vec<[f32; 3]> {
-    central_differences(field)
-        .into_iter()
-        .map(normalize)
-        .collect()
+    central_differences(field).into_iter().map(normalize).collect()
 }
 
 #[cfg(test)]
@@ -67,33 +63,19 @@ mod tests {
         for z in 0..3 {
             for y in 0..4 {
                 for x in 0..5 {
-                    values[x + 5 * (y + 4 * z)] =
-                        0.1 * x as f32 + 0.05 * (y as f32 * 2.0) + 0.02 * (z as f32 * 0.5);
+                    values[x + 5 * (y + 4 * z)] = 0.1 * x as f32 + 0.05 * (y as f32 * 2.0) + 0.02 * (z as f32 * 0.5);
                 }
             }
         }
-        let f = Field {
-            dims,
-            spacing,
-            values,
-        };
+        let f = Field { dims, spacing, values };
         for g in central_differences(&f) {
-            assert!(
-                (g[0] - 0.1).abs() < 1e-5
-                    && (g[1] - 0.05).abs() < 1e-5
-                    && (g[2] - 0.02).abs() < 1e-5,
-                "{g:?}"
-            );
+            assert!((g[0] - 0.1).abs() < 1e-5 && (g[1] - 0.05).abs() < 1e-5 && (g[2] - 0.02).abs() < 1e-5, "{g:?}");
         }
     }
 
     #[test]
     fn constant_field_gives_zero_normals_not_nan() {
-        let f = Field {
-            dims: [3, 3, 1],
-            spacing: [1.0; 3],
-            values: vec![0.5; 9],
-        };
+        let f = Field { dims: [3, 3, 1], spacing: [1.0; 3], values: vec![0.5; 9] };
         for n in normals(&f) {
             assert_eq!(n, [0.0; 3]);
         }

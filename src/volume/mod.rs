@@ -6,9 +6,11 @@ pub mod raw;
 pub mod synth;
 pub mod texture;
 
+use serde::{Deserialize, Serialize};
 use std::fmt;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum VoxelType {
     U8,
     U16,
@@ -136,14 +138,9 @@ impl Volume {
             Window::Range(lo, hi) => (lo, hi),
         };
         let scale = if hi > lo { 1.0 / (hi - lo) } else { 0.0 };
-        let values = (0..self.voxels.len())
-            .map(|i| (((self.voxels.get(i) - lo) * scale).clamp(0.0, 1.0)) as f32)
-            .collect();
-        Field {
-            dims: self.dims,
-            spacing: self.spacing,
-            values,
-        }
+        let values =
+            (0..self.voxels.len()).map(|i| (((self.voxels.get(i) - lo) * scale).clamp(0.0, 1.0)) as f32).collect();
+        Field { dims: self.dims, spacing: self.spacing, values }
     }
 }
 
@@ -183,9 +180,7 @@ impl Field {
     /// finest axis, in world units (the Delta-s of Eq 2.20).
     pub fn reference_step(&self) -> f64 {
         let e = self.box_extent();
-        (0..3)
-            .map(|a| e[a] / self.dims[a] as f64)
-            .fold(f64::INFINITY, f64::min)
+        (0..3).map(|a| e[a] / self.dims[a] as f64).fold(f64::INFINITY, f64::min)
     }
 }
 
@@ -238,11 +233,7 @@ mod tests {
     #[test]
     fn trilinear_hits_texel_centres_and_clamps() {
         let dims = [4, 3, 1];
-        let f = Field {
-            dims,
-            spacing: [1.0; 3],
-            values: (0..12).map(|i| i as f32).collect(),
-        };
+        let f = Field { dims, spacing: [1.0; 3], values: (0..12).map(|i| i as f32).collect() };
         let sample = |tc: [f64; 3]| {
             let (i, w) = trilinear(dims, tc);
             (0..8).map(|k| w[k] * f.values[i[k]] as f64).sum::<f64>()
@@ -258,11 +249,7 @@ mod tests {
 
     #[test]
     fn box_extent_honours_anisotropic_spacing() {
-        let f = Field {
-            dims: [256, 256, 113],
-            spacing: [1.0, 1.0, 2.0],
-            values: vec![],
-        };
+        let f = Field { dims: [256, 256, 113], spacing: [1.0, 1.0, 2.0], values: vec![] };
         let e = f.box_extent();
         assert_eq!(e[0], 1.0);
         assert!((e[2] - 226.0 / 256.0).abs() < 1e-12);

@@ -2,10 +2,12 @@
 //! The file size must match exactly; every failure names the file, the field and the fix.
 
 use super::{Volume, VoxelType, Voxels};
+use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::path::{Path, PathBuf};
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Endian {
     #[default]
     Little,
@@ -40,24 +42,14 @@ pub struct LoadError {
 
 impl fmt::Display for LoadError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "{}: {}: {}",
-            self.file.display(),
-            self.field,
-            self.message
-        )
+        write!(f, "{}: {}: {}", self.file.display(), self.field, self.message)
     }
 }
 
 impl std::error::Error for LoadError {}
 
 fn err(file: &Path, field: &'static str, message: String) -> LoadError {
-    LoadError {
-        file: file.to_path_buf(),
-        field,
-        message,
-    }
+    LoadError { file: file.to_path_buf(), field, message }
 }
 
 /// Validate a spec against a byte count; returns the voxel count.
@@ -66,48 +58,25 @@ pub fn check(file: &Path, spec: &RawSpec, bytes: u64) -> Result<usize, LoadError
         return Err(err(
             file,
             "dims",
-            format!(
-                "{:?} has a zero axis; give three positive sizes, e.g. --dims 64,64,64",
-                spec.dims
-            ),
+            format!("{:?} has a zero axis; give three positive sizes, e.g. --dims 64,64,64", spec.dims),
         ));
     }
-    if let Some(a) = spec
-        .spacing
-        .iter()
-        .position(|s| !(s.is_finite() && *s > 0.0))
-    {
+    if let Some(a) = spec.spacing.iter().position(|s| !(s.is_finite() && *s > 0.0)) {
         return Err(err(
             file,
             "spacing",
-            format!(
-                "axis {a} is {}; spacing must be finite and positive",
-                spec.spacing[a]
-            ),
+            format!("axis {a} is {}; spacing must be finite and positive", spec.spacing[a]),
         ));
     }
-    let count = spec
-        .dims
-        .iter()
-        .try_fold(1usize, |acc, &d| acc.checked_mul(d));
-    let expected = count
-        .and_then(|c| c.checked_mul(spec.ty.size()))
-        .map(|b| b as u64);
+    let count = spec.dims.iter().try_fold(1usize, |acc, &d| acc.checked_mul(d));
+    let expected = count.and_then(|c| c.checked_mul(spec.ty.size())).map(|b| b as u64);
     let (Some(count), Some(expected)) = (count, expected) else {
-        return Err(err(
-            file,
-            "dims",
-            format!("{:?} overflows the address space", spec.dims),
-        ));
+        return Err(err(file, "dims", format!("{:?} overflows the address space", spec.dims)));
     };
     if bytes != expected {
         let [x, y, z] = spec.dims;
         let hint = if bytes % spec.ty.size() as u64 == 0 {
-            format!(
-                "; the file holds {} {} voxels",
-                bytes / spec.ty.size() as u64,
-                spec.ty
-            )
+            format!("; the file holds {} {} voxels", bytes / spec.ty.size() as u64, spec.ty)
         } else {
             String::new()
         };
@@ -132,25 +101,13 @@ pub fn decode(file: &Path, spec: &RawSpec, bytes: &[u8]) -> Result<Volume, LoadE
         VoxelType::U16 => Voxels::U16(
             bytes
                 .chunks_exact(2)
-                .map(|c| {
-                    if big {
-                        u16::from_be_bytes([c[0], c[1]])
-                    } else {
-                        u16::from_le_bytes([c[0], c[1]])
-                    }
-                })
+                .map(|c| if big { u16::from_be_bytes([c[0], c[1]]) } else { u16::from_le_bytes([c[0], c[1]]) })
                 .collect(),
         ),
         VoxelType::I16 => Voxels::I16(
             bytes
                 .chunks_exact(2)
-                .map(|c| {
-                    if big {
-                        i16::from_be_bytes([c[0], c[1]])
-                    } else {
-                        i16::from_le_bytes([c[0], c[1]])
-                    }
-                })
+                .map(|c| if big { i16::from_be_bytes([c[0], c[1]]) } else { i16::from_le_bytes([c[0], c[1]]) })
                 .collect(),
         ),
         VoxelType::F32 => {
@@ -182,27 +139,17 @@ pub fn decode(file: &Path, spec: &RawSpec, bytes: &[u8]) -> Result<Volume, LoadE
             Voxels::F32(v)
         }
     };
-    let name = file
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    Ok(Volume {
-        name,
-        dims: spec.dims,
-        spacing: spec.spacing,
-        voxels,
-    })
+    let name = file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
+    Ok(Volume { name, dims: spec.dims, spacing: spec.spacing, voxels })
 }
 
 /// Load a raw file; the size is checked before the file is read.
 pub fn load(file: &Path, spec: &RawSpec) -> Result<Volume, LoadError> {
-    let meta =
-        std::fs::metadata(file).map_err(|e| err(file, "file", format!("cannot be opened: {e}")))?;
+    let meta = std::fs::metadata(file).map_err(|e| err(file, "file", format!("cannot be opened: {e}")))?;
     if !meta.is_file() {
         return Err(err(file, "file", "is not a regular file".into()));
     }
     check(file, spec, meta.len())?;
-    let bytes =
-        std::fs::read(file).map_err(|e| err(file, "file", format!("cannot be read: {e}")))?;
+    let bytes = std::fs::read(file).map_err(|e| err(file, "file", format!("cannot be read: {e}")))?;
     decode(file, spec, &bytes)
 }

@@ -7,11 +7,7 @@ use super::{Volume, Voxels};
 /// (0, ±1, ±3φ), (±1, ±(2+φ), ±2φ) and (±φ, ±2, ±(2φ+1)).
 pub fn truncated_icosahedron() -> Vec<[f64; 3]> {
     let phi = (1.0 + 5f64.sqrt()) / 2.0;
-    let bases = [
-        [0.0, 1.0, 3.0 * phi],
-        [1.0, 2.0 + phi, 2.0 * phi],
-        [phi, 2.0, 2.0 * phi + 1.0],
-    ];
+    let bases = [[0.0, 1.0, 3.0 * phi], [1.0, 2.0 + phi, 2.0 * phi], [phi, 2.0, 2.0 * phi + 1.0]];
     let mut out: Vec<[f64; 3]> = Vec::new();
     for b in bases {
         // The three cyclic (even) permutations.
@@ -19,10 +15,7 @@ pub fn truncated_icosahedron() -> Vec<[f64; 3]> {
             let p = [b[r % 3], b[(r + 1) % 3], b[(r + 2) % 3]];
             for signs in 0..8 {
                 let q = [0, 1, 2].map(|a| if signs & (1 << a) != 0 { -p[a] } else { p[a] });
-                if !out
-                    .iter()
-                    .any(|o| (0..3).all(|a| (o[a] - q[a]).abs() < 1e-9))
-                {
+                if !out.iter().any(|o| (0..3).all(|a| (o[a] - q[a]).abs() < 1e-9)) {
                     out.push(q);
                 }
             }
@@ -55,12 +48,7 @@ pub fn bucky_ball(n: usize) -> Volume {
             }
         }
     }
-    Volume {
-        name: "bucky".into(),
-        dims: [n; 3],
-        spacing: [1.0; 3],
-        voxels: Voxels::U8(v),
-    }
+    Volume { name: "bucky".into(), dims: [n; 3], spacing: [1.0; 3], voxels: Voxels::U8(v) }
 }
 
 /// Hydrogen-orbital-like: the probability density |psi_320|^2 of the 3d_z2 orbital,
@@ -71,11 +59,7 @@ pub fn hydrogen(n: usize) -> Volume {
     let density = |p: [f64; 3]| {
         let r2 = p[0] * p[0] + p[1] * p[1] + p[2] * p[2];
         let r = r2.sqrt();
-        let ang = if r2 > 0.0 {
-            3.0 * p[2] * p[2] / r2 - 1.0
-        } else {
-            0.0
-        };
+        let ang = if r2 > 0.0 { 3.0 * p[2] * p[2] / r2 - 1.0 } else { 0.0 };
         r2 * r2 * (-2.0 * r / 3.0).exp() * ang * ang
     };
     // Maximum on the z axis at r = 6: 6^4 e^-4 * 4.
@@ -89,12 +73,7 @@ pub fn hydrogen(n: usize) -> Volume {
             }
         }
     }
-    Volume {
-        name: "hydrogen".into(),
-        dims: [n; 3],
-        spacing: [1.0; 3],
-        voxels: Voxels::U8(v),
-    }
+    Volume { name: "hydrogen".into(), dims: [n; 3], spacing: [1.0; 3], voxels: Voxels::U8(v) }
 }
 
 /// SphereDist: float signed distance to a sphere of radius 0.35 n, in voxels, positive
@@ -111,12 +90,7 @@ pub fn sphere_dist(n: usize) -> Volume {
             }
         }
     }
-    Volume {
-        name: "sphere-dist".into(),
-        dims: [n; 3],
-        spacing: [1.0; 3],
-        voxels: Voxels::F32(v),
-    }
+    Volume { name: "sphere-dist".into(), dims: [n; 3], spacing: [1.0; 3], voxels: Voxels::F32(v) }
 }
 
 /// SphereMeso: a slab of small spheres on a regular grid, as one float distance field in
@@ -133,18 +107,12 @@ pub fn sphere_meso(nx: usize, ny: usize, nz: usize) -> Volume {
                 let cx = ((p[0] / pitch).floor() + 0.5) * pitch;
                 let cy = ((p[1] / pitch).floor() + 0.5) * pitch;
                 let cz = nz as f64 / 2.0;
-                let d = ((p[0] - cx).powi(2) + (p[1] - cy).powi(2) + (p[2] - cz).powi(2)).sqrt()
-                    - radius;
+                let d = ((p[0] - cx).powi(2) + (p[1] - cy).powi(2) + (p[2] - cz).powi(2)).sqrt() - radius;
                 v.push(d as f32);
             }
         }
     }
-    Volume {
-        name: "sphere-meso".into(),
-        dims: [nx, ny, nz],
-        spacing: [1.0; 3],
-        voxels: Voxels::F32(v),
-    }
+    Volume { name: "sphere-meso".into(), dims: [nx, ny, nz], spacing: [1.0; 3], voxels: Voxels::F32(v) }
 }
 
 #[cfg(test)]
@@ -163,8 +131,7 @@ mod tests {
             let near = v
                 .iter()
                 .filter(|q| {
-                    let d = ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2))
-                        .sqrt();
+                    let d = ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)).sqrt();
                     (d - 2.0).abs() < 1e-9
                 })
                 .count();

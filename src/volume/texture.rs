@@ -9,8 +9,10 @@
 //!   a single-channel texture of the same precision (R8, R16, R32F): a quarter of the memory.
 
 use super::Field;
+use serde::{Deserialize, Serialize};
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Precision {
     Unorm8,
     Unorm16,
@@ -61,9 +63,7 @@ impl Encoding {
 fn push(out: &mut Vec<u8>, p: Precision, v: f32) {
     match p {
         Precision::Unorm8 => out.push((v.clamp(0.0, 1.0) * 255.0).round() as u8),
-        Precision::Unorm16 => {
-            out.extend_from_slice(&((v.clamp(0.0, 1.0) * 65535.0).round() as u16).to_le_bytes())
-        }
+        Precision::Unorm16 => out.extend_from_slice(&((v.clamp(0.0, 1.0) * 65535.0).round() as u16).to_le_bytes()),
         Precision::Float32 => out.extend_from_slice(&v.to_le_bytes()),
     }
 }

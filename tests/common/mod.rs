@@ -10,42 +10,22 @@ use voltex::vk::{Context, ContextOptions, DeviceChoice, ShaderCompiler, Sources,
 /// everything and fail on any validation error, including those reported at teardown.
 /// Without a loader or a device this panics with what to install: it never passes silently.
 pub fn with_gpu<T>(f: impl FnOnce(&Context, &ShaderCompiler) -> T) -> T {
-    std::env::set_var(
-        "XDG_RUNTIME_DIR",
-        std::env::var("XDG_RUNTIME_DIR").unwrap_or_else(|_| "/tmp".into()),
-    );
-    let device = std::env::var("VOLTEX_DEVICE")
-        .ok()
-        .map(|d| DeviceChoice::parse(&d))
-        .unwrap_or_default();
-    let ctx = Context::new(&ContextOptions {
-        validation: Validation::Required,
-        device,
-    })
-    .unwrap_or_else(|e| panic!("GPU tests need Vulkan with validation: {e}"));
+    std::env::set_var("XDG_RUNTIME_DIR", std::env::var("XDG_RUNTIME_DIR").unwrap_or_else(|_| "/tmp".into()));
+    let device = std::env::var("VOLTEX_DEVICE").ok().map(|d| DeviceChoice::parse(&d)).unwrap_or_default();
+    let ctx = Context::new(&ContextOptions { validation: Validation::Required, device })
+        .unwrap_or_else(|e| panic!("GPU tests need Vulkan with validation: {e}"));
     let counter = ctx.message_counter();
-    let shaders = ShaderCompiler::new(Sources::Embedded).expect("shaderc");
+    let shaders = voltex::render::shader_compiler(Sources::Embedded).expect("shaderc");
     let out = f(&ctx, &shaders);
     drop(shaders);
     drop(ctx);
-    assert_eq!(
-        counter.errors(),
-        0,
-        "validation errors:\n{}",
-        counter.messages().join("\n")
-    );
+    assert_eq!(counter.errors(), 0, "validation errors:\n{}", counter.messages().join("\n"));
     out
 }
 
 /// Render a scene on the GPU (one frame).
-pub fn gpu_render(
-    ctx: &Context,
-    shaders: &ShaderCompiler,
-    scene: &Scene,
-    prep: &Prepared,
-) -> FrameResult {
-    let mut r =
-        Renderer::new(ctx, shaders, scene, prep).unwrap_or_else(|e| panic!("renderer: {e}"));
+pub fn gpu_render(ctx: &Context, shaders: &ShaderCompiler, scene: &Scene, prep: &Prepared) -> FrameResult {
+    let mut r = Renderer::new(ctx, shaders, scene, prep).unwrap_or_else(|e| panic!("renderer: {e}"));
     let out = r.render(ctx, scene);
     r.destroy(ctx);
     out.unwrap_or_else(|e| panic!("render: {e}"))
@@ -58,6 +38,10 @@ pub fn reference(scene: &Scene, prep: &Prepared) -> RgbaImage {
 
 /// The visible-difference level used for the pixel-percentage metric: 2/255.
 pub const VISIBLE: f64 = 2.0 / 255.0;
+
+/// Iso-surfaces: a sample within float32 rounding of the iso-value may hit on one side
+/// and miss on the other, so a few silhouette pixels may differ entirely.
+pub const ISO_TOL: Tolerance = Tolerance { rmse: 0.01, max_abs: f64::INFINITY, pct_over: 1.0 };
 
 /// Tolerances for one comparison.
 #[derive(Clone, Copy, Debug)]
@@ -78,26 +62,13 @@ pub fn check_against_reference(
 ) -> ImageError {
     let prep = Prepared::new(scene).expect("prepare");
     let gpu = gpu_render(ctx, shaders, scene, &prep);
-    assert!(
-        gpu.image.first_non_finite().is_none(),
-        "NaN/Inf in GPU output at {:?}",
-        gpu.image.first_non_finite()
-    );
+    assert!(gpu.image.first_non_finite().is_none(), "NaN/Inf in GPU output at {:?}", gpu.image.first_non_finite());
     let r = reference(scene, &prep);
-    assert!(
-        r.first_non_finite().is_none(),
-        "NaN/Inf in reference output"
-    );
+    assert!(r.first_non_finite().is_none(), "NaN/Inf in reference output");
     let cov = r.coverage();
-    assert!(
-        cov >= min_coverage,
-        "reference coverage {cov:.3} below {min_coverage}: the view shows too little to test"
-    );
+    assert!(cov >= min_coverage, "reference coverage {cov:.3} below {min_coverage}: the view shows too little to test");
     let err = gpu.image.error(&r, VISIBLE);
-    eprintln!(
-        "{:?} {:?}: {err}",
-        scene.classification, scene.camera.projection
-    );
+    eprintln!("{:?} {:?}: {err}", scene.classification, scene.camera.projection);
     assert!(
         err.rmse <= tol.rmse && err.max_abs <= tol.max_abs && err.pct_over <= tol.pct_over,
         "GPU vs f64 reference outside tolerance {tol:?}: {err}"

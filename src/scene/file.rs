@@ -1,0 +1,275 @@
+//! TOML scene files: parsing with line-numbered errors and "did you mean" suggestions,
+//! `--set key=value` overrides, and relative paths resolved against the file's folder.
+
+use super::{DatasetKind, Scene};
+use std::fmt;
+use std::path::Path;
+
+/// The embedded default scene: what `voltex render` renders with no scene file.
+pub const DEFAULT_SCENE: &str = include_str!("../../assets/scenes/default.toml");
+
+/// A scene error: where (file and line, or the --set override), which key, what to do.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneError {
+    pub origin: String,
+    pub line: Option<usize>,
+    pub key: Option<String>,
+    pub message: String,
+}
+
+impl fmt::Display for SceneError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.origin)?;
+        if let Some(l) = self.line {
+            write!(f, ":{l}")?;
+        }
+        if let Some(k) = &self.key {
+            write!(f, ": {k}")?;
+        }
+        write!(f, ": {}", self.message)
+    }
+}
+
+impl std::error::Error for SceneError {}
+
+fn line_of(text: &str, offset: usize) -> usize {
+    text[..offset.min(text.len())].matches('\n').count() + 1
+}
+
+/// The words in backticks of a serde message: for "unknown field `x`, expected one of `a`,
+/// `b`" that is [x, a, b].
+fn backticked(msg: &str) -> Vec<&str> {
+    msg.split('`').skip(1).step_by(2).collect()
+}
+
+/// Add a suggestion to serde's unknown-field / unknown-variant messages.
+fn with_suggestion(msg: &str) -> String {
+    let msg = msg.trim_end();
+    if msg.starts_with("unknown field") || msg.starts_with("unknown variant") {
+        let words = backticked(msg);
+        if let Some((bad, candidates)) = words.split_first() {
+            if let Some(s) = super::effects::suggest(bad, candidates.iter().copied()) {
+                return format!("{msg}; did you mean `{s}`?");
+            }
+        }
+    }
+    msg.to_string()
+}
+
+fn de_error(origin: &str, text: &str, e: toml::de::Error) -> SceneError {
+    SceneError {
+        origin: origin.into(),
+        line: e.span().map(|s| line_of(text, s.start)),
+        key: None,
+        message: with_suggestion(e.message()),
+    }
+}
+
+/// The line of a key path such as `samples`, `camera.zoom` or `effects[1].strength` in a
+/// scene file (tables, arrays of tables and dotted keys); the section's line as a fallback.
+pub fn locate(text: &str, key: &str) -> Option<usize> {
+    let (section, leaf) = match key.rsplit_once('.') {
+        Some((s, l)) => (s.to_string(), l),
+        None => (String::new(), key),
+    };
+    let mut current = String::new();
+    let mut counters: std::collections::HashMap<String, usize> = Default::default();
+    let mut section_line = None;
+    for (i, raw) in text.lines().enumerate() {
+        let line = raw.split('#').next().unwrap_or("").trim();
+        if let Some(name) = line.strip_prefix("[[").and_then(|l| l.strip_suffix("]]")) {
+            let name = name.trim().to_string();
+            let k = counters.entry(name.clone()).or_insert(0);
+            current = format!("{name}[{k}]");
+            *k += 1;
+        } else if let Some(name) = line.strip_prefix('[').and_then(|l| l.strip_suffix(']')) {
+            current = name.trim().to_string();
+        } else if let Some((lhs, _)) = line.split_once('=') {
+            let lhs = lhs.trim().trim_matches('"');
+            let full = if current.is_empty() { lhs.to_string() } else { format!("{current}.{lhs}") };
+            if full == key || (lhs == leaf && current == section) {
+                return Some(i + 1);
+            }
+            continue;
+        } else {
+            continue;
+        }
+        if current == section && section_line.is_none() {
+            section_line = Some(i + 1);
+        }
+    }
+    section_line
+}
+
+/// Apply one `key.path=value` override to a TOML document. The value is TOML (`512`,
+/// `"iso"`, `[1, 1, 2]`, `true`); a bare word is taken as a string. `effects.0.strength`
+/// indexes an array of tables.
+fn apply_override(doc: &mut toml_edit::DocumentMut, o: &str) -> Result<(), String> {
+    let (key, value) = o.split_once('=').ok_or_else(|| format!("`{o}` is not key=value"))?;
+    let (key, value) = (key.trim(), value.trim());
+    if key.is_empty() || key.split('.').any(str::is_empty) {
+        return Err(format!("`{o}`: the key is empty or has an empty part"));
+    }
+    let parsed: toml_edit::Value =
+        value.parse().unwrap_or_else(|_| toml_edit::Value::from(value.trim_matches('"').to_string()));
+    let parts: Vec<&str> = key.split('.').collect();
+    set_in(doc.as_table_mut(), &parts, parsed, key)
+}
+
+fn set_in(t: &mut dyn toml_edit::TableLike, parts: &[&str], value: toml_edit::Value, key: &str) -> Result<(), String> {
+    let (first, rest) = parts.split_first().expect("non-empty key");
+    if rest.is_empty() {
+        t.insert(first, toml_edit::Item::Value(value));
+        return Ok(());
+    }
+    if t.get(first).is_none() {
+        t.insert(first, toml_edit::Item::Table(toml_edit::Table::new()));
+    }
+    let item = t.get_mut(first).expect("inserted above");
+    if let Some(arr) = item.as_array_of_tables_mut() {
+        let (idx, rest) = rest.split_first().expect("checked non-empty");
+        let i: usize =
+            idx.parse().map_err(|_| format!("`{key}`: `{first}` is a list; index it, e.g. {first}.0.NAME"))?;
+        let len = arr.len();
+        let tbl = arr.get_mut(i).ok_or_else(|| format!("`{key}`: index {i} is past the {len} entries of `{first}`"))?;
+        if rest.is_empty() {
+            return Err(format!("`{key}`: set a field of the entry, e.g. {first}.{i}.NAME=VALUE"));
+        }
+        return set_in(tbl, rest, value, key);
+    }
+    let sub = item.as_table_like_mut().ok_or_else(|| format!("`{key}`: `{first}` is a value, not a table"))?;
+    set_in(sub, rest, value, key)
+}
+
+/// Parse a scene from TOML text. `origin` names the file in errors; relative dataset paths
+/// resolve against `base_dir`; `overrides` are `key=value` strings applied on top.
+pub fn parse(text: &str, origin: &str, base_dir: Option<&Path>, overrides: &[String]) -> Result<Scene, SceneError> {
+    // The file alone first, so that type and key errors point at its lines.
+    let mut scene: Scene = toml::from_str(text).map_err(|e| de_error(origin, text, e))?;
+    let set_origin = || format!("{origin} with --set {}", overrides.join(" --set "));
+    if !overrides.is_empty() {
+        let mut doc: toml_edit::DocumentMut = text.parse().map_err(|e: toml_edit::TomlError| SceneError {
+            origin: origin.into(),
+            line: e.span().map(|s| line_of(text, s.start)),
+            key: None,
+            message: e.message().to_string(),
+        })?;
+        for o in overrides {
+            apply_override(&mut doc, o).map_err(|m| SceneError {
+                origin: format!("--set {o}"),
+                line: None,
+                key: None,
+                message: m,
+            })?;
+        }
+        scene = toml::from_str(&doc.to_string()).map_err(|e| SceneError {
+            origin: set_origin(),
+            line: None,
+            key: None,
+            message: with_suggestion(e.message()),
+        })?;
+    }
+    if let Some(dir) = base_dir {
+        if let Some(p) = &scene.dataset.path {
+            if p.is_relative() {
+                scene.dataset.path = Some(dir.join(p));
+            }
+        }
+    }
+    scene.validate().map_err(|inv| {
+        // An override of the key or of a table above it (`effects` for `effects[0].kind`).
+        let dotted = inv.key.replace('[', ".").replace(']', "");
+        let overridden = overrides.iter().find(|o| {
+            let k = o.split('=').next().unwrap_or("").trim();
+            dotted == k || dotted.starts_with(&format!("{k}."))
+        });
+        match overridden {
+            Some(o) => {
+                SceneError { origin: format!("--set {o}"), line: None, key: Some(inv.key), message: inv.message }
+            }
+            None => SceneError {
+                origin: origin.into(),
+                line: locate(text, &inv.key),
+                key: Some(inv.key),
+                message: inv.message,
+            },
+        }
+    })?;
+    check_files(&scene, origin, text)?;
+    Ok(scene)
+}
+
+/// A raw dataset's file must exist and have the right size (checked without reading it).
+fn check_files(scene: &Scene, origin: &str, text: &str) -> Result<(), SceneError> {
+    if scene.dataset.kind != DatasetKind::Raw {
+        return Ok(());
+    }
+    let path = scene.dataset.path.clone().unwrap_or_default();
+    let spec = scene.dataset.raw_spec().expect("validated");
+    let err = |message: String| SceneError {
+        origin: origin.into(),
+        line: locate(text, "dataset.path"),
+        key: Some("dataset.path".into()),
+        message,
+    };
+    let meta = std::fs::metadata(&path).map_err(|e| err(format!("{}: cannot be opened: {e}", path.display())))?;
+    crate::volume::raw::check(&path, &spec, meta.len()).map_err(|e| err(e.to_string()))?;
+    Ok(())
+}
+
+/// Load a scene file.
+pub fn load(path: &Path, overrides: &[String]) -> Result<Scene, SceneError> {
+    let text = std::fs::read_to_string(path).map_err(|e| SceneError {
+        origin: path.display().to_string(),
+        line: None,
+        key: None,
+        message: format!("cannot be read: {e}"),
+    })?;
+    parse(&text, &path.display().to_string(), path.parent(), overrides)
+}
+
+/// The embedded default with overrides.
+pub fn default_with(overrides: &[String]) -> Result<Scene, SceneError> {
+    parse(DEFAULT_SCENE, "<embedded default scene>", None, overrides)
+}
+
+/// The fully resolved scene as TOML: every default filled in, effect parameters included.
+pub fn to_toml(scene: &Scene) -> String {
+    let mut s = scene.clone();
+    match s.dataset.kind {
+        DatasetKind::Raw => {}
+        DatasetKind::SphereMeso => s.dataset.dims = Some(s.dataset.dims()),
+        _ => s.dataset.size = Some(s.dataset.dims()[0]),
+    }
+    for spec in &mut s.effects {
+        if let Some(def) = super::effects::find(&spec.kind) {
+            for (p, v) in def.params.iter().zip(super::effects::resolved_params(def, spec)) {
+                spec.params.insert(p.name.into(), toml::Value::Float(v));
+            }
+        }
+    }
+    toml::to_string(&s).expect("a scene always serialises")
+}
+
+/// The scene keys, for `voltex render --help`.
+pub const KEYS_HELP: &str = "\
+Scene keys (TOML; every key is optional, defaults are those of --print-scene):
+  technique = \"ios\"                      (\"oop\", \"iom\" when their builders land)
+  classification = \"post\" | \"iso\"       (\"pre\", \"multi-iso\" when they land)
+  tf = \"hydrogen\"                        preset (bucky, hydrogen, ramp, spiky) or .tf path
+  iso = 0.5                              iso-value, normalised [0, 1]
+  iso_color = [0.9, 0.85, 0.7]
+  lighting = true                        Blinn-Phong (thesis Eq 3.9) for post
+  samples = 256                          samples across the largest axis
+  precision = \"rgba32f\"                  blend target: rgba8 | rgba16f | rgba32f (IOS: rgba32f)
+  volume_precision = \"unorm16\"           unorm8 | unorm16 | float32 volume texels
+  background = [0, 0, 0]
+  [dataset]  kind = bucky | hydrogen | sphere-dist | sphere-meso | raw; size = N;
+             dims = [x, y, z]; path = \"f.raw\"; type = u8|u16|i16|f32; endian = little|big;
+             spacing = [1, 1, 2]; window = [lo, hi]; invert = false (1 - v: distance fields)
+  [viewport] width = 512; height = 512
+  [camera]   projection = orthographic | perspective; yaw; pitch; zoom; fov; distance
+  [light]    direction = [x, y, z] (view space); color; ambient; diffuse; specular; shininess
+  [accel]    ert = 0.98 (1 disables); leaping = \"off\"
+  [[effects]] kind = \"depth-cue\"; strength = 0.6
+Override any key with --set, e.g. --set samples=512 --set camera.yaw=30 --set effects.0.strength=0.3";

@@ -1,0 +1,147 @@
+//! Scene files: the embedded default, the shipped scenes, resolution and round trips,
+//! overrides, and the errors a malformed scene gives (file, line, key, suggestion).
+
+use std::path::Path;
+use voltex::scene::file::{self, parse, to_toml};
+use voltex::scene::{Classification, DatasetKind, Scene};
+
+fn err(text: &str, overrides: &[&str]) -> String {
+    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    parse(text, "s.toml", None, &o).unwrap_err().to_string()
+}
+
+#[test]
+fn embedded_default_is_the_code_default() {
+    assert_eq!(file::default_with(&[]).unwrap(), Scene::default());
+}
+
+#[test]
+fn shipped_scenes_validate_and_round_trip_through_print_scene() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes");
+    let mut n = 0;
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().and_then(|x| x.to_str()) != Some("toml") {
+            continue;
+        }
+        let s = file::load(&p, &[]).unwrap_or_else(|e| panic!("{e}"));
+        let printed = to_toml(&s);
+        let again = parse(&printed, "printed", None, &[]).unwrap_or_else(|e| panic!("{}: {e}\n{printed}", p.display()));
+        assert_eq!(again, s, "{} does not round-trip", p.display());
+        n += 1;
+    }
+    assert!(n >= 5, "expected the shipped scenes, found {n}");
+}
+
+#[test]
+fn print_scene_fills_every_default() {
+    let printed = to_toml(&parse("[[effects]]\nkind = \"depth-cue\"\n", "s", None, &[]).unwrap());
+    for key in ["technique", "samples", "precision", "[camera]", "yaw", "[light]", "shininess", "[accel]", "strength"] {
+        assert!(printed.contains(key), "--print-scene lacks {key}:\n{printed}");
+    }
+}
+
+#[test]
+fn overrides_apply_to_nested_keys_and_effect_entries() {
+    let text = "samples = 64\n[[effects]]\nkind = \"depth-cue\"\nstrength = 0.2\n";
+    let o: Vec<String> =
+        ["samples=512", "camera.yaw=-30", "classification=\"iso\"", "effects.0.strength=0.9", "dataset.kind=bucky"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+    let s = parse(text, "s", None, &o).unwrap();
+    assert_eq!(s.samples, 512);
+    assert_eq!(s.camera.yaw, -30.0);
+    assert_eq!(s.classification, Classification::Iso);
+    assert_eq!(s.dataset.kind, DatasetKind::Bucky);
+    assert_eq!(s.effects[0].params["strength"].as_float(), Some(0.9));
+}
+
+#[test]
+fn unknown_keys_name_the_line_and_suggest() {
+    let e = err("technique = \"ios\"\nsamplse = 3\n", &[]);
+    assert!(e.starts_with("s.toml:2:"), "{e}");
+    assert!(e.contains("did you mean `samples`"), "{e}");
+    let e = err("[camera]\nyaw = 1\nyow = 3\n", &[]);
+    assert!(e.starts_with("s.toml:3:") && e.contains("`yaw`"), "{e}");
+    let e = err("classification = \"isoo\"\n", &[]);
+    assert!(e.starts_with("s.toml:1:") && e.contains("did you mean `iso`"), "{e}");
+}
+
+#[test]
+fn wrong_types_and_ranges_name_the_line_and_key() {
+    let e = err("samples = \"many\"\n", &[]);
+    assert!(e.starts_with("s.toml:1:") && e.contains("expected u32"), "{e}");
+    let e = err("tf = \"ramp\"\n\n[camera]\nzoom = -2\n", &[]);
+    assert!(e.starts_with("s.toml:4: camera.zoom:"), "{e}");
+    let e = err("iso = 7\n", &[]);
+    assert!(e.starts_with("s.toml:1: iso:"), "{e}");
+    let e = err("[viewport]\nwidth = 0\n", &[]);
+    assert!(e.starts_with("s.toml:2: viewport.width"), "{e}");
+}
+
+#[test]
+fn override_errors_name_the_override() {
+    let e = err("", &["samples=0"]);
+    assert!(e.starts_with("--set samples=0: samples:"), "{e}");
+    let e = err("", &["camera.yow=1"]);
+    assert!(e.contains("--set camera.yow=1") && e.contains("did you mean `yaw`"), "{e}");
+    let e = err("", &["nokey"]);
+    assert!(e.contains("not key=value"), "{e}");
+    let e = err("", &["effects.3.strength=1"]);
+    assert!(e.contains("effects"), "{e}");
+}
+
+#[test]
+fn effect_errors_name_effect_parameter_and_line() {
+    let e = err("[[effects]]\nkind = \"depth-que\"\n", &[]);
+    assert!(e.contains("effects[0].kind") && e.contains("did you mean `depth-cue`"), "{e}");
+    assert!(e.starts_with("s.toml:2:"), "{e}");
+    let e = err("[[effects]]\nkind = \"depth-cue\"\nstrenght = 0.5\n", &[]);
+    assert!(e.starts_with("s.toml:3:") && e.contains("did you mean `strength`"), "{e}");
+    let e = err("[[effects]]\nkind = \"depth-cue\"\nstrength = 3\n", &[]);
+    assert!(e.contains("outside [0, 1]"), "{e}");
+    let e = err("[[effects]]\nkind = \"depth-cue\"\nstrength = \"x\"\n", &[]);
+    assert!(e.contains("expected a number"), "{e}");
+    let e = err("[[effects]]\nkind = \"depth-cue\"\n[[effects]]\nkind = \"depth-cue\"\n", &[]);
+    assert!(e.contains("twice"), "{e}");
+}
+
+#[test]
+fn techniques_and_choices_that_have_not_landed_say_so() {
+    assert!(err("technique = \"oop\"\n", &[]).contains("has not landed"));
+    assert!(err("classification = \"pre\"\n", &[]).contains("has not landed"));
+    let e = err("precision = \"rgba8\"\n", &[]);
+    assert!(e.starts_with("s.toml:1: precision:") && e.contains("float32 inside the shader"), "{e}");
+}
+
+#[test]
+fn missing_files_are_errors() {
+    let e = file::load(Path::new("/nonexistent/scene.toml"), &[]).unwrap_err().to_string();
+    assert!(e.contains("/nonexistent/scene.toml") && e.contains("cannot be read"), "{e}");
+    let e = err("[dataset]\nkind = \"raw\"\npath = \"/nonexistent.raw\"\ndims = [2, 2, 2]\ntype = \"u8\"\n", &[]);
+    assert!(e.starts_with("s.toml:3: dataset.path") && e.contains("/nonexistent.raw"), "{e}");
+    let e = err("[dataset]\nkind = \"raw\"\npath = \"x.raw\"\n", &[]);
+    assert!(e.contains("dataset.dims"), "{e}");
+}
+
+#[test]
+fn relative_raw_paths_resolve_against_the_scene_folder() {
+    let dir = std::env::temp_dir().join(format!("voltex-scene-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("v.raw"), [0u8; 8]).unwrap();
+    std::fs::write(
+        dir.join("s.toml"),
+        "[dataset]\nkind = \"raw\"\npath = \"v.raw\"\ndims = [2, 2, 2]\ntype = \"u8\"\n",
+    )
+    .unwrap();
+    let s = file::load(&dir.join("s.toml"), &[]).unwrap();
+    assert_eq!(s.dataset.path.unwrap(), dir.join("v.raw"));
+    std::fs::write(
+        dir.join("bad.toml"),
+        "[dataset]\nkind = \"raw\"\npath = \"v.raw\"\ndims = [3, 3, 3]\ntype = \"u8\"\n",
+    )
+    .unwrap();
+    let e = file::load(&dir.join("bad.toml"), &[]).unwrap_err().to_string();
+    assert!(e.contains("bad.toml:3") && e.contains("27"), "{e}");
+}
