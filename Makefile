@@ -5,7 +5,7 @@ export XDG_RUNTIME_DIR ?= /tmp
 CARGO ?= cargo
 OUT ?= voltex.png
 
-.PHONY: setup build release test render lint clean
+.PHONY: setup build release test render bench lint clean
 
 setup:
 	bash tools/setup.sh
@@ -23,6 +23,10 @@ test: setup
 # The embedded default: hydrogen 64^3, IOS, lit post-classification, 512x512, 256 samples.
 render: release
 	$(CARGO) run --release --quiet -- render --frames 5 -o $(OUT)
+
+# Benchmarks (timings and error tables; not tests). Figures name the device and driver.
+bench: setup
+	$(CARGO) bench --bench classification
 
 lint:
 	$(CARGO) fmt --all -- --check

@@ -4,6 +4,13 @@
 //                  early ray termination (Fig 3.39); LIGHTING adds Blinn-Phong (Eq 3.9).
 //   CLASSIFY_ISO:  the first sample at or above the iso-value, shaded once after the loop
 //                  (deferred shading, Fig 3.41).
+//   CLASSIFY_PRE:  pre-integrated slabs between consecutive samples (Fig 3.40), one new
+//                  volume fetch per step (the back sample becomes the next front sample);
+//                  LIGHTING shades with the gradient blended at the slab centre.
+//   CLASSIFY_MULTI_ISO: interpolated, multiple, semi-transparent iso-surfaces (Fig 3.42):
+//                  the weight table names the first iso-surface crossed in the slab, Eq 3.7
+//                  places the hit exactly on it, the colour table gives its front or back
+//                  colour and opacity.
 // Sample i lies at entry + i * step, computed from the integer i and never accumulated, so
 // long rays do not drift (the thesis's `rayPos += direction` is the letter we depart from).
 #include "lib/params.glsl"
@@ -13,9 +20,21 @@
 #include "lib/opacity.glsl"
 layout(set = 0, binding = 2) uniform sampler1D tf_tex;
 #endif
-#if LIGHTING || CLASSIFY_ISO
+#if CLASSIFY_PRE
+layout(set = 0, binding = 2) uniform sampler2D preint_tex;  // x: front scalar, y: back
+#endif
+#if CLASSIFY_MULTI_ISO
+layout(set = 0, binding = 2) uniform sampler2D iso_weight_tex;  // r: weight, g: iso index
+layout(set = 0, binding = 4) uniform sampler2D iso_color_tex;   // rgb: face colour, a: opacity
+#endif
+#if LIGHTING || CLASSIFY_ISO || CLASSIFY_MULTI_ISO
 #include "lib/lighting.glsl"
 #endif
+
+// Texel centre of table entry s * 255 in a 256-entry axis.
+vec2 table_uv(float sf, float sb) {
+    return vec2(sf, sb) * (255.0 / 256.0) + 0.5 / 256.0;
+}
 // Effects plug in here: src/scene/effects.rs generates the include from the EFFECTS define
 // (the scene's effect list). Without effects no effect code is compiled.
 #ifdef EFFECTS
@@ -78,7 +97,50 @@ void main() {
         EFFECT_SHADE(c, o + d * (t.x + float(i) * dt));
         out_color = vec4(c.rgb, 1.0);
     }
+#elif CLASSIFY_PRE
+    vec4 acc = vec4(0.0);
+    vec4 vf = texture(volume_tex, tc0);
+    for (uint i = 1u; i < n; ++i) {
+        vec4 vb = texture(volume_tex, tc0 + float(i) * dtc);
+        vec4 c = texture(preint_tex, table_uv(SCALAR(vf), SCALAR(vb)));
+        if (c.a > 0.0) {
+#if LIGHTING
+            c.rgb = blinn_phong_associated(c, surface_normal(mix(vf, vb, 0.5), view), P.light_dir.xyz, view);
+#endif
+            // Effects see the slab's associated colour at the slab centre.
+            EFFECT_SHADE(c, o + d * (t.x + (float(i) - 0.5) * dt));
+            acc += (1.0 - acc.a) * c;
+            if (acc.a > P.material.z) break;
+        }
+        vf = vb;
+    }
+    out_color = acc;
+#elif CLASSIFY_MULTI_ISO
+    vec4 acc = vec4(0.0);
+    vec4 vf = texture(volume_tex, tc0);
+    for (uint i = 1u; i < n; ++i) {
+        vec4 vb = texture(volume_tex, tc0 + float(i) * dtc);
+        float sf = SCALAR(vf);
+        float sb = SCALAR(vb);
+        vec2 wi = texture(iso_weight_tex, table_uv(sf, sb)).rg;
+        float ds = sb - sf;
+        if (wi.g >= 0.0 && ds != 0.0) {
+            int k = int(wi.g + 0.5);
+            // Eq 3.7 with the exact iso-value: the hit lands on the surface.
+            float w = clamp((P.iso_values[k / 4][k % 4] - sf) / ds, 0.0, 1.0);
+            vec4 face = texture(iso_color_tex, table_uv(sf, sb));
+            vec3 nrm = oriented_normal(mix(vf, vb, w), view, ds > 0.0 ? 1.0 : -1.0);
+            vec4 c = vec4(blinn_phong(face.rgb, nrm, P.light_dir.xyz, view), face.a);
+            EFFECT_SHADE(c, o + d * (t.x + (float(i) - 1.0 + w) * dt));
+            float a = (1.0 - acc.a) * c.a;
+            acc.rgb += a * c.rgb;
+            acc.a += a;
+            if (acc.a > P.material.z) break;
+        }
+        vf = vb;
+    }
+    out_color = acc;
 #else
-#error "ios.frag needs CLASSIFY_POST or CLASSIFY_ISO"
+#error "ios.frag needs one of CLASSIFY_POST, CLASSIFY_ISO, CLASSIFY_PRE, CLASSIFY_MULTI_ISO"
 #endif
 }

@@ -110,7 +110,11 @@ fn effect_errors_name_effect_parameter_and_line() {
 #[test]
 fn techniques_and_choices_that_have_not_landed_say_so() {
     assert!(err("technique = \"oop\"\n", &[]).contains("has not landed"));
-    assert!(err("classification = \"pre\"\n", &[]).contains("has not landed"));
+    assert!(err("technique = \"iom\"\n", &[]).contains("has not landed"));
+    let e = err("classification = \"multi-iso\"\n", &[]);
+    assert!(e.contains("isos") && e.contains("1 to 8"), "{e}");
+    let e = err("[[isos]]\nvalue = 2\nfront = [1, 1, 1]\n", &[]);
+    assert!(e.starts_with("s.toml:2: isos[0].value"), "{e}");
     let e = err("precision = \"rgba8\"\n", &[]);
     assert!(e.starts_with("s.toml:1: precision:") && e.contains("float32 inside the shader"), "{e}");
 }

@@ -12,4 +12,5 @@ layout(set = 0, binding = 0, std140) uniform Params {
     vec4 material;    // x: diffuse, y: specular, z: ERT threshold, w: opacity-correction ratio dt/ds
     vec4 iso;         // rgb iso-surface colour; w: iso-value
     uvec4 counts;     // x: maximum samples per ray; y, z: viewport width, height
+    vec4 iso_values[2]; // multi-iso: the iso-values in ascending order (at most 8)
 } P;

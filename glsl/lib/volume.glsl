@@ -13,13 +13,19 @@ layout(set = 0, binding = 1) uniform sampler3D volume_tex;
 // Outward surface normal from a fetched texel: minus the interpolated gradient normal
 // (the thesis's `voxel.xyz * 2.0 - 1.0`), or the view vector where the gradient vanishes,
 // so that flat regions never normalise a zero vector.
-vec3 surface_normal(vec4 texel, vec3 view) {
+// `side` -1 flips the normal for back faces (thesis Sect. 3.3.3: "back face rendering must
+// firstly reverse the gradient"); the zero-gradient fallback is the view vector either way.
+vec3 oriented_normal(vec4 texel, vec3 view, float side) {
 #if VOLUME_REMAPPED
     vec3 g = texel.rgb * 2.0 - 1.0;
 #else
     vec3 g = texel.rgb;
 #endif
     float len = length(g);
-    return len < P.forward.w ? view : -g / len;
+    return len < P.forward.w ? view : -side * g / len;
+}
+
+vec3 surface_normal(vec4 texel, vec3 view) {
+    return oriented_normal(texel, view, 1.0);
 }
 #endif

@@ -6,7 +6,8 @@
 //! (Eq 2.19), early ray termination and Blinn-Phong lighting (Eq 3.9), in double precision,
 //! one thread per core.
 
-use crate::classify::{correct_opacity, TransferFunction};
+use crate::classify::iso::{self, IsoSurface};
+use crate::classify::{correct_opacity, preint, TransferFunction};
 use crate::scene::camera::{intersect_box, Frame};
 use crate::scene::effects::{self, EffectDef, ShadeInput};
 use crate::scene::{Classification, Light, Prepared, Scene};
@@ -34,6 +35,7 @@ struct Setup<'a> {
     ratio: f64,
     light_dir: DVec3,
     effects: Vec<(&'static EffectDef, Vec<f64>)>,
+    isos: Vec<IsoSurface>,
 }
 
 /// Blinn-Phong as in thesis Eq 3.9, I = Ia + Id Il (N.L) + Il (N.H)^m, with the material
@@ -48,15 +50,26 @@ pub fn blinn_phong(c: [f64; 3], n: DVec3, l: DVec3, v: DVec3, light: &Light) -> 
         .map(|i| (c[i] * (light.ambient + light.diffuse * light.color[i] * nl) + light.color[i] * spec).clamp(0.0, 1.0))
 }
 
+/// Eq 3.9 on an associated colour (a pre-integrated slab): specular weighted by the
+/// opacity, the result clamped to [0, alpha]. Twin of `blinn_phong_associated` in GLSL.
+pub fn blinn_phong_associated(c: [f64; 4], n: DVec3, l: DVec3, v: DVec3, light: &Light) -> [f64; 3] {
+    let h = (l + v).normalize_or_zero();
+    let nl = n.dot(l).max(0.0);
+    let nh = n.dot(h).max(0.0);
+    let spec = light.specular * nh.powf(light.shininess);
+    [0, 1, 2].map(|i| {
+        (c[i] * (light.ambient + light.diffuse * light.color[i] * nl) + c[3] * light.color[i] * spec).clamp(0.0, c[3])
+    })
+}
+
 impl Setup<'_> {
     fn scalar(&self, tc: [f64; 3]) -> f64 {
         let (idx, w) = trilinear(self.field.dims, tc);
         (0..8).map(|k| w[k] * self.field.values[idx[k]] as f64).sum()
     }
 
-    /// Outward surface normal: minus the interpolated gradient normal, or the view vector
-    /// where the gradient vanishes (flat regions must not give NaN).
-    fn normal(&self, tc: [f64; 3], v: DVec3) -> DVec3 {
+    /// The interpolated (not normalised) gradient normal at a texture coordinate.
+    fn gradient(&self, tc: [f64; 3]) -> DVec3 {
         let normals = self.normals.expect("lit scene without normals");
         let (idx, w) = trilinear(self.field.dims, tc);
         let mut g = DVec3::ZERO;
@@ -64,11 +77,21 @@ impl Setup<'_> {
             let n = normals[idx[k]];
             g += w[k] * DVec3::new(n[0] as f64, n[1] as f64, n[2] as f64);
         }
+        g
+    }
+
+    /// Outward surface normal from a gradient: minus it, flipped for back faces (`side`
+    /// -1), or the view vector where it vanishes (flat regions must not give NaN).
+    fn oriented(&self, g: DVec3, v: DVec3, side: f64) -> DVec3 {
         if g.length() < self.scene.normal_epsilon() {
             v
         } else {
-            -g.normalize()
+            -side * g.normalize()
         }
+    }
+
+    fn normal(&self, tc: [f64; 3], v: DVec3) -> DVec3 {
+        self.oriented(self.gradient(tc), v, 1.0)
     }
 
     /// The scene's effect hooks (f64 twins), in scene order; returns the RGB.
@@ -92,15 +115,25 @@ impl Setup<'_> {
         let n = (((t1 - t0) / self.step).floor() as u64 + 1).min(s.max_samples_per_ray() as u64);
         let ext = self.bmax - self.bmin;
         let v = -d;
-        let mut acc = [0.0f64; 4];
-        for i in 0..n {
-            let p = o + d * (t0 + i as f64 * self.step);
+        let at = |t: f64| -> (DVec3, [f64; 3]) {
+            let p = o + d * t;
             let tcv = (p - self.bmin) / ext;
-            let tc = [tcv.x, tcv.y, tcv.z];
-            let scalar = self.scalar(tc);
-            match s.classification {
-                Classification::Post => {
-                    let c = self.tf.lookup(scalar);
+            (p, [tcv.x, tcv.y, tcv.z])
+        };
+        let mut acc = [0.0f64; 4];
+        // Front-to-back over (Eq 2.19) of an associated colour; true when ERT stops the ray.
+        let mut composite = |c: [f64; 4]| {
+            let w = 1.0 - acc[3];
+            for k in 0..4 {
+                acc[k] += w * c[k];
+            }
+            acc[3] > s.accel.ert
+        };
+        match s.classification {
+            Classification::Post => {
+                for i in 0..n {
+                    let (p, tc) = at(t0 + i as f64 * self.step);
+                    let c = self.tf.lookup(self.scalar(tc));
                     let a = correct_opacity(c[3], self.ratio);
                     if a <= 0.0 {
                         continue;
@@ -111,24 +144,66 @@ impl Setup<'_> {
                         [c[0], c[1], c[2]]
                     };
                     let rgb = self.shade_effects(p, [rgb[0], rgb[1], rgb[2], a]);
-                    let w = (1.0 - acc[3]) * a;
-                    for k in 0..3 {
-                        acc[k] += w * rgb[k];
-                    }
-                    acc[3] += w;
-                    if acc[3] > s.accel.ert {
+                    if composite([rgb[0] * a, rgb[1] * a, rgb[2] * a, a]) {
                         break;
                     }
                 }
-                Classification::Pre | Classification::MultiIso => {
-                    unreachable!("Scene::validate rejects classifications without a builder")
-                }
-                Classification::Iso => {
-                    if scalar >= s.iso {
+            }
+            Classification::Iso => {
+                for i in 0..n {
+                    let (p, tc) = at(t0 + i as f64 * self.step);
+                    if self.scalar(tc) >= s.iso {
                         let rgb = blinn_phong(s.iso_color, self.normal(tc, v), self.light_dir, v, &s.light);
                         let rgb = self.shade_effects(p, [rgb[0], rgb[1], rgb[2], 1.0]);
                         return [rgb[0], rgb[1], rgb[2], 1.0];
                     }
+                }
+            }
+            Classification::Pre => {
+                // The exact slab integral (Eq 3.5) of each segment between samples, with the
+                // scalar linear along it, instead of the GPU's 256^2 table.
+                let (_, mut tcf) = at(t0);
+                let mut sf = self.scalar(tcf);
+                for i in 1..n {
+                    let (_, tcb) = at(t0 + i as f64 * self.step);
+                    let sb = self.scalar(tcb);
+                    let mut c = preint::slab_exact(self.tf, sf, sb, self.ratio, 16);
+                    if c[3] > 0.0 {
+                        if s.lighting {
+                            let g = 0.5 * (self.gradient(tcf) + self.gradient(tcb));
+                            let rgb = blinn_phong_associated(c, self.oriented(g, v, 1.0), self.light_dir, v, &s.light);
+                            c = [rgb[0], rgb[1], rgb[2], c[3]];
+                        }
+                        let (pm, _) = at(t0 + (i as f64 - 0.5) * self.step);
+                        let rgb = self.shade_effects(pm, c);
+                        if composite([rgb[0], rgb[1], rgb[2], c[3]]) {
+                            break;
+                        }
+                    }
+                    (tcf, sf) = (tcb, sb);
+                }
+            }
+            Classification::MultiIso => {
+                // Exact crossings (Eq 3.7 on the exact scalars) instead of the GPU's tables.
+                let (_, mut tcf) = at(t0);
+                let mut sf = self.scalar(tcf);
+                for i in 1..n {
+                    let (_, tcb) = at(t0 + i as f64 * self.step);
+                    let sb = self.scalar(tcb);
+                    if let Some(x) = iso::first_crossing(&self.isos, sf, sb) {
+                        let surf = &self.isos[x.index];
+                        let g = self.gradient(tcf) * (1.0 - x.weight) + self.gradient(tcb) * x.weight;
+                        let side = if x.front { 1.0 } else { -1.0 };
+                        let face = if x.front { surf.front } else { surf.back_color() };
+                        let rgb = blinn_phong(face, self.oriented(g, v, side), self.light_dir, v, &s.light);
+                        let (p, _) = at(t0 + (i as f64 - 1.0 + x.weight) * self.step);
+                        let rgb = self.shade_effects(p, [rgb[0], rgb[1], rgb[2], surf.opacity]);
+                        let a = surf.opacity;
+                        if composite([rgb[0] * a, rgb[1] * a, rgb[2] * a, a]) {
+                            break;
+                        }
+                    }
+                    (tcf, sf) = (tcb, sb);
                 }
             }
         }
@@ -153,6 +228,7 @@ pub fn render(scene: &Scene, prep: &Prepared) -> Image {
         ratio: scene.step() / prep.field.reference_step(),
         light_dir: frame.view_to_world(scene.light.direction),
         effects: effects::active(scene),
+        isos: scene.sorted_isos(),
     };
     let (w, h) = (scene.width() as usize, scene.height() as usize);
     let mut rgba = vec![[0.0; 4]; w * h];

@@ -37,6 +37,7 @@ struct Params {
     material: [f32; 4],
     iso: [f32; 4],
     counts: [u32; 4],
+    iso_values: [[f32; 4]; 2],
 }
 
 fn volume_format(p: Precision, gradient: bool) -> vk::Format {
@@ -60,7 +61,8 @@ pub fn variants(scene: &Scene) -> (Variant, Variant) {
     fs = match scene.classification {
         Classification::Post => fs.define("CLASSIFY_POST", 1).define("LIGHTING", scene.lighting as u32),
         Classification::Iso => fs.define("CLASSIFY_ISO", 1),
-        Classification::Pre | Classification::MultiIso => unreachable!("rejected by Scene::validate"),
+        Classification::Pre => fs.define("CLASSIFY_PRE", 1).define("LIGHTING", scene.lighting as u32),
+        Classification::MultiIso => fs.define("CLASSIFY_MULTI_ISO", 1),
     };
     if let Some(list) = effects::effects_define(scene) {
         fs = fs.define("EFFECTS", list);
@@ -85,6 +87,61 @@ fn image_resource(name: &str, ty: vk::ImageType, format: vk::Format, extent: [u3
     }
 }
 
+/// At most this many iso-surfaces (the `iso_values` uniform holds eight).
+pub const MAX_ISOS: usize = 8;
+
+/// A classification table the scene's variant samples.
+pub struct TableSpec {
+    pub name: &'static str,
+    pub binding: u32,
+    pub ty: vk::ImageType,
+    pub format: vk::Format,
+    pub extent: [u32; 3],
+    pub filter: vk::Filter,
+}
+
+/// The tables each classification needs (thesis Table 3.5: Pst a 1D TF, Pre a 2D
+/// pre-integration table, Int a weight table and a colour table; Iso none).
+pub fn table_specs(scene: &Scene) -> Vec<TableSpec> {
+    let n = TF_SIZE as u32;
+    let t = |name, binding, ty, format, extent, filter| TableSpec { name, binding, ty, format, extent, filter };
+    match scene.classification {
+        Classification::Post => {
+            vec![t("transfer function", 2, vk::ImageType::TYPE_1D, TF_FORMAT, [n, 1, 1], vk::Filter::LINEAR)]
+        }
+        Classification::Pre => vec![t(
+            "pre-integration table",
+            2,
+            vk::ImageType::TYPE_2D,
+            vk::Format::R32G32B32A32_SFLOAT,
+            [n, n, 1],
+            vk::Filter::LINEAR,
+        )],
+        Classification::MultiIso => vec![
+            t("iso weight table", 2, vk::ImageType::TYPE_2D, vk::Format::R32G32_SFLOAT, [n, n, 1], vk::Filter::NEAREST),
+            t(
+                "iso colour table",
+                4,
+                vk::ImageType::TYPE_2D,
+                vk::Format::R32G32B32A32_SFLOAT,
+                [n, n, 1],
+                vk::Filter::NEAREST,
+            ),
+        ],
+        Classification::Iso => vec![],
+    }
+}
+
+fn table_texels(name: &str, prep: &Prepared) -> Vec<u8> {
+    match name {
+        "transfer function" => prep.tf.texels(),
+        "pre-integration table" => prep.preint.as_ref().expect("Prepared builds it for pre").texels(),
+        "iso weight table" => prep.iso_tables.as_ref().expect("Prepared builds it for multi-iso").weight_texels(),
+        "iso colour table" => prep.iso_tables.as_ref().expect("Prepared builds it for multi-iso").color_texels(),
+        other => unreachable!("no texels for table {other}"),
+    }
+}
+
 pub fn plan(scene: &Scene) -> Plan {
     let enc = scene.encoding();
     let [nx, ny, nz] = scene.dataset.dims();
@@ -95,8 +152,8 @@ pub fn plan(scene: &Scene) -> Plan {
         volume_format(enc.precision, enc.gradient),
         [nx as u32, ny as u32, nz as u32],
     )];
-    if scene.classification == Classification::Post {
-        resources.push(image_resource("transfer function", vk::ImageType::TYPE_1D, TF_FORMAT, [TF_SIZE as u32, 1, 1]));
+    for t in table_specs(scene) {
+        resources.push(image_resource(t.name, t.ty, t.format, t.extent));
     }
     resources.push(Resource::buffer("params (uniform)", std::mem::size_of::<Params>() as u64));
     let effect_params = effects::gpu_params(scene);
@@ -117,7 +174,10 @@ pub struct IosRenderer {
     set: vk::DescriptorSet,
     volume: Image,
     volume_sampler: vk::Sampler,
-    tf: Option<(Image, vk::Sampler)>,
+    /// Classification tables (TF, pre-integration, iso tables) by binding.
+    tables: Vec<(u32, Image, vk::Sampler)>,
+    /// The opacity-correction ratio the tables were built for.
+    table_ratio: f64,
     ubo: Buffer,
     effect_ubo: Option<Buffer>,
     target: Image,
@@ -153,24 +213,24 @@ impl IosRenderer {
         )?;
         volume.upload(ctx, &texture::pack(&prep.field, prep.normals.as_deref(), enc))?;
         resources.push(Resource::image("volume", &volume));
-        let volume_sampler = linear_clamp_sampler(ctx)?;
+        let volume_sampler = sampler(ctx, vk::Filter::LINEAR)?;
 
-        // The 256-entry TF, only for post-classification.
-        let tf = if scene.classification == Classification::Post {
+        // The classification's tables, and only those (TF, pre-integration, iso tables).
+        let mut tables = Vec::new();
+        for spec in table_specs(scene) {
+            let [w, h, d] = spec.extent;
             let img = Image::new(
                 ctx,
-                "transfer function",
-                vk::ImageType::TYPE_1D,
-                TF_FORMAT,
-                vk::Extent3D { width: prep.tf.entries.len() as u32, height: 1, depth: 1 },
+                spec.name,
+                spec.ty,
+                spec.format,
+                vk::Extent3D { width: w, height: h, depth: d },
                 vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
             )?;
-            img.upload(ctx, &prep.tf.texels())?;
-            resources.push(Resource::image("transfer function", &img));
-            Some((img, linear_clamp_sampler(ctx)?))
-        } else {
-            None
-        };
+            img.upload(ctx, &table_texels(spec.name, prep))?;
+            resources.push(Resource::image(spec.name, &img));
+            tables.push((spec.binding, img, sampler(ctx, spec.filter)?));
+        }
 
         let ubo = Buffer::new(
             ctx,
@@ -222,10 +282,10 @@ impl IosRenderer {
                 .descriptor_count(1)
                 .stage_flags(vk::ShaderStageFlags::FRAGMENT),
         ];
-        if tf.is_some() {
+        for (binding, _, _) in &tables {
             bindings.push(
                 vk::DescriptorSetLayoutBinding::default()
-                    .binding(2)
+                    .binding(*binding)
                     .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
                     .descriptor_count(1)
                     .stage_flags(vk::ShaderStageFlags::FRAGMENT),
@@ -264,7 +324,10 @@ impl IosRenderer {
                 .create_pipeline_layout(&vk::PipelineLayoutCreateInfo::default().set_layouts(&layouts), None)?;
             let sizes = [
                 vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 2 },
-                vk::DescriptorPoolSize { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, descriptor_count: 2 },
+                vk::DescriptorPoolSize {
+                    ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+                    descriptor_count: 1 + tables.len() as u32,
+                },
             ];
             let descriptor_pool = ctx.device.create_descriptor_pool(
                 &vk::DescriptorPoolCreateInfo::default().max_sets(1).pool_sizes(&sizes),
@@ -291,18 +354,21 @@ impl IosRenderer {
                     .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
                     .image_info(&vol_info),
             ];
-            let tf_info = tf.as_ref().map(|(img, sampler)| {
-                [vk::DescriptorImageInfo {
-                    sampler: *sampler,
-                    image_view: img.view,
-                    image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-                }]
-            });
-            if let Some(info) = &tf_info {
+            let table_infos: Vec<[vk::DescriptorImageInfo; 1]> = tables
+                .iter()
+                .map(|(_, img, sampler)| {
+                    [vk::DescriptorImageInfo {
+                        sampler: *sampler,
+                        image_view: img.view,
+                        image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                    }]
+                })
+                .collect();
+            for ((binding, _, _), info) in tables.iter().zip(&table_infos) {
                 writes.push(
                     vk::WriteDescriptorSet::default()
                         .dst_set(set)
-                        .dst_binding(2)
+                        .dst_binding(*binding)
                         .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
                         .image_info(info),
                 );
@@ -335,7 +401,8 @@ impl IosRenderer {
                 set,
                 volume,
                 volume_sampler,
-                tf,
+                tables,
+                table_ratio: scene.step() / prep.field.reference_step(),
                 ubo,
                 effect_ubo,
                 target,
@@ -371,6 +438,13 @@ impl IosRenderer {
             ],
             iso: [scene.iso_color[0] as f32, scene.iso_color[1] as f32, scene.iso_color[2] as f32, scene.iso as f32],
             counts: [scene.max_samples_per_ray(), scene.width(), scene.height(), 0],
+            iso_values: {
+                let mut v = [[0f32; 4]; 2];
+                for (k, s) in scene.sorted_isos().iter().enumerate().take(MAX_ISOS) {
+                    v[k / 4][k % 4] = s.value as f32;
+                }
+                v
+            },
         }
     }
 
@@ -382,6 +456,13 @@ impl IosRenderer {
             (self.target.extent.width, self.target.extent.height),
             "viewport changed: build a new renderer"
         );
+        let ratio = scene.step() / self.reference_step;
+        if !self.tables.is_empty() && (ratio - self.table_ratio).abs() > 1e-12 * ratio {
+            return Err(VkError::Setup(format!(
+                "samples changed from the scene the tables were built for (step ratio {} -> {ratio}): build a new renderer",
+                self.table_ratio
+            )));
+        }
         let params = self.params(scene);
         // SAFETY: Params is plain old data (repr(C), no padding between 16-byte fields).
         let bytes =
@@ -489,7 +570,7 @@ impl IosRenderer {
             ctx.device.destroy_descriptor_pool(self.descriptor_pool, None);
             ctx.device.destroy_descriptor_set_layout(self.set_layout, None);
             ctx.device.destroy_sampler(self.volume_sampler, None);
-            if let Some((img, sampler)) = self.tf {
+            for (_, img, sampler) in self.tables {
                 ctx.device.destroy_sampler(sampler, None);
                 img.destroy(ctx);
             }
@@ -505,10 +586,12 @@ impl IosRenderer {
     }
 }
 
-fn linear_clamp_sampler(ctx: &Context) -> Result<vk::Sampler, VkError> {
+/// A clamp-to-edge sampler with the given filter (LINEAR for the volume, the TF and the
+/// pre-integration table; NEAREST for the iso tables, whose entries must not blend).
+fn sampler(ctx: &Context, filter: vk::Filter) -> Result<vk::Sampler, VkError> {
     let info = vk::SamplerCreateInfo::default()
-        .mag_filter(vk::Filter::LINEAR)
-        .min_filter(vk::Filter::LINEAR)
+        .mag_filter(filter)
+        .min_filter(filter)
         .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
         .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
         .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)

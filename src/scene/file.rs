@@ -255,10 +255,12 @@ pub fn to_toml(scene: &Scene) -> String {
 pub const KEYS_HELP: &str = "\
 Scene keys (TOML; every key is optional, defaults are those of --print-scene):
   technique = \"ios\"                      (\"oop\", \"iom\" when their builders land)
-  classification = \"post\" | \"iso\"       (\"pre\", \"multi-iso\" when they land)
+  classification = \"post\" | \"pre\" | \"iso\" | \"multi-iso\"
   tf = \"hydrogen\"                        preset (bucky, hydrogen, ramp, spiky) or .tf path
   iso = 0.5                              iso-value, normalised [0, 1]
   iso_color = [0.9, 0.85, 0.7]
+  preintegration = \"lum\"                 pre table builder: brute | engel | lum
+  [[isos]]   value = 0.5; front = [r, g, b]; back = [r, g, b]; opacity = 1  (multi-iso, up to 8)
   lighting = true                        Blinn-Phong (thesis Eq 3.9) for post
   samples = 256                          samples across the largest axis
   precision = \"rgba32f\"                  blend target: rgba8 | rgba16f | rgba32f (IOS: rgba32f)

@@ -7,6 +7,8 @@ pub mod camera;
 pub mod effects;
 pub mod file;
 
+use crate::classify::iso::{IsoSurface, IsoTables};
+use crate::classify::preint::{self, PreTable};
 use crate::classify::TransferFunction;
 use crate::volume::raw::{self, Endian, RawSpec};
 use crate::volume::texture::{Encoding, Precision};
@@ -33,11 +35,11 @@ pub enum Technique {
 pub enum Classification {
     /// Post-classification with a 1D TF, slice sampling (Fig 3.39).
     Post,
-    /// Pre-integrated classification, slab sampling (Fig 3.40): not built yet.
+    /// Pre-integrated classification, slab sampling (Fig 3.40).
     Pre,
     /// The first sample at or above the iso-value, lit with deferred shading (Fig 3.41).
     Iso,
-    /// Interpolated and multiple iso-surfaces (Fig 3.42): not built yet.
+    /// Interpolated and multiple iso-surfaces, slab sampling (Fig 3.42, Eq 3.7).
     MultiIso,
 }
 
@@ -234,6 +236,12 @@ pub struct Scene {
     /// Iso-value in the normalised [0, 1] scalar range.
     pub iso: f64,
     pub iso_color: [f64; 3],
+    /// Iso-surfaces of multi-iso classification: `[[isos]] value = 0.5`, `front = [r, g, b]`,
+    /// `back = [r, g, b]` (optional), `opacity = 1.0` (optional). At most 8.
+    pub isos: Vec<IsoSurface>,
+    /// Pre-integration table builder: "brute" (f64 numerical integration of Eq 3.5),
+    /// "engel" (closed form, Eq 3.6) or "lum" (sub-range integration, Eq 3.8).
+    pub preintegration: preint::Builder,
     /// Blinn-Phong lighting of post-classified samples (iso-surfaces are always lit).
     pub lighting: bool,
     /// Samples across the volume's largest axis: the step is 1 / samples in world units.
@@ -261,6 +269,8 @@ impl Default for Scene {
             tf: "hydrogen".into(),
             iso: 0.5,
             iso_color: [0.9, 0.85, 0.7],
+            isos: Vec::new(),
+            preintegration: preint::Builder::Lum,
             lighting: true,
             samples: 256,
             precision: BlendPrecision::Rgba32f,
@@ -297,7 +307,14 @@ impl Scene {
 
     /// Whether the volume texture needs gradients: lit post-classification and iso-surfaces.
     pub fn needs_gradient(&self) -> bool {
-        self.lighting || self.classification == Classification::Iso
+        self.lighting || matches!(self.classification, Classification::Iso | Classification::MultiIso)
+    }
+
+    /// The multi-iso surfaces in ascending value order.
+    pub fn sorted_isos(&self) -> Vec<IsoSurface> {
+        let mut v = self.isos.clone();
+        v.sort_by(|a, b| a.value.total_cmp(&b.value));
+        v
     }
 
     pub fn encoding(&self) -> Encoding {
@@ -447,13 +464,23 @@ impl Scene {
                 ))
             }
         }
-        match self.classification {
-            Classification::Post | Classification::Iso => {}
-            Classification::Pre | Classification::MultiIso => {
-                return Err(invalid(
-                    "classification",
-                    format!("{:?} classification has not landed yet; use \"post\" or \"iso\"", self.classification),
-                ))
+        if self.classification == Classification::MultiIso && (self.isos.is_empty() || self.isos.len() > 8) {
+            return Err(invalid(
+                "isos",
+                format!("multi-iso needs 1 to 8 `[[isos]]` entries, found {}", self.isos.len()),
+            ));
+        }
+        for (k, s) in self.isos.iter().enumerate() {
+            if !(0.0..=1.0).contains(&s.value) {
+                return Err(invalid(&format!("isos[{k}].value"), format!("{} is outside [0, 1]", s.value)));
+            }
+            if !(0.0..=1.0).contains(&s.opacity) {
+                return Err(invalid(&format!("isos[{k}].opacity"), format!("{} is outside [0, 1]", s.opacity)));
+            }
+            for c in [Some(s.front), s.back].into_iter().flatten() {
+                if c.iter().any(|x| !(0.0..=1.0).contains(x)) {
+                    return Err(invalid(&format!("isos[{k}]"), format!("{c:?}: colour components must be in [0, 1]")));
+                }
             }
         }
         if self.technique == Technique::Ios && self.precision != BlendPrecision::Rgba32f {
@@ -477,6 +504,10 @@ pub struct Prepared {
     pub field: Field,
     pub normals: Option<Vec<[f32; 3]>>,
     pub tf: TransferFunction,
+    /// Pre-integration table for the scene's step ratio (pre only).
+    pub preint: Option<PreTable>,
+    /// Iso weight and colour tables (multi-iso only).
+    pub iso_tables: Option<IsoTables>,
 }
 
 impl Prepared {
@@ -489,6 +520,11 @@ impl Prepared {
         }
         let normals = scene.needs_gradient().then(|| gradient::normals(&field));
         let tf = TransferFunction::load(&scene.tf)?;
-        Ok(Self { volume_name: volume.name, field, normals, tf })
+        let ratio = scene.step() / field.reference_step();
+        let preint =
+            (scene.classification == Classification::Pre).then(|| PreTable::build(&tf, ratio, scene.preintegration));
+        let iso_tables = (scene.classification == Classification::MultiIso)
+            .then(|| IsoTables::build(&scene.isos, crate::classify::tf::TF_SIZE));
+        Ok(Self { volume_name: volume.name, field, normals, tf, preint, iso_tables })
     }
 }

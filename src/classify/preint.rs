@@ -1,0 +1,367 @@
+//! Pre-integrated classification (thesis Sect. 3.3.3, Eqs 3.5, 3.6, 3.8).
+//!
+//! The model shared with post-classification: the TF's opacity alpha(s) (linear between the
+//! 256 entries) is the opacity of one reference step Delta-s, so the extinction per
+//! reference step is tau(s) = -ln(1 - alpha(s)). A slab of length r reference steps whose
+//! scalar runs linearly from s_f to s_b has (Eq 3.5)
+//!   alpha = 1 - exp(-r * int_0^1 tau(s(w)) dw)
+//!   C     = r * int_0^1 c(s(w)) tau(s(w)) exp(-r * int_0^w tau(s(w')) dw') dw
+//! with associated colour C. At s_f = s_b this is point classification with opacity
+//! correction (Eq 2.20): alpha = 1 - (1 - alpha(s))^r, C = c(s) alpha. All integrals are in
+//! f64; the near-equal case never divides by s_b - s_f.
+//!
+//! Three table builders:
+//! - `Builder::Brute`: numerical integration of Eq 3.5 for every entry (the reference);
+//! - `Builder::Engel`: the closed form with integral functions T and K (Eq 3.6);
+//! - `Builder::Lum`: sub-range integration (Eq 3.8): unit sub-ranges integrated once,
+//!   opacity-corrected for the span, and composited.
+
+use super::opacity::correct_opacity;
+use super::tf::{TransferFunction, TF_SIZE};
+
+/// For the integral functions of Eq 3.6 only: opacities are capped at 1 - 1e-15 so that
+/// T stays finite (differences of infinities would be NaN). The brute-force and sub-range
+/// builders take alpha = 1 as infinite extinction, exactly.
+const ALPHA_CAP: f64 = 1.0 - 1e-15;
+
+/// Extinction per reference step for opacity `a`: infinite at a >= 1.
+pub fn tau(a: f64) -> f64 {
+    if a <= 0.0 {
+        0.0
+    } else if a >= 1.0 {
+        f64::INFINITY
+    } else {
+        -(-a).ln_1p()
+    }
+}
+
+/// Scalar position of TF entry k.
+fn entry_scalar(k: usize) -> f64 {
+    k as f64 / (TF_SIZE - 1) as f64
+}
+
+/// The scalars at which the TF has a kink strictly between a and b (either order).
+fn breakpoints(a: f64, b: f64) -> impl Iterator<Item = f64> {
+    let (lo, hi) = if a <= b { (a, b) } else { (b, a) };
+    let k0 = (lo * (TF_SIZE - 1) as f64).floor() as usize + 1;
+    let k1 = (hi * (TF_SIZE - 1) as f64).ceil() as usize;
+    (k0..k1.min(TF_SIZE)).map(entry_scalar).filter(move |s| *s > lo && *s < hi)
+}
+
+/// Exact slab integral (Eq 3.5) by numerical integration: the slab is split at the TF's
+/// breakpoints and each smooth piece is integrated with `substeps` midpoint steps, the
+/// transmittance of each step computed exactly for its extinction.
+/// Returns associated [r, g, b, alpha].
+pub fn slab_exact(tf: &TransferFunction, sf: f64, sb: f64, r: f64, substeps: usize) -> [f64; 4] {
+    if r <= 0.0 {
+        return [0.0; 4];
+    }
+    if sf == sb {
+        let c = tf.lookup(sf);
+        let a = correct_opacity(c[3], r);
+        return [c[0] * a, c[1] * a, c[2] * a, a];
+    }
+    // Knots in w (0..1) along the slab.
+    let mut knots = vec![0.0];
+    let mut bps: Vec<f64> = breakpoints(sf, sb).map(|s| (s - sf) / (sb - sf)).collect();
+    bps.sort_by(f64::total_cmp);
+    knots.extend(bps);
+    knots.push(1.0);
+    let mut transmittance = 1.0f64;
+    let mut color = [0.0f64; 3];
+    for piece in knots.windows(2) {
+        let (w0, w1) = (piece[0], piece[1]);
+        let dw = (w1 - w0) / substeps as f64;
+        for k in 0..substeps {
+            let w = w0 + (k as f64 + 0.5) * dw;
+            let c = tf.lookup(sf + (sb - sf) * w);
+            let a = -(-(r * tau(c[3]) * dw)).exp_m1();
+            for ch in 0..3 {
+                color[ch] += transmittance * c[ch] * a;
+            }
+            transmittance *= 1.0 - a;
+        }
+    }
+    [color[0], color[1], color[2], 1.0 - transmittance]
+}
+
+/// Integral functions of Eq 3.6 at the table's grid points: T(s) = int_0^s tau and
+/// K(s) = int_0^s c tau (per channel), in f64. T is closed form on each linear piece;
+/// K uses 8-point Gauss-Legendre on each piece.
+pub struct IntegralFunctions {
+    pub t: Vec<f64>,
+    pub k: Vec<[f64; 3]>,
+}
+
+/// Closed form of int -ln(1 - x) dx over x in [a, b] for a linear opacity piece,
+/// divided by (b - a) when b != a, i.e. the mean extinction over the piece.
+fn mean_tau_linear(a: f64, b: f64) -> f64 {
+    let a = a.clamp(0.0, ALPHA_CAP);
+    let b = b.clamp(0.0, ALPHA_CAP);
+    // F(x) = (1 - x) ln(1 - x) - (1 - x) is an antiderivative of -ln(1 - x).
+    let f = |x: f64| {
+        let u = 1.0 - x;
+        u * u.ln() - u
+    };
+    if (b - a).abs() < 1e-9 {
+        tau((0.5 * (a + b)).min(ALPHA_CAP))
+    } else {
+        (f(b) - f(a)) / (b - a)
+    }
+}
+
+const GL8: [(f64, f64); 8] = [
+    (-0.960_289_856_497_536_3, 0.101_228_536_290_376_26),
+    (-0.796_666_477_413_626_7, 0.222_381_034_453_374_47),
+    (-0.525_532_409_916_329, 0.313_706_645_877_887_3),
+    (-0.183_434_642_495_649_8, 0.362_683_783_378_362),
+    (0.183_434_642_495_649_8, 0.362_683_783_378_362),
+    (0.525_532_409_916_329, 0.313_706_645_877_887_3),
+    (0.796_666_477_413_626_7, 0.222_381_034_453_374_47),
+    (0.960_289_856_497_536_3, 0.101_228_536_290_376_26),
+];
+
+impl IntegralFunctions {
+    pub fn new(tf: &TransferFunction) -> Self {
+        let n = TF_SIZE;
+        let mut t = vec![0.0; n];
+        let mut k = vec![[0.0; 3]; n];
+        let h = 1.0 / (n - 1) as f64;
+        for i in 1..n {
+            let (e0, e1) = (tf.entries[i - 1], tf.entries[i]);
+            t[i] = t[i - 1] + h * mean_tau_linear(e0[3] as f64, e1[3] as f64);
+            let mut acc = [0.0; 3];
+            for (x, w) in GL8 {
+                let u = 0.5 * (x + 1.0);
+                let c = [0, 1, 2, 3].map(|ch| e0[ch] as f64 * (1.0 - u) + e1[ch] as f64 * u);
+                let tt = tau(c[3].min(ALPHA_CAP));
+                for ch in 0..3 {
+                    acc[ch] += 0.5 * w * c[ch] * tt;
+                }
+            }
+            k[i] = [0, 1, 2].map(|ch| k[i - 1][ch] + h * acc[ch]);
+        }
+        Self { t, k }
+    }
+}
+
+/// Engel's closed form (Eq 3.6) for grid entries i (front) and j (back). Departure from
+/// the letter: the colour is C = alpha * (K_b - K_f) / (T_b - T_f) (the extinction-weighted
+/// mean chromaticity times the slab opacity) instead of d / (s_b - s_f) * (K_b - K_f), so
+/// that C <= alpha and the limit s_f = s_b is point classification. That limit is taken
+/// exactly for i == j rather than dividing by s_b - s_f.
+pub fn engel_entry(tf: &TransferFunction, f: &IntegralFunctions, i: usize, j: usize, r: f64) -> [f64; 4] {
+    if i == j {
+        return slab_exact(tf, entry_scalar(i), entry_scalar(i), r, 1);
+    }
+    let ds = entry_scalar(j) - entry_scalar(i);
+    let dt = f.t[j] - f.t[i];
+    let a = -(-(r * dt / ds)).exp_m1();
+    if dt.abs() < 1e-300 {
+        return [0.0; 4];
+    }
+    let c = [0, 1, 2].map(|ch| a * (f.k[j][ch] - f.k[i][ch]) / dt);
+    [c[0], c[1], c[2], a]
+}
+
+/// A pre-integrated 2D table: `entries[j * n + i]` for front scalar i / (n - 1) and back
+/// scalar j / (n - 1), associated RGBA for step ratio `ratio` (dt / ds).
+#[derive(Clone, Debug)]
+pub struct PreTable {
+    pub n: usize,
+    pub ratio: f64,
+    pub entries: Vec<[f64; 4]>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Builder {
+    Brute,
+    Engel,
+    Lum,
+}
+
+impl PreTable {
+    /// Build the table for a 256-entry TF (the table has the TF's resolution).
+    pub fn build(tf: &TransferFunction, ratio: f64, builder: Builder) -> Self {
+        let n = TF_SIZE;
+        let entries = match builder {
+            // 16 midpoint steps per smooth TF piece (each piece is 1/255 of the range wide).
+            Builder::Brute => parallel_rows(n, |i, j| slab_exact(tf, entry_scalar(i), entry_scalar(j), ratio, 16)),
+            Builder::Engel => {
+                let f = IntegralFunctions::new(tf);
+                parallel_rows(n, |i, j| engel_entry(tf, &f, i, j, ratio))
+            }
+            Builder::Lum => lum(tf, ratio),
+        };
+        Self { n, ratio, entries }
+    }
+
+    pub fn get(&self, i: usize, j: usize) -> [f64; 4] {
+        self.entries[j * self.n + i]
+    }
+
+    /// Bilinear lookup at arbitrary scalars, as a LINEAR sampler addressed at texel
+    /// centres does.
+    pub fn lookup(&self, sf: f64, sb: f64) -> [f64; 4] {
+        let m = (self.n - 1) as f64;
+        let (u, v) = (sf.clamp(0.0, 1.0) * m, sb.clamp(0.0, 1.0) * m);
+        let (i, j) = ((u.floor() as usize).min(self.n - 2), (v.floor() as usize).min(self.n - 2));
+        let (fu, fv) = (u - i as f64, v - j as f64);
+        let (a, b, c, d) = (self.get(i, j), self.get(i + 1, j), self.get(i, j + 1), self.get(i + 1, j + 1));
+        [0, 1, 2, 3].map(|k| (a[k] * (1.0 - fu) + b[k] * fu) * (1.0 - fv) + (c[k] * (1.0 - fu) + d[k] * fu) * fv)
+    }
+
+    /// RGBA32F texels, row j = back scalar.
+    pub fn texels(&self) -> Vec<u8> {
+        self.entries.iter().flat_map(|e| e.iter().flat_map(|v| (*v as f32).to_le_bytes())).collect()
+    }
+}
+
+fn parallel_rows(n: usize, f: impl Fn(usize, usize) -> [f64; 4] + Sync) -> Vec<[f64; 4]> {
+    let mut out = vec![[0.0; 4]; n * n];
+    let threads = std::thread::available_parallelism().map(|t| t.get()).unwrap_or(1);
+    let rows_per = n.div_ceil(threads);
+    std::thread::scope(|s| {
+        for (c, chunk) in out.chunks_mut(rows_per * n).enumerate() {
+            let f = &f;
+            s.spawn(move || {
+                for (k, e) in chunk.iter_mut().enumerate() {
+                    let j = c * rows_per + k / n;
+                    *e = f(k % n, j);
+                }
+            });
+        }
+    });
+    out
+}
+
+/// Lum et al.'s sub-range build (Eq 3.8): the unit sub-ranges [k, k+1] (both directions)
+/// are integrated once for a slab of one reference step; an entry of span m = |j - i| is the
+/// front-to-back composite of its m unit sub-ranges, each opacity-corrected to length
+/// ratio / m with alpha = 1 - (1 - alpha_s)^(ratio / m) and its colour scaled alike.
+fn lum(tf: &TransferFunction, ratio: f64) -> Vec<[f64; 4]> {
+    let n = TF_SIZE;
+    let up: Vec<[f64; 4]> = (0..n - 1).map(|k| slab_exact(tf, entry_scalar(k), entry_scalar(k + 1), 1.0, 16)).collect();
+    let down: Vec<[f64; 4]> =
+        (0..n - 1).map(|k| slab_exact(tf, entry_scalar(k + 1), entry_scalar(k), 1.0, 16)).collect();
+    parallel_rows(n, |i, j| {
+        if i == j {
+            return slab_exact(tf, entry_scalar(i), entry_scalar(i), ratio, 1);
+        }
+        let m = i.abs_diff(j) as f64;
+        let mut acc = [0.0f64; 4];
+        let steps: Box<dyn Iterator<Item = [f64; 4]>> =
+            if j > i { Box::new((i..j).map(|k| up[k])) } else { Box::new((j..i).rev().map(|k| down[k])) };
+        for u in steps {
+            let a = correct_opacity(u[3], ratio / m);
+            let scale = if u[3] > 0.0 { a / u[3] } else { 0.0 };
+            let w = 1.0 - acc[3];
+            for ch in 0..3 {
+                acc[ch] += w * u[ch] * scale;
+            }
+            acc[3] += w * a;
+        }
+        acc
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spiky() -> TransferFunction {
+        TransferFunction::load("spiky").unwrap()
+    }
+
+    #[test]
+    fn equal_scalars_are_point_classification() {
+        let tf = TransferFunction::load("ramp").unwrap();
+        for s in [0.0, 0.3, 0.5, 1.0] {
+            let e = slab_exact(&tf, s, s, 0.5, 64);
+            let a = correct_opacity(tf.lookup(s)[3], 0.5);
+            assert!((e[3] - a).abs() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn nearly_equal_scalars_converge_to_the_point_value_without_nan() {
+        let tf = spiky();
+        for s in [0.1, 0.3, 0.5, 0.7] {
+            let point = slab_exact(&tf, s, s, 1.0, 1);
+            for eps in [1e-3, 1e-6, 1e-9, 1e-12, 1e-15] {
+                let e = slab_exact(&tf, s, s + eps, 1.0, 64);
+                assert!(e.iter().all(|v| v.is_finite()));
+                for k in 0..4 {
+                    assert!((e[k] - point[k]).abs() < 1e3 * eps + 1e-12, "s {s} eps {eps}: {e:?} vs {point:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn slab_integral_converges_with_substeps() {
+        let tf = spiky();
+        let fine = slab_exact(&tf, 0.1, 0.9, 2.0, 4096);
+        let coarse = slab_exact(&tf, 0.1, 0.9, 2.0, 64);
+        for k in 0..4 {
+            assert!((fine[k] - coarse[k]).abs() < 1e-4, "{fine:?} {coarse:?}");
+        }
+    }
+
+    #[test]
+    fn builders_agree_with_brute_force_on_a_spiky_tf() {
+        let tf = spiky();
+        for ratio in [0.25, 4.0] {
+            let brute = PreTable::build(&tf, ratio, Builder::Brute);
+            // Bounds: Engel's opacity is exact up to the integral functions; its colour
+            // neglects self-attenuation inside the slab, an error that grows with the slab's
+            // opacity (measured 4.5e-4 at ratio 0.25, 6.2e-3 at 1, 5.7e-2 at 4). Lum's
+            // opacity is exact (1e-14); its colour keeps each sub-range's chromaticity when
+            // correcting it, which drifts as a sub-range becomes more opaque (measured 8.4e-4
+            // at 0.25, 1.1e-3 at 1, 3.1e-2 at 4).
+            for (b, tol_alpha, tol_color) in [(Builder::Engel, 1e-3, 0.08), (Builder::Lum, 1e-9, 0.05)] {
+                let t = PreTable::build(&tf, ratio, b);
+                let (mut max_a, mut max_c): (f64, f64) = (0.0, 0.0);
+                for (x, y) in t.entries.iter().zip(&brute.entries) {
+                    for k in 0..4 {
+                        assert!(x[k].is_finite() && (0.0..=1.0 + 1e-12).contains(&x[k]), "{b:?} {x:?}");
+                    }
+                    max_a = max_a.max((x[3] - y[3]).abs());
+                    max_c = max_c.max((0..3).map(|k| (x[k] - y[k]).abs()).fold(0.0, f64::max));
+                }
+                eprintln!("{b:?} ratio {ratio}: max error vs brute force: alpha {max_a:.2e}, colour {max_c:.2e}");
+                assert!(max_a < tol_alpha && max_c < tol_color, "{b:?} at ratio {ratio}: {max_a} {max_c}");
+                // The diagonal (s_f = s_b exactly) is exact for every builder.
+                for i in 0..TF_SIZE {
+                    for k in 0..4 {
+                        assert!((t.get(i, i)[k] - brute.get(i, i)[k]).abs() < 1e-12);
+                    }
+                }
+            }
+        }
+    }
+
+    /// The naive closed form (Eq 3.6 to the letter, float32 integral tables, dividing by
+    /// s_b - s_f) is what the tests above guard against: it breaks at s_f ~ s_b.
+    #[test]
+    fn naive_float32_closed_form_breaks_where_ours_does_not() {
+        let tf = TransferFunction::load("ramp").unwrap();
+        let f = IntegralFunctions::new(&tf);
+        let t32: Vec<f32> = f.t.iter().map(|v| *v as f32).collect();
+        // Interpolate T linearly in f32 at arbitrary scalars, as a texture would.
+        let t_at = |s: f32| {
+            let u = s * 255.0;
+            let i = (u.floor() as usize).min(254);
+            let fr = u - i as f32;
+            t32[i] * (1.0 - fr) + t32[i + 1] * fr
+        };
+        // s_b = s_f + 1e-8 rounds to s_f in float32: the naive form divides 0 by 0.
+        let (sf, sb) = (0.7f64, 0.7f64 + 1e-8);
+        let naive = 1.0 - (-(t_at(sb as f32) - t_at(sf as f32)) / (sb as f32 - sf as f32)).exp();
+        let ours = slab_exact(&tf, sf, sb, 1.0, 64)[3];
+        let point = correct_opacity(tf.lookup(0.7)[3], 1.0);
+        assert!((ours - point).abs() < 1e-6, "ours {ours} point {point}");
+        assert!(naive.is_nan(), "naive float32 closed form gave {naive}");
+    }
+}
