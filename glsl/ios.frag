@@ -23,9 +23,32 @@ layout(set = 0, binding = 2) uniform sampler1D tf_tex;
 #if CLASSIFY_PRE
 layout(set = 0, binding = 2) uniform sampler2D preint_tex;  // x: front scalar, y: back
 #endif
-#if CLASSIFY_MULTI_ISO
+#if CLASSIFY_MULTI_ISO && ISO_TABLES
 layout(set = 0, binding = 2) uniform sampler2D iso_weight_tex;  // r: weight, g: iso index
 layout(set = 0, binding = 4) uniform sampler2D iso_color_tex;   // rgb: face colour, a: opacity
+#endif
+#if CLASSIFY_MULTI_ISO
+float iso_value(int k) {
+    return P.iso_values[k / 4][k % 4];
+}
+
+// The first iso-surface crossed in the slab sf -> sb (src/classify/iso.rs): going up the
+// smallest value in (sf, sb], going down the largest in [sb, sf). Returns its index or -1.
+int first_crossing(float sf, float sb) {
+    int count = int(P.counts.w);
+    if (sb > sf) {
+        for (int k = 0; k < count; ++k) {
+            float v = iso_value(k);
+            if (v > sf && v <= sb) return k;
+        }
+    } else if (sb < sf) {
+        for (int k = count - 1; k >= 0; --k) {
+            float v = iso_value(k);
+            if (v >= sb && v < sf) return k;
+        }
+    }
+    return -1;
+}
 #endif
 #if LIGHTING || CLASSIFY_ISO || CLASSIFY_MULTI_ISO
 #include "lib/lighting.glsl"
@@ -122,13 +145,22 @@ void main() {
         vec4 vb = texture(volume_tex, tc0 + float(i) * dtc);
         float sf = SCALAR(vf);
         float sb = SCALAR(vb);
-        vec2 wi = texture(iso_weight_tex, table_uv(sf, sb)).rg;
         float ds = sb - sf;
-        if (wi.g >= 0.0 && ds != 0.0) {
-            int k = int(wi.g + 0.5);
+#if ISO_TABLES
+        // Thesis Fig 3.15: the weight table names the surface, the colour table its face.
+        float table_k = texture(iso_weight_tex, table_uv(sf, sb)).g;
+        int k = table_k < 0.0 ? -1 : int(table_k + 0.5);
+#else
+        int k = first_crossing(sf, sb);
+#endif
+        if (k >= 0 && ds != 0.0) {
             // Eq 3.7 with the exact iso-value: the hit lands on the surface.
-            float w = clamp((P.iso_values[k / 4][k % 4] - sf) / ds, 0.0, 1.0);
+            float w = clamp((iso_value(k) - sf) / ds, 0.0, 1.0);
+#if ISO_TABLES
             vec4 face = texture(iso_color_tex, table_uv(sf, sb));
+#else
+            vec4 face = ds > 0.0 ? P.iso_front[k] : P.iso_back[k];
+#endif
             vec3 nrm = oriented_normal(mix(vf, vb, w), view, ds > 0.0 ? 1.0 : -1.0);
             vec4 c = vec4(blinn_phong(face.rgb, nrm, P.light_dir.xyz, view), face.a);
             EFFECT_SHADE(c, o + d * (t.x + (float(i) - 1.0 + w) * dt));

@@ -12,5 +12,6 @@ pub mod frame;
 pub mod reference;
 pub mod render;
 pub mod scene;
+pub mod study;
 pub mod vk;
 pub mod volume;

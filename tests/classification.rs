@@ -6,9 +6,10 @@
 //! - pre: the GPU reads a 256^2 table bilinearly, the reference integrates each slab at its
 //!   exact scalars: RMSE <= 1e-3, max <= 0.05, <= 0.5% of pixels over 2/255 (measured RMSE
 //!   1e-5 on the hydrogen TF);
-//! - multi-iso: the weight table is read with nearest filtering, so a slab whose scalars lie
-//!   within half a table cell of an iso-value may be classified on the other side; those
-//!   pixels differ entirely: RMSE <= 0.01, <= 1% of pixels over 2/255.
+//! - multi-iso: with `multi_iso = "exact"` (the default) crossings are exact and the error is
+//!   float32 rounding; with `"table"` the weight table is read with nearest filtering, so a
+//!   slab whose scalars lie within half a table cell of an iso-value may be classified on
+//!   the other side and those pixels differ entirely. Both: RMSE <= 0.01, <= 1% over 2/255.
 
 mod common;
 use common::*;
@@ -72,6 +73,20 @@ fn multiple_semi_transparent_iso_surfaces_with_front_and_back_colours() {
     });
 }
 
+/// The thesis's table lookup (Fig 3.15), nearest-filtered: a slab within half a table cell
+/// of an iso-value may be classified on its other side (tolerance INT above).
+#[test]
+fn multi_iso_with_the_thesis_tables() {
+    with_gpu(|ctx, sh| {
+        let s = scene(
+            "classification = \"multi-iso\"\nmulti_iso = \"table\"",
+            "[[isos]]\nvalue = 0.3\nfront = [1.0, 0.3, 0.2]\nback = [0.2, 0.3, 1.0]\nopacity = 0.4\n\
+             [[isos]]\nvalue = 0.6\nfront = [0.9, 0.9, 0.7]\n",
+        );
+        check_against_reference(ctx, sh, &s, INT, 0.05);
+    });
+}
+
 #[test]
 fn single_opaque_interpolated_iso_surface() {
     with_gpu(|ctx, sh| {
@@ -115,7 +130,8 @@ fn tables_are_created_only_for_their_classification() {
         ("post", vec!["transfer function"]),
         ("iso", vec![]),
         ("pre", vec!["pre-integration table"]),
-        ("multi-iso", vec!["iso weight table", "iso colour table"]),
+        ("multi-iso", vec![]),
+        ("multi-iso\"\nmulti_iso = \"table", vec!["iso weight table", "iso colour table"]),
     ] {
         let s = scene(&format!("classification = \"{class}\""), "[[isos]]\nvalue = 0.5\nfront = [1, 1, 1]\n");
         let plan = voltex::render::plan(&s).unwrap();

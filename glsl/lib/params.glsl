@@ -11,6 +11,8 @@ layout(set = 0, binding = 0, std140) uniform Params {
     vec4 light_color; // rgb; w: ambient coefficient
     vec4 material;    // x: diffuse, y: specular, z: ERT threshold, w: opacity-correction ratio dt/ds
     vec4 iso;         // rgb iso-surface colour; w: iso-value
-    uvec4 counts;     // x: maximum samples per ray; y, z: viewport width, height
+    uvec4 counts;     // x: maximum samples per ray; y, z: viewport width, height; w: iso count
     vec4 iso_values[2]; // multi-iso: the iso-values in ascending order (at most 8)
+    vec4 iso_front[8];  // multi-iso, per iso-value: front-face rgb, opacity
+    vec4 iso_back[8];   // back-face rgb, opacity
 } P;

@@ -45,8 +45,9 @@ enum Command {
     #[command(after_long_help = file::KEYS_HELP)]
     Render(Box<RenderArgs>),
     /// Validate a scene without rendering; print what would be compiled and allocated.
+    /// With --hard, run the hard-case corpus instead and print its matrix.
     #[command(after_long_help = file::KEYS_HELP)]
-    Check(SceneArgs),
+    Check(CheckArgs),
     /// List the Vulkan 1.3 devices, with the index and name `--device` accepts.
     Devices,
 }
@@ -59,6 +60,16 @@ struct SceneArgs {
     /// --set camera.yaw=30 --set classification=iso. Repeatable.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
+}
+
+#[derive(Args)]
+struct CheckArgs {
+    #[command(flatten)]
+    scene: SceneArgs,
+    /// Run the hard-case corpus (the folder given as SCENE, default assets/hard) against
+    /// every technique and classification, and print the matrix; exit non-zero on a failure.
+    #[arg(long)]
+    hard: bool,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -119,7 +130,39 @@ fn mib(bytes: u64) -> String {
     }
 }
 
-fn check(a: &SceneArgs) -> Result<()> {
+fn check_hard(dir: &std::path::Path) -> Result<()> {
+    let cases =
+        voltex::study::hard::corpus(dir).with_context(|| format!("{}: cannot list the corpus", dir.display()))?;
+    if cases.is_empty() {
+        bail!("{}: no .toml cases", dir.display());
+    }
+    let ctx = Context::new(&ContextOptions { validation: Validation::IfInstalled, ..Default::default() })?;
+    let shaders = voltex::render::shader_compiler(Sources::from_env())?;
+    out!("device: {}, validation {}", ctx.info, if ctx.validation_enabled { "on" } else { "off" });
+    let mut results = Vec::new();
+    for c in &cases {
+        let r = voltex::study::hard::run_case(&ctx, &shaders, c);
+        for x in &r {
+            if let voltex::study::hard::Status::Fail(m) = &x.status {
+                eprintln!("FAIL {} {:?} {:?}: {m}", x.case, x.technique, x.classification);
+            }
+        }
+        results.extend(r);
+    }
+    out!("{}", voltex::study::hard::matrix(&results));
+    let failed = results.iter().filter(|r| matches!(r.status, voltex::study::hard::Status::Fail(_))).count();
+    if failed > 0 {
+        bail!("{failed} hard-case run(s) failed");
+    }
+    Ok(())
+}
+
+fn check(a: &CheckArgs) -> Result<()> {
+    if a.hard {
+        let dir = a.scene.scene.clone().unwrap_or_else(|| PathBuf::from("assets/hard"));
+        return check_hard(&dir);
+    }
+    let a = &a.scene;
     let scene = load_scene(a)?;
     let plan = voltex::render::plan(&scene).map_err(anyhow::Error::msg)?;
     let name = a.scene.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| "<embedded default>".into());

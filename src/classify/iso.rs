@@ -74,10 +74,11 @@ impl IsoTables {
         sorted.sort_by(|a, b| a.value.total_cmp(&b.value));
         let mut weight = vec![[-1.0f32; 2]; n * n];
         let mut color = vec![[0.0f32; 4]; n * n];
-        let m = (n - 1) as f64;
+        // Cell centres as float32, the precision the shader's scalars have.
+        let centre = |k: usize| (k as f64 / (n - 1) as f64) as f32 as f64;
         for j in 0..n {
             for i in 0..n {
-                if let Some(c) = first_crossing(&sorted, i as f64 / m, j as f64 / m) {
+                if let Some(c) = first_crossing(&sorted, centre(i), centre(j)) {
                     let s = &sorted[c.index];
                     let rgb = if c.front { s.front } else { s.back_color() };
                     weight[j * n + i] = [c.weight as f32, c.index as f32];

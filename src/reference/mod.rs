@@ -11,7 +11,7 @@ use crate::classify::{correct_opacity, preint, TransferFunction};
 use crate::scene::camera::{intersect_box, Frame};
 use crate::scene::effects::{self, EffectDef, ShadeInput};
 use crate::scene::{Classification, Light, Prepared, Scene};
-use crate::volume::{trilinear, Field};
+use crate::volume::{trilinear, trilinear_lerp, Field};
 use glam::DVec3;
 
 /// Premultiplied RGBA, row-major from the top-left pixel.
@@ -64,8 +64,7 @@ pub fn blinn_phong_associated(c: [f64; 4], n: DVec3, l: DVec3, v: DVec3, light: 
 
 impl Setup<'_> {
     fn scalar(&self, tc: [f64; 3]) -> f64 {
-        let (idx, w) = trilinear(self.field.dims, tc);
-        (0..8).map(|k| w[k] * self.field.values[idx[k]] as f64).sum()
+        trilinear_lerp(self.field.dims, tc, |k| self.field.values[k] as f64)
     }
 
     /// The interpolated (not normalised) gradient normal at a texture coordinate.
@@ -152,7 +151,9 @@ impl Setup<'_> {
             Classification::Iso => {
                 for i in 0..n {
                     let (p, tc) = at(t0 + i as f64 * self.step);
-                    if self.scalar(tc) >= s.iso {
+                    // The iso-value as the GPU holds it (float32), so that an iso-value equal
+                    // to a voxel value is compared alike.
+                    if self.scalar(tc) >= s.iso as f32 as f64 {
                         let rgb = blinn_phong(s.iso_color, self.normal(tc, v), self.light_dir, v, &s.light);
                         let rgb = self.shade_effects(p, [rgb[0], rgb[1], rgb[2], 1.0]);
                         return [rgb[0], rgb[1], rgb[2], 1.0];
@@ -228,7 +229,7 @@ pub fn render(scene: &Scene, prep: &Prepared) -> Image {
         ratio: scene.step() / prep.field.reference_step(),
         light_dir: frame.view_to_world(scene.light.direction),
         effects: effects::active(scene),
-        isos: scene.sorted_isos(),
+        isos: scene.sorted_isos_f32(),
     };
     let (w, h) = (scene.width() as usize, scene.height() as usize);
     let mut rgba = vec![[0.0; 4]; w * h];

@@ -10,7 +10,7 @@
 use super::{FrameResult, Resource};
 use crate::classify::tf::TF_SIZE;
 use crate::frame::RgbaImage;
-use crate::scene::{effects, Classification, Prepared, Scene};
+use crate::scene::{effects, Classification, MultiIsoLookup, Prepared, Scene};
 use crate::vk::memory::{barrier, record_readback};
 use crate::vk::{Buffer, Context, Image, PassQueries, ShaderCompiler, Stage, Variant, VkError};
 use crate::volume::texture::{self, Precision};
@@ -38,6 +38,8 @@ struct Params {
     iso: [f32; 4],
     counts: [u32; 4],
     iso_values: [[f32; 4]; 2],
+    iso_front: [[f32; 4]; MAX_ISOS],
+    iso_back: [[f32; 4]; MAX_ISOS],
 }
 
 fn volume_format(p: Precision, gradient: bool) -> vk::Format {
@@ -62,7 +64,9 @@ pub fn variants(scene: &Scene) -> (Variant, Variant) {
         Classification::Post => fs.define("CLASSIFY_POST", 1).define("LIGHTING", scene.lighting as u32),
         Classification::Iso => fs.define("CLASSIFY_ISO", 1),
         Classification::Pre => fs.define("CLASSIFY_PRE", 1).define("LIGHTING", scene.lighting as u32),
-        Classification::MultiIso => fs.define("CLASSIFY_MULTI_ISO", 1),
+        Classification::MultiIso => {
+            fs.define("CLASSIFY_MULTI_ISO", 1).define("ISO_TABLES", (scene.multi_iso == MultiIsoLookup::Table) as u32)
+        }
     };
     if let Some(list) = effects::effects_define(scene) {
         fs = fs.define("EFFECTS", list);
@@ -117,6 +121,7 @@ pub fn table_specs(scene: &Scene) -> Vec<TableSpec> {
             [n, n, 1],
             vk::Filter::LINEAR,
         )],
+        Classification::MultiIso if scene.multi_iso == MultiIsoLookup::Exact => vec![],
         Classification::MultiIso => vec![
             t("iso weight table", 2, vk::ImageType::TYPE_2D, vk::Format::R32G32_SFLOAT, [n, n, 1], vk::Filter::NEAREST),
             t(
@@ -437,11 +442,26 @@ impl IosRenderer {
                 (scene.step() / self.reference_step) as f32,
             ],
             iso: [scene.iso_color[0] as f32, scene.iso_color[1] as f32, scene.iso_color[2] as f32, scene.iso as f32],
-            counts: [scene.max_samples_per_ray(), scene.width(), scene.height(), 0],
+            counts: [scene.max_samples_per_ray(), scene.width(), scene.height(), scene.isos.len().min(MAX_ISOS) as u32],
             iso_values: {
                 let mut v = [[0f32; 4]; 2];
                 for (k, s) in scene.sorted_isos().iter().enumerate().take(MAX_ISOS) {
                     v[k / 4][k % 4] = s.value as f32;
+                }
+                v
+            },
+            iso_front: {
+                let mut v = [[0f32; 4]; MAX_ISOS];
+                for (k, s) in scene.sorted_isos().iter().enumerate().take(MAX_ISOS) {
+                    v[k] = [s.front[0] as f32, s.front[1] as f32, s.front[2] as f32, s.opacity as f32];
+                }
+                v
+            },
+            iso_back: {
+                let mut v = [[0f32; 4]; MAX_ISOS];
+                for (k, s) in scene.sorted_isos().iter().enumerate().take(MAX_ISOS) {
+                    let b = s.back_color();
+                    v[k] = [b[0] as f32, b[1] as f32, b[2] as f32, s.opacity as f32];
                 }
                 v
             },

@@ -33,11 +33,21 @@ pub struct Camera {
     pub fov_y: f64,
     /// Eye distance from the volume centre (perspective; divided by zoom).
     pub distance: f64,
+    /// Shift of the eye in view space (x right, y up), in world units: pans the view.
+    pub pan: [f64; 2],
 }
 
 impl Default for Camera {
     fn default() -> Self {
-        Self { projection: Projection::Orthographic, yaw: 0.0, pitch: 0.0, zoom: 1.0, fov_y: 40.0, distance: 2.6 }
+        Self {
+            projection: Projection::Orthographic,
+            yaw: 0.0,
+            pitch: 0.0,
+            zoom: 1.0,
+            fov_y: 40.0,
+            distance: 2.6,
+            pan: [0.0; 2],
+        }
     }
 }
 
@@ -65,15 +75,16 @@ impl Camera {
         let up = rot * DVec3::Y;
         let back = rot * DVec3::Z;
         let zoom = if self.zoom > 0.0 { self.zoom } else { 1.0 };
+        let pan = right * self.pan[0] + up * self.pan[1];
         match self.projection {
             Projection::Orthographic => {
                 let sy = ORTHO_HALF_HEIGHT / zoom;
-                Frame { eye: back * 4.0, right, up, forward: -back, sx: sy * aspect, sy, perspective: false }
+                Frame { eye: back * 4.0 + pan, right, up, forward: -back, sx: sy * aspect, sy, perspective: false }
             }
             Projection::Perspective => {
                 let sy = (self.fov_y.to_radians() / 2.0).tan();
                 Frame {
-                    eye: back * (self.distance / zoom),
+                    eye: back * (self.distance / zoom) + pan,
                     right,
                     up,
                     forward: -back,

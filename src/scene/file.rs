@@ -175,6 +175,11 @@ pub fn parse(text: &str, origin: &str, base_dir: Option<&Path>, overrides: &[Str
                 scene.dataset.path = Some(dir.join(p));
             }
         }
+        // A TF that is not a preset is a file, relative to the scene's folder.
+        let is_preset = crate::classify::tf::PRESETS.iter().any(|(n, _)| *n == scene.tf);
+        if !is_preset && Path::new(&scene.tf).is_relative() {
+            scene.tf = dir.join(&scene.tf).to_string_lossy().into_owned();
+        }
     }
     scene.validate().map_err(|inv| {
         // An override of the key or of a table above it (`effects` for `effects[0].kind`).
@@ -201,6 +206,12 @@ pub fn parse(text: &str, origin: &str, base_dir: Option<&Path>, overrides: &[Str
 
 /// A raw dataset's file must exist and have the right size (checked without reading it).
 fn check_files(scene: &Scene, origin: &str, text: &str) -> Result<(), SceneError> {
+    crate::classify::TransferFunction::load(&scene.tf).map_err(|e| SceneError {
+        origin: origin.into(),
+        line: locate(text, "tf"),
+        key: Some("tf".into()),
+        message: e.to_string(),
+    })?;
     if scene.dataset.kind != DatasetKind::Raw {
         return Ok(());
     }
@@ -260,17 +271,20 @@ Scene keys (TOML; every key is optional, defaults are those of --print-scene):
   iso = 0.5                              iso-value, normalised [0, 1]
   iso_color = [0.9, 0.85, 0.7]
   preintegration = \"lum\"                 pre table builder: brute | engel | lum
+  multi_iso = \"exact\"                    multi-iso crossing: exact (shader) | table (Fig 3.15)
   [[isos]]   value = 0.5; front = [r, g, b]; back = [r, g, b]; opacity = 1  (multi-iso, up to 8)
   lighting = true                        Blinn-Phong (thesis Eq 3.9) for post
   samples = 256                          samples across the largest axis
   precision = \"rgba32f\"                  blend target: rgba8 | rgba16f | rgba32f (IOS: rgba32f)
   volume_precision = \"unorm16\"           unorm8 | unorm16 | float32 volume texels
   background = [0, 0, 0]
-  [dataset]  kind = bucky | hydrogen | sphere-dist | sphere-meso | raw; size = N;
+  [dataset]  kind = bucky | hydrogen | sphere-dist | sphere-meso | raw | steps; size = N;
              dims = [x, y, z]; path = \"f.raw\"; type = u8|u16|i16|f32; endian = little|big;
-             spacing = [1, 1, 2]; window = [lo, hi]; invert = false (1 - v: distance fields)
+             spacing = [1, 1, 2]; window = [lo, hi]; invert = false (1 - v: distance fields);
+             steps (hard cases): dims, levels, type, offset, scale
   [viewport] width = 512; height = 512
-  [camera]   projection = orthographic | perspective; yaw; pitch; zoom; fov; distance
+  [camera]   projection = orthographic | perspective; yaw; pitch; zoom; fov; distance;
+             pan = [x, y] (view-space eye shift)
   [light]    direction = [x, y, z] (view space); color; ambient; diffuse; specular; shininess
   [accel]    ert = 0.98 (1 disables); leaping = \"off\"
   [[effects]] kind = \"depth-cue\"; strength = 0.6

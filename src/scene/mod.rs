@@ -65,6 +65,8 @@ pub enum DatasetKind {
     SphereMeso,
     /// A headerless file: `path`, `dims`, `type`, `endian`, `spacing`.
     Raw,
+    /// Diagonal plateaus for hard cases: `dims`, `levels`, `type`, `offset`, `scale`.
+    Steps,
 }
 
 /// `[dataset]`: a synthetic generator with its size, or a raw file with its loader options.
@@ -84,6 +86,14 @@ pub struct DatasetDesc {
     pub voxel_type: Option<VoxelType>,
     pub endian: Endian,
     pub spacing: [f64; 3],
+    /// Steps: number of plateaus (1: a constant volume).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub levels: Option<u32>,
+    /// Steps stored as f32: value = offset + scale * level.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub offset: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub scale: Option<f64>,
     /// Raw value window [lo, hi] mapped to [0, 1]; absent: the type range for u8/u16, the
     /// data range for i16/f32.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -105,6 +115,9 @@ impl Default for DatasetDesc {
             spacing: [1.0; 3],
             window: None,
             invert: false,
+            levels: None,
+            offset: None,
+            scale: None,
         }
     }
 }
@@ -121,6 +134,7 @@ impl DatasetDesc {
             DatasetKind::Hydrogen => 64,
             DatasetKind::SphereDist | DatasetKind::SphereMeso => 256,
             DatasetKind::Raw => 0,
+            DatasetKind::Steps => 32,
         }
     }
 
@@ -130,6 +144,7 @@ impl DatasetDesc {
         match self.kind {
             DatasetKind::SphereMeso => self.dims.unwrap_or([n, n, (n / 16).max(1)]),
             DatasetKind::Raw => self.dims.unwrap_or([0; 3]),
+            DatasetKind::Steps => self.dims.unwrap_or([n; 3]),
             _ => [n; 3],
         }
     }
@@ -149,6 +164,13 @@ impl DatasetDesc {
             DatasetKind::Hydrogen => synth::hydrogen(nx),
             DatasetKind::SphereDist => synth::sphere_dist(nx),
             DatasetKind::SphereMeso => synth::sphere_meso(nx, ny, nz),
+            DatasetKind::Steps => synth::steps(
+                [nx, ny, nz],
+                self.levels.unwrap_or(4),
+                self.voxel_type.unwrap_or(VoxelType::F32),
+                self.offset.unwrap_or(0.0),
+                self.scale.unwrap_or(1.0),
+            ),
             DatasetKind::Raw => {
                 let path = self.path.clone().unwrap_or_default();
                 let spec = self.raw_spec().ok_or_else(|| raw::LoadError {
@@ -203,6 +225,18 @@ impl Default for Light {
     }
 }
 
+/// How multi-iso finds the surface crossed in a slab.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MultiIsoLookup {
+    /// Compare the slab's scalars with the sorted iso-values in the shader: exact, also
+    /// for iso-values equal to voxel values.
+    Exact,
+    /// The thesis's 2D weight and colour tables (Fig 3.15), read with nearest filtering:
+    /// a slab within half a table cell of an iso-value may be classified on its other side.
+    Table,
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Leaping {
@@ -242,6 +276,8 @@ pub struct Scene {
     /// Pre-integration table builder: "brute" (f64 numerical integration of Eq 3.5),
     /// "engel" (closed form, Eq 3.6) or "lum" (sub-range integration, Eq 3.8).
     pub preintegration: preint::Builder,
+    /// Multi-iso crossing lookup: "exact" (in the shader) or "table" (thesis Fig 3.15).
+    pub multi_iso: MultiIsoLookup,
     /// Blinn-Phong lighting of post-classified samples (iso-surfaces are always lit).
     pub lighting: bool,
     /// Samples across the volume's largest axis: the step is 1 / samples in world units.
@@ -271,6 +307,7 @@ impl Default for Scene {
             iso_color: [0.9, 0.85, 0.7],
             isos: Vec::new(),
             preintegration: preint::Builder::Lum,
+            multi_iso: MultiIsoLookup::Exact,
             lighting: true,
             samples: 256,
             precision: BlendPrecision::Rgba32f,
@@ -308,6 +345,14 @@ impl Scene {
     /// Whether the volume texture needs gradients: lit post-classification and iso-surfaces.
     pub fn needs_gradient(&self) -> bool {
         self.lighting || matches!(self.classification, Classification::Iso | Classification::MultiIso)
+    }
+
+    /// The iso-surfaces with their values rounded to float32, as the GPU and its tables
+    /// hold them: an iso-value equal to a voxel value then compares equal everywhere.
+    pub fn sorted_isos_f32(&self) -> Vec<IsoSurface> {
+        let mut v = self.sorted_isos();
+        v.iter_mut().for_each(|s| s.value = s.value as f32 as f64);
+        v
     }
 
     /// The multi-iso surfaces in ascending value order.
@@ -379,6 +424,9 @@ impl Scene {
         if !(c.yaw.is_finite() && c.pitch.is_finite()) {
             return Err(invalid("camera", "yaw and pitch must be finite".into()));
         }
+        if c.pan.iter().any(|p| !(p.is_finite() && p.abs() <= 100.0)) {
+            return Err(invalid("camera.pan", format!("{:?}: must be finite, within 100", c.pan)));
+        }
         let l = &self.light;
         for (key, x) in [("light.ambient", l.ambient), ("light.diffuse", l.diffuse), ("light.specular", l.specular)] {
             if !(0.0..=4.0).contains(&x) {
@@ -433,17 +481,30 @@ impl Scene {
                         return Err(invalid("dataset.size", format!("{n} is outside 2..=1024")));
                     }
                 }
-                if d.path.is_some() || d.voxel_type.is_some() {
-                    return Err(invalid(
-                        "dataset.path",
-                        format!("`path` and `type` are for kind = \"raw\", not {kind:?}"),
-                    ));
+                if d.path.is_some() {
+                    return Err(invalid("dataset.path", format!("`path` is for kind = \"raw\", not {kind:?}")));
                 }
-                if d.dims.is_some() && kind != DatasetKind::SphereMeso {
+                if d.voxel_type.is_some() && kind != DatasetKind::Steps {
+                    return Err(invalid("dataset.type", format!("`type` is for raw and steps datasets, not {kind:?}")));
+                }
+                if d.dims.is_some() && !matches!(kind, DatasetKind::SphereMeso | DatasetKind::Steps) {
                     return Err(invalid(
                         "dataset.dims",
-                        "`dims` is for raw and sphere-meso datasets; use `size`".into(),
+                        "`dims` is for raw, steps and sphere-meso datasets; use `size`".into(),
                     ));
+                }
+                if (d.levels.is_some() || d.offset.is_some() || d.scale.is_some()) && kind != DatasetKind::Steps {
+                    return Err(invalid("dataset", "`levels`, `offset` and `scale` are for kind = \"steps\"".into()));
+                }
+                if let Some(l) = d.levels {
+                    if !(1..=1024).contains(&l) {
+                        return Err(invalid("dataset.levels", format!("{l} is outside 1..=1024")));
+                    }
+                }
+                for (k, v) in [("dataset.offset", d.offset), ("dataset.scale", d.scale)] {
+                    if v.is_some_and(|v| !v.is_finite()) {
+                        return Err(invalid(k, "must be finite".into()));
+                    }
                 }
             }
         }
@@ -523,8 +584,8 @@ impl Prepared {
         let ratio = scene.step() / field.reference_step();
         let preint =
             (scene.classification == Classification::Pre).then(|| PreTable::build(&tf, ratio, scene.preintegration));
-        let iso_tables = (scene.classification == Classification::MultiIso)
-            .then(|| IsoTables::build(&scene.isos, crate::classify::tf::TF_SIZE));
+        let iso_tables = (scene.classification == Classification::MultiIso && scene.multi_iso == MultiIsoLookup::Table)
+            .then(|| IsoTables::build(&scene.sorted_isos_f32(), crate::classify::tf::TF_SIZE));
         Ok(Self { volume_name: volume.name, field, normals, tf, preint, iso_tables })
     }
 }

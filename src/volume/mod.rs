@@ -226,6 +226,33 @@ pub fn trilinear(dims: [usize; 3], tc: [f64; 3]) -> ([usize; 8], [f64; 8]) {
     )
 }
 
+/// Trilinear reconstruction by nested lerps `a + f * (b - a)` (x, then y, then z), with the
+/// same addressing as `trilinear`. Exact on constant data, so the plateau of a volume stays
+/// exactly at its value (a weighted sum of eight equal values can be off by an ulp, which
+/// decides crossings of an iso-value equal to the plateau).
+#[inline]
+pub fn trilinear_lerp(dims: [usize; 3], tc: [f64; 3], fetch: impl Fn(usize) -> f64) -> f64 {
+    let (i, w) = trilinear(dims, tc);
+    // Recover the fractions from the weights' structure: w[1] = fx (1 - fy)(1 - fz), etc.
+    let f = |a: usize| {
+        let u = (tc[a] * dims[a] as f64 - 0.5).clamp(0.0, (dims[a] - 1) as f64);
+        if dims[a] > 1 {
+            u - (u.floor()).min((dims[a] - 2) as f64)
+        } else {
+            0.0
+        }
+    };
+    let _ = w;
+    let (fx, fy, fz) = (f(0), f(1), f(2));
+    let lerp = |a: f64, b: f64, t: f64| if a == b { a } else { a + t * (b - a) };
+    let v: Vec<f64> = i.iter().map(|&k| fetch(k)).collect();
+    let x00 = lerp(v[0], v[1], fx);
+    let x10 = lerp(v[2], v[3], fx);
+    let x01 = lerp(v[4], v[5], fx);
+    let x11 = lerp(v[6], v[7], fx);
+    lerp(lerp(x00, x10, fy), lerp(x01, x11, fy), fz)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -115,6 +115,34 @@ pub fn sphere_meso(nx: usize, ny: usize, nz: usize) -> Volume {
     Volume { name: "sphere-meso".into(), dims: [nx, ny, nz], spacing: [1.0; 3], voxels: Voxels::F32(v) }
 }
 
+/// A test volume of diagonal plateaus: voxel (x, y, z) holds level
+/// floor(levels * (x + y + z) / (nx + ny + nz)) of `levels`, spread over [0, 1], so large
+/// regions are exactly constant (s_f = s_b, zero gradients) with sharp steps between them.
+/// One level gives a constant volume. Stored as `ty`: u8, u16 or i16 over the type's full
+/// range; f32 as offset + scale * v (values around 1e6, or denormals, for the hard cases).
+pub fn steps(dims: [usize; 3], levels: u32, ty: super::VoxelType, offset: f64, scale: f64) -> Volume {
+    use super::VoxelType;
+    let [nx, ny, nz] = dims;
+    let total = (nx + ny + nz) as f64;
+    let levels = levels.max(1);
+    let mut unit = Vec::with_capacity(nx * ny * nz);
+    for z in 0..nz {
+        for y in 0..ny {
+            for x in 0..nx {
+                let l = ((levels as f64 * (x + y + z) as f64 / total).floor() as u32).min(levels - 1);
+                unit.push(if levels == 1 { 0.5 } else { l as f64 / (levels - 1) as f64 });
+            }
+        }
+    }
+    let voxels = match ty {
+        VoxelType::U8 => Voxels::U8(unit.iter().map(|v| (v * 255.0).round() as u8).collect()),
+        VoxelType::U16 => Voxels::U16(unit.iter().map(|v| (v * 65535.0).round() as u16).collect()),
+        VoxelType::I16 => Voxels::I16(unit.iter().map(|v| (-32768.0 + v * 65535.0).round() as i16).collect()),
+        VoxelType::F32 => Voxels::F32(unit.iter().map(|v| (offset + scale * v) as f32).collect()),
+    };
+    Volume { name: "steps".into(), dims, spacing: [1.0; 3], voxels }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
