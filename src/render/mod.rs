@@ -1,6 +1,7 @@
 //! The GPU techniques, each its own command-buffer builder (thesis Chapter 3):
 //! `ios` (image-order single-pass ray casting) now; `oop` and `iom` join beside it.
 
+pub mod common;
 pub mod ios;
 
 use crate::frame::RgbaImage;
@@ -18,8 +19,17 @@ pub fn shader_compiler(sources: Sources) -> Result<ShaderCompiler, VkError> {
     })))
 }
 
+/// What a technique compiles, allocates and runs for a scene, computed without a device:
+/// the builder creates exactly this (tests compare it with what was created), and `voltex
+/// check` prints it.
+pub struct Plan {
+    pub variants: Vec<Variant>,
+    pub resources: Vec<Resource>,
+    pub passes: Vec<&'static str>,
+}
+
 /// What a technique compiles, allocates and runs for a scene, without a device.
-pub fn plan(scene: &Scene) -> Result<ios::Plan, String> {
+pub fn plan(scene: &Scene) -> Result<Plan, String> {
     match scene.technique {
         Technique::Ios => Ok(ios::plan(scene)),
         t => Err(format!("technique {t:?} has no builder yet")),

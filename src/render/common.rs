@@ -1,0 +1,653 @@
+//! What every builder binds the same way: the frame parameters (glsl/lib/params.glsl), the
+//! volume texture, the classification's tables, the effect parameters, and one descriptor
+//! set over them; plus the target readback. The builders own their pipelines, passes and
+//! targets; this owns only shared bindings.
+
+use super::Resource;
+use crate::classify::tf::TF_SIZE;
+use crate::frame::RgbaImage;
+use crate::scene::{effects, Classification, MultiIsoLookup, Prepared, Scene, Technique};
+use crate::vk::memory::{barrier, record_readback};
+use crate::vk::{Buffer, Context, Image, VkError};
+use crate::volume::texture::{self, Precision};
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+
+/// At most this many iso-surfaces (the `iso_values` uniform holds eight).
+pub const MAX_ISOS: usize = 8;
+/// The 256-entry transfer function: non-associated RGBA in float32.
+pub const TF_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
+
+/// std140 mirror of `Params` in glsl/lib/params.glsl.
+#[repr(C)]
+#[derive(Clone, Copy, Default)]
+pub struct Params {
+    eye: [f32; 4],
+    right: [f32; 4],
+    up: [f32; 4],
+    forward: [f32; 4],
+    box_min: [f32; 4],
+    box_max: [f32; 4],
+    light_dir: [f32; 4],
+    light_color: [f32; 4],
+    material: [f32; 4],
+    iso: [f32; 4],
+    counts: [u32; 4],
+    iso_values: [[f32; 4]; 2],
+    iso_front: [[f32; 4]; MAX_ISOS],
+    iso_back: [[f32; 4]; MAX_ISOS],
+}
+
+pub fn volume_format(p: Precision, gradient: bool) -> vk::Format {
+    match (p, gradient) {
+        (Precision::Unorm8, false) => vk::Format::R8_UNORM,
+        (Precision::Unorm16, false) => vk::Format::R16_UNORM,
+        (Precision::Float32, false) => vk::Format::R32_SFLOAT,
+        (Precision::Unorm8, true) => vk::Format::R8G8B8A8_UNORM,
+        (Precision::Unorm16, true) => vk::Format::R16G16B16A16_UNORM,
+        (Precision::Float32, true) => vk::Format::R32G32B32A32_SFLOAT,
+    }
+}
+
+pub fn image_resource(name: &str, ty: vk::ImageType, format: vk::Format, extent: [u32; 3]) -> Resource {
+    Resource {
+        name: name.into(),
+        kind: format!("{ty:?} {}x{}x{} {format:?}", extent[0], extent[1], extent[2]),
+        bytes: extent.iter().map(|&e| e as u64).product::<u64>() * crate::vk::memory::texel_size(format),
+    }
+}
+
+/// A classification table the scene's variant samples.
+pub struct TableSpec {
+    pub name: &'static str,
+    pub binding: u32,
+    pub ty: vk::ImageType,
+    pub format: vk::Format,
+    pub extent: [u32; 3],
+    pub filter: vk::Filter,
+}
+
+/// The tables each classification needs (thesis Table 3.5: Pst a 1D TF, Pre a 2D
+/// pre-integration table, Int a weight table and a colour table; Iso none).
+pub fn table_specs(scene: &Scene) -> Vec<TableSpec> {
+    let n = TF_SIZE as u32;
+    let t = |name, binding, ty, format, extent, filter| TableSpec { name, binding, ty, format, extent, filter };
+    match scene.classification {
+        Classification::Post => {
+            vec![t("transfer function", 2, vk::ImageType::TYPE_1D, TF_FORMAT, [n, 1, 1], vk::Filter::LINEAR)]
+        }
+        Classification::Pre => vec![t(
+            "pre-integration table",
+            2,
+            vk::ImageType::TYPE_2D,
+            vk::Format::R32G32B32A32_SFLOAT,
+            [n, n, 1],
+            vk::Filter::LINEAR,
+        )],
+        Classification::MultiIso if scene.multi_iso == MultiIsoLookup::Exact => vec![],
+        Classification::MultiIso => vec![
+            t("iso weight table", 2, vk::ImageType::TYPE_2D, vk::Format::R32G32_SFLOAT, [n, n, 1], vk::Filter::NEAREST),
+            t(
+                "iso colour table",
+                4,
+                vk::ImageType::TYPE_2D,
+                vk::Format::R32G32B32A32_SFLOAT,
+                [n, n, 1],
+                vk::Filter::NEAREST,
+            ),
+        ],
+        Classification::Iso => vec![],
+    }
+}
+
+fn table_texels(name: &str, prep: &Prepared) -> Vec<u8> {
+    match name {
+        "transfer function" => prep.tf.texels(),
+        "pre-integration table" => prep.preint.as_ref().expect("Prepared builds it for pre").texels(),
+        "iso weight table" => prep.iso_tables.as_ref().expect("Prepared builds it for table multi-iso").weight_texels(),
+        "iso colour table" => prep.iso_tables.as_ref().expect("Prepared builds it for table multi-iso").color_texels(),
+        other => unreachable!("no texels for table {other}"),
+    }
+}
+
+/// The shared resources of a scene, as `voltex check` lists them (in creation order).
+pub fn planned_resources(scene: &Scene) -> Vec<Resource> {
+    let enc = scene.encoding();
+    let [nx, ny, nz] = scene.dataset.dims();
+    let mut out = vec![image_resource(
+        "volume",
+        vk::ImageType::TYPE_3D,
+        volume_format(enc.precision, enc.gradient),
+        [nx as u32, ny as u32, nz as u32],
+    )];
+    for t in table_specs(scene) {
+        out.push(image_resource(t.name, t.ty, t.format, t.extent));
+    }
+    out.push(Resource::buffer("params (uniform)", std::mem::size_of::<Params>() as u64));
+    let effect_params = effects::gpu_params(scene);
+    if !effect_params.is_empty() {
+        out.push(Resource::buffer("effect params (uniform)", 16 * effect_params.len() as u64));
+    }
+    out
+}
+
+/// A clamp-to-edge sampler with the given filter (LINEAR for the volume, the TF and the
+/// pre-integration table; NEAREST for the iso tables, whose entries must not blend).
+pub fn sampler(ctx: &Context, filter: vk::Filter) -> Result<vk::Sampler, VkError> {
+    let info = vk::SamplerCreateInfo::default()
+        .mag_filter(filter)
+        .min_filter(filter)
+        .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
+        .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+        .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+        .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+        .max_lod(0.0);
+    // SAFETY: valid device and create info.
+    Ok(unsafe { ctx.device.create_sampler(&info, None) }?)
+}
+
+/// The descriptor set every builder's shaders read: binding 0 params, 1 volume, 2 and 4 the
+/// classification tables, 3 the effect parameters.
+pub struct Shared {
+    pub set_layout: vk::DescriptorSetLayout,
+    pub set: vk::DescriptorSet,
+    descriptor_pool: vk::DescriptorPool,
+    volume: Image,
+    volume_sampler: vk::Sampler,
+    tables: Vec<(u32, Image, vk::Sampler)>,
+    ubo: Buffer,
+    effect_ubo: Option<Buffer>,
+    /// The opacity-correction ratio the tables were built for.
+    table_ratio: f64,
+    box_half: [f64; 3],
+    reference_step: f64,
+    /// What was created, in order.
+    pub resources: Vec<Resource>,
+}
+
+impl Shared {
+    pub fn new(ctx: &Context, scene: &Scene, prep: &Prepared) -> Result<Self, VkError> {
+        let enc = scene.encoding();
+        let mut resources = Vec::new();
+        // Volume texture: the thesis layout (gradient RGB + scalar A) or scalar only.
+        let [nx, ny, nz] = prep.field.dims;
+        let max_dim = ctx.limits.max_image_dimension3_d as usize;
+        if nx.max(ny).max(nz) > max_dim {
+            return Err(VkError::Memory(format!(
+                "volume {nx}x{ny}x{nz} exceeds this device's maxImageDimension3D {max_dim}"
+            )));
+        }
+        let volume = Image::new(
+            ctx,
+            "volume",
+            vk::ImageType::TYPE_3D,
+            volume_format(enc.precision, enc.gradient),
+            vk::Extent3D { width: nx as u32, height: ny as u32, depth: nz as u32 },
+            vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+        )?;
+        volume.upload(ctx, &texture::pack(&prep.field, prep.normals.as_deref(), enc))?;
+        resources.push(Resource::image("volume", &volume));
+        let volume_sampler = sampler(ctx, vk::Filter::LINEAR)?;
+
+        // The classification's tables, and only those.
+        let mut tables = Vec::new();
+        for spec in table_specs(scene) {
+            let [w, h, d] = spec.extent;
+            let img = Image::new(
+                ctx,
+                spec.name,
+                spec.ty,
+                spec.format,
+                vk::Extent3D { width: w, height: h, depth: d },
+                vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+            )?;
+            img.upload(ctx, &table_texels(spec.name, prep))?;
+            resources.push(Resource::image(spec.name, &img));
+            tables.push((spec.binding, img, sampler(ctx, spec.filter)?));
+        }
+
+        let ubo = Buffer::new(
+            ctx,
+            "params",
+            std::mem::size_of::<Params>() as u64,
+            vk::BufferUsageFlags::UNIFORM_BUFFER,
+            MemoryLocation::CpuToGpu,
+        )?;
+        resources.push(Resource::buffer("params (uniform)", ubo.size));
+        // Effect parameters: one block for every effect the scene names, none without.
+        let effect_params = effects::gpu_params(scene);
+        let effect_ubo = if effect_params.is_empty() {
+            None
+        } else {
+            let b = Buffer::new(
+                ctx,
+                "effect params",
+                16 * effect_params.len() as u64,
+                vk::BufferUsageFlags::UNIFORM_BUFFER,
+                MemoryLocation::CpuToGpu,
+            )?;
+            resources.push(Resource::buffer("effect params (uniform)", b.size));
+            Some(b)
+        };
+
+        let stage = |s| vk::DescriptorSetLayoutBinding::default().descriptor_count(1).stage_flags(s);
+        let mut bindings = vec![
+            stage(vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT)
+                .binding(0)
+                .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER),
+            stage(vk::ShaderStageFlags::FRAGMENT)
+                .binding(1)
+                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER),
+        ];
+        for (binding, _, _) in &tables {
+            bindings.push(
+                stage(vk::ShaderStageFlags::FRAGMENT)
+                    .binding(*binding)
+                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER),
+            );
+        }
+        if effect_ubo.is_some() {
+            bindings.push(
+                stage(vk::ShaderStageFlags::FRAGMENT).binding(3).descriptor_type(vk::DescriptorType::UNIFORM_BUFFER),
+            );
+        }
+        // SAFETY: every create info lives across its call; the handles are owned by Shared.
+        let (set_layout, descriptor_pool, set) = unsafe {
+            let set_layout = ctx.device.create_descriptor_set_layout(
+                &vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings),
+                None,
+            )?;
+            let sizes = [
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 2 },
+                vk::DescriptorPoolSize {
+                    ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+                    descriptor_count: 1 + tables.len() as u32,
+                },
+            ];
+            let pool = ctx.device.create_descriptor_pool(
+                &vk::DescriptorPoolCreateInfo::default().max_sets(1).pool_sizes(&sizes),
+                None,
+            )?;
+            let layouts = [set_layout];
+            let set = ctx.device.allocate_descriptor_sets(
+                &vk::DescriptorSetAllocateInfo::default().descriptor_pool(pool).set_layouts(&layouts),
+            )?[0];
+            let ubo_info = [vk::DescriptorBufferInfo { buffer: ubo.raw, offset: 0, range: ubo.size }];
+            let image_info = |sampler, view| {
+                [vk::DescriptorImageInfo {
+                    sampler,
+                    image_view: view,
+                    image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                }]
+            };
+            let vol_info = image_info(volume_sampler, volume.view);
+            let table_infos: Vec<_> = tables.iter().map(|(_, img, s)| image_info(*s, img.view)).collect();
+            let effect_info =
+                effect_ubo.as_ref().map(|b| [vk::DescriptorBufferInfo { buffer: b.raw, offset: 0, range: b.size }]);
+            let write =
+                |binding, ty| vk::WriteDescriptorSet::default().dst_set(set).dst_binding(binding).descriptor_type(ty);
+            let mut writes = vec![
+                write(0, vk::DescriptorType::UNIFORM_BUFFER).buffer_info(&ubo_info),
+                write(1, vk::DescriptorType::COMBINED_IMAGE_SAMPLER).image_info(&vol_info),
+            ];
+            for ((binding, _, _), info) in tables.iter().zip(&table_infos) {
+                writes.push(write(*binding, vk::DescriptorType::COMBINED_IMAGE_SAMPLER).image_info(info));
+            }
+            if let Some(info) = &effect_info {
+                writes.push(write(3, vk::DescriptorType::UNIFORM_BUFFER).buffer_info(info));
+            }
+            ctx.device.update_descriptor_sets(&writes, &[]);
+            (set_layout, pool, set)
+        };
+        let e = prep.field.box_extent();
+        Ok(Self {
+            set_layout,
+            set,
+            descriptor_pool,
+            volume,
+            volume_sampler,
+            tables,
+            ubo,
+            effect_ubo,
+            table_ratio: scene.step() / prep.field.reference_step(),
+            box_half: e.map(|v| v * 0.5),
+            reference_step: prep.field.reference_step(),
+            resources,
+        })
+    }
+
+    pub fn box_half(&self) -> [f64; 3] {
+        self.box_half
+    }
+
+    fn params(&self, scene: &Scene) -> Params {
+        let f = scene.camera.frame(scene.width(), scene.height());
+        let v3 = |v: glam::DVec3, w: f64| [v.x as f32, v.y as f32, v.z as f32, w as f32];
+        let l = f.view_to_world(scene.light.direction);
+        let lc = scene.light.color;
+        let h = self.box_half;
+        let isos = scene.sorted_isos();
+        let mut p = Params {
+            eye: v3(f.eye, if f.perspective { 1.0 } else { 0.0 }),
+            right: v3(f.right, f.sx),
+            up: v3(f.up, f.sy),
+            forward: v3(f.forward, scene.normal_epsilon()),
+            box_min: [-h[0] as f32, -h[1] as f32, -h[2] as f32, 0.0],
+            box_max: [h[0] as f32, h[1] as f32, h[2] as f32, scene.step() as f32],
+            light_dir: v3(l, scene.light.shininess),
+            light_color: [lc[0] as f32, lc[1] as f32, lc[2] as f32, scene.light.ambient as f32],
+            material: [
+                scene.light.diffuse as f32,
+                scene.light.specular as f32,
+                effective_ert(scene) as f32,
+                (scene.step() / self.reference_step) as f32,
+            ],
+            iso: [scene.iso_color[0] as f32, scene.iso_color[1] as f32, scene.iso_color[2] as f32, scene.iso as f32],
+            counts: [scene.max_samples_per_ray(), scene.width(), scene.height(), isos.len().min(MAX_ISOS) as u32],
+            ..Params::default()
+        };
+        for (k, s) in isos.iter().enumerate().take(MAX_ISOS) {
+            p.iso_values[k / 4][k % 4] = s.value as f32;
+            p.iso_front[k] = [s.front[0] as f32, s.front[1] as f32, s.front[2] as f32, s.opacity as f32];
+            let b = s.back_color();
+            p.iso_back[k] = [b[0] as f32, b[1] as f32, b[2] as f32, s.opacity as f32];
+        }
+        p
+    }
+
+    /// Write this frame's parameters. Refuses a step ratio the tables were not built for.
+    pub fn update(&mut self, scene: &Scene) -> Result<(), VkError> {
+        let ratio = scene.step() / self.reference_step;
+        if !self.tables.is_empty() && (ratio - self.table_ratio).abs() > 1e-12 * ratio {
+            return Err(VkError::Setup(format!(
+                "samples changed from the scene the tables were built for (step ratio {} -> {ratio}): build a new renderer",
+                self.table_ratio
+            )));
+        }
+        let params = self.params(scene);
+        // SAFETY: Params is plain old data (repr(C), 16-byte fields, no padding).
+        let bytes =
+            unsafe { std::slice::from_raw_parts(&params as *const Params as *const u8, std::mem::size_of::<Params>()) };
+        self.ubo.write(bytes);
+        if let Some(b) = &mut self.effect_ubo {
+            let packed: Vec<u8> = effects::gpu_params(scene).iter().flatten().flat_map(|v| v.to_le_bytes()).collect();
+            if packed.len() as u64 != b.size {
+                return Err(VkError::Setup("the scene's effects changed: build a new renderer".into()));
+            }
+            b.write(&packed);
+        }
+        Ok(())
+    }
+
+    pub fn destroy(self, ctx: &Context) {
+        // SAFETY: the caller waited for the GPU; nothing uses these any more.
+        unsafe {
+            ctx.device.destroy_descriptor_pool(self.descriptor_pool, None);
+            ctx.device.destroy_descriptor_set_layout(self.set_layout, None);
+            ctx.device.destroy_sampler(self.volume_sampler, None);
+            for (_, img, sampler) in self.tables {
+                ctx.device.destroy_sampler(sampler, None);
+                img.destroy(ctx);
+            }
+        }
+        self.volume.destroy(ctx);
+        self.ubo.destroy(ctx);
+        if let Some(b) = self.effect_ubo {
+            b.destroy(ctx);
+        }
+    }
+}
+
+/// Early ray termination only where the technique can terminate (thesis Table 3.5: OOP
+/// composites back to front in fixed-function blending and has none).
+pub fn effective_ert(scene: &Scene) -> f64 {
+    match scene.technique {
+        Technique::Oop => f64::INFINITY,
+        _ => scene.accel.ert,
+    }
+}
+
+/// Record: target (COLOR_ATTACHMENT_OPTIMAL) -> TRANSFER_SRC, copy into `readback`, make it
+/// visible to the host.
+pub fn record_target_readback(ctx: &Context, cmd: vk::CommandBuffer, target: &Image, readback: &Buffer) {
+    barrier(
+        ctx,
+        cmd,
+        target.raw,
+        (
+            vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+            vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+            vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+        ),
+        (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_READ, vk::ImageLayout::TRANSFER_SRC_OPTIMAL),
+    );
+    record_readback(ctx, cmd, target, readback);
+    let host = [vk::BufferMemoryBarrier2::default()
+        .src_stage_mask(vk::PipelineStageFlags2::COPY)
+        .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
+        .dst_stage_mask(vk::PipelineStageFlags2::HOST)
+        .dst_access_mask(vk::AccessFlags2::HOST_READ)
+        .buffer(readback.raw)
+        .size(vk::WHOLE_SIZE)];
+    // SAFETY: recording; the buffer is alive.
+    unsafe { ctx.device.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().buffer_memory_barriers(&host)) };
+}
+
+/// IEEE half to float.
+fn half_to_f32(h: u16) -> f32 {
+    let sign = ((h >> 15) as u32) << 31;
+    let exp = ((h >> 10) & 0x1f) as u32;
+    let frac = (h & 0x3ff) as u32;
+    let bits = match (exp, frac) {
+        (0, 0) => sign,
+        (0, f) => {
+            // Subnormal: normalise.
+            let mut e = 127 - 15 + 1;
+            let mut f = f;
+            while f & 0x400 == 0 {
+                f <<= 1;
+                e -= 1;
+            }
+            sign | (e << 23) | ((f & 0x3ff) << 13)
+        }
+        (0x1f, f) => sign | 0x7f80_0000 | (f << 13),
+        (e, f) => sign | ((e + 127 - 15) << 23) | (f << 13),
+    };
+    f32::from_bits(bits)
+}
+
+/// The target's texels as float RGBA (RGBA8 UNORM, RGBA16F or RGBA32F).
+pub fn decode_target(format: vk::Format, width: u32, height: u32, bytes: &[u8]) -> RgbaImage {
+    let data = match format {
+        vk::Format::R8G8B8A8_UNORM => {
+            bytes.chunks_exact(4).map(|c| [0, 1, 2, 3].map(|k| c[k] as f32 / 255.0)).collect()
+        }
+        vk::Format::R16G16B16A16_SFLOAT => bytes
+            .chunks_exact(8)
+            .map(|c| [0, 1, 2, 3].map(|k| half_to_f32(u16::from_le_bytes([c[2 * k], c[2 * k + 1]]))))
+            .collect(),
+        vk::Format::R32G32B32A32_SFLOAT => bytes
+            .chunks_exact(16)
+            .map(|c| [0, 1, 2, 3].map(|k| f32::from_le_bytes([c[4 * k], c[4 * k + 1], c[4 * k + 2], c[4 * k + 3]])))
+            .collect(),
+        other => unreachable!("no target format {other:?}"),
+    };
+    RgbaImage { width, height, data }
+}
+
+/// How a builder's graphics pipeline differs from the others.
+pub struct PipelineDesc {
+    pub cull: vk::CullModeFlags,
+    /// Hardware blending: Some((src, dst)) factors for colour and alpha alike.
+    pub blend: Option<(vk::BlendFactor, vk::BlendFactor)>,
+    /// A vertex buffer of `vec3` positions with this stride, or none (gl_VertexIndex).
+    pub vertex_stride: Option<u32>,
+    pub format: vk::Format,
+}
+
+/// A graphics pipeline for dynamic rendering into one colour attachment, viewport and
+/// scissor dynamic. Triangles are counter-clockwise when front-facing.
+///
+/// # Safety
+/// `layout`, `vs` and `fs` must be valid handles of `ctx.device`.
+pub unsafe fn build_pipeline(
+    ctx: &Context,
+    layout: vk::PipelineLayout,
+    vs: vk::ShaderModule,
+    fs: vk::ShaderModule,
+    desc: &PipelineDesc,
+) -> Result<vk::Pipeline, VkError> {
+    let stages = [
+        vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::VERTEX).module(vs).name(c"main"),
+        vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::FRAGMENT).module(fs).name(c"main"),
+    ];
+    let bindings: Vec<vk::VertexInputBindingDescription> = desc
+        .vertex_stride
+        .map(|stride| vk::VertexInputBindingDescription { binding: 0, stride, input_rate: vk::VertexInputRate::VERTEX })
+        .into_iter()
+        .collect();
+    let attributes: Vec<vk::VertexInputAttributeDescription> = desc
+        .vertex_stride
+        .map(|_| vk::VertexInputAttributeDescription {
+            location: 0,
+            binding: 0,
+            format: vk::Format::R32G32B32_SFLOAT,
+            offset: 0,
+        })
+        .into_iter()
+        .collect();
+    let vertex_input = vk::PipelineVertexInputStateCreateInfo::default()
+        .vertex_binding_descriptions(&bindings)
+        .vertex_attribute_descriptions(&attributes);
+    let input_assembly =
+        vk::PipelineInputAssemblyStateCreateInfo::default().topology(vk::PrimitiveTopology::TRIANGLE_LIST);
+    let viewport = vk::PipelineViewportStateCreateInfo::default().viewport_count(1).scissor_count(1);
+    let raster = vk::PipelineRasterizationStateCreateInfo::default()
+        .polygon_mode(vk::PolygonMode::FILL)
+        .cull_mode(desc.cull)
+        .front_face(vk::FrontFace::COUNTER_CLOCKWISE)
+        .line_width(1.0);
+    let multisample =
+        vk::PipelineMultisampleStateCreateInfo::default().rasterization_samples(vk::SampleCountFlags::TYPE_1);
+    let mut attachment =
+        vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::RGBA);
+    if let Some((src, dst)) = desc.blend {
+        attachment = attachment
+            .blend_enable(true)
+            .src_color_blend_factor(src)
+            .dst_color_blend_factor(dst)
+            .color_blend_op(vk::BlendOp::ADD)
+            .src_alpha_blend_factor(src)
+            .dst_alpha_blend_factor(dst)
+            .alpha_blend_op(vk::BlendOp::ADD);
+    }
+    let attachments = [attachment];
+    let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&attachments);
+    let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
+    let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
+    let formats = [desc.format];
+    let mut rendering = vk::PipelineRenderingCreateInfo::default().color_attachment_formats(&formats);
+    let info = vk::GraphicsPipelineCreateInfo::default()
+        .stages(&stages)
+        .vertex_input_state(&vertex_input)
+        .input_assembly_state(&input_assembly)
+        .viewport_state(&viewport)
+        .rasterization_state(&raster)
+        .multisample_state(&multisample)
+        .color_blend_state(&blend)
+        .dynamic_state(&dynamic)
+        .layout(layout)
+        .push_next(&mut rendering);
+    ctx.device
+        .create_graphics_pipelines(vk::PipelineCache::null(), &[info], None)
+        .map(|p| p[0])
+        .map_err(|(_, e)| VkError::Api(e))
+}
+
+/// Compile the two stages and build the pipeline and its layout over the shared set.
+pub fn pipeline_for(
+    ctx: &Context,
+    shaders: &crate::vk::ShaderCompiler,
+    variants: &(crate::vk::Variant, crate::vk::Variant),
+    set_layout: vk::DescriptorSetLayout,
+    desc: &PipelineDesc,
+) -> Result<(vk::PipelineLayout, vk::Pipeline), VkError> {
+    let vs = shaders.module(&ctx.device, &variants.0)?;
+    let fs = match shaders.module(&ctx.device, &variants.1) {
+        Ok(m) => m,
+        Err(e) => {
+            // SAFETY: the vertex module was just created and is unused.
+            unsafe { ctx.device.destroy_shader_module(vs, None) };
+            return Err(e);
+        }
+    };
+    // SAFETY: valid handles; the modules are destroyed once the pipeline holds them.
+    unsafe {
+        let layouts = [set_layout];
+        let layout =
+            ctx.device.create_pipeline_layout(&vk::PipelineLayoutCreateInfo::default().set_layouts(&layouts), None);
+        let result = layout.map_err(VkError::from).and_then(|l| build_pipeline(ctx, l, vs, fs, desc).map(|p| (l, p)));
+        ctx.device.destroy_shader_module(vs, None);
+        ctx.device.destroy_shader_module(fs, None);
+        result
+    }
+}
+
+/// Begin dynamic rendering into `target` (clearing it to 0), with viewport and scissor set.
+pub fn begin_rendering(ctx: &Context, cmd: vk::CommandBuffer, target: &Image) {
+    let extent = vk::Extent2D { width: target.extent.width, height: target.extent.height };
+    let color = [vk::RenderingAttachmentInfo::default()
+        .image_view(target.view)
+        .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+        .load_op(vk::AttachmentLoadOp::CLEAR)
+        .store_op(vk::AttachmentStoreOp::STORE)
+        .clear_value(vk::ClearValue { color: vk::ClearColorValue { float32: [0.0; 4] } })];
+    let rendering = vk::RenderingInfo::default()
+        .render_area(vk::Rect2D { offset: vk::Offset2D::default(), extent })
+        .layer_count(1)
+        .color_attachments(&color);
+    let viewport = vk::Viewport {
+        x: 0.0,
+        y: 0.0,
+        width: extent.width as f32,
+        height: extent.height as f32,
+        min_depth: 0.0,
+        max_depth: 1.0,
+    };
+    // SAFETY: recording; the target is in COLOR_ATTACHMENT_OPTIMAL.
+    unsafe {
+        ctx.device.cmd_begin_rendering(cmd, &rendering);
+        ctx.device.cmd_set_viewport(cmd, 0, &[viewport]);
+        ctx.device.cmd_set_scissor(cmd, 0, &[vk::Rect2D { offset: vk::Offset2D::default(), extent }]);
+    }
+}
+
+/// Record: target UNDEFINED -> COLOR_ATTACHMENT_OPTIMAL.
+pub fn target_to_attachment(ctx: &Context, cmd: vk::CommandBuffer, target: &Image) {
+    barrier(
+        ctx,
+        cmd,
+        target.raw,
+        (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE, vk::ImageLayout::UNDEFINED),
+        (
+            vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+            vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+            vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+        ),
+    );
+}
+
+#[cfg(test)]
+mod tests {
+    use super::half_to_f32;
+
+    #[test]
+    fn half_floats_decode() {
+        assert_eq!(half_to_f32(0x3c00), 1.0);
+        assert_eq!(half_to_f32(0xc000), -2.0);
+        assert_eq!(half_to_f32(0x3555), 0.333_251_95);
+        assert_eq!(half_to_f32(0x0001), 5.960_464_5e-8);
+        assert!(half_to_f32(0x7e00).is_nan());
+        assert_eq!(half_to_f32(0x7c00), f32::INFINITY);
+    }
+}
