@@ -27,6 +27,7 @@ render: release
 # Benchmarks (timings and error tables; not tests). Figures name the device and driver.
 bench: setup
 	$(CARGO) bench --bench classification
+	$(CARGO) bench --bench oop
 
 lint:
 	$(CARGO) fmt --all -- --check

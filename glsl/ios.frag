@@ -16,56 +16,8 @@
 #include "lib/params.glsl"
 #include "lib/ray.glsl"
 #include "lib/volume.glsl"
-#if CLASSIFY_POST
-#include "lib/opacity.glsl"
-layout(set = 0, binding = 2) uniform sampler1D tf_tex;
-#endif
-#if CLASSIFY_PRE
-layout(set = 0, binding = 2) uniform sampler2D preint_tex;  // x: front scalar, y: back
-#endif
-#if CLASSIFY_MULTI_ISO && ISO_TABLES
-layout(set = 0, binding = 2) uniform sampler2D iso_weight_tex;  // r: weight, g: iso index
-layout(set = 0, binding = 4) uniform sampler2D iso_color_tex;   // rgb: face colour, a: opacity
-#endif
-#if CLASSIFY_MULTI_ISO
-float iso_value(int k) {
-    return P.iso_values[k / 4][k % 4];
-}
-
-// The first iso-surface crossed in the slab sf -> sb (src/classify/iso.rs): going up the
-// smallest value in (sf, sb], going down the largest in [sb, sf). Returns its index or -1.
-int first_crossing(float sf, float sb) {
-    int count = int(P.counts.w);
-    if (sb > sf) {
-        for (int k = 0; k < count; ++k) {
-            float v = iso_value(k);
-            if (v > sf && v <= sb) return k;
-        }
-    } else if (sb < sf) {
-        for (int k = count - 1; k >= 0; --k) {
-            float v = iso_value(k);
-            if (v >= sb && v < sf) return k;
-        }
-    }
-    return -1;
-}
-#endif
-#if LIGHTING || CLASSIFY_ISO || CLASSIFY_MULTI_ISO
-#include "lib/lighting.glsl"
-#endif
-
-// Texel centre of table entry s * 255 in a 256-entry axis.
-vec2 table_uv(float sf, float sb) {
-    return vec2(sf, sb) * (255.0 / 256.0) + 0.5 / 256.0;
-}
-// Effects plug in here: src/scene/effects.rs generates the include from the EFFECTS define
-// (the scene's effect list). Without effects no effect code is compiled.
-#ifdef EFFECTS
-#include "generated/effects.glsl"
-#define EFFECT_SHADE(c, p) c = effect_shade(c, p)
-#else
-#define EFFECT_SHADE(c, p)
-#endif
+#include "lib/classify.glsl"
+#include "lib/effect_hook.glsl"
 
 layout(location = 0) out vec4 out_color;
 
@@ -146,21 +98,11 @@ void main() {
         float sf = SCALAR(vf);
         float sb = SCALAR(vb);
         float ds = sb - sf;
-#if ISO_TABLES
-        // Thesis Fig 3.15: the weight table names the surface, the colour table its face.
-        float table_k = texture(iso_weight_tex, table_uv(sf, sb)).g;
-        int k = table_k < 0.0 ? -1 : int(table_k + 0.5);
-#else
-        int k = first_crossing(sf, sb);
-#endif
+        int k = slab_iso(sf, sb);
         if (k >= 0 && ds != 0.0) {
             // Eq 3.7 with the exact iso-value: the hit lands on the surface.
             float w = clamp((iso_value(k) - sf) / ds, 0.0, 1.0);
-#if ISO_TABLES
-            vec4 face = texture(iso_color_tex, table_uv(sf, sb));
-#else
-            vec4 face = ds > 0.0 ? P.iso_front[k] : P.iso_back[k];
-#endif
+            vec4 face = slab_face(k, sf, sb);
             vec3 nrm = oriented_normal(mix(vf, vb, w), view, ds > 0.0 ? 1.0 : -1.0);
             vec4 c = vec4(blinn_phong(face.rgb, nrm, P.light_dir.xyz, view), face.a);
             EFFECT_SHADE(c, o + d * (t.x + (float(i) - 1.0 + w) * dt));

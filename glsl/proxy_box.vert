@@ -4,6 +4,7 @@
 // the box covers gets one fragment, also with the camera inside the box. Projection follows
 // src/scene/camera.rs; depth is not used.
 #include "lib/params.glsl"
+#include "lib/project.glsl"
 
 const int FACES[36] = int[36](
     0, 4, 6,  0, 6, 2,   // -x
@@ -17,15 +18,5 @@ const int FACES[36] = int[36](
 void main() {
     int c = FACES[gl_VertexIndex];
     vec3 corner = vec3(c & 1, (c >> 1) & 1, (c >> 2) & 1);
-    vec3 p = mix(P.box_min.xyz, P.box_max.xyz, corner);
-    vec3 rel = p - P.eye.xyz;
-    float x = dot(rel, P.right.xyz) / P.right.w;
-    float y = -dot(rel, P.up.xyz) / P.up.w;
-    float z = dot(rel, P.forward.xyz);
-    if (P.eye.w > 0.5) {
-        const float NEAR = 1e-5;
-        gl_Position = vec4(x, y, z - NEAR, z);
-    } else {
-        gl_Position = vec4(x, y, 0.5, 1.0);
-    }
+    gl_Position = project(mix(P.box_min.xyz, P.box_max.xyz, corner));
 }

@@ -109,7 +109,8 @@ fn effect_errors_name_effect_parameter_and_line() {
 
 #[test]
 fn techniques_and_choices_that_have_not_landed_say_so() {
-    assert!(err("technique = \"oop\"\n", &[]).contains("has not landed"));
+    let s = parse("technique = \"oop\"\nprecision = \"rgba8\"\n", "s", None, &[]).unwrap();
+    assert_eq!(s.effective_ert(), f64::INFINITY, "OOP cannot terminate rays early");
     assert!(err("technique = \"iom\"\n", &[]).contains("has not landed"));
     let e = err("classification = \"multi-iso\"\n", &[]);
     assert!(e.contains("isos") && e.contains("1 to 8"), "{e}");

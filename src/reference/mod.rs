@@ -8,9 +8,10 @@
 
 use crate::classify::iso::{self, IsoSurface};
 use crate::classify::{correct_opacity, preint, TransferFunction};
+use crate::scene::camera::SlicePlanes;
 use crate::scene::camera::{intersect_box, Frame};
 use crate::scene::effects::{self, EffectDef, ShadeInput};
-use crate::scene::{Classification, Light, Prepared, Scene};
+use crate::scene::{Classification, Light, Prepared, Scene, Technique};
 use crate::volume::{trilinear, trilinear_lerp, Field};
 use glam::DVec3;
 
@@ -36,6 +37,7 @@ struct Setup<'a> {
     light_dir: DVec3,
     effects: Vec<(&'static EffectDef, Vec<f64>)>,
     isos: Vec<IsoSurface>,
+    planes: SlicePlanes,
 }
 
 /// Blinn-Phong as in thesis Eq 3.9, I = Ia + Id Il (N.L) + Il (N.H)^m, with the material
@@ -111,14 +113,28 @@ impl Setup<'_> {
         if t0 >= t1 {
             return [0.0; 4];
         }
-        let n = (((t1 - t0) / self.step).floor() as u64 + 1).min(s.max_samples_per_ray() as u64);
-        let ext = self.bmax - self.bmin;
-        let v = -d;
-        let at = |t: f64| -> (DVec3, [f64; 3]) {
-            let p = o + d * t;
-            let tcv = (p - self.bmin) / ext;
-            (p, [tcv.x, tcv.y, tcv.z])
+        // Where each technique samples, front to back: IOS at entry + i * step along the
+        // ray (from an integer count); OOP where the ray meets its view-aligned slices.
+        // Slabs: IOS between consecutive samples; OOP from a slice to one step behind it
+        // along the view direction (its second texture coordinate set, Fig 3.22).
+        let points: Vec<DVec3> = match s.technique {
+            Technique::Oop => self.planes.ray_hits(&self.frame, o, d, t0, t1).into_iter().map(|t| o + d * t).collect(),
+            _ => {
+                let n = (((t1 - t0) / self.step).floor() as u64 + 1).min(s.max_samples_per_ray() as u64);
+                (0..n).map(|i| o + d * (t0 + i as f64 * self.step)).collect()
+            }
         };
+        let slabs: Vec<(DVec3, DVec3)> = match s.technique {
+            Technique::Oop => points.iter().map(|p| (*p, *p + self.frame.forward * self.step)).collect(),
+            _ => points.windows(2).map(|w| (w[0], w[1])).collect(),
+        };
+        let ext = self.bmax - self.bmin;
+        let tc = |p: DVec3| -> [f64; 3] {
+            let t = (p - self.bmin) / ext;
+            [t.x, t.y, t.z]
+        };
+        let v = -d;
+        let ert = s.effective_ert();
         let mut acc = [0.0f64; 4];
         // Front-to-back over (Eq 2.19) of an associated colour; true when ERT stops the ray.
         let mut composite = |c: [f64; 4]| {
@@ -126,19 +142,18 @@ impl Setup<'_> {
             for k in 0..4 {
                 acc[k] += w * c[k];
             }
-            acc[3] > s.accel.ert
+            acc[3] > ert
         };
         match s.classification {
             Classification::Post => {
-                for i in 0..n {
-                    let (p, tc) = at(t0 + i as f64 * self.step);
-                    let c = self.tf.lookup(self.scalar(tc));
+                for &p in &points {
+                    let c = self.tf.lookup(self.scalar(tc(p)));
                     let a = correct_opacity(c[3], self.ratio);
                     if a <= 0.0 {
                         continue;
                     }
                     let rgb = if s.lighting {
-                        blinn_phong([c[0], c[1], c[2]], self.normal(tc, v), self.light_dir, v, &s.light)
+                        blinn_phong([c[0], c[1], c[2]], self.normal(tc(p), v), self.light_dir, v, &s.light)
                     } else {
                         [c[0], c[1], c[2]]
                     };
@@ -149,62 +164,51 @@ impl Setup<'_> {
                 }
             }
             Classification::Iso => {
-                for i in 0..n {
-                    let (p, tc) = at(t0 + i as f64 * self.step);
+                for &p in &points {
                     // The iso-value as the GPU holds it (float32), so that an iso-value equal
                     // to a voxel value is compared alike.
-                    if self.scalar(tc) >= s.iso as f32 as f64 {
-                        let rgb = blinn_phong(s.iso_color, self.normal(tc, v), self.light_dir, v, &s.light);
+                    if self.scalar(tc(p)) >= s.iso as f32 as f64 {
+                        let rgb = blinn_phong(s.iso_color, self.normal(tc(p), v), self.light_dir, v, &s.light);
                         let rgb = self.shade_effects(p, [rgb[0], rgb[1], rgb[2], 1.0]);
                         return [rgb[0], rgb[1], rgb[2], 1.0];
                     }
                 }
             }
             Classification::Pre => {
-                // The exact slab integral (Eq 3.5) of each segment between samples, with the
-                // scalar linear along it, instead of the GPU's 256^2 table.
-                let (_, mut tcf) = at(t0);
-                let mut sf = self.scalar(tcf);
-                for i in 1..n {
-                    let (_, tcb) = at(t0 + i as f64 * self.step);
-                    let sb = self.scalar(tcb);
+                // The exact slab integral (Eq 3.5) of each slab, with the scalar linear along
+                // it, instead of the GPU's 256^2 table.
+                for &(pf, pb) in &slabs {
+                    let (sf, sb) = (self.scalar(tc(pf)), self.scalar(tc(pb)));
                     let mut c = preint::slab_exact(self.tf, sf, sb, self.ratio, 16);
                     if c[3] > 0.0 {
                         if s.lighting {
-                            let g = 0.5 * (self.gradient(tcf) + self.gradient(tcb));
+                            let g = 0.5 * (self.gradient(tc(pf)) + self.gradient(tc(pb)));
                             let rgb = blinn_phong_associated(c, self.oriented(g, v, 1.0), self.light_dir, v, &s.light);
                             c = [rgb[0], rgb[1], rgb[2], c[3]];
                         }
-                        let (pm, _) = at(t0 + (i as f64 - 0.5) * self.step);
-                        let rgb = self.shade_effects(pm, c);
+                        let rgb = self.shade_effects(0.5 * (pf + pb), c);
                         if composite([rgb[0], rgb[1], rgb[2], c[3]]) {
                             break;
                         }
                     }
-                    (tcf, sf) = (tcb, sb);
                 }
             }
             Classification::MultiIso => {
-                // Exact crossings (Eq 3.7 on the exact scalars) instead of the GPU's tables.
-                let (_, mut tcf) = at(t0);
-                let mut sf = self.scalar(tcf);
-                for i in 1..n {
-                    let (_, tcb) = at(t0 + i as f64 * self.step);
-                    let sb = self.scalar(tcb);
+                // Exact crossings (Eq 3.7 on the exact scalars).
+                for &(pf, pb) in &slabs {
+                    let (sf, sb) = (self.scalar(tc(pf)), self.scalar(tc(pb)));
                     if let Some(x) = iso::first_crossing(&self.isos, sf, sb) {
                         let surf = &self.isos[x.index];
-                        let g = self.gradient(tcf) * (1.0 - x.weight) + self.gradient(tcb) * x.weight;
+                        let g = self.gradient(tc(pf)) * (1.0 - x.weight) + self.gradient(tc(pb)) * x.weight;
                         let side = if x.front { 1.0 } else { -1.0 };
                         let face = if x.front { surf.front } else { surf.back_color() };
                         let rgb = blinn_phong(face, self.oriented(g, v, side), self.light_dir, v, &s.light);
-                        let (p, _) = at(t0 + (i as f64 - 1.0 + x.weight) * self.step);
-                        let rgb = self.shade_effects(p, [rgb[0], rgb[1], rgb[2], surf.opacity]);
+                        let rgb = self.shade_effects(pf + (pb - pf) * x.weight, [rgb[0], rgb[1], rgb[2], surf.opacity]);
                         let a = surf.opacity;
                         if composite([rgb[0] * a, rgb[1] * a, rgb[2] * a, a]) {
                             break;
                         }
                     }
-                    (tcf, sf) = (tcb, sb);
                 }
             }
         }
@@ -230,6 +234,7 @@ pub fn render(scene: &Scene, prep: &Prepared) -> Image {
         light_dir: frame.view_to_world(scene.light.direction),
         effects: effects::active(scene),
         isos: scene.sorted_isos_f32(),
+        planes: SlicePlanes::new(&frame, half.length(), scene.step()),
     };
     let (w, h) = (scene.width() as usize, scene.height() as usize);
     let mut rgba = vec![[0.0; 4]; w * h];

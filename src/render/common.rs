@@ -6,7 +6,7 @@
 use super::Resource;
 use crate::classify::tf::TF_SIZE;
 use crate::frame::RgbaImage;
-use crate::scene::{effects, Classification, MultiIsoLookup, Prepared, Scene, Technique};
+use crate::scene::{effects, Classification, MultiIsoLookup, Prepared, Scene};
 use crate::vk::memory::{barrier, record_readback};
 use crate::vk::{Buffer, Context, Image, VkError};
 use crate::volume::texture::{self, Precision};
@@ -339,7 +339,7 @@ impl Shared {
             material: [
                 scene.light.diffuse as f32,
                 scene.light.specular as f32,
-                effective_ert(scene) as f32,
+                scene.effective_ert() as f32,
                 (scene.step() / self.reference_step) as f32,
             ],
             iso: [scene.iso_color[0] as f32, scene.iso_color[1] as f32, scene.iso_color[2] as f32, scene.iso as f32],
@@ -395,15 +395,6 @@ impl Shared {
         if let Some(b) = self.effect_ubo {
             b.destroy(ctx);
         }
-    }
-}
-
-/// Early ray termination only where the technique can terminate (thesis Table 3.5: OOP
-/// composites back to front in fixed-function blending and has none).
-pub fn effective_ert(scene: &Scene) -> f64 {
-    match scene.technique {
-        Technique::Oop => f64::INFINITY,
-        _ => scene.accel.ert,
     }
 }
 

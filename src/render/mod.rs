@@ -3,6 +3,7 @@
 
 pub mod common;
 pub mod ios;
+pub mod oop;
 
 use crate::frame::RgbaImage;
 use crate::scene::effects;
@@ -32,6 +33,7 @@ pub struct Plan {
 pub fn plan(scene: &Scene) -> Result<Plan, String> {
     match scene.technique {
         Technique::Ios => Ok(ios::plan(scene)),
+        Technique::Oop => Ok(oop::plan(scene)),
         t => Err(format!("technique {t:?} has no builder yet")),
     }
 }
@@ -76,39 +78,43 @@ impl Resource {
 /// The technique a scene names, built for that scene.
 pub enum Renderer {
     Ios(ios::IosRenderer),
+    Oop(oop::OopRenderer),
 }
 
 impl Renderer {
     pub fn new(ctx: &Context, shaders: &ShaderCompiler, scene: &Scene, prep: &Prepared) -> Result<Self, VkError> {
         match scene.technique {
             Technique::Ios => Ok(Renderer::Ios(ios::IosRenderer::new(ctx, shaders, scene, prep)?)),
-            Technique::Oop | Technique::Iom => {
-                Err(VkError::Setup(format!("technique {:?} has no builder yet", scene.technique)))
-            }
+            Technique::Oop => Ok(Renderer::Oop(oop::OopRenderer::new(ctx, shaders, scene, prep)?)),
+            Technique::Iom => Err(VkError::Setup("technique Iom has no builder yet".into())),
         }
     }
 
     pub fn render(&mut self, ctx: &Context, scene: &Scene) -> Result<FrameResult, VkError> {
         match self {
             Renderer::Ios(r) => r.render(ctx, scene),
+            Renderer::Oop(r) => r.render(ctx, scene),
         }
     }
 
     pub fn resources(&self) -> &[Resource] {
         match self {
             Renderer::Ios(r) => &r.resources,
+            Renderer::Oop(r) => &r.resources,
         }
     }
 
     pub fn variants(&self) -> Vec<Variant> {
         match self {
             Renderer::Ios(r) => vec![r.variants.0.clone(), r.variants.1.clone()],
+            Renderer::Oop(r) => vec![r.variants.0.clone(), r.variants.1.clone()],
         }
     }
 
     pub fn destroy(self, ctx: &Context) {
         match self {
             Renderer::Ios(r) => r.destroy(ctx),
+            Renderer::Oop(r) => r.destroy(ctx),
         }
     }
 }

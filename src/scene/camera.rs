@@ -116,6 +116,48 @@ impl Frame {
     }
 }
 
+/// The perspective near plane (depth from the eye) of glsl/lib/project.glsl.
+pub const PERSPECTIVE_NEAR: f64 = 1e-5;
+
+/// OOP's view-aligned slice planes (thesis Sect. 3.2.1, 3.4.1): planes perpendicular to the
+/// view direction at depths `centre + k * step` from the eye, k in -k_max..=k_max, covering
+/// the volume's bounding sphere of radius `radius` around the origin. Shared by the OOP
+/// builder and the reference, so both sample at the same places.
+#[derive(Clone, Copy, Debug)]
+pub struct SlicePlanes {
+    pub centre: f64,
+    pub step: f64,
+    pub k_max: i64,
+}
+
+impl SlicePlanes {
+    pub fn new(frame: &Frame, radius: f64, step: f64) -> Self {
+        let centre = -frame.eye.dot(frame.forward);
+        Self { centre, step, k_max: (radius / step).ceil() as i64 }
+    }
+
+    pub fn depth(&self, k: i64) -> f64 {
+        self.centre + k as f64 * self.step
+    }
+
+    /// Ray parameters where a ray meets the planes within [t0, t1], front to back.
+    pub fn ray_hits(&self, frame: &Frame, o: DVec3, d: DVec3, t0: f64, t1: f64) -> Vec<f64> {
+        let cos = d.dot(frame.forward);
+        if cos <= 1e-12 {
+            return Vec::new();
+        }
+        let base = (o - frame.eye).dot(frame.forward);
+        // A perspective camera does not see slices closer than the near plane of
+        // glsl/lib/project.glsl.
+        let near = if frame.perspective { PERSPECTIVE_NEAR } else { f64::NEG_INFINITY };
+        (-self.k_max..=self.k_max)
+            .filter(|&k| self.depth(k) > near)
+            .map(|k| (self.depth(k) - base) / cos)
+            .filter(|t| *t >= t0 && *t <= t1)
+            .collect()
+    }
+}
+
 /// Ray / axis-aligned box intersection (slab method). Returns (t_near, t_far); a miss has
 /// t_near >= t_far. Axes the ray runs parallel to constrain nothing when the origin lies
 /// within that slab, and miss otherwise, so a zero direction component never divides.

@@ -265,7 +265,7 @@ pub fn to_toml(scene: &Scene) -> String {
 /// The scene keys, for `voltex render --help`.
 pub const KEYS_HELP: &str = "\
 Scene keys (TOML; every key is optional, defaults are those of --print-scene):
-  technique = \"ios\"                      (\"oop\", \"iom\" when their builders land)
+  technique = \"ios\" | \"oop\"              (\"iom\" when its builder lands)
   classification = \"post\" | \"pre\" | \"iso\" | \"multi-iso\"
   tf = \"hydrogen\"                        preset (bucky, hydrogen, ramp, spiky) or .tf path
   iso = 0.5                              iso-value, normalised [0, 1]
@@ -275,7 +275,7 @@ Scene keys (TOML; every key is optional, defaults are those of --print-scene):
   [[isos]]   value = 0.5; front = [r, g, b]; back = [r, g, b]; opacity = 1  (multi-iso, up to 8)
   lighting = true                        Blinn-Phong (thesis Eq 3.9) for post
   samples = 256                          samples across the largest axis
-  precision = \"rgba32f\"                  blend target: rgba8 | rgba16f | rgba32f (IOS: rgba32f)
+  precision = \"rgba32f\"                  OOP blend target: rgba8 | rgba16f | rgba32f (IOS: rgba32f)
   volume_precision = \"unorm16\"           unorm8 | unorm16 | float32 volume texels
   background = [0, 0, 0]
   [dataset]  kind = bucky | hydrogen | sphere-dist | sphere-meso | raw | steps; size = N;
@@ -287,5 +287,6 @@ Scene keys (TOML; every key is optional, defaults are those of --print-scene):
              pan = [x, y] (view-space eye shift)
   [light]    direction = [x, y, z] (view space); color; ambient; diffuse; specular; shininess
   [accel]    ert = 0.98 (1 disables); leaping = \"off\"
+  [oop]      clip = cpu | planes | none; iso_test = discard | alpha   (OOP has no ERT)
   [[effects]] kind = \"depth-cue\"; strength = 0.6
 Override any key with --set, e.g. --set samples=512 --set camera.yaw=30 --set effects.0.strength=0.3";

@@ -237,6 +237,45 @@ pub enum MultiIsoLookup {
     Table,
 }
 
+/// How OOP keeps its view-aligned slices inside the volume (thesis Sect. 3.4.1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum OopClip {
+    /// Each slice clipped to the bounding box on the CPU, as a convex polygon.
+    Cpu,
+    /// Slices the size of the box's bounding sphere, clipped by six hardware clip planes
+    /// (gl_ClipDistance).
+    Planes,
+    /// Oversized slices, no clipping: fragments outside the box are discarded in the
+    /// fragment shader (the thesis's "no clipping" comparison).
+    None,
+}
+
+/// How OOP segments an iso-surface (thesis Figs 3.25, 3.26).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum OopIsoTest {
+    /// Light only the samples at or above the iso-value; discard the rest (Fig 3.25).
+    Discard,
+    /// Light every sample, carry the scalar in alpha, discard below the iso-value: the
+    /// alpha test, which Vulkan has not, as a fragment discard on alpha (Fig 3.26).
+    Alpha,
+}
+
+/// `[oop]`: options of the object-order proxy-slice builder.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct OopOptions {
+    pub clip: OopClip,
+    pub iso_test: OopIsoTest,
+}
+
+impl Default for OopOptions {
+    fn default() -> Self {
+        Self { clip: OopClip::Cpu, iso_test: OopIsoTest::Discard }
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Leaping {
@@ -293,6 +332,7 @@ pub struct Scene {
     pub camera: Camera,
     pub light: Light,
     pub accel: Accel,
+    pub oop: OopOptions,
     pub effects: Vec<EffectSpec>,
 }
 
@@ -318,6 +358,7 @@ impl Default for Scene {
             camera: Camera { yaw: 30.0, pitch: 20.0, ..Camera::default() },
             light: Light::default(),
             accel: Accel::default(),
+            oop: OopOptions::default(),
             effects: Vec::new(),
         }
     }
@@ -373,6 +414,15 @@ impl Scene {
         match self.volume_precision {
             Precision::Unorm8 => 0.02,
             Precision::Unorm16 | Precision::Float32 => 1e-3,
+        }
+    }
+
+    /// The ERT threshold the technique honours: OOP composites back to front in
+    /// fixed-function blending and cannot terminate (thesis Table 3.5).
+    pub fn effective_ert(&self) -> f64 {
+        match self.technique {
+            Technique::Oop => f64::INFINITY,
+            _ => self.accel.ert,
         }
     }
 
@@ -517,11 +567,12 @@ impl Scene {
 
     fn validate_technique(&self) -> Result<(), Invalid> {
         match self.technique {
-            Technique::Ios => {}
-            Technique::Oop | Technique::Iom => {
+            Technique::Ios | Technique::Oop => {}
+            Technique::Iom => {
                 return Err(invalid(
                     "technique",
-                    format!("{:?} has not landed yet; use technique = \"ios\"", self.technique).to_lowercase(),
+                    format!("{:?} has not landed yet; use technique = \"ios\" or \"oop\"", self.technique)
+                        .to_lowercase(),
                 ))
             }
         }

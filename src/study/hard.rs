@@ -13,7 +13,7 @@ use crate::vk::{Context, ShaderCompiler};
 use std::path::{Path, PathBuf};
 
 /// The techniques with a builder, and every classification.
-pub const TECHNIQUES: &[Technique] = &[Technique::Ios];
+pub const TECHNIQUES: &[Technique] = &[Technique::Oop, Technique::Ios];
 pub const CLASSIFICATIONS: &[Classification] =
     &[Classification::Post, Classification::Pre, Classification::Iso, Classification::MultiIso];
 
@@ -21,15 +21,20 @@ pub const CLASSIFICATIONS: &[Classification] =
 /// of pixels (percent) over 2/255. Slice classifications compare closely; the iso ones
 /// may flip whole silhouette pixels where a sample sits within rounding of an iso-value,
 /// and the table-driven ones carry the 256^2 tables' resolution.
-pub fn tolerance(c: Classification) -> (f64, f64, f64) {
+pub fn tolerance(t: Technique, c: Classification) -> (f64, f64, f64) {
+    // OOP's slices are polygons: a pixel centre on a silhouette edge is covered by the
+    // rasteriser's rule, not by the reference's ray-box test, so a few edge pixels may take
+    // or miss a whole slice (measured max 0.19 on one pixel of 4096).
+    let (edge, edge_rmse) = if t == Technique::Oop { (0.25, 5e-3) } else { (0.05, 2e-3) };
     match c {
         // Steps volumes have sharp plateau edges, where lit float32 and f64 differ most
         // (measured up to RMSE 1.2e-3 with the camera inside).
-        Classification::Post => (2e-3, 0.05, 1.0),
+        Classification::Post => (edge_rmse, edge, 1.0),
         // A TF spike one entry wide is narrower than the pre-integration table's bilinear
         // footprint (measured RMSE 7.3e-3, max 0.33 on a few pixels).
         Classification::Pre => (1e-2, 0.4, 2.5),
-        Classification::Iso | Classification::MultiIso => (0.02, f64::INFINITY, 2.0),
+        // A handful of whole pixels of a 64^2 image weigh 0.02-0.03 in RMSE.
+        Classification::Iso | Classification::MultiIso => (0.05, f64::INFINITY, 2.0),
     }
 }
 
@@ -80,7 +85,7 @@ fn check_one(ctx: &Context, shaders: &ShaderCompiler, scene: &Scene) -> Result<I
         return Err(format!("NaN/Inf in the reference at {p:?}"));
     }
     let e = a.image.error(&reference, 2.0 / 255.0);
-    let (rmse, max_abs, pct) = tolerance(scene.classification);
+    let (rmse, max_abs, pct) = tolerance(scene.technique, scene.classification);
     if !(e.rmse <= rmse && e.max_abs <= max_abs && e.pct_over <= pct) {
         return Err(format!("outside tolerance (RMSE {rmse}, max {max_abs}, {pct}% over): {e}"));
     }

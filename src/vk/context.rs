@@ -158,6 +158,8 @@ pub struct Context {
     pub validation_enabled: bool,
     pub has_pipeline_statistics: bool,
     pub has_precise_occlusion: bool,
+    /// `shaderClipDistance`: OOP's hardware clip planes (thesis Sect. 3.4.1).
+    pub has_clip_distance: bool,
 }
 
 const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
@@ -348,9 +350,11 @@ impl Context {
 
         let has_pipeline_statistics = features.pipeline_statistics_query == vk::TRUE;
         let has_precise_occlusion = features.occlusion_query_precise == vk::TRUE;
+        let has_clip_distance = features.shader_clip_distance == vk::TRUE;
         let core = vk::PhysicalDeviceFeatures::default()
             .pipeline_statistics_query(has_pipeline_statistics)
-            .occlusion_query_precise(has_precise_occlusion);
+            .occlusion_query_precise(has_precise_occlusion)
+            .shader_clip_distance(has_clip_distance);
         let mut f13 = vk::PhysicalDeviceVulkan13Features::default().dynamic_rendering(true).synchronization2(true);
         let priorities = [1.0f32];
         let queue_info =
@@ -397,6 +401,7 @@ impl Context {
             validation_enabled,
             has_pipeline_statistics,
             has_precise_occlusion,
+            has_clip_distance,
         })
     }
 

@@ -1,0 +1,66 @@
+// The classification resources and helpers shared by the builders' fragment shaders: the
+// 1D TF (post), the 2D pre-integration table (pre), the iso tables or the exact crossing
+// search (multi-iso), and lighting where a variant lights.
+// Texel centre of table entry s * 255 in a 256-entry axis.
+vec2 table_uv(float sf, float sb) {
+    return vec2(sf, sb) * (255.0 / 256.0) + 0.5 / 256.0;
+}
+
+#if CLASSIFY_POST
+#include "lib/opacity.glsl"
+layout(set = 0, binding = 2) uniform sampler1D tf_tex;
+#endif
+#if CLASSIFY_PRE
+layout(set = 0, binding = 2) uniform sampler2D preint_tex;  // x: front scalar, y: back
+#endif
+#if CLASSIFY_MULTI_ISO && ISO_TABLES
+layout(set = 0, binding = 2) uniform sampler2D iso_weight_tex;  // r: weight, g: iso index
+layout(set = 0, binding = 4) uniform sampler2D iso_color_tex;   // rgb: face colour, a: opacity
+#endif
+#if CLASSIFY_MULTI_ISO
+float iso_value(int k) {
+    return P.iso_values[k / 4][k % 4];
+}
+
+// The first iso-surface crossed in the slab sf -> sb (src/classify/iso.rs): going up the
+// smallest value in (sf, sb], going down the largest in [sb, sf). Returns its index or -1.
+int first_crossing(float sf, float sb) {
+    int count = int(P.counts.w);
+    if (sb > sf) {
+        for (int k = 0; k < count; ++k) {
+            float v = iso_value(k);
+            if (v > sf && v <= sb) return k;
+        }
+    } else if (sb < sf) {
+        for (int k = count - 1; k >= 0; --k) {
+            float v = iso_value(k);
+            if (v >= sb && v < sf) return k;
+        }
+    }
+    return -1;
+}
+
+// The surface crossed in a slab: named by the thesis's weight table (Fig 3.15, nearest
+// filtered) or found exactly; -1 when none.
+int slab_iso(float sf, float sb) {
+#if ISO_TABLES
+    float table_k = texture(iso_weight_tex, table_uv(sf, sb)).g;
+    return table_k < 0.0 ? -1 : int(table_k + 0.5);
+#else
+    return first_crossing(sf, sb);
+#endif
+}
+
+// Its face colour (front going up in scalar, back going down) and opacity.
+vec4 slab_face(int k, float sf, float sb) {
+#if ISO_TABLES
+    return texture(iso_color_tex, table_uv(sf, sb));
+#else
+    return sb > sf ? P.iso_front[k] : P.iso_back[k];
+#endif
+}
+#endif
+#if LIGHTING || CLASSIFY_ISO || CLASSIFY_MULTI_ISO
+#include "lib/lighting.glsl"
+#endif
+

@@ -1,0 +1,14 @@
+// World position to clip space for the camera of src/scene/camera.rs (the twin of
+// Frame::ray): orthographic or perspective, y down for Vulkan. Depth is not used; the
+// perspective near plane sits at 1e-5 so that geometry just in front of the eye survives.
+vec4 project(vec3 p) {
+    vec3 rel = p - P.eye.xyz;
+    float x = dot(rel, P.right.xyz) / P.right.w;
+    float y = -dot(rel, P.up.xyz) / P.up.w;
+    float z = dot(rel, P.forward.xyz);
+    if (P.eye.w > 0.5) {
+        const float NEAR = 1e-5;
+        return vec4(x, y, z - NEAR, z);
+    }
+    return vec4(x, y, 0.5, 1.0);
+}

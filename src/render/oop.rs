@@ -1,0 +1,301 @@
+//! OOP: the object-order proxy-slice command-buffer builder (thesis Sects. 3.2.1, 3.4.1-3.4.4).
+//!
+//! View-aligned slices, one step apart, cover the volume's bounding sphere and are drawn
+//! back to front; the hardware over operator (Eq 2.18) composites associated colours with
+//! ONE, ONE_MINUS_SRC_ALPHA blending into a target of the scene's blend precision
+//! (R8G8B8A8_UNORM as in the thesis, R16G16B16A16_SFLOAT, or R32G32B32A32_SFLOAT where the
+//! device can blend it). Slices are kept inside the volume by CPU polygon clipping, by six
+//! hardware clip planes on slices the size of the bounding sphere (the thesis's 75%
+//! oversize), or not at all (fragments outside discarded), so that the study can count what
+//! clipping saves. No early ray termination: back-to-front blending cannot stop a ray.
+
+use super::common::{self, PipelineDesc, Shared};
+use super::ios::classification_defines;
+use super::{FrameResult, Plan, Resource};
+use crate::scene::camera::{Frame, SlicePlanes};
+use crate::scene::{BlendPrecision, Classification, OopClip, OopIsoTest, Prepared, Scene};
+use crate::vk::{Buffer, Context, Image, PassQueries, ShaderCompiler, Stage, Variant, VkError};
+use ash::vk;
+use glam::DVec3;
+use gpu_allocator::MemoryLocation;
+
+pub fn target_format(p: BlendPrecision) -> vk::Format {
+    match p {
+        BlendPrecision::Rgba8 => vk::Format::R8G8B8A8_UNORM,
+        BlendPrecision::Rgba16f => vk::Format::R16G16B16A16_SFLOAT,
+        BlendPrecision::Rgba32f => vk::Format::R32G32B32A32_SFLOAT,
+    }
+}
+
+pub fn variants(scene: &Scene) -> (Variant, Variant) {
+    let vs =
+        Variant::new("oop_slice.vert", Stage::Vertex).define("CLIP_PLANES", (scene.oop.clip == OopClip::Planes) as u32);
+    let mut fs =
+        Variant::new("oop.frag", Stage::Fragment).define("CLIP_NONE", (scene.oop.clip == OopClip::None) as u32);
+    if scene.classification == Classification::Iso {
+        fs = fs.define("ISO_ALPHA_TEST", (scene.oop.iso_test == OopIsoTest::Alpha) as u32);
+    }
+    (vs, classification_defines(fs, scene))
+}
+
+/// Vertices per slice: a clipped polygon has at most 6 corners (4 triangles); an unclipped
+/// slice is one quad (2 triangles).
+fn vertices_per_slice(clip: OopClip) -> u64 {
+    match clip {
+        OopClip::Cpu => 12,
+        OopClip::Planes | OopClip::None => 6,
+    }
+}
+
+fn slice_count(scene: &Scene, box_half: DVec3) -> u64 {
+    let planes = SlicePlanes::new(&scene.camera.frame(scene.width(), scene.height()), box_half.length(), scene.step());
+    (2 * planes.k_max + 1) as u64
+}
+
+fn box_half_of(scene: &Scene) -> DVec3 {
+    let d = scene.dataset.dims();
+    let e = [0, 1, 2].map(|a| d[a] as f64 * scene.dataset.spacing[a]);
+    let m = e[0].max(e[1]).max(e[2]);
+    DVec3::new(e[0], e[1], e[2]) / m * 0.5
+}
+
+pub fn plan(scene: &Scene) -> Plan {
+    let (vs, fs) = variants(scene);
+    let mut resources = common::planned_resources(scene);
+    let verts = slice_count(scene, box_half_of(scene)) * vertices_per_slice(scene.oop.clip);
+    resources.push(Resource::buffer("slice vertices", verts * 12));
+    let format = target_format(scene.precision);
+    resources.push(common::image_resource(
+        "target",
+        vk::ImageType::TYPE_2D,
+        format,
+        [scene.width(), scene.height(), 1],
+    ));
+    let texel = crate::vk::memory::texel_size(format);
+    resources.push(Resource::buffer("readback", scene.width() as u64 * scene.height() as u64 * texel));
+    Plan { variants: vec![vs, fs], resources, passes: vec!["slices"] }
+}
+
+/// The polygon where the plane dot(p, n) = c meets the box, ordered around its centroid
+/// in the (right, up) basis; empty when they do not meet.
+fn clip_plane_to_box(n: DVec3, c: f64, half: DVec3, right: DVec3, up: DVec3) -> Vec<DVec3> {
+    let corner = |i: usize| {
+        DVec3::new(
+            if i & 1 != 0 { half.x } else { -half.x },
+            if i & 2 != 0 { half.y } else { -half.y },
+            if i & 4 != 0 { half.z } else { -half.z },
+        )
+    };
+    let mut pts: Vec<DVec3> = Vec::new();
+    for a in 0..8usize {
+        for bit in [1usize, 2, 4] {
+            let b = a | bit;
+            if b == a {
+                continue;
+            }
+            let (pa, pb) = (corner(a), corner(b));
+            let (da, db) = (n.dot(pa) - c, n.dot(pb) - c);
+            if (da <= 0.0 && db >= 0.0) || (da >= 0.0 && db <= 0.0) {
+                if da == db {
+                    continue; // edge lies in the plane; its corners come from other edges
+                }
+                let p = pa + (pb - pa) * (da / (da - db));
+                if !pts.iter().any(|q| (*q - p).length_squared() < 1e-24) {
+                    pts.push(p);
+                }
+            }
+        }
+    }
+    if pts.len() < 3 {
+        return Vec::new();
+    }
+    let centroid = pts.iter().copied().sum::<DVec3>() / pts.len() as f64;
+    pts.sort_by(|a, b| {
+        let (ra, rb) = (*a - centroid, *b - centroid);
+        ra.dot(up).atan2(ra.dot(right)).total_cmp(&rb.dot(up).atan2(rb.dot(right)))
+    });
+    pts
+}
+
+/// The slices of one frame, back to front, as triangle-list positions (padded with
+/// degenerate triangles to a fixed count per slice).
+fn slice_vertices(frame: &Frame, half: DVec3, step: f64, clip: OopClip) -> Vec<[f32; 3]> {
+    let planes = SlicePlanes::new(frame, half.length(), step);
+    let radius = half.length();
+    let per = vertices_per_slice(clip) as usize;
+    let mut out = Vec::with_capacity(per * (2 * planes.k_max as usize + 1));
+    let f32s = |p: DVec3| [p.x as f32, p.y as f32, p.z as f32];
+    let eye_along = frame.eye.dot(frame.forward);
+    for k in (-planes.k_max..=planes.k_max).rev() {
+        // The plane dot(p - eye, forward) = depth, i.e. dot(p, forward) = depth + eye.forward.
+        let c = planes.depth(k) + eye_along;
+        let mut tri = Vec::with_capacity(per);
+        match clip {
+            OopClip::Cpu => {
+                let poly = clip_plane_to_box(frame.forward, c, half, frame.right, frame.up);
+                for i in 1..poly.len().saturating_sub(1) {
+                    tri.extend([f32s(poly[0]), f32s(poly[i]), f32s(poly[i + 1])]);
+                }
+            }
+            OopClip::Planes | OopClip::None => {
+                let centre = frame.forward * c;
+                let (r, u) = (frame.right * radius, frame.up * radius);
+                let q = [centre - r - u, centre + r - u, centre + r + u, centre - r + u];
+                tri.extend([q[0], q[1], q[2], q[0], q[2], q[3]].map(f32s));
+            }
+        }
+        let pad = tri.last().copied().unwrap_or([0.0; 3]);
+        tri.resize(per, pad);
+        out.extend(tri);
+    }
+    out
+}
+
+pub struct OopRenderer {
+    pub variants: (Variant, Variant),
+    shared: Shared,
+    pipeline_layout: vk::PipelineLayout,
+    pipeline: vk::Pipeline,
+    vertices: Buffer,
+    vertex_count: u32,
+    format: vk::Format,
+    target: Image,
+    readback: Buffer,
+    queries: PassQueries,
+    pub resources: Vec<Resource>,
+}
+
+impl OopRenderer {
+    pub fn new(ctx: &Context, shaders: &ShaderCompiler, scene: &Scene, prep: &Prepared) -> Result<Self, VkError> {
+        let format = target_format(scene.precision);
+        if !ctx.format_features(format).contains(vk::FormatFeatureFlags::COLOR_ATTACHMENT_BLEND) {
+            return Err(VkError::Setup(format!(
+                "precision = {:?}: {} cannot blend into {format:?}; choose rgba8 or rgba16f",
+                scene.precision, ctx.info.name
+            )));
+        }
+        if scene.oop.clip == OopClip::Planes && !ctx.has_clip_distance {
+            return Err(VkError::Setup(format!(
+                "oop.clip = \"planes\": {} lacks shaderClipDistance; use \"cpu\" or \"none\"",
+                ctx.info.name
+            )));
+        }
+        let shared = Shared::new(ctx, scene, prep)?;
+        let mut resources = shared.resources.clone();
+        let half = DVec3::from(shared.box_half());
+        let vertex_count = (slice_count(scene, half) * vertices_per_slice(scene.oop.clip)) as u32;
+        let vertices = Buffer::new(
+            ctx,
+            "slice vertices",
+            vertex_count as u64 * 12,
+            vk::BufferUsageFlags::VERTEX_BUFFER,
+            MemoryLocation::CpuToGpu,
+        )?;
+        resources.push(Resource::buffer("slice vertices", vertices.size));
+        let target = Image::new(
+            ctx,
+            "oop target",
+            vk::ImageType::TYPE_2D,
+            format,
+            vk::Extent3D { width: scene.width(), height: scene.height(), depth: 1 },
+            vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+        )?;
+        resources.push(Resource::image("target", &target));
+        let readback =
+            Buffer::new(ctx, "readback", target.bytes, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?;
+        resources.push(Resource::buffer("readback", readback.size));
+        let variants = variants(scene);
+        // The over operator on associated colour: dst = src + (1 - src.a) dst, for alpha too.
+        // Iso-surfaces are opaque: no blending, the nearest (last drawn) slice wins.
+        let blend = (scene.classification != Classification::Iso)
+            .then_some((vk::BlendFactor::ONE, vk::BlendFactor::ONE_MINUS_SRC_ALPHA));
+        let desc = PipelineDesc { cull: vk::CullModeFlags::NONE, blend, vertex_stride: Some(12), format };
+        let (pipeline_layout, pipeline) = common::pipeline_for(ctx, shaders, &variants, shared.set_layout, &desc)?;
+        Ok(Self {
+            variants,
+            shared,
+            pipeline_layout,
+            pipeline,
+            vertices,
+            vertex_count,
+            format,
+            target,
+            readback,
+            queries: PassQueries::new(ctx, 1)?,
+            resources,
+        })
+    }
+
+    pub fn render(&mut self, ctx: &Context, scene: &Scene) -> Result<FrameResult, VkError> {
+        if (scene.width(), scene.height()) != (self.target.extent.width, self.target.extent.height) {
+            return Err(VkError::Setup("viewport changed: build a new renderer".into()));
+        }
+        self.shared.update(scene)?;
+        // The slices follow the view: rebuilt each frame on the CPU.
+        let frame = scene.camera.frame(scene.width(), scene.height());
+        let verts = slice_vertices(&frame, DVec3::from(self.shared.box_half()), scene.step(), scene.oop.clip);
+        if verts.len() != self.vertex_count as usize {
+            return Err(VkError::Setup("samples changed: build a new renderer".into()));
+        }
+        let bytes: Vec<u8> = verts.iter().flatten().flat_map(|v| v.to_le_bytes()).collect();
+        self.vertices.write(&bytes);
+        let queries = &mut self.queries;
+        let (target, readback, vbuf, count) = (&self.target, &self.readback, self.vertices.raw, self.vertex_count);
+        let (pipeline, layout, set) = (self.pipeline, self.pipeline_layout, self.shared.set);
+        let cpu_ms = ctx.submit_and_wait(|cmd| {
+            queries.reset(ctx, cmd);
+            common::target_to_attachment(ctx, cmd, target);
+            let pass = queries.begin(ctx, cmd, "slices");
+            common::begin_rendering(ctx, cmd, target);
+            // SAFETY: all bound objects are alive; the command buffer is recording.
+            unsafe {
+                ctx.device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
+                ctx.device.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, layout, 0, &[set], &[]);
+                ctx.device.cmd_bind_vertex_buffers(cmd, 0, &[vbuf], &[0]);
+                // All slices in one draw, back to front: primitive order is blend order.
+                ctx.device.cmd_draw(cmd, count, 1, 0, 0);
+                ctx.device.cmd_end_rendering(cmd);
+            }
+            queries.end(ctx, cmd, pass);
+            common::record_target_readback(ctx, cmd, target, readback);
+        })?;
+        let passes = self.queries.results(ctx)?;
+        let image = common::decode_target(self.format, scene.width(), scene.height(), self.readback.mapped());
+        Ok(FrameResult { image, passes, cpu_submit_ms: cpu_ms })
+    }
+
+    pub fn destroy(self, ctx: &Context) {
+        // SAFETY: submit_and_wait waited for every frame; nothing is in flight.
+        unsafe {
+            let _ = ctx.device.device_wait_idle();
+            ctx.device.destroy_pipeline(self.pipeline, None);
+            ctx.device.destroy_pipeline_layout(self.pipeline_layout, None);
+        }
+        self.shared.destroy(ctx);
+        self.vertices.destroy(ctx);
+        self.target.destroy(ctx);
+        self.readback.destroy(ctx);
+        self.queries.destroy(ctx);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn clipped_slices_are_convex_polygons_inside_the_box() {
+        let half = DVec3::new(0.5, 0.4, 0.3);
+        let (n, r, u) = (DVec3::new(1.0, 1.0, 1.0).normalize(), DVec3::new(1.0, -1.0, 0.0).normalize(), DVec3::ZERO);
+        let u = if u == DVec3::ZERO { n.cross(r) } else { u };
+        let hex = clip_plane_to_box(n, 0.0, half, r, u);
+        assert_eq!(hex.len(), 6, "a plane through the centre along the diagonal cuts a hexagon");
+        for p in &hex {
+            assert!(p.x.abs() <= 0.5 + 1e-12 && p.y.abs() <= 0.4 + 1e-12 && p.z.abs() <= 0.3 + 1e-12);
+            assert!(n.dot(*p).abs() < 1e-12);
+        }
+        assert!(clip_plane_to_box(n, 5.0, half, r, u).is_empty());
+        let sq = clip_plane_to_box(DVec3::Z, 0.1, half, DVec3::X, DVec3::Y);
+        assert_eq!(sq.len(), 4);
+    }
+}
