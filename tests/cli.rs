@@ -140,6 +140,21 @@ fn bad_input_gives_one_clear_error() {
 }
 
 #[test]
+fn study_runs_the_quick_sweep_end_to_end() {
+    let out = out_dir().join("quick-study");
+    let o = voltex()
+        .args(["study", concat!(env!("CARGO_MANIFEST_DIR"), "/assets/studies/quick.toml"), "--force", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in ["results.csv", "results.json", "report.md", "error-vs-time.png", "time-vs-samples.png", "diff-000.png"] {
+        assert!(std::fs::metadata(out.join(f)).map(|m| m.len() > 0).unwrap_or(false), "{f} missing");
+    }
+    fails_with(&["study", "/nonexistent/study.toml"], "/nonexistent/study.toml");
+}
+
+#[test]
 fn devices_lists_at_least_one() {
     let out = voltex().arg("devices").output().unwrap();
     assert!(out.status.success());

@@ -1,13 +1,15 @@
 #!/usr/bin/env bash
 # Idempotent set-up for a fresh Debian 12 machine: the Vulkan loader, lavapipe, the
 # validation layer, the static shaderc/glslang/SPIRV-Tools archives shaderc-sys links, and
-# Xvfb for the windowed demo's tests. Installs only what is missing.
+# Xvfb for the windowed demo's tests, and fontconfig/freetype with a font for the study
+# tool's plots. Installs only what is missing.
 set -euo pipefail
 
 packages=(
   libvulkan1 mesa-vulkan-drivers vulkan-validationlayers vulkan-tools
   libshaderc-dev glslang-dev spirv-tools
   xvfb
+  pkg-config libfontconfig1-dev libfreetype-dev fonts-dejavu-core
 )
 
 missing=()

@@ -48,6 +48,9 @@ enum Command {
     /// With --hard, run the hard-case corpus instead and print its matrix.
     #[command(after_long_help = file::KEYS_HELP)]
     Check(CheckArgs),
+    /// Run a study: a base scene swept over axes; writes results.csv, results.json,
+    /// report.md, plots and difference images into --out.
+    Study(StudyArgs),
     /// List the Vulkan 1.3 devices, with the index and name `--device` accepts.
     Devices,
 }
@@ -70,6 +73,24 @@ struct CheckArgs {
     /// every technique and classification, and print the matrix; exit non-zero on a failure.
     #[arg(long)]
     hard: bool,
+}
+
+#[derive(Args)]
+struct StudyArgs {
+    /// Study file (TOML): [study] settings, base = "scene.toml" or [base], [axes] key = [values].
+    study: PathBuf,
+    /// Output folder.
+    #[arg(long, default_value = "out/study")]
+    out: PathBuf,
+    /// Time even when the host is loaded above study.max_load.
+    #[arg(long)]
+    force: bool,
+    /// Vulkan device: index or name substring from `voltex devices`.
+    #[arg(long, env = "VOLTEX_DEVICE")]
+    device: Option<String>,
+    /// Khronos validation layer (off by default: it distorts timings).
+    #[arg(long, value_enum, default_value = "off")]
+    validation: ValidationArg,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -128,6 +149,55 @@ fn mib(bytes: u64) -> String {
     } else {
         format!("{:.1} KiB", bytes as f64 / 1024.0)
     }
+}
+
+fn validation(v: ValidationArg) -> Validation {
+    match v {
+        ValidationArg::Auto => Validation::IfInstalled,
+        ValidationArg::On => Validation::Required,
+        ValidationArg::Off => Validation::Off,
+    }
+}
+
+fn study(a: &StudyArgs) -> Result<()> {
+    let study = voltex::study::sweep::Study::load(&a.study).map_err(anyhow::Error::msg)?;
+    let ctx = Context::new(&ContextOptions {
+        validation: validation(a.validation),
+        device: a.device.as_deref().map(DeviceChoice::parse).unwrap_or_default(),
+    })?;
+    let shaders = voltex::render::shader_compiler(Sources::from_env())?;
+    out!("device: {}", ctx.info);
+    let total = study.configurations().len() as u64;
+    let bar = indicatif::ProgressBar::new(total);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} configurations, ETA {eta} | {msg}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let outcome = voltex::study::sweep::run(&ctx, &shaders, &study, &a.out, a.force, |done, _, current| {
+        bar.set_position(done as u64);
+        bar.set_message(current.to_string());
+    })
+    .map_err(anyhow::Error::msg)?;
+    bar.finish_and_clear();
+    let plots = voltex::study::report::write_all(&outcome, &study.settings.name, &a.out)
+        .with_context(|| format!("{}: cannot write the results", a.out.display()))?;
+    for (p, r) in &plots {
+        if let Err(e) = r {
+            eprintln!("warning: plot {p} not drawn: {e}");
+        }
+    }
+    let measured = outcome.rows.iter().filter(|r| r.frame_ms.is_some()).count();
+    out!(
+        "{} configurations ({} measured, {} not applicable or failed); results in {}",
+        outcome.rows.len(),
+        measured,
+        outcome.rows.len() - measured,
+        a.out.display()
+    );
+    if ctx.info.device_type == "CPU" {
+        out!("note: on a CPU device (lavapipe) timestamps are CPU clock readings after a flush; treat them as approximate");
+    }
+    Ok(())
 }
 
 fn check_hard(dir: &std::path::Path) -> Result<()> {
@@ -301,6 +371,7 @@ fn main() -> ExitCode {
     let r = match &cli.command {
         Command::Render(a) => render(a),
         Command::Check(a) => check(a),
+        Command::Study(a) => study(a),
         Command::Devices => voltex::vk::list_devices().map_err(Into::into).map(|devs| {
             for d in devs {
                 out!("{d}");

@@ -15,12 +15,15 @@ use crate::scene::{Classification, Light, Prepared, Scene, Technique};
 use crate::volume::{trilinear, trilinear_lerp, Field};
 use glam::DVec3;
 
-/// Premultiplied RGBA, row-major from the top-left pixel.
+/// Premultiplied RGBA, row-major from the top-left pixel, and the number of volume samples
+/// each ray took (with early termination where the technique has it): the clock-free work
+/// counter of the study, in the sampling model the GPU technique shares.
 #[derive(Clone, Debug)]
 pub struct Image {
     pub width: u32,
     pub height: u32,
     pub rgba: Vec<[f64; 4]>,
+    pub samples: Vec<u32>,
 }
 
 /// What a ray needs, resolved once per frame.
@@ -105,13 +108,13 @@ impl Setup<'_> {
         [c[0], c[1], c[2]]
     }
 
-    fn ray(&self, px: u32, py: u32) -> [f64; 4] {
+    fn ray(&self, px: u32, py: u32) -> ([f64; 4], u32) {
         let s = self.scene;
         let (o, d) = self.frame.ray(px, py, s.width(), s.height());
         let (t0, t1) = intersect_box(o, d, self.bmin, self.bmax);
         let t0 = t0.max(0.0);
         if t0 >= t1 {
-            return [0.0; 4];
+            return ([0.0; 4], 0);
         }
         // Where each technique samples, front to back: IOS at entry + i * step along the
         // ray (from an integer count); OOP where the ray meets its view-aligned slices.
@@ -136,6 +139,7 @@ impl Setup<'_> {
         let v = -d;
         let ert = s.effective_ert();
         let mut acc = [0.0f64; 4];
+        let mut taken = 0u32;
         // Front-to-back over (Eq 2.19) of an associated colour; true when ERT stops the ray.
         let mut composite = |c: [f64; 4]| {
             let w = 1.0 - acc[3];
@@ -147,6 +151,7 @@ impl Setup<'_> {
         match s.classification {
             Classification::Post => {
                 for &p in &points {
+                    taken += 1;
                     let c = self.tf.lookup(self.scalar(tc(p)));
                     let a = correct_opacity(c[3], self.ratio);
                     if a <= 0.0 {
@@ -165,19 +170,22 @@ impl Setup<'_> {
             }
             Classification::Iso => {
                 for &p in &points {
+                    taken += 1;
                     // The iso-value as the GPU holds it (float32), so that an iso-value equal
                     // to a voxel value is compared alike.
                     if self.scalar(tc(p)) >= s.iso as f32 as f64 {
                         let rgb = blinn_phong(s.iso_color, self.normal(tc(p), v), self.light_dir, v, &s.light);
                         let rgb = self.shade_effects(p, [rgb[0], rgb[1], rgb[2], 1.0]);
-                        return [rgb[0], rgb[1], rgb[2], 1.0];
+                        return ([rgb[0], rgb[1], rgb[2], 1.0], taken);
                     }
                 }
             }
             Classification::Pre => {
                 // The exact slab integral (Eq 3.5) of each slab, with the scalar linear along
                 // it, instead of the GPU's 256^2 table.
+                taken = 1;
                 for &(pf, pb) in &slabs {
+                    taken += 1;
                     let (sf, sb) = (self.scalar(tc(pf)), self.scalar(tc(pb)));
                     let mut c = preint::slab_exact(self.tf, sf, sb, self.ratio, 16);
                     if c[3] > 0.0 {
@@ -195,7 +203,9 @@ impl Setup<'_> {
             }
             Classification::MultiIso => {
                 // Exact crossings (Eq 3.7 on the exact scalars).
+                taken = 1;
                 for &(pf, pb) in &slabs {
+                    taken += 1;
                     let (sf, sb) = (self.scalar(tc(pf)), self.scalar(tc(pb)));
                     if let Some(x) = iso::first_crossing(&self.isos, sf, sb) {
                         let surf = &self.isos[x.index];
@@ -212,7 +222,7 @@ impl Setup<'_> {
                 }
             }
         }
-        acc
+        (acc, taken)
     }
 }
 
@@ -237,11 +247,11 @@ pub fn render(scene: &Scene, prep: &Prepared) -> Image {
         planes: SlicePlanes::new(&frame, half.length(), scene.step()),
     };
     let (w, h) = (scene.width() as usize, scene.height() as usize);
-    let mut rgba = vec![[0.0; 4]; w * h];
+    let mut out = vec![([0.0; 4], 0u32); w * h];
     let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1).min(h.max(1));
     let rows_per = h.div_ceil(threads);
     std::thread::scope(|sc| {
-        for (chunk_i, chunk) in rgba.chunks_mut(rows_per * w).enumerate() {
+        for (chunk_i, chunk) in out.chunks_mut(rows_per * w).enumerate() {
             let setup = &setup;
             sc.spawn(move || {
                 for (k, px) in chunk.iter_mut().enumerate() {
@@ -251,5 +261,6 @@ pub fn render(scene: &Scene, prep: &Prepared) -> Image {
             });
         }
     });
-    Image { width: scene.width(), height: scene.height(), rgba }
+    let (rgba, samples) = out.into_iter().unzip();
+    Image { width: scene.width(), height: scene.height(), rgba, samples }
 }

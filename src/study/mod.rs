@@ -1,4 +1,6 @@
-//! Measurement on top of the renderers: the hard-case corpus runner (`hard`), and the study
-//! sweeps that come with the study tool.
+//! Measurement on top of the renderers: study sweeps (`sweep`) and their outputs
+//! (`report`), and the hard-case corpus runner (`hard`).
 
 pub mod hard;
+pub mod report;
+pub mod sweep;

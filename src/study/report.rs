@@ -1,0 +1,338 @@
+//! Study outputs: results.csv, results.json, report.md with thesis-style tables (rows
+//! dataset / viewport / samples, columns the techniques, cells ms and fps), and two PNG
+//! plots: error against time with the Pareto front per dataset, and time against samples
+//! per technique.
+
+use super::sweep::{Outcome, Row};
+use plotters::prelude::*;
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::Path;
+
+fn opt<T: std::fmt::Display>(v: Option<T>) -> String {
+    v.map(|v| v.to_string()).unwrap_or_default()
+}
+
+pub fn csv(o: &Outcome) -> String {
+    let mut s = String::from(
+        "index,config,technique,classification,dataset,viewport,samples,precision,frame_ms_median,frame_ms_min,frame_ms_max,frame_ms_iqr,cpu_submit_ms_median,fragment_invocations,occlusion_samples,samples_per_ray_mean,samples_per_ray_max,rmse,rmse_same_sampling,psnr_db,max_abs,pct_over,repeats,diff_image,note\n",
+    );
+    for r in &o.rows {
+        let f = r.frame_ms;
+        let frag: Option<u64> = r.passes.iter().map(|p| p.fragment_invocations).sum();
+        let occ: Option<u64> = r.passes.iter().map(|p| p.occlusion_samples).sum();
+        let cells = [
+            r.index.to_string(),
+            format!("\"{}\"", r.config.join(" ").replace('"', "'")),
+            r.technique.clone(),
+            r.classification.clone(),
+            format!("\"{}\"", r.dataset),
+            r.viewport.clone(),
+            r.samples.to_string(),
+            r.precision.clone(),
+            opt(f.map(|f| format!("{:.4}", f.median))),
+            opt(f.map(|f| format!("{:.4}", f.min))),
+            opt(f.map(|f| format!("{:.4}", f.max))),
+            opt(f.map(|f| format!("{:.4}", f.iqr))),
+            opt(r.cpu_submit_ms.map(|f| format!("{:.4}", f.median))),
+            opt(frag),
+            opt(occ),
+            opt(r.samples_per_ray_mean.map(|v| format!("{v:.2}"))),
+            opt(r.samples_per_ray_max),
+            opt(r.rmse.map(|v| format!("{v:.6}"))),
+            opt(r.rmse_same_sampling.map(|v| format!("{v:.6}"))),
+            opt(r.psnr_db.map(|v| format!("{v:.2}"))),
+            opt(r.max_abs.map(|v| format!("{v:.5}"))),
+            opt(r.pct_over.map(|v| format!("{v:.3}"))),
+            r.repeats.to_string(),
+            opt(r.diff_image.clone()),
+            format!("\"{}\"", r.note.replace('"', "'")),
+        ];
+        s.push_str(&cells.join(","));
+        s.push('\n');
+    }
+    s
+}
+
+pub fn json(o: &Outcome) -> String {
+    serde_json::to_string_pretty(
+        &serde_json::json!({ "environment": o.env, "settings": o.settings, "results": o.rows }),
+    )
+    .expect("results serialise")
+}
+
+/// The thesis-style table: rows dataset / viewport / samples, columns technique and
+/// classification (and precision where it varies), cells "ms (fps)".
+pub fn thesis_table(rows: &[&Row]) -> String {
+    // Columns: every swept key except those that make the rows (dataset, viewport, samples);
+    // technique and classification lead when they are swept.
+    let col = |r: &Row| {
+        let mut parts: Vec<String> = vec![format!("{} {}", r.technique.to_uppercase(), r.classification)];
+        for c in &r.config {
+            let key = c.split('=').next().unwrap_or("");
+            if ["technique", "classification", "samples"].contains(&key)
+                || key.starts_with("dataset")
+                || key.starts_with("viewport")
+            {
+                continue;
+            }
+            parts.push(c.replace('"', ""));
+        }
+        parts.join(" ")
+    };
+    let mut cols: Vec<String> = Vec::new();
+    let mut table: BTreeMap<(String, String, u32), BTreeMap<String, String>> = BTreeMap::new();
+    for r in rows {
+        let Some(f) = r.frame_ms else { continue };
+        let c = col(r);
+        if !cols.contains(&c) {
+            cols.push(c.clone());
+        }
+        let fps = if f.median > 0.0 { 1000.0 / f.median } else { f64::INFINITY };
+        table
+            .entry((r.dataset.clone(), r.viewport.clone(), r.samples))
+            .or_default()
+            .insert(c, format!("{:.1} ms ({fps:.1} fps)", f.median));
+    }
+    let mut s = format!("| dataset | viewport | samples | {} |\n", cols.join(" | "));
+    s.push_str(&format!("|---|---|---|{}\n", "---|".repeat(cols.len())));
+    for ((d, v, n), cells) in &table {
+        let row: Vec<String> = cols.iter().map(|c| cells.get(c).cloned().unwrap_or_else(|| "n/a".into())).collect();
+        s.push_str(&format!("| {d} | {v} | {n} | {} |\n", row.join(" | ")));
+    }
+    s
+}
+
+pub fn markdown(o: &Outcome, name: &str, plots: &[(String, Result<(), String>)]) -> String {
+    let e = &o.env;
+    let mut s = format!("# Study: {name}\n\n");
+    let _ = writeln!(
+        s,
+        "Measured on {} ({}, Vulkan {}, driver {}), CPU {} ({} cores), {} build, validation {}. \
+         timestampPeriod {} ns, {} valid bits. Host load per core: {:.2} before, {:.2} after.\n",
+        e.device,
+        e.device_type,
+        e.vulkan,
+        e.driver,
+        e.cpu,
+        e.cores,
+        e.build_profile,
+        if e.validation { "on" } else { "off" },
+        e.timestamp_period_ns,
+        e.timestamp_valid_bits,
+        e.load_before,
+        e.load_after
+    );
+    let _ = writeln!(
+        s,
+        "## Method\n\nEach configuration renders W warm-up frames, then N timed frames. GPU time per pass and \
+         per frame comes from timestamp queries (median, min, max, interquartile range), next to the CPU wall \
+         time from submit to fence. The work counters do not depend on the clock: fragment-shader invocations \
+         (pipeline statistics), occlusion samples, and samples per ray (the f64 reference's count in the same \
+         sampling model). Error is against the f64 CPU reference at the same viewport: RMSE, PSNR, max \
+         absolute error, and the share of pixels off by more than 2/255; difference images carry a key \
+         (black 0, white the maximum). A configuration whose spread (max - min) / median exceeds the study's \
+         limit is repeated. The tool refuses to time on a loaded host unless forced.\n"
+    );
+    if e.device_type == "CPU" {
+        let _ = writeln!(
+            s,
+            "**Caveat (lavapipe):** on a CPU device the timestamps are CPU clock readings taken after the queued \
+             work is flushed; they include thread scheduling and other processes. Treat the times as \
+             approximate and read them with the counters.\n"
+        );
+    }
+    let _ = writeln!(
+        s,
+        "Error reference: {}. Frames: {} timed after {} warm-up.\n",
+        match o.settings.reference {
+            super::sweep::ReferenceKind::Converged => format!(
+                "a converged render (f64 reference, {} samples, IOS sampling, no early termination; pre-integration \
+                 compared with its limit, post-classification), which the techniques approximate; the column \
+                 'RMSE same' is against the f64 reference in each technique's own sampling (its implementation error)",
+                o.settings.converged_samples
+            ),
+            super::sweep::ReferenceKind::Same => "the f64 reference in each technique's own sampling".to_string(),
+        },
+        o.settings.frames,
+        o.settings.warmup
+    );
+    let measured: Vec<&Row> = o.rows.iter().filter(|r| r.frame_ms.is_some()).collect();
+    let _ = writeln!(s, "## Frame time (thesis Tables 3.6-3.8 layout)\n\n{}", thesis_table(&measured));
+    let _ = writeln!(
+        s,
+        "## All configurations\n\n| # | configuration | ms median (min-max, IQR) | submit ms | fragments | samples/ray mean (max) | RMSE | RMSE same | PSNR dB | max | % > 2/255 | diff |\n|---|---|---|---|---|---|---|---|---|---|---|---|"
+    );
+    for r in &o.rows {
+        match r.frame_ms {
+            Some(f) => {
+                let frag: Option<u64> = r.passes.iter().map(|p| p.fragment_invocations).sum();
+                let _ = writeln!(
+                    s,
+                    "| {} | {} | {:.2} ({:.2}-{:.2}, {:.2}) | {:.2} | {} | {:.1} ({}) | {:.5} | {:.5} | {:.1} | {:.4} | {:.2} | {} |",
+                    r.index,
+                    if r.config.is_empty() { "base".into() } else { r.config.join(" ") },
+                    f.median,
+                    f.min,
+                    f.max,
+                    f.iqr,
+                    r.cpu_submit_ms.map(|c| c.median).unwrap_or(0.0),
+                    opt(frag),
+                    r.samples_per_ray_mean.unwrap_or(0.0),
+                    opt(r.samples_per_ray_max),
+                    r.rmse.unwrap_or(0.0),
+                    r.rmse_same_sampling.unwrap_or(0.0),
+                    r.psnr_db.unwrap_or(0.0),
+                    r.max_abs.unwrap_or(0.0),
+                    r.pct_over.unwrap_or(0.0),
+                    r.diff_image.clone().map(|d| format!("[{d}]({d})")).unwrap_or_default()
+                );
+            }
+            None => {
+                let _ = writeln!(s, "| {} | {} | {} | | | | | | | | | |", r.index, r.config.join(" "), r.note);
+            }
+        }
+    }
+    let _ = writeln!(s, "\n## Plots\n");
+    for (p, r) in plots {
+        match r {
+            Ok(()) => {
+                let _ = writeln!(s, "![{p}]({p})\n");
+            }
+            Err(e) => {
+                let _ = writeln!(s, "{p}: not drawn ({e})\n");
+            }
+        }
+    }
+    s
+}
+
+fn colour(i: usize) -> RGBColor {
+    let (r, g, b) = Palette99::pick(i).to_rgba().rgb();
+    RGBColor(r, g, b)
+}
+
+/// Error (RMSE, log scale) against frame time, one point per configuration, the Pareto
+/// front (lowest error for the time) of each dataset drawn as a line.
+pub fn plot_error_vs_time(o: &Outcome, path: &Path) -> Result<(), String> {
+    let pts: Vec<&Row> = o.rows.iter().filter(|r| r.frame_ms.is_some() && r.rmse.is_some()).collect();
+    if pts.is_empty() {
+        return Err("no measured configuration".into());
+    }
+    let xs: Vec<f64> = pts.iter().map(|r| r.frame_ms.unwrap().median).collect();
+    let ys: Vec<f64> = pts.iter().map(|r| r.rmse.unwrap().max(1e-7)).collect();
+    let (x0, x1) = (0.0, xs.iter().copied().fold(0.0, f64::max) * 1.1 + 1e-3);
+    let (y0, y1) = (ys.iter().copied().fold(1.0, f64::min) / 2.0, ys.iter().copied().fold(0.0, f64::max) * 2.0);
+    let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption("error vs time (Pareto front per dataset)", ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc("frame GPU time, ms (median)")
+        .y_desc("RMSE vs f64 reference")
+        .draw()
+        .map_err(|e| e.to_string())?;
+    let mut techs: Vec<String> = pts.iter().map(|r| format!("{} {}", r.technique, r.classification)).collect();
+    techs.sort();
+    techs.dedup();
+    for (ti, t) in techs.iter().enumerate() {
+        let c = colour(ti);
+        let series: Vec<(f64, f64)> = pts
+            .iter()
+            .zip(xs.iter().zip(&ys))
+            .filter(|(r, _)| &format!("{} {}", r.technique, r.classification) == t)
+            .map(|(_, (x, y))| (*x, *y))
+            .collect();
+        chart
+            .draw_series(series.iter().map(|p| Circle::new(*p, 5, c.filled())))
+            .map_err(|e| e.to_string())?
+            .label(t.clone())
+            .legend(move |(x, y)| Circle::new((x, y), 5, c.filled()));
+    }
+    let mut datasets: Vec<&str> = pts.iter().map(|r| r.dataset.as_str()).collect();
+    datasets.sort();
+    datasets.dedup();
+    for d in datasets {
+        let mut front: Vec<(f64, f64)> =
+            pts.iter().zip(xs.iter().zip(&ys)).filter(|(r, _)| r.dataset == d).map(|(_, (x, y))| (*x, *y)).collect();
+        front.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut best = f64::INFINITY;
+        front.retain(|p| {
+            let keep = p.1 < best;
+            if keep {
+                best = p.1;
+            }
+            keep
+        });
+        chart.draw_series(LineSeries::new(front, BLACK.stroke_width(1))).map_err(|e| e.to_string())?;
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| e.to_string())?;
+    root.present().map_err(|e| e.to_string())
+}
+
+/// Frame time against samples, one line per technique and classification.
+pub fn plot_time_vs_samples(o: &Outcome, path: &Path) -> Result<(), String> {
+    let pts: Vec<&Row> = o.rows.iter().filter(|r| r.frame_ms.is_some()).collect();
+    if pts.is_empty() {
+        return Err("no measured configuration".into());
+    }
+    let x1 = pts.iter().map(|r| r.samples).max().unwrap_or(1) as f64 * 1.1;
+    let y1 = pts.iter().map(|r| r.frame_ms.unwrap().median).fold(0.0, f64::max) * 1.1 + 1e-3;
+    let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption("time vs samples", ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..x1, 0.0..y1)
+        .map_err(|e| e.to_string())?;
+    chart.configure_mesh().x_desc("samples").y_desc("frame GPU time, ms (median)").draw().map_err(|e| e.to_string())?;
+    let mut groups: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
+    for r in &pts {
+        groups
+            .entry(format!("{} {} {} {}", r.technique, r.classification, r.viewport, r.precision))
+            .or_default()
+            .push((r.samples as f64, r.frame_ms.unwrap().median));
+    }
+    for (i, (k, mut v)) in groups.into_iter().enumerate() {
+        v.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let c = colour(i);
+        chart
+            .draw_series(LineSeries::new(v.clone(), c.stroke_width(2)))
+            .map_err(|e| e.to_string())?
+            .label(k)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+        chart.draw_series(v.iter().map(|p| Circle::new(*p, 4, c.filled()))).map_err(|e| e.to_string())?;
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| e.to_string())?;
+    root.present().map_err(|e| e.to_string())
+}
+
+/// Write every output into `dir`; returns the plot results for the caller to report.
+pub fn write_all(o: &Outcome, name: &str, dir: &Path) -> std::io::Result<Vec<(String, Result<(), String>)>> {
+    std::fs::write(dir.join("results.csv"), csv(o))?;
+    std::fs::write(dir.join("results.json"), json(o))?;
+    let plots = vec![
+        ("error-vs-time.png".to_string(), plot_error_vs_time(o, &dir.join("error-vs-time.png"))),
+        ("time-vs-samples.png".to_string(), plot_time_vs_samples(o, &dir.join("time-vs-samples.png"))),
+    ];
+    std::fs::write(dir.join("report.md"), markdown(o, name, &plots))?;
+    Ok(plots)
+}

@@ -1,0 +1,537 @@
+//! The study tool: what accuracy costs in time. A study file is a base scene plus axes;
+//! an axis is any scene key (`technique`, `classification`, `samples`, `precision`,
+//! `viewport.width`, `accel.ert`, `dataset.kind`, `effects`, ...) with a list of values, so a
+//! new technique or effect joins a sweep without a change here. Every combination is
+//! validated like a scene file; those that are not valid (IOS with an 8-bit blend target,
+//! say) are recorded as not applicable, with the reason.
+//!
+//! Method, stated in the report: N frames after W warm-up frames; GPU time per pass and per
+//! frame from timestamps (median, min, max, interquartile range) and the CPU wall time of
+//! submit to fence; clock-free counters (fragment invocations, occlusion samples, samples
+//! per ray); error against the f64 reference at the same viewport. Lavapipe's timestamps are
+//! CPU clock readings taken after flushes and shared with other processes, so the tool
+//! refuses to time on a loaded host unless forced, and repeats a configuration whose spread
+//! is too wide.
+
+use crate::frame::{ImageError, RgbaImage};
+use crate::render::Renderer;
+use crate::scene::{file, Prepared, Scene};
+use crate::vk::{Context, ShaderCompiler};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// `[study]` settings.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Settings {
+    pub name: String,
+    pub frames: u32,
+    pub warmup: u32,
+    /// Refuse to time when the 1-minute load average per core exceeds this.
+    pub max_load: f64,
+    /// Repeat a configuration whose (max - min) / median exceeds this...
+    pub max_spread: f64,
+    /// ...up to this many extra times.
+    pub repeats: u32,
+    /// The visible-difference level of the pixel-percentage metric.
+    pub visible: f64,
+    /// What the error is measured against: "converged" (the f64 reference of the same view
+    /// at `converged_samples`, IOS sampling, no early termination, pre-integration's limit
+    /// post-classification: the true image the techniques approximate) or "same" (the f64
+    /// reference in the technique's own sampling: the implementation's error only).
+    pub reference: ReferenceKind,
+    pub converged_samples: u32,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ReferenceKind {
+    Converged,
+    Same,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self {
+            name: "study".into(),
+            frames: 10,
+            warmup: 2,
+            max_load: 0.5,
+            max_spread: 0.5,
+            repeats: 2,
+            visible: 2.0 / 255.0,
+            reference: ReferenceKind::Converged,
+            converged_samples: 2048,
+        }
+    }
+}
+
+/// A parsed study: settings, the base scene text and where it resolves paths, and the axes.
+#[derive(Debug)]
+pub struct Study {
+    pub settings: Settings,
+    base_text: String,
+    base_dir: Option<PathBuf>,
+    base_origin: String,
+    pub axes: Vec<(String, Vec<String>)>,
+}
+
+/// A value as it is written inline in TOML (what `--set key=value` takes).
+fn toml_value_text(v: &toml::Value) -> String {
+    v.to_string()
+}
+
+impl Study {
+    pub fn load(path: &Path) -> Result<Self, String> {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: cannot be read: {e}", path.display()))?;
+        let dir = path.parent().map(Path::to_path_buf);
+        Self::parse(&text, &path.display().to_string(), dir)
+    }
+
+    pub fn parse(text: &str, origin: &str, dir: Option<PathBuf>) -> Result<Self, String> {
+        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| format!("{origin}: {}", e.message()))?;
+        for key in table.keys() {
+            if !["study", "base", "axes"].contains(&key.as_str()) {
+                return Err(format!("{origin}: unknown section `{key}`; a study has [study], base and [axes]"));
+            }
+        }
+        let settings: Settings = match table.get("study") {
+            Some(v) => {
+                v.clone().try_into().map_err(|e: toml::de::Error| format!("{origin}: [study]: {}", e.message()))?
+            }
+            None => Settings::default(),
+        };
+        if settings.frames == 0 {
+            return Err(format!("{origin}: study.frames must be at least 1"));
+        }
+        let (base_text, base_dir, base_origin) = match table.get("base") {
+            None => (file::DEFAULT_SCENE.to_string(), None, "<embedded default scene>".to_string()),
+            Some(toml::Value::String(p)) => {
+                let p = dir.as_ref().map(|d| d.join(p)).unwrap_or_else(|| PathBuf::from(p));
+                let t = std::fs::read_to_string(&p).map_err(|e| format!("{origin}: base = {}: {e}", p.display()))?;
+                (t, p.parent().map(Path::to_path_buf), p.display().to_string())
+            }
+            Some(toml::Value::Table(t)) => {
+                (toml::to_string(t).unwrap_or_default(), dir.clone(), format!("{origin} [base]"))
+            }
+            Some(_) => return Err(format!("{origin}: base must be a scene file path or a [base] table")),
+        };
+        let mut axes = Vec::new();
+        if let Some(a) = table.get("axes") {
+            let a = a.as_table().ok_or_else(|| format!("{origin}: [axes] must be a table of key = [values]"))?;
+            for (k, v) in flatten_axes(a, "") {
+                let values = v.as_array().ok_or_else(|| format!("{origin}: axes.{k} must be a list of values"))?;
+                if values.is_empty() {
+                    return Err(format!("{origin}: axes.{k} is empty"));
+                }
+                axes.push((k, values.iter().map(toml_value_text).collect()));
+            }
+        }
+        let study = Self { settings, base_text, base_dir, base_origin, axes };
+        // The base itself must be a valid scene.
+        study.scene(&[]).map_err(|e| format!("{origin}: base scene: {e}"))?;
+        Ok(study)
+    }
+
+    fn scene(&self, set: &[String]) -> Result<Scene, file::SceneError> {
+        file::parse(&self.base_text, &self.base_origin, self.base_dir.as_deref(), set)
+    }
+
+    /// Every combination of the axes, as `key=value` overrides.
+    pub fn configurations(&self) -> Vec<Vec<String>> {
+        let mut out = vec![Vec::new()];
+        for (k, values) in &self.axes {
+            out = out
+                .into_iter()
+                .flat_map(|c| {
+                    values.iter().map(move |v| {
+                        let mut c = c.clone();
+                        c.push(format!("{k}={v}"));
+                        c
+                    })
+                })
+                .collect();
+        }
+        out
+    }
+}
+
+/// `[axes] camera = { yaw = [..] }` and `"camera.yaw" = [..]` both name camera.yaw.
+fn flatten_axes(t: &toml::Table, prefix: &str) -> Vec<(String, toml::Value)> {
+    let mut out = Vec::new();
+    for (k, v) in t {
+        let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+        match v {
+            toml::Value::Table(sub) => out.extend(flatten_axes(sub, &key)),
+            other => out.push((key, other.clone())),
+        }
+    }
+    out
+}
+
+/// Median, min, max and interquartile range.
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct Stats {
+    pub median: f64,
+    pub min: f64,
+    pub max: f64,
+    pub iqr: f64,
+}
+
+impl Stats {
+    pub fn of(v: &[f64]) -> Self {
+        let mut v = v.to_vec();
+        v.sort_by(f64::total_cmp);
+        if v.is_empty() {
+            return Self::default();
+        }
+        let q = |p: f64| {
+            let x = p * (v.len() - 1) as f64;
+            let (i, f) = (x.floor() as usize, x - x.floor());
+            v[i] + (v[(i + 1).min(v.len() - 1)] - v[i]) * f
+        };
+        Self { median: q(0.5), min: v[0], max: v[v.len() - 1], iqr: q(0.75) - q(0.25) }
+    }
+    pub fn spread(&self) -> f64 {
+        if self.median > 0.0 {
+            (self.max - self.min) / self.median
+        } else {
+            0.0
+        }
+    }
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct PassRow {
+    pub name: String,
+    pub gpu_ms: Stats,
+    pub fragment_invocations: Option<u64>,
+    pub occlusion_samples: Option<u64>,
+}
+
+/// One configuration's record.
+#[derive(Clone, Debug, Serialize)]
+pub struct Row {
+    pub index: usize,
+    /// The overrides that made it.
+    pub config: Vec<String>,
+    pub technique: String,
+    pub classification: String,
+    pub dataset: String,
+    pub viewport: String,
+    pub samples: u32,
+    pub precision: String,
+    /// None when the configuration is not a valid scene; then `note` says why.
+    pub frame_ms: Option<Stats>,
+    pub cpu_submit_ms: Option<Stats>,
+    pub passes: Vec<PassRow>,
+    pub samples_per_ray_mean: Option<f64>,
+    pub samples_per_ray_max: Option<u32>,
+    /// Against the study's reference (converged or same-sampling).
+    pub rmse: Option<f64>,
+    /// Against the f64 reference in the technique's own sampling (implementation error).
+    pub rmse_same_sampling: Option<f64>,
+    pub psnr_db: Option<f64>,
+    pub max_abs: Option<f64>,
+    pub pct_over: Option<f64>,
+    pub repeats: u32,
+    pub diff_image: Option<String>,
+    pub note: String,
+}
+
+fn name<T: std::fmt::Debug>(v: T) -> String {
+    format!("{v:?}").to_lowercase()
+}
+
+/// Time and measure one valid scene.
+/// The converged counterpart of a scene: IOS sampling at `samples`, no early termination,
+/// float32 throughout; pre-integration converges to post-classification.
+pub fn converged_scene(scene: &Scene, samples: u32) -> Scene {
+    let mut c = scene.clone();
+    c.technique = crate::scene::Technique::Ios;
+    c.precision = crate::scene::BlendPrecision::Rgba32f;
+    c.samples = samples;
+    c.accel.ert = 1.0;
+    if c.classification == crate::scene::Classification::Pre {
+        c.classification = crate::scene::Classification::Post;
+    }
+    c
+}
+
+type Cache = std::collections::HashMap<String, RgbaImage>;
+
+fn measure(
+    ctx: &Context,
+    shaders: &ShaderCompiler,
+    scene: &Scene,
+    s: &Settings,
+    out_dir: &Path,
+    index: usize,
+    cache: &mut Cache,
+) -> Result<(Row, ImageError), String> {
+    let prep = Prepared::new(scene).map_err(|e| format!("{e:#}"))?;
+    let mut r = Renderer::new(ctx, shaders, scene, &prep).map_err(|e| e.to_string())?;
+    let mut attempt = 0;
+    let result = loop {
+        let mut frames = Vec::new();
+        let mut err = None;
+        for i in 0..(s.warmup + s.frames) {
+            match r.render(ctx, scene) {
+                Ok(f) if i >= s.warmup => frames.push(f),
+                Ok(_) => {}
+                Err(e) => {
+                    err = Some(e.to_string());
+                    break;
+                }
+            }
+        }
+        if let Some(e) = err {
+            break Err(e);
+        }
+        let total: Vec<f64> = frames.iter().map(|f| f.gpu_ms()).collect();
+        let st = Stats::of(&total);
+        if st.spread() <= s.max_spread || attempt >= s.repeats {
+            break Ok((frames, attempt));
+        }
+        attempt += 1;
+    };
+    r.destroy(ctx);
+    let (frames, repeats) = result?;
+    let last = frames.last().expect("frames >= 1");
+    if let Some(p) = last.image.first_non_finite() {
+        return Err(format!("NaN/Inf in the output at {p:?}"));
+    }
+    let reference = crate::reference::render(scene, &prep);
+    let same = RgbaImage::from_f64(reference.width, reference.height, &reference.rgba);
+    let ref_img = match s.reference {
+        ReferenceKind::Same => same.clone(),
+        ReferenceKind::Converged => {
+            let c = converged_scene(scene, s.converged_samples);
+            let key = crate::scene::file::to_toml(&c);
+            if !cache.contains_key(&key) {
+                let p = Prepared::new(&c).map_err(|e| format!("converged reference: {e:#}"))?;
+                let r = crate::reference::render(&c, &p);
+                cache.insert(key.clone(), RgbaImage::from_f64(r.width, r.height, &r.rgba));
+            }
+            cache[&key].clone()
+        }
+    };
+    let e = last.image.error(&ref_img, s.visible);
+    let e_same = last.image.error(&same, s.visible);
+    let diff_name = format!("diff-{index:03}.png");
+    save_difference(&last.image, &ref_img, &out_dir.join(&diff_name)).map_err(|e| e.to_string())?;
+    let rays: Vec<u32> = reference.samples.iter().copied().filter(|&n| n > 0).collect();
+    let passes = (0..last.passes.len())
+        .map(|i| PassRow {
+            name: last.passes[i].name.clone(),
+            gpu_ms: Stats::of(&frames.iter().map(|f| f.passes[i].gpu_ms).collect::<Vec<_>>()),
+            fragment_invocations: last.passes[i].fragment_invocations,
+            occlusion_samples: last.passes[i].occlusion_samples,
+        })
+        .collect();
+    let row = Row {
+        index,
+        config: Vec::new(),
+        technique: name(scene.technique),
+        classification: name(scene.classification),
+        dataset: {
+            let [x, y, z] = scene.dataset.dims();
+            format!("{} {x}x{y}x{z}", name(scene.dataset.kind))
+        },
+        viewport: format!("{}x{}", scene.width(), scene.height()),
+        samples: scene.samples,
+        precision: name(scene.precision),
+        frame_ms: Some(Stats::of(&frames.iter().map(|f| f.gpu_ms()).collect::<Vec<_>>())),
+        cpu_submit_ms: Some(Stats::of(&frames.iter().map(|f| f.cpu_submit_ms).collect::<Vec<_>>())),
+        passes,
+        samples_per_ray_mean: (!rays.is_empty())
+            .then(|| rays.iter().map(|&n| n as f64).sum::<f64>() / rays.len() as f64),
+        samples_per_ray_max: rays.iter().copied().max(),
+        rmse: Some(e.rmse),
+        rmse_same_sampling: Some(e_same.rmse),
+        psnr_db: Some(e.psnr_db),
+        max_abs: Some(e.max_abs),
+        pct_over: Some(e.pct_over),
+        repeats,
+        diff_image: Some(diff_name),
+        note: String::new(),
+    };
+    Ok((row, e))
+}
+
+/// The difference image with an error key: |GPU - reference| (largest channel) through a
+/// black-blue-red-yellow-white ramp scaled to the maximum, and a key bar along the bottom.
+pub fn save_difference(a: &RgbaImage, b: &RgbaImage, path: &Path) -> Result<(), image::ImageError> {
+    let (w, h) = (a.width, a.height);
+    let d: Vec<f32> =
+        a.data.iter().zip(&b.data).map(|(x, y)| (0..4).map(|k| (x[k] - y[k]).abs()).fold(0.0, f32::max)).collect();
+    let max = d.iter().copied().fold(1e-12f32, f32::max);
+    let ramp = |t: f32| -> [u8; 3] {
+        let t = t.clamp(0.0, 1.0);
+        let stops = [[0.0, 0.0, 0.0], [0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [1.0, 1.0, 1.0]];
+        let x = t * 4.0;
+        let i = (x.floor() as usize).min(3);
+        let f = x - i as f32;
+        [0, 1, 2].map(|c| ((stops[i][c] * (1.0 - f) + stops[i + 1][c] * f) * 255.0) as u8)
+    };
+    let key_h = (h / 12).max(4);
+    let mut img = image::RgbImage::new(w, h + key_h);
+    for (i, v) in d.iter().enumerate() {
+        img.put_pixel(i as u32 % w, i as u32 / w, image::Rgb(ramp(v / max)));
+    }
+    for x in 0..w {
+        for y in h..h + key_h {
+            img.put_pixel(x, y, image::Rgb(ramp(x as f32 / (w - 1).max(1) as f32)));
+        }
+    }
+    img.save(path)
+}
+
+/// The host's 1-minute load average per core.
+pub fn host_load() -> f64 {
+    let cores = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1) as f64;
+    std::fs::read_to_string("/proc/loadavg")
+        .ok()
+        .and_then(|s| s.split_whitespace().next().and_then(|v| v.parse::<f64>().ok()))
+        .map(|l| l / cores)
+        .unwrap_or(0.0)
+}
+
+pub fn cpu_model() -> String {
+    std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .map(|l| l.split(':').nth(1).unwrap_or("").trim().to_string())
+        })
+        .unwrap_or_else(|| "unknown".into())
+}
+
+/// The environment of a study run.
+#[derive(Clone, Debug, Serialize)]
+pub struct Environment {
+    pub device: String,
+    pub device_type: String,
+    pub driver: String,
+    pub vulkan: String,
+    pub timestamp_period_ns: f32,
+    pub timestamp_valid_bits: u32,
+    pub cpu: String,
+    pub cores: usize,
+    pub load_before: f64,
+    pub load_after: f64,
+    pub build_profile: String,
+    pub validation: bool,
+}
+
+pub struct Outcome {
+    pub env: Environment,
+    pub settings: Settings,
+    pub rows: Vec<Row>,
+}
+
+/// Run every configuration of a study, writing difference images into `out_dir`.
+/// `progress(done, total, current)` is called before each configuration.
+pub fn run(
+    ctx: &Context,
+    shaders: &ShaderCompiler,
+    study: &Study,
+    out_dir: &Path,
+    force: bool,
+    mut progress: impl FnMut(usize, usize, &str),
+) -> Result<Outcome, String> {
+    std::fs::create_dir_all(out_dir).map_err(|e| format!("{}: {e}", out_dir.display()))?;
+    let load_before = host_load();
+    if load_before > study.settings.max_load && !force {
+        return Err(format!(
+            "the host is loaded ({load_before:.2} per core > study.max_load {}): timings would measure the other \
+             processes; wait, raise max_load, or pass --force",
+            study.settings.max_load
+        ));
+    }
+    let configs = study.configurations();
+    let mut rows = Vec::new();
+    let mut cache = Cache::new();
+    for (i, set) in configs.iter().enumerate() {
+        let label = if set.is_empty() { "base".to_string() } else { set.join(" ") };
+        progress(i, configs.len(), &label);
+        let mut row = match study.scene(set) {
+            Err(e) => not_applicable(
+                i,
+                format!("not applicable: {}{}", e.key.map(|k| k + ": ").unwrap_or_default(), e.message),
+            ),
+            Ok(scene) => match measure(ctx, shaders, &scene, &study.settings, out_dir, i, &mut cache) {
+                Ok((row, _)) => row,
+                Err(e) => not_applicable(i, format!("failed: {e}")),
+            },
+        };
+        row.config = set.clone();
+        rows.push(row);
+    }
+    progress(configs.len(), configs.len(), "done");
+    let i = &ctx.info;
+    let env = Environment {
+        device: i.name.clone(),
+        device_type: i.device_type.clone(),
+        driver: format!("{} {}", i.driver_name, i.driver_info),
+        vulkan: i.api_version.clone(),
+        timestamp_period_ns: i.timestamp_period,
+        timestamp_valid_bits: i.timestamp_valid_bits,
+        cpu: cpu_model(),
+        cores: std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1),
+        load_before,
+        load_after: host_load(),
+        build_profile: if cfg!(debug_assertions) { "debug".into() } else { "release".into() },
+        validation: ctx.validation_enabled,
+    };
+    Ok(Outcome { env, settings: study.settings.clone(), rows })
+}
+
+fn not_applicable(index: usize, note: String) -> Row {
+    Row {
+        index,
+        config: Vec::new(),
+        technique: String::new(),
+        classification: String::new(),
+        dataset: String::new(),
+        viewport: String::new(),
+        samples: 0,
+        precision: String::new(),
+        frame_ms: None,
+        cpu_submit_ms: None,
+        passes: Vec::new(),
+        samples_per_ray_mean: None,
+        samples_per_ray_max: None,
+        rmse: None,
+        rmse_same_sampling: None,
+        psnr_db: None,
+        max_abs: None,
+        pct_over: None,
+        repeats: 0,
+        diff_image: None,
+        note,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stats_and_configurations() {
+        let s = Stats::of(&[4.0, 1.0, 3.0, 2.0, 5.0]);
+        assert_eq!((s.median, s.min, s.max, s.iqr), (3.0, 1.0, 5.0, 2.0));
+        let st = Study::parse(
+            "[axes]\ntechnique = [\"ios\", \"oop\"]\nsamples = [32, 64, 128]\ncamera = { yaw = [0, 30] }\n",
+            "t",
+            None,
+        )
+        .unwrap();
+        let c = st.configurations();
+        assert_eq!(c.len(), 12);
+        assert!(c.iter().any(|x| x.contains(&"camera.yaw=30".to_string())));
+        assert!(Study::parse("[axis]\n", "t", None).unwrap_err().contains("unknown section"));
+        assert!(Study::parse("[axes]\nsamples = []\n", "t", None).unwrap_err().contains("empty"));
+    }
+}

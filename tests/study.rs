@@ -1,0 +1,98 @@
+//! The study tool on a tiny sweep: CSV, JSON, Markdown, plots and difference images are
+//! produced and agree with each other. No timing is asserted.
+
+mod common;
+use common::with_gpu;
+use voltex::study::{report, sweep};
+
+#[test]
+fn a_tiny_sweep_writes_consistent_outputs() {
+    let dir = std::env::temp_dir().join(format!("voltex-study-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let text = "[study]\nname = \"t\"\nframes = 2\nwarmup = 1\nmax_load = 1000.0\nconverged_samples = 256\n\
+                [base]\ntf = \"bucky\"\nlighting = false\n[base.dataset]\nkind = \"bucky\"\nsize = 12\n\
+                [base.viewport]\nwidth = 32\nheight = 32\n\
+                [axes]\ntechnique = [\"ios\", \"oop\"]\nprecision = [\"rgba8\", \"rgba32f\"]\nsamples = [16, 32]\n";
+    let study = sweep::Study::parse(text, "t.toml", None).unwrap();
+    assert_eq!(study.configurations().len(), 8);
+    let (outcome, plots) = with_gpu(|ctx, sh| {
+        let mut seen = Vec::new();
+        let o = sweep::run(ctx, sh, &study, &dir, true, |done, total, _| seen.push((done, total))).unwrap();
+        assert_eq!(seen.last(), Some(&(8, 8)), "progress reaches the end");
+        let plots = report::write_all(&o, "t", &dir).unwrap();
+        (o, plots)
+    });
+    // IOS has no 8-bit blend target: two configurations are not applicable, with the reason.
+    let na: Vec<_> = outcome.rows.iter().filter(|r| r.frame_ms.is_none()).collect();
+    assert_eq!(na.len(), 2, "{:?}", outcome.rows.iter().map(|r| &r.note).collect::<Vec<_>>());
+    assert!(na.iter().all(|r| r.note.contains("not applicable") && r.note.contains("precision")));
+    for (p, r) in &plots {
+        r.as_ref().unwrap_or_else(|e| panic!("{p}: {e}"));
+        let img = image::open(dir.join(p)).unwrap();
+        assert!(img.width() > 100 && img.height() > 100);
+    }
+    // CSV: a header and one line per configuration, medians equal to the JSON's.
+    let csv = std::fs::read_to_string(dir.join("results.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 9);
+    let header: Vec<&str> = lines[0].split(',').collect();
+    let col = header.iter().position(|h| *h == "frame_ms_median").unwrap();
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("results.json")).unwrap()).unwrap();
+    let results = json["results"].as_array().unwrap();
+    assert_eq!(results.len(), 8);
+    assert!(json["environment"]["device"].as_str().unwrap().len() > 1);
+    for (line, r) in lines[1..].iter().zip(results) {
+        let cells = split_csv(line);
+        match r["frame_ms"]["median"].as_f64() {
+            Some(m) => {
+                let c: f64 = cells[col].parse().unwrap_or_else(|_| panic!("{line}"));
+                assert!((c - m).abs() < 1e-3, "{c} vs {m}");
+                let diff = r["diff_image"].as_str().unwrap();
+                assert!(image::open(dir.join(diff)).is_ok(), "{diff}");
+                assert!(r["rmse"].as_f64().unwrap().is_finite());
+                assert!(r["samples_per_ray_max"].as_u64().unwrap() > 0);
+            }
+            None => assert!(cells[col].is_empty()),
+        }
+    }
+    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    for needle in [
+        "## Method",
+        "| dataset | viewport | samples |",
+        "IOS post rgba32f",
+        "OOP post rgba8",
+        "error-vs-time.png",
+        "converged render",
+    ] {
+        assert!(md.contains(needle), "report.md lacks {needle}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn malformed_studies_are_clear_errors() {
+    assert!(sweep::Study::parse("[axes]\nsamples = 3\n", "s.toml", None)
+        .unwrap_err()
+        .contains("axes.samples must be a list"));
+    assert!(sweep::Study::parse("[study]\nframes = 0\n", "s.toml", None).unwrap_err().contains("frames"));
+    assert!(sweep::Study::parse("[study]\nfrmaes = 2\n", "s.toml", None).unwrap_err().contains("frmaes"));
+    assert!(sweep::Study::parse("base = \"/nonexistent.toml\"\n", "s.toml", None)
+        .unwrap_err()
+        .contains("/nonexistent.toml"));
+    assert!(sweep::Study::parse("[base]\nsamplse = 3\n", "s.toml", None).unwrap_err().contains("samples"));
+}
+
+/// Split one CSV line, honouring double-quoted fields.
+fn split_csv(line: &str) -> Vec<String> {
+    let mut out = vec![String::new()];
+    let mut quoted = false;
+    for ch in line.chars() {
+        match ch {
+            '"' => quoted = !quoted,
+            ',' if !quoted => out.push(String::new()),
+            c => out.last_mut().unwrap().push(c),
+        }
+    }
+    out
+}
