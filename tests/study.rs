@@ -60,8 +60,8 @@ fn a_tiny_sweep_writes_consistent_outputs() {
     for needle in [
         "## Method",
         "| dataset | viewport | samples |",
-        "IOS post rgba32f",
-        "OOP post rgba8",
+        "IOS post precision=rgba32f",
+        "OOP post precision=rgba8",
         "error-vs-time.png",
         "converged render",
     ] {
