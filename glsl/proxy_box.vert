@@ -15,8 +15,17 @@ const int FACES[36] = int[36](
     4, 5, 7,  4, 7, 6    // +z
 );
 
+#if WORLD_OUT
+// IOM's ray set-up passes rasterise the box's world positions (thesis Fig 3.32).
+layout(location = 0) out vec3 v_world;
+#endif
+
 void main() {
     int c = FACES[gl_VertexIndex];
     vec3 corner = vec3(c & 1, (c >> 1) & 1, (c >> 2) & 1);
-    gl_Position = project(mix(P.box_min.xyz, P.box_max.xyz, corner));
+    vec3 p = mix(P.box_min.xyz, P.box_max.xyz, corner);
+#if WORLD_OUT
+    v_world = p;
+#endif
+    gl_Position = project(p);
 }

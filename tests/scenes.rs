@@ -108,10 +108,12 @@ fn effect_errors_name_effect_parameter_and_line() {
 }
 
 #[test]
-fn techniques_and_choices_that_have_not_landed_say_so() {
+fn technique_options_are_validated() {
     let s = parse("technique = \"oop\"\nprecision = \"rgba8\"\n", "s", None, &[]).unwrap();
     assert_eq!(s.effective_ert(), f64::INFINITY, "OOP cannot terminate rays early");
-    assert!(err("technique = \"iom\"\n", &[]).contains("has not landed"));
+    let e = err("technique = \"iom\"\nprecision = \"rgba8\"\n", &[]);
+    assert!(e.contains("IOM ping-pongs between float targets"), "{e}");
+    assert!(err("technique = \"iom\"\n[iom]\nsteps = 0\n", &[]).starts_with("s.toml:3: iom.steps"));
     let e = err("classification = \"multi-iso\"\n", &[]);
     assert!(e.contains("isos") && e.contains("1 to 8"), "{e}");
     let e = err("[[isos]]\nvalue = 2\nfront = [1, 1, 1]\n", &[]);

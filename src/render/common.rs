@@ -474,6 +474,8 @@ pub struct PipelineDesc {
     /// A vertex buffer of `vec3` positions with this stride, or none (gl_VertexIndex).
     pub vertex_stride: Option<u32>,
     pub format: vk::Format,
+    /// A D32_SFLOAT depth attachment: (compare op, depth writes).
+    pub depth: Option<(vk::CompareOp, bool)>,
 }
 
 /// A graphics pipeline for dynamic rendering into one colour attachment, viewport and
@@ -538,7 +540,18 @@ pub unsafe fn build_pipeline(
     let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
     let formats = [desc.format];
     let mut rendering = vk::PipelineRenderingCreateInfo::default().color_attachment_formats(&formats);
+    let depth_state = match desc.depth {
+        Some((op, write)) => {
+            rendering = rendering.depth_attachment_format(vk::Format::D32_SFLOAT);
+            vk::PipelineDepthStencilStateCreateInfo::default()
+                .depth_test_enable(true)
+                .depth_write_enable(write)
+                .depth_compare_op(op)
+        }
+        None => vk::PipelineDepthStencilStateCreateInfo::default(),
+    };
     let info = vk::GraphicsPipelineCreateInfo::default()
+        .depth_stencil_state(&depth_state)
         .stages(&stages)
         .vertex_input_state(&vertex_input)
         .input_assembly_state(&input_assembly)
@@ -563,6 +576,19 @@ pub fn pipeline_for(
     set_layout: vk::DescriptorSetLayout,
     desc: &PipelineDesc,
 ) -> Result<(vk::PipelineLayout, vk::Pipeline), VkError> {
+    pipeline_with(ctx, shaders, variants, &[set_layout], 0, desc)
+}
+
+/// `pipeline_for` with several descriptor set layouts and `push_bytes` of fragment push
+/// constants.
+pub fn pipeline_with(
+    ctx: &Context,
+    shaders: &crate::vk::ShaderCompiler,
+    variants: &(crate::vk::Variant, crate::vk::Variant),
+    set_layouts: &[vk::DescriptorSetLayout],
+    push_bytes: u32,
+    desc: &PipelineDesc,
+) -> Result<(vk::PipelineLayout, vk::Pipeline), VkError> {
     let vs = shaders.module(&ctx.device, &variants.0)?;
     let fs = match shaders.module(&ctx.device, &variants.1) {
         Ok(m) => m,
@@ -574,9 +600,13 @@ pub fn pipeline_for(
     };
     // SAFETY: valid handles; the modules are destroyed once the pipeline holds them.
     unsafe {
-        let layouts = [set_layout];
-        let layout =
-            ctx.device.create_pipeline_layout(&vk::PipelineLayoutCreateInfo::default().set_layouts(&layouts), None);
+        let ranges =
+            [vk::PushConstantRange { stage_flags: vk::ShaderStageFlags::FRAGMENT, offset: 0, size: push_bytes }];
+        let mut info = vk::PipelineLayoutCreateInfo::default().set_layouts(set_layouts);
+        if push_bytes > 0 {
+            info = info.push_constant_ranges(&ranges);
+        }
+        let layout = ctx.device.create_pipeline_layout(&info, None);
         let result = layout.map_err(VkError::from).and_then(|l| build_pipeline(ctx, l, vs, fs, desc).map(|p| (l, p)));
         ctx.device.destroy_shader_module(vs, None);
         ctx.device.destroy_shader_module(fs, None);

@@ -89,8 +89,13 @@ impl IosRenderer {
         let variants = variants(scene);
         // Front faces (wound counter-clockwise from outside) are culled: the back faces
         // cover the box's footprint exactly once, whether the eye is outside or inside.
-        let desc =
-            PipelineDesc { cull: vk::CullModeFlags::FRONT, blend: None, vertex_stride: None, format: TARGET_FORMAT };
+        let desc = PipelineDesc {
+            cull: vk::CullModeFlags::FRONT,
+            blend: None,
+            vertex_stride: None,
+            format: TARGET_FORMAT,
+            depth: None,
+        };
         let (pipeline_layout, pipeline) = common::pipeline_for(ctx, shaders, &variants, shared.set_layout, &desc)?;
         Ok(Self {
             variants,

@@ -2,6 +2,7 @@
 //! `ios` (image-order single-pass ray casting) now; `oop` and `iom` join beside it.
 
 pub mod common;
+pub mod iom;
 pub mod ios;
 pub mod oop;
 
@@ -34,7 +35,7 @@ pub fn plan(scene: &Scene) -> Result<Plan, String> {
     match scene.technique {
         Technique::Ios => Ok(ios::plan(scene)),
         Technique::Oop => Ok(oop::plan(scene)),
-        t => Err(format!("technique {t:?} has no builder yet")),
+        Technique::Iom => Ok(iom::plan(scene)),
     }
 }
 
@@ -79,6 +80,7 @@ impl Resource {
 pub enum Renderer {
     Ios(ios::IosRenderer),
     Oop(oop::OopRenderer),
+    Iom(Box<iom::IomRenderer>),
 }
 
 impl Renderer {
@@ -86,7 +88,7 @@ impl Renderer {
         match scene.technique {
             Technique::Ios => Ok(Renderer::Ios(ios::IosRenderer::new(ctx, shaders, scene, prep)?)),
             Technique::Oop => Ok(Renderer::Oop(oop::OopRenderer::new(ctx, shaders, scene, prep)?)),
-            Technique::Iom => Err(VkError::Setup("technique Iom has no builder yet".into())),
+            Technique::Iom => Ok(Renderer::Iom(Box::new(iom::IomRenderer::new(ctx, shaders, scene, prep)?))),
         }
     }
 
@@ -94,6 +96,7 @@ impl Renderer {
         match self {
             Renderer::Ios(r) => r.render(ctx, scene),
             Renderer::Oop(r) => r.render(ctx, scene),
+            Renderer::Iom(r) => r.render(ctx, scene),
         }
     }
 
@@ -101,6 +104,7 @@ impl Renderer {
         match self {
             Renderer::Ios(r) => &r.resources,
             Renderer::Oop(r) => &r.resources,
+            Renderer::Iom(r) => &r.resources,
         }
     }
 
@@ -108,6 +112,7 @@ impl Renderer {
         match self {
             Renderer::Ios(r) => vec![r.variants.0.clone(), r.variants.1.clone()],
             Renderer::Oop(r) => vec![r.variants.0.clone(), r.variants.1.clone()],
+            Renderer::Iom(r) => r.variants.clone(),
         }
     }
 
@@ -115,6 +120,7 @@ impl Renderer {
         match self {
             Renderer::Ios(r) => r.destroy(ctx),
             Renderer::Oop(r) => r.destroy(ctx),
+            Renderer::Iom(r) => (*r).destroy(ctx),
         }
     }
 }

@@ -209,7 +209,7 @@ impl OopRenderer {
         // Iso-surfaces are opaque: no blending, the nearest (last drawn) slice wins.
         let blend = (scene.classification != Classification::Iso)
             .then_some((vk::BlendFactor::ONE, vk::BlendFactor::ONE_MINUS_SRC_ALPHA));
-        let desc = PipelineDesc { cull: vk::CullModeFlags::NONE, blend, vertex_stride: Some(12), format };
+        let desc = PipelineDesc { cull: vk::CullModeFlags::NONE, blend, vertex_stride: Some(12), format, depth: None };
         let (pipeline_layout, pipeline) = common::pipeline_for(ctx, shaders, &variants, shared.set_layout, &desc)?;
         Ok(Self {
             variants,

@@ -265,7 +265,7 @@ pub fn to_toml(scene: &Scene) -> String {
 /// The scene keys, for `voltex render --help`.
 pub const KEYS_HELP: &str = "\
 Scene keys (TOML; every key is optional, defaults are those of --print-scene):
-  technique = \"ios\" | \"oop\"              (\"iom\" when its builder lands)
+  technique = \"ios\" | \"oop\" | \"iom\"
   classification = \"post\" | \"pre\" | \"iso\" | \"multi-iso\"
   tf = \"hydrogen\"                        preset (bucky, hydrogen, ramp, spiky) or .tf path
   iso = 0.5                              iso-value, normalised [0, 1]
@@ -288,5 +288,6 @@ Scene keys (TOML; every key is optional, defaults are those of --print-scene):
   [light]    direction = [x, y, z] (view space); color; ambient; diffuse; specular; shininess
   [accel]    ert = 0.98 (1 disables); leaping = \"off\"
   [oop]      clip = cpu | planes | none; iso_test = discard | alpha   (OOP has no ERT)
+  [iom]      steps = 8 (samples per pass); query_every = 1; reuse_setup = false
   [[effects]] kind = \"depth-cue\"; strength = 0.6
 Override any key with --set, e.g. --set samples=512 --set camera.yaw=30 --set effects.0.strength=0.3";

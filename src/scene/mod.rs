@@ -276,6 +276,24 @@ impl Default for OopOptions {
     }
 }
 
+/// `[iom]`: options of the multi-pass ray caster (thesis Sect. 3.4.5).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct IomOptions {
+    /// Samples per main pass, m (the thesis found about 8 best).
+    pub steps: u32,
+    /// Read the occlusion query (which stalls the CPU) every this many passes.
+    pub query_every: u32,
+    /// Skip the two ray set-up passes when the view has not changed since the last frame.
+    pub reuse_setup: bool,
+}
+
+impl Default for IomOptions {
+    fn default() -> Self {
+        Self { steps: 8, query_every: 1, reuse_setup: false }
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Leaping {
@@ -333,6 +351,7 @@ pub struct Scene {
     pub light: Light,
     pub accel: Accel,
     pub oop: OopOptions,
+    pub iom: IomOptions,
     pub effects: Vec<EffectSpec>,
 }
 
@@ -359,6 +378,7 @@ impl Default for Scene {
             light: Light::default(),
             accel: Accel::default(),
             oop: OopOptions::default(),
+            iom: IomOptions::default(),
             effects: Vec::new(),
         }
     }
@@ -569,11 +589,18 @@ impl Scene {
         match self.technique {
             Technique::Ios | Technique::Oop => {}
             Technique::Iom => {
-                return Err(invalid(
-                    "technique",
-                    format!("{:?} has not landed yet; use technique = \"ios\" or \"oop\"", self.technique)
-                        .to_lowercase(),
-                ))
+                if !(1..=256).contains(&self.iom.steps) {
+                    return Err(invalid("iom.steps", format!("{} is outside 1..=256", self.iom.steps)));
+                }
+                if !(1..=1024).contains(&self.iom.query_every) {
+                    return Err(invalid("iom.query_every", format!("{} is outside 1..=1024", self.iom.query_every)));
+                }
+                if self.precision == BlendPrecision::Rgba8 {
+                    return Err(invalid(
+                        "precision",
+                        "rgba8: IOM ping-pongs between float targets; use rgba16f (the thesis's) or rgba32f".into(),
+                    ));
+                }
             }
         }
         if self.classification == Classification::MultiIso && (self.isos.is_empty() || self.isos.len() > 8) {

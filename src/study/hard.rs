@@ -13,7 +13,7 @@ use crate::vk::{Context, ShaderCompiler};
 use std::path::{Path, PathBuf};
 
 /// The techniques with a builder, and every classification.
-pub const TECHNIQUES: &[Technique] = &[Technique::Oop, Technique::Ios];
+pub const TECHNIQUES: &[Technique] = &[Technique::Oop, Technique::Iom, Technique::Ios];
 pub const CLASSIFICATIONS: &[Classification] =
     &[Classification::Post, Classification::Pre, Classification::Iso, Classification::MultiIso];
 

@@ -87,7 +87,7 @@ pub fn texel_size(format: vk::Format) -> u64 {
     match format {
         vk::Format::R8_UNORM => 1,
         vk::Format::R16_UNORM | vk::Format::R16_SFLOAT => 2,
-        vk::Format::R32_SFLOAT | vk::Format::R8G8B8A8_UNORM => 4,
+        vk::Format::R32_SFLOAT | vk::Format::R8G8B8A8_UNORM | vk::Format::D32_SFLOAT => 4,
         vk::Format::R16G16B16A16_UNORM | vk::Format::R16G16B16A16_SFLOAT | vk::Format::R32G32_SFLOAT => 8,
         vk::Format::R32G32B32A32_SFLOAT => 16,
         other => panic!("texel_size: format {other:?} is not used by voltex"),
@@ -139,11 +139,12 @@ impl Image {
                 }
             };
             ctx.device.bind_image_memory(raw, allocation.memory(), allocation.offset())?;
+            let range = if format == vk::Format::D32_SFLOAT { depth_range() } else { color_range() };
             let view_info = vk::ImageViewCreateInfo::default()
                 .image(raw)
                 .view_type(view_type)
                 .format(format)
-                .subresource_range(color_range());
+                .subresource_range(range);
             let view = ctx.device.create_image_view(&view_info, None)?;
             let bytes = extent.width as u64 * extent.height as u64 * extent.depth as u64 * texel_size(format);
             Ok(Self { raw, view, format, extent, ty, bytes, allocation: Some(allocation) })
@@ -220,6 +221,10 @@ pub fn color_range() -> vk::ImageSubresourceRange {
     vk::ImageSubresourceRange::default().aspect_mask(vk::ImageAspectFlags::COLOR).level_count(1).layer_count(1)
 }
 
+pub fn depth_range() -> vk::ImageSubresourceRange {
+    vk::ImageSubresourceRange::default().aspect_mask(vk::ImageAspectFlags::DEPTH).level_count(1).layer_count(1)
+}
+
 pub fn color_layers() -> vk::ImageSubresourceLayers {
     vk::ImageSubresourceLayers::default().aspect_mask(vk::ImageAspectFlags::COLOR).layer_count(1)
 }
@@ -229,6 +234,18 @@ pub fn barrier(
     ctx: &Context,
     cmd: vk::CommandBuffer,
     image: vk::Image,
+    src: (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout),
+    dst: (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout),
+) {
+    barrier_range(ctx, cmd, image, color_range(), src, dst)
+}
+
+/// `barrier` for a given subresource range (the depth aspect, say).
+pub fn barrier_range(
+    ctx: &Context,
+    cmd: vk::CommandBuffer,
+    image: vk::Image,
+    range: vk::ImageSubresourceRange,
     src: (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout),
     dst: (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout),
 ) {
@@ -242,7 +259,7 @@ pub fn barrier(
         .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
         .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
         .image(image)
-        .subresource_range(color_range())];
+        .subresource_range(range)];
     let dep = vk::DependencyInfo::default().image_memory_barriers(&b);
     // SAFETY: recording into a command buffer in the recording state.
     unsafe { ctx.device.cmd_pipeline_barrier2(cmd, &dep) };

@@ -1,0 +1,574 @@
+//! IOM: the image-order multi-pass ray-casting command-buffer builder (thesis Sect. 3.4.5,
+//! after Krueger-Westermann and Roettger et al., Figs 3.32-3.38, Eq 3.10).
+//!
+//! Every stage is recorded here, in order:
+//! 1. `entry`: the box's front faces into a float target of entry points;
+//! 2. `exit`: the back faces, reading the entry points, write direction * step and ray
+//!    length (Eq 3.10). Both are skipped when `iom.reuse_setup` is on and the view did not
+//!    change since the last frame.
+//! 3. `main k`: each live ray marches `iom.steps` samples, compositing onto the previous
+//!    pass's result read from the other ping-pong target (a target cannot be read and
+//!    written in one pass). Early fragment tests are forced; the pass never writes depth.
+//! 4. `intermediate k`: writes depth 0 (and copies the result into the other target) for
+//!    every finished ray: opacity past the ERT threshold, out of samples, or an iso-surface
+//!    hit. The main passes test depth LESS against the box's depth (> 0), so the early-z
+//!    test culls finished rays from then on; depth is cleared once per frame.
+//!
+//! A precise occlusion query around each main pass counts the rays still alive. Reading it
+//! stalls the CPU, so it is read every `iom.query_every` passes (one submission each); the
+//! frame stops at the first main pass with no live ray, or at a hard cap of
+//! ceil(max samples / steps) + 1 passes. Barriers between the ping-pong targets are
+//! synchronization2 image barriers.
+
+use super::common::{self, PipelineDesc, Shared};
+use super::ios::classification_defines;
+use super::{FrameResult, Plan, Resource};
+use crate::scene::{BlendPrecision, Camera, Prepared, Scene, Viewport};
+use crate::vk::memory::{barrier, barrier_range, depth_range};
+use crate::vk::{Buffer, Context, Image, PassQueries, ShaderCompiler, Stage, Variant, VkError};
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+
+const RAY_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
+const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
+
+pub fn acc_format(p: BlendPrecision) -> vk::Format {
+    match p {
+        BlendPrecision::Rgba16f => vk::Format::R16G16B16A16_SFLOAT,
+        _ => vk::Format::R32G32B32A32_SFLOAT,
+    }
+}
+
+/// The four pipelines' shader variants: entry, exit, main, intermediate.
+pub fn variants(scene: &Scene) -> [(Variant, Variant); 4] {
+    let vs = Variant::new("proxy_box.vert", Stage::Vertex).define("WORLD_OUT", 1);
+    // The marching passes read the ray state by pixel, not the box position.
+    let vs_plain = Variant::new("proxy_box.vert", Stage::Vertex);
+    let main = classification_defines(Variant::new("iom_main.frag", Stage::Fragment), scene);
+    let mut inter = Variant::new("iom_intermediate.frag", Stage::Fragment);
+    if scene.classification == crate::scene::Classification::Iso {
+        inter = inter.define("CLASSIFY_ISO", 1);
+    }
+    [
+        (vs.clone(), Variant::new("iom_setup.frag", Stage::Fragment).define("ENTRY", 1)),
+        (vs.clone(), Variant::new("iom_setup.frag", Stage::Fragment).define("EXIT", 1)),
+        (vs_plain.clone(), main),
+        (vs_plain, inter),
+    ]
+}
+
+/// The hard cap on main passes.
+pub fn max_passes(scene: &Scene) -> u32 {
+    scene.max_samples_per_ray().div_ceil(scene.iom.steps) + 1
+}
+
+pub fn plan(scene: &Scene) -> Plan {
+    let v = variants(scene);
+    let mut variants = vec![v[0].0.clone(), v[2].0.clone()];
+    variants.extend(v.iter().map(|p| p.1.clone()));
+    let mut resources = common::planned_resources(scene);
+    let (w, h) = (scene.width(), scene.height());
+    let img = |name, format| common::image_resource(name, vk::ImageType::TYPE_2D, format, [w, h, 1]);
+    let acc = acc_format(scene.precision);
+    resources.extend([
+        img("entry points", RAY_FORMAT),
+        img("ray directions", RAY_FORMAT),
+        img("accumulation A", acc),
+        img("accumulation B", acc),
+        img("depth", DEPTH_FORMAT),
+    ]);
+    resources.push(Resource::buffer("readback", w as u64 * h as u64 * crate::vk::memory::texel_size(acc)));
+    Plan { variants, resources, passes: vec!["entry", "exit", "main k", "intermediate k"] }
+}
+
+pub struct IomRenderer {
+    pub variants: Vec<Variant>,
+    shared: Shared,
+    layout: vk::PipelineLayout,
+    pipelines: [vk::Pipeline; 4],
+    set_layout: vk::DescriptorSetLayout,
+    pool: vk::DescriptorPool,
+    /// Set 1 for the exit pass (entry points), and for reading accumulation A or B.
+    set_exit: vk::DescriptorSet,
+    set_read: [vk::DescriptorSet; 2],
+    sampler: vk::Sampler,
+    entry: Image,
+    ray: Image,
+    acc: [Image; 2],
+    depth: Image,
+    readback: Buffer,
+    /// Taken out while a frame records (the recording closures borrow the rest of self).
+    queries: Option<PassQueries>,
+    acc_format: vk::Format,
+    /// The view the ray set-up textures hold, for `iom.reuse_setup`.
+    setup_view: Option<(Camera, Viewport)>,
+    query_every: u32,
+    pub resources: Vec<Resource>,
+}
+
+fn layout_state(
+    access: vk::AccessFlags2,
+    layout: vk::ImageLayout,
+) -> (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout) {
+    let stage = match layout {
+        vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL => vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+        vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL => vk::PipelineStageFlags2::FRAGMENT_SHADER,
+        vk::ImageLayout::TRANSFER_DST_OPTIMAL => vk::PipelineStageFlags2::CLEAR,
+        vk::ImageLayout::TRANSFER_SRC_OPTIMAL => vk::PipelineStageFlags2::COPY,
+        _ => vk::PipelineStageFlags2::NONE,
+    };
+    (stage, access, layout)
+}
+const ATTACH: (vk::AccessFlags2, vk::ImageLayout) =
+    (vk::AccessFlags2::COLOR_ATTACHMENT_WRITE, vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL);
+const READ: (vk::AccessFlags2, vk::ImageLayout) =
+    (vk::AccessFlags2::SHADER_SAMPLED_READ, vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL);
+
+fn transition(
+    ctx: &Context,
+    cmd: vk::CommandBuffer,
+    img: &Image,
+    from: (vk::AccessFlags2, vk::ImageLayout),
+    to: (vk::AccessFlags2, vk::ImageLayout),
+) {
+    barrier(ctx, cmd, img.raw, layout_state(from.0, from.1), layout_state(to.0, to.1));
+}
+
+impl IomRenderer {
+    pub fn new(ctx: &Context, shaders: &ShaderCompiler, scene: &Scene, prep: &Prepared) -> Result<Self, VkError> {
+        let acc_format = acc_format(scene.precision);
+        let shared = Shared::new(ctx, scene, prep)?;
+        let mut resources = shared.resources.clone();
+        let (w, h) = (scene.width(), scene.height());
+        let target = |name: &str, format| {
+            let usage = if format == DEPTH_FORMAT {
+                vk::ImageUsageFlags::DEPTH_STENCIL_ATTACHMENT
+            } else {
+                vk::ImageUsageFlags::COLOR_ATTACHMENT
+                    | vk::ImageUsageFlags::SAMPLED
+                    | vk::ImageUsageFlags::TRANSFER_SRC
+                    | vk::ImageUsageFlags::TRANSFER_DST
+            };
+            Image::new(ctx, name, vk::ImageType::TYPE_2D, format, vk::Extent3D { width: w, height: h, depth: 1 }, usage)
+        };
+        let entry = target("entry points", RAY_FORMAT)?;
+        let ray = target("ray directions", RAY_FORMAT)?;
+        let acc = [target("accumulation A", acc_format)?, target("accumulation B", acc_format)?];
+        let depth = target("depth", DEPTH_FORMAT)?;
+        for (n, i) in [
+            ("entry points", &entry),
+            ("ray directions", &ray),
+            ("accumulation A", &acc[0]),
+            ("accumulation B", &acc[1]),
+            ("depth", &depth),
+        ] {
+            resources.push(Resource::image(n, i));
+        }
+        let readback =
+            Buffer::new(ctx, "readback", acc[0].bytes, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?;
+        resources.push(Resource::buffer("readback", readback.size));
+        let sampler = common::sampler(ctx, vk::Filter::NEAREST)?;
+
+        // SAFETY: create infos live across their calls; handles are owned by self.
+        let (set_layout, pool, sets) = unsafe {
+            let b = |i| {
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(i)
+                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                    .descriptor_count(1)
+                    .stage_flags(vk::ShaderStageFlags::FRAGMENT)
+            };
+            let bindings = [b(0), b(1), b(2)];
+            let set_layout = ctx.device.create_descriptor_set_layout(
+                &vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings),
+                None,
+            )?;
+            let sizes =
+                [vk::DescriptorPoolSize { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, descriptor_count: 9 }];
+            let pool = ctx.device.create_descriptor_pool(
+                &vk::DescriptorPoolCreateInfo::default().max_sets(3).pool_sizes(&sizes),
+                None,
+            )?;
+            let layouts = [set_layout; 3];
+            let sets = ctx.device.allocate_descriptor_sets(
+                &vk::DescriptorSetAllocateInfo::default().descriptor_pool(pool).set_layouts(&layouts),
+            )?;
+            let info = |img: &Image| {
+                [vk::DescriptorImageInfo {
+                    sampler,
+                    image_view: img.view,
+                    image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                }]
+            };
+            // The exit pass reads only the entry points (bindings 1 and 2 are not used there).
+            let contents = [[&entry, &entry, &entry], [&entry, &ray, &acc[0]], [&entry, &ray, &acc[1]]];
+            let infos: Vec<[[vk::DescriptorImageInfo; 1]; 3]> =
+                contents.iter().map(|c| [info(c[0]), info(c[1]), info(c[2])]).collect();
+            let mut writes = Vec::new();
+            for (s, inf) in sets.iter().zip(&infos) {
+                for (k, i) in inf.iter().enumerate() {
+                    writes.push(
+                        vk::WriteDescriptorSet::default()
+                            .dst_set(*s)
+                            .dst_binding(k as u32)
+                            .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                            .image_info(i),
+                    );
+                }
+            }
+            ctx.device.update_descriptor_sets(&writes, &[]);
+            (set_layout, pool, sets)
+        };
+
+        let v = variants(scene);
+        let layouts = [shared.set_layout, set_layout];
+        let desc = |cull, format, depth| PipelineDesc { cull, blend: None, vertex_stride: None, format, depth };
+        let descs = [
+            // Pass 1: front faces (back faces culled) -> entry points.
+            desc(vk::CullModeFlags::BACK, RAY_FORMAT, None),
+            // Pass 2: back faces -> direction * step and length.
+            desc(vk::CullModeFlags::FRONT, RAY_FORMAT, None),
+            // Main: back faces cover every ray, also with the eye inside; depth tested, not written.
+            desc(vk::CullModeFlags::FRONT, acc_format, Some((vk::CompareOp::LESS, false))),
+            // Intermediate: depth tested and written (gl_FragDepth = 0 for finished rays).
+            desc(vk::CullModeFlags::FRONT, acc_format, Some((vk::CompareOp::LESS, true))),
+        ];
+        let mut pipelines = [vk::Pipeline::null(); 4];
+        let mut layout = vk::PipelineLayout::null();
+        for (k, (pair, d)) in v.iter().zip(&descs).enumerate() {
+            let (l, p) = common::pipeline_with(ctx, shaders, pair, &layouts, 8, d)?;
+            pipelines[k] = p;
+            if k == 0 {
+                layout = l;
+            } else {
+                // SAFETY: identical layouts; keep one.
+                unsafe { ctx.device.destroy_pipeline_layout(l, None) };
+            }
+        }
+        let mut variants = vec![v[0].0.clone(), v[2].0.clone()];
+        variants.extend(v.iter().map(|p| p.1.clone()));
+        Ok(Self {
+            variants,
+            shared,
+            layout,
+            pipelines,
+            set_layout,
+            pool,
+            set_exit: sets[0],
+            set_read: [sets[1], sets[2]],
+            sampler,
+            entry,
+            ray,
+            acc,
+            depth,
+            readback,
+            queries: Some(PassQueries::new(ctx, 2 + 2 * max_passes(scene))?),
+            acc_format,
+            setup_view: None,
+            query_every: scene.iom.query_every,
+            resources,
+        })
+    }
+
+    fn draw_box(
+        &self,
+        ctx: &Context,
+        cmd: vk::CommandBuffer,
+        pipeline: usize,
+        set1: Option<vk::DescriptorSet>,
+        pass: u32,
+        steps: u32,
+    ) {
+        let push: Vec<u8> = [pass, steps].iter().flat_map(|v| v.to_le_bytes()).collect();
+        // SAFETY: recording inside a rendering instance; all bound objects are alive.
+        unsafe {
+            ctx.device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, self.pipelines[pipeline]);
+            ctx.device.cmd_bind_descriptor_sets(
+                cmd,
+                vk::PipelineBindPoint::GRAPHICS,
+                self.layout,
+                0,
+                &[self.shared.set],
+                &[],
+            );
+            if let Some(s) = set1 {
+                ctx.device.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, self.layout, 1, &[s], &[]);
+            }
+            ctx.device.cmd_push_constants(cmd, self.layout, vk::ShaderStageFlags::FRAGMENT, 0, &push);
+            ctx.device.cmd_draw(cmd, 36, 1, 0, 0);
+        }
+    }
+
+    /// Dynamic rendering into `color` (LOAD or CLEAR), with the depth target when `depth` is
+    /// given (CLEAR to 1 on the first main pass, LOAD after).
+    fn begin(&self, ctx: &Context, cmd: vk::CommandBuffer, color: &Image, clear: bool, depth: Option<bool>) {
+        let extent = vk::Extent2D { width: color.extent.width, height: color.extent.height };
+        let ca = [vk::RenderingAttachmentInfo::default()
+            .image_view(color.view)
+            .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+            .load_op(if clear { vk::AttachmentLoadOp::CLEAR } else { vk::AttachmentLoadOp::LOAD })
+            .store_op(vk::AttachmentStoreOp::STORE)
+            .clear_value(vk::ClearValue { color: vk::ClearColorValue { float32: [0.0; 4] } })];
+        let da = depth.map(|clear_depth| {
+            vk::RenderingAttachmentInfo::default()
+                .image_view(self.depth.view)
+                .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
+                .load_op(if clear_depth { vk::AttachmentLoadOp::CLEAR } else { vk::AttachmentLoadOp::LOAD })
+                .store_op(vk::AttachmentStoreOp::STORE)
+                .clear_value(vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 1.0, stencil: 0 } })
+        });
+        let mut info = vk::RenderingInfo::default()
+            .render_area(vk::Rect2D { offset: vk::Offset2D::default(), extent })
+            .layer_count(1)
+            .color_attachments(&ca);
+        if let Some(d) = &da {
+            info = info.depth_attachment(d);
+        }
+        let viewport = vk::Viewport {
+            x: 0.0,
+            y: 0.0,
+            width: extent.width as f32,
+            height: extent.height as f32,
+            min_depth: 0.0,
+            max_depth: 1.0,
+        };
+        // SAFETY: recording; attachments are in the layouts named above.
+        unsafe {
+            ctx.device.cmd_begin_rendering(cmd, &info);
+            ctx.device.cmd_set_viewport(cmd, 0, &[viewport]);
+            ctx.device.cmd_set_scissor(cmd, 0, &[vk::Rect2D { offset: vk::Offset2D::default(), extent }]);
+        }
+    }
+
+    fn end(ctx: &Context, cmd: vk::CommandBuffer) {
+        // SAFETY: matches `begin`.
+        unsafe { ctx.device.cmd_end_rendering(cmd) };
+    }
+
+    fn depth_barrier(&self, ctx: &Context, cmd: vk::CommandBuffer, from_undefined: bool) {
+        let tests = vk::PipelineStageFlags2::EARLY_FRAGMENT_TESTS | vk::PipelineStageFlags2::LATE_FRAGMENT_TESTS;
+        let rw = vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_READ | vk::AccessFlags2::DEPTH_STENCIL_ATTACHMENT_WRITE;
+        let layout = vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL;
+        let src = if from_undefined {
+            (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE, vk::ImageLayout::UNDEFINED)
+        } else {
+            (tests, rw, layout)
+        };
+        barrier_range(ctx, cmd, self.depth.raw, depth_range(), src, (tests, rw, layout));
+    }
+
+    pub fn render(&mut self, ctx: &Context, scene: &Scene) -> Result<FrameResult, VkError> {
+        if (scene.width(), scene.height()) != (self.acc[0].extent.width, self.acc[0].extent.height) {
+            return Err(VkError::Setup("viewport changed: build a new renderer".into()));
+        }
+        self.shared.update(scene)?;
+        let steps = scene.iom.steps;
+        let cap = max_passes(scene);
+        let view = (scene.camera.clone(), scene.viewport);
+        let setup = !(scene.iom.reuse_setup && self.setup_view.as_ref() == Some(&view));
+        let mut cpu_ms = 0.0;
+        let mut pass = 0u32;
+        let mut first = true;
+        // Which accumulation target the last main pass wrote.
+        let mut last_out = 0usize;
+        let mut queries = self.queries.take().expect("queries are returned after each frame");
+        let outcome =
+            self.record_frame(ctx, &mut queries, steps, cap, setup, &mut cpu_ms, &mut pass, &mut first, &mut last_out);
+        self.queries = Some(queries);
+        outcome?;
+        self.setup_view = Some(view);
+        self.finish(ctx, last_out, cpu_ms, scene)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn record_frame(
+        &self,
+        ctx: &Context,
+        queries: &mut PassQueries,
+        steps: u32,
+        cap: u32,
+        setup: bool,
+        cpu_ms: &mut f64,
+        pass: &mut u32,
+        first: &mut bool,
+        last_out: &mut usize,
+    ) -> Result<(), VkError> {
+        let this = self;
+        loop {
+            let batch_end = (*pass + self.query_every).min(cap);
+            let (start, is_first) = (*pass, *first);
+            *cpu_ms += ctx.submit_and_wait(|cmd| {
+                if is_first {
+                    queries.reset(ctx, cmd);
+                    // Both accumulation targets start at zero: rays that miss are never drawn.
+                    for a in &this.acc {
+                        barrier(
+                            ctx,
+                            cmd,
+                            a.raw,
+                            (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE, vk::ImageLayout::UNDEFINED),
+                            layout_state(vk::AccessFlags2::TRANSFER_WRITE, vk::ImageLayout::TRANSFER_DST_OPTIMAL),
+                        );
+                        // SAFETY: the image is in TRANSFER_DST_OPTIMAL.
+                        unsafe {
+                            ctx.device.cmd_clear_color_image(
+                                cmd,
+                                a.raw,
+                                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                                &vk::ClearColorValue { float32: [0.0; 4] },
+                                &[crate::vk::memory::color_range()],
+                            )
+                        };
+                        transition(
+                            ctx,
+                            cmd,
+                            a,
+                            (vk::AccessFlags2::TRANSFER_WRITE, vk::ImageLayout::TRANSFER_DST_OPTIMAL),
+                            READ,
+                        );
+                    }
+                    this.depth_barrier(ctx, cmd, true);
+                    if setup {
+                        // Pass 1: entry points.
+                        barrier(
+                            ctx,
+                            cmd,
+                            this.entry.raw,
+                            (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE, vk::ImageLayout::UNDEFINED),
+                            layout_state(ATTACH.0, ATTACH.1),
+                        );
+                        let q = queries.begin(ctx, cmd, "entry");
+                        this.begin(ctx, cmd, &this.entry, true, None);
+                        this.draw_box(ctx, cmd, 0, None, 0, steps);
+                        Self::end(ctx, cmd);
+                        queries.end(ctx, cmd, q);
+                        transition(ctx, cmd, &this.entry, ATTACH, READ);
+                        // Pass 2: direction * step and length.
+                        barrier(
+                            ctx,
+                            cmd,
+                            this.ray.raw,
+                            (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE, vk::ImageLayout::UNDEFINED),
+                            layout_state(ATTACH.0, ATTACH.1),
+                        );
+                        let q = queries.begin(ctx, cmd, "exit");
+                        this.begin(ctx, cmd, &this.ray, true, None);
+                        this.draw_box(ctx, cmd, 1, Some(this.set_exit), 0, steps);
+                        Self::end(ctx, cmd);
+                        queries.end(ctx, cmd, q);
+                        transition(ctx, cmd, &this.ray, ATTACH, READ);
+                    }
+                }
+                for p in start..batch_end {
+                    let (out, inp) = ((p % 2) as usize, ((p + 1) % 2) as usize);
+                    // Main pass p: read acc[inp], write acc[out].
+                    transition(ctx, cmd, &this.acc[out], READ, ATTACH);
+                    let q = queries.begin(ctx, cmd, &format!("main {p}"));
+                    this.begin(ctx, cmd, &this.acc[out], false, Some(p == 0));
+                    this.draw_box(ctx, cmd, 2, Some(this.set_read[inp]), p, steps);
+                    Self::end(ctx, cmd);
+                    queries.end(ctx, cmd, q);
+                    transition(ctx, cmd, &this.acc[out], ATTACH, READ);
+                    this.depth_barrier(ctx, cmd, false);
+                    // Intermediate pass p: read acc[out], mark finished rays in depth and copy
+                    // their result into acc[inp].
+                    transition(ctx, cmd, &this.acc[inp], READ, ATTACH);
+                    let q = queries.begin(ctx, cmd, &format!("intermediate {p}"));
+                    this.begin(ctx, cmd, &this.acc[inp], false, Some(false));
+                    this.draw_box(ctx, cmd, 3, Some(this.set_read[out]), p, steps);
+                    Self::end(ctx, cmd);
+                    queries.end(ctx, cmd, q);
+                    transition(ctx, cmd, &this.acc[inp], ATTACH, READ);
+                    this.depth_barrier(ctx, cmd, false);
+                }
+            })?;
+            *first = false;
+            *last_out = ((batch_end - 1) % 2) as usize;
+            *pass = batch_end;
+            // Rays alive at the start of the last main pass of the batch.
+            let results = queries.results(ctx)?;
+            let alive = results.iter().rev().find(|r| r.name.starts_with("main")).and_then(|r| r.occlusion_samples);
+            if alive == Some(0) || *pass >= cap {
+                return Ok(());
+            }
+        }
+    }
+
+    /// Read the result back, and the queries.
+    fn finish(
+        &mut self,
+        ctx: &Context,
+        last_out: usize,
+        mut cpu_ms: f64,
+        scene: &Scene,
+    ) -> Result<FrameResult, VkError> {
+        let (result, readback) = (&self.acc[last_out], &self.readback);
+        cpu_ms += ctx.submit_and_wait(|cmd| {
+            transition(
+                ctx,
+                cmd,
+                result,
+                READ,
+                (vk::AccessFlags2::TRANSFER_READ, vk::ImageLayout::TRANSFER_SRC_OPTIMAL),
+            );
+            crate::vk::memory::record_readback(ctx, cmd, result, readback);
+            let host = [vk::BufferMemoryBarrier2::default()
+                .src_stage_mask(vk::PipelineStageFlags2::COPY)
+                .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
+                .dst_stage_mask(vk::PipelineStageFlags2::HOST)
+                .dst_access_mask(vk::AccessFlags2::HOST_READ)
+                .buffer(readback.raw)
+                .size(vk::WHOLE_SIZE)];
+            // SAFETY: recording; the buffer is alive.
+            unsafe {
+                ctx.device.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().buffer_memory_barriers(&host))
+            };
+            transition(
+                ctx,
+                cmd,
+                result,
+                (vk::AccessFlags2::TRANSFER_READ, vk::ImageLayout::TRANSFER_SRC_OPTIMAL),
+                READ,
+            );
+        })?;
+        let mut passes = self.queries.as_ref().expect("returned").results(ctx)?;
+        // A pass draws the box once: at most one fragment per pixel plus the helper lanes of
+        // 2x2 quads. Lavapipe (Mesa 22.3) returns counts far above that for the second and
+        // later passes recorded in one command buffer; such counts are dropped rather than
+        // reported. The precise occlusion count (live rays) is unaffected.
+        let bound = 4 * scene.width() as u64 * scene.height() as u64;
+        for p in &mut passes {
+            if p.fragment_invocations.is_some_and(|f| f > bound) {
+                p.fragment_invocations = None;
+                p.clipping_primitives = None;
+            }
+        }
+        let image = common::decode_target(self.acc_format, scene.width(), scene.height(), self.readback.mapped());
+        Ok(FrameResult { image, passes, cpu_submit_ms: cpu_ms })
+    }
+
+    pub fn destroy(self, ctx: &Context) {
+        // SAFETY: every submission was waited for; nothing is in flight.
+        unsafe {
+            let _ = ctx.device.device_wait_idle();
+            for p in self.pipelines {
+                ctx.device.destroy_pipeline(p, None);
+            }
+            ctx.device.destroy_pipeline_layout(self.layout, None);
+            ctx.device.destroy_descriptor_pool(self.pool, None);
+            ctx.device.destroy_descriptor_set_layout(self.set_layout, None);
+            ctx.device.destroy_sampler(self.sampler, None);
+        }
+        self.shared.destroy(ctx);
+        for i in [self.entry, self.ray, self.depth] {
+            i.destroy(ctx);
+        }
+        for a in self.acc {
+            a.destroy(ctx);
+        }
+        self.readback.destroy(ctx);
+        if let Some(q) = self.queries {
+            q.destroy(ctx);
+        }
+    }
+}
