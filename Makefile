@@ -5,10 +5,14 @@ export XDG_RUNTIME_DIR ?= /tmp
 CARGO ?= cargo
 OUT ?= voltex.png
 
-.PHONY: setup build release test render bench lint clean
+.PHONY: setup data build release test render bench lint clean
 
 setup:
 	bash tools/setup.sh
+
+# The real head CT and MRI into data/ (never committed; checksummed).
+data:
+	bash tools/fetch-data.sh
 
 build: setup
 	$(CARGO) build

@@ -33,6 +33,10 @@ pub const PRESETS: &[(&str, &str)] = &[
     ("hydrogen", include_str!("../../assets/tf/hydrogen.tf")),
     ("ramp", include_str!("../../assets/tf/ramp.tf")),
     ("spiky", include_str!("../../assets/tf/spiky.tf")),
+    ("ct-skin", include_str!("../../assets/tf/ct-skin.tf")),
+    ("ct-bone", include_str!("../../assets/tf/ct-bone.tf")),
+    ("ct-skin-bone", include_str!("../../assets/tf/ct-skin-bone.tf")),
+    ("mri", include_str!("../../assets/tf/mri.tf")),
 ];
 
 impl TransferFunction {

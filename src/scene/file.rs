@@ -212,6 +212,18 @@ fn check_files(scene: &Scene, origin: &str, text: &str) -> Result<(), SceneError
         key: Some("tf".into()),
         message: e.to_string(),
     })?;
+    if scene.dataset.kind == DatasetKind::File {
+        let path = scene.dataset.path.clone().unwrap_or_default();
+        if !path.is_file() {
+            return Err(SceneError {
+                origin: origin.into(),
+                line: locate(text, "dataset.path"),
+                key: Some("dataset.path".into()),
+                message: format!("{} does not exist (real data: run tools/fetch-data.sh)", path.display()),
+            });
+        }
+        return Ok(());
+    }
     if scene.dataset.kind != DatasetKind::Raw {
         return Ok(());
     }
@@ -248,7 +260,7 @@ pub fn default_with(overrides: &[String]) -> Result<Scene, SceneError> {
 pub fn to_toml(scene: &Scene) -> String {
     let mut s = scene.clone();
     match s.dataset.kind {
-        DatasetKind::Raw => {}
+        DatasetKind::Raw | DatasetKind::File => {}
         DatasetKind::SphereMeso => s.dataset.dims = Some(s.dataset.dims()),
         _ => s.dataset.size = Some(s.dataset.dims()[0]),
     }
@@ -278,7 +290,7 @@ Scene keys (TOML; every key is optional, defaults are those of --print-scene):
   precision = \"rgba32f\"                  OOP blend target: rgba8 | rgba16f | rgba32f (IOS: rgba32f)
   volume_precision = \"unorm16\"           unorm8 | unorm16 | float32 volume texels
   background = [0, 0, 0]
-  [dataset]  kind = bucky | hydrogen | sphere-dist | sphere-meso | raw | steps; size = N;
+  [dataset]  kind = bucky | hydrogen | sphere-dist | sphere-meso | raw | file | steps; size = N;
              dims = [x, y, z]; path = \"f.raw\"; type = u8|u16|i16|f32; endian = little|big;
              spacing = [1, 1, 2]; window = [lo, hi]; invert = false (1 - v: distance fields);
              steps (hard cases): dims, levels, type, offset, scale

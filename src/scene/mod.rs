@@ -67,6 +67,8 @@ pub enum DatasetKind {
     Raw,
     /// Diagonal plateaus for hard cases: `dims`, `levels`, `type`, `offset`, `scale`.
     Steps,
+    /// A volume file with a header: NIfTI-1 (.nii, .nii.gz) or NRRD (.nrrd, .nhdr), `path`.
+    File,
 }
 
 /// `[dataset]`: a synthetic generator with its size, or a raw file with its loader options.
@@ -133,7 +135,7 @@ impl DatasetDesc {
             DatasetKind::Bucky => 32,
             DatasetKind::Hydrogen => 64,
             DatasetKind::SphereDist | DatasetKind::SphereMeso => 256,
-            DatasetKind::Raw => 0,
+            DatasetKind::Raw | DatasetKind::File => 0,
             DatasetKind::Steps => 32,
         }
     }
@@ -143,7 +145,7 @@ impl DatasetDesc {
         let n = self.size.unwrap_or(Self::default_size(self.kind));
         match self.kind {
             DatasetKind::SphereMeso => self.dims.unwrap_or([n, n, (n / 16).max(1)]),
-            DatasetKind::Raw => self.dims.unwrap_or([0; 3]),
+            DatasetKind::Raw | DatasetKind::File => self.dims.unwrap_or([0; 3]),
             DatasetKind::Steps => self.dims.unwrap_or([n; 3]),
             _ => [n; 3],
         }
@@ -171,6 +173,14 @@ impl DatasetDesc {
                 self.offset.unwrap_or(0.0),
                 self.scale.unwrap_or(1.0),
             ),
+            DatasetKind::File => {
+                let mut v = crate::volume::io::load_file(&self.path.clone().unwrap_or_default())?;
+                // A spacing given in the scene overrides the file's.
+                if self.spacing != [1.0; 3] {
+                    v.spacing = self.spacing;
+                }
+                return Ok(v);
+            }
             DatasetKind::Raw => {
                 let path = self.path.clone().unwrap_or_default();
                 let spec = self.raw_spec().ok_or_else(|| raw::LoadError {
@@ -525,6 +535,18 @@ impl Scene {
             }
         }
         match d.kind {
+            DatasetKind::File => {
+                if d.path.is_none() {
+                    return Err(invalid("dataset.path", "a file dataset needs `path = \"volume.nii.gz\"`".into()));
+                }
+                if d.dims.is_some() || d.voxel_type.is_some() || d.size.is_some() {
+                    return Err(invalid(
+                        "dataset",
+                        "a file dataset takes dims and type from its header; remove them".into(),
+                    ));
+                }
+                return Ok(());
+            }
             DatasetKind::Raw => {
                 if d.path.is_none() {
                     return Err(invalid("dataset.path", "a raw dataset needs `path = \"file.raw\"`".into()));

@@ -2,6 +2,7 @@
 //! that both the GPU textures and the f64 reference are built from (thesis Sect. 2.1-2.2).
 
 pub mod gradient;
+pub mod io;
 pub mod raw;
 pub mod synth;
 pub mod texture;
