@@ -62,7 +62,7 @@ void main() {
     for (uint i = first; i < i1; ++i) {
         vec4 vb = texture(volume_tex, tc0 + float(i) * dtc);
 #if CLASSIFY_PRE
-        vec4 c = texture(preint_tex, table_uv(SCALAR(vf), SCALAR(vb)));
+        vec4 c = texture(preint_tex, preint_uv(SCALAR(vf), SCALAR(vb)));
         if (c.a > 0.0) {
 #if LIGHTING
             c.rgb = blinn_phong_associated(c, surface_normal(mix(vf, vb, 0.5), view), P.light_dir.xyz, view);

@@ -77,7 +77,7 @@ void main() {
     vec4 vf = texture(volume_tex, tc0);
     for (uint i = 1u; i < n; ++i) {
         vec4 vb = texture(volume_tex, tc0 + float(i) * dtc);
-        vec4 c = texture(preint_tex, table_uv(SCALAR(vf), SCALAR(vb)));
+        vec4 c = texture(preint_tex, preint_uv(SCALAR(vf), SCALAR(vb)));
         if (c.a > 0.0) {
 #if LIGHTING
             c.rgb = blinn_phong_associated(c, surface_normal(mix(vf, vb, 0.5), view), P.light_dir.xyz, view);

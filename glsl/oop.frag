@@ -46,7 +46,7 @@ void main() {
     vec3 pb = v_world + P.forward.xyz * dt;
     vec4 vf = texture(volume_tex, tc);
     vec4 vb = texture(volume_tex, tex_coord(pb));
-    vec4 c = texture(preint_tex, table_uv(SCALAR(vf), SCALAR(vb)));
+    vec4 c = texture(preint_tex, preint_uv(SCALAR(vf), SCALAR(vb)));
     if (c.a <= 0.0) discard;
 #if LIGHTING
     c.rgb = blinn_phong_associated(c, surface_normal(mix(vf, vb, 0.5), view), P.light_dir.xyz, view);

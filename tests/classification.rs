@@ -144,3 +144,24 @@ fn tables_are_created_only_for_their_classification() {
         assert_eq!(names, tables, "{class}");
     }
 }
+
+/// The pre-integration table size is a parameter, and it matters for a spiky TF: a 32^2
+/// table is visibly worse than a 512^2 one against the exact slab integral.
+#[test]
+fn pre_integration_table_size_trades_accuracy() {
+    with_gpu(|ctx, sh| {
+        let mut errors = Vec::new();
+        for n in [32, 512] {
+            let s = scene_with(
+                &format!("classification = \"pre\"\ntf = \"spiky\"\nlighting = false\npreint_size = {n}"),
+                "",
+                &[],
+            );
+            let prep = Prepared::new(&s).unwrap();
+            let e = gpu_render(ctx, sh, &s, &prep).image.error(&reference(&s, &prep), VISIBLE);
+            eprintln!("pre-integration table {n}^2: {e}");
+            errors.push(e.rmse);
+        }
+        assert!(errors[0] > 2.0 * errors[1], "{errors:?}");
+    });
+}

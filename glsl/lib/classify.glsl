@@ -12,6 +12,11 @@ layout(set = 0, binding = 2) uniform sampler1D tf_tex;
 #endif
 #if CLASSIFY_PRE
 layout(set = 0, binding = 2) uniform sampler2D preint_tex;  // x: front scalar, y: back
+
+// Texel centre of entry s * (n - 1) of the n x n pre-integration table.
+vec2 preint_uv(float sf, float sb) {
+    return vec2(sf, sb) * ((PREINT_SIZE - 1.0) / PREINT_SIZE) + 0.5 / PREINT_SIZE;
+}
 #endif
 #if CLASSIFY_MULTI_ISO && ISO_TABLES
 layout(set = 0, binding = 2) uniform sampler2D iso_weight_tex;  // r: weight, g: iso index

@@ -121,7 +121,37 @@ const GL8: [(f64, f64); 8] = [
     (0.960_289_856_497_536_3, 0.101_228_536_290_376_26),
 ];
 
+/// Scalar of entry k of an n-entry table axis.
+fn grid(n: usize, k: usize) -> f64 {
+    k as f64 / (n - 1) as f64
+}
+
 impl IntegralFunctions {
+    /// T and K at an arbitrary scalar: the TF-grid value below it plus the integral over the
+    /// rest of its linear piece (closed form for T, Gauss-Legendre for K).
+    pub fn at(&self, tf: &TransferFunction, s: f64) -> (f64, [f64; 3]) {
+        let m = (TF_SIZE - 1) as f64;
+        let x = s.clamp(0.0, 1.0) * m;
+        let p = (x.floor() as usize).min(TF_SIZE - 2);
+        let u = x - p as f64;
+        if u <= 0.0 {
+            return (self.t[p], self.k[p]);
+        }
+        let h = u / m;
+        let (e0, e1) = (tf.entries[p], tf.entries[p + 1]);
+        let lerp = |ch: usize, v: f64| e0[ch] as f64 * (1.0 - v) + e1[ch] as f64 * v;
+        let t = self.t[p] + h * mean_tau_linear(lerp(3, 0.0), lerp(3, u));
+        let mut acc = [0.0; 3];
+        for (xg, w) in GL8 {
+            let v = 0.5 * (xg + 1.0) * u;
+            let tt = tau(lerp(3, v).min(ALPHA_CAP));
+            for (ch, a) in acc.iter_mut().enumerate() {
+                *a += 0.5 * w * lerp(ch, v) * tt;
+            }
+        }
+        (t, [0, 1, 2].map(|ch| self.k[p][ch] + h * acc[ch]))
+    }
+
     pub fn new(tf: &TransferFunction) -> Self {
         let n = TF_SIZE;
         let mut t = vec![0.0; n];
@@ -150,17 +180,18 @@ impl IntegralFunctions {
 /// mean chromaticity times the slab opacity) instead of d / (s_b - s_f) * (K_b - K_f), so
 /// that C <= alpha and the limit s_f = s_b is point classification. That limit is taken
 /// exactly for i == j rather than dividing by s_b - s_f.
-pub fn engel_entry(tf: &TransferFunction, f: &IntegralFunctions, i: usize, j: usize, r: f64) -> [f64; 4] {
-    if i == j {
-        return slab_exact(tf, entry_scalar(i), entry_scalar(i), r, 1);
+pub fn engel_entry(tf: &TransferFunction, f: &IntegralFunctions, sf: f64, sb: f64, r: f64) -> [f64; 4] {
+    if sf == sb {
+        return slab_exact(tf, sf, sf, r, 1);
     }
-    let ds = entry_scalar(j) - entry_scalar(i);
-    let dt = f.t[j] - f.t[i];
+    let ((tf_, kf), (tb, kb)) = (f.at(tf, sf), f.at(tf, sb));
+    let ds = sb - sf;
+    let dt = tb - tf_;
     let a = -(-(r * dt / ds)).exp_m1();
     if dt.abs() < 1e-300 {
         return [0.0; 4];
     }
-    let c = [0, 1, 2].map(|ch| a * (f.k[j][ch] - f.k[i][ch]) / dt);
+    let c = [0, 1, 2].map(|ch| a * (kb[ch] - kf[ch]) / dt);
     [c[0], c[1], c[2], a]
 }
 
@@ -182,17 +213,18 @@ pub enum Builder {
 }
 
 impl PreTable {
-    /// Build the table for a 256-entry TF (the table has the TF's resolution).
-    pub fn build(tf: &TransferFunction, ratio: f64, builder: Builder) -> Self {
-        let n = TF_SIZE;
+    /// Build an n x n table (n >= 2; 256 matches the TF's resolution).
+    pub fn build(tf: &TransferFunction, ratio: f64, builder: Builder, n: usize) -> Self {
+        let n = n.max(2);
+        let g = |k| grid(n, k);
         let entries = match builder {
             // 16 midpoint steps per smooth TF piece (each piece is 1/255 of the range wide).
-            Builder::Brute => parallel_rows(n, |i, j| slab_exact(tf, entry_scalar(i), entry_scalar(j), ratio, 16)),
+            Builder::Brute => parallel_rows(n, |i, j| slab_exact(tf, g(i), g(j), ratio, 16)),
             Builder::Engel => {
                 let f = IntegralFunctions::new(tf);
-                parallel_rows(n, |i, j| engel_entry(tf, &f, i, j, ratio))
+                parallel_rows(n, |i, j| engel_entry(tf, &f, g(i), g(j), ratio))
             }
-            Builder::Lum => lum(tf, ratio),
+            Builder::Lum => lum(tf, ratio, n),
         };
         Self { n, ratio, entries }
     }
@@ -240,14 +272,13 @@ fn parallel_rows(n: usize, f: impl Fn(usize, usize) -> [f64; 4] + Sync) -> Vec<[
 /// are integrated once for a slab of one reference step; an entry of span m = |j - i| is the
 /// front-to-back composite of its m unit sub-ranges, each opacity-corrected to length
 /// ratio / m with alpha = 1 - (1 - alpha_s)^(ratio / m) and its colour scaled alike.
-fn lum(tf: &TransferFunction, ratio: f64) -> Vec<[f64; 4]> {
-    let n = TF_SIZE;
-    let up: Vec<[f64; 4]> = (0..n - 1).map(|k| slab_exact(tf, entry_scalar(k), entry_scalar(k + 1), 1.0, 16)).collect();
-    let down: Vec<[f64; 4]> =
-        (0..n - 1).map(|k| slab_exact(tf, entry_scalar(k + 1), entry_scalar(k), 1.0, 16)).collect();
+fn lum(tf: &TransferFunction, ratio: f64, n: usize) -> Vec<[f64; 4]> {
+    let g = |k| grid(n, k);
+    let up: Vec<[f64; 4]> = (0..n - 1).map(|k| slab_exact(tf, g(k), g(k + 1), 1.0, 16)).collect();
+    let down: Vec<[f64; 4]> = (0..n - 1).map(|k| slab_exact(tf, g(k + 1), g(k), 1.0, 16)).collect();
     parallel_rows(n, |i, j| {
         if i == j {
-            return slab_exact(tf, entry_scalar(i), entry_scalar(i), ratio, 1);
+            return slab_exact(tf, g(i), g(i), ratio, 1);
         }
         let m = i.abs_diff(j) as f64;
         let mut acc = [0.0f64; 4];
@@ -313,7 +344,7 @@ mod tests {
     fn builders_agree_with_brute_force_on_a_spiky_tf() {
         let tf = spiky();
         for ratio in [0.25, 4.0] {
-            let brute = PreTable::build(&tf, ratio, Builder::Brute);
+            let brute = PreTable::build(&tf, ratio, Builder::Brute, TF_SIZE);
             // Bounds: Engel's opacity is exact up to the integral functions; its colour
             // neglects self-attenuation inside the slab, an error that grows with the slab's
             // opacity (measured 4.5e-4 at ratio 0.25, 6.2e-3 at 1, 5.7e-2 at 4). Lum's
@@ -321,7 +352,7 @@ mod tests {
             // correcting it, which drifts as a sub-range becomes more opaque (measured 8.4e-4
             // at 0.25, 1.1e-3 at 1, 3.1e-2 at 4).
             for (b, tol_alpha, tol_color) in [(Builder::Engel, 1e-3, 0.08), (Builder::Lum, 1e-9, 0.05)] {
-                let t = PreTable::build(&tf, ratio, b);
+                let t = PreTable::build(&tf, ratio, b, TF_SIZE);
                 let (mut max_a, mut max_c): (f64, f64) = (0.0, 0.0);
                 for (x, y) in t.entries.iter().zip(&brute.entries) {
                     for k in 0..4 {
@@ -344,6 +375,22 @@ mod tests {
 
     /// The naive closed form (Eq 3.6 to the letter, float32 integral tables, dividing by
     /// s_b - s_f) is what the tests above guard against: it breaks at s_f ~ s_b.
+    /// The table size is a parameter: every builder works at any n, and Engel's integral
+    /// functions evaluated between TF entries agree with brute force there too.
+    #[test]
+    fn other_table_sizes() {
+        let tf = TransferFunction::load("hydrogen").unwrap();
+        for n in [2, 33, 64] {
+            let brute = PreTable::build(&tf, 1.0, Builder::Brute, n);
+            for b in [Builder::Engel, Builder::Lum] {
+                let t = PreTable::build(&tf, 1.0, b, n);
+                assert_eq!(t.entries.len(), n * n);
+                let max = t.entries.iter().zip(&brute.entries).map(|(x, y)| (x[3] - y[3]).abs()).fold(0.0, f64::max);
+                assert!(max < 0.05, "{b:?} n {n}: alpha error {max}");
+            }
+        }
+    }
+
     #[test]
     fn naive_float32_closed_form_breaks_where_ours_does_not() {
         let tf = TransferFunction::load("ramp").unwrap();

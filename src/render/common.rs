@@ -81,7 +81,7 @@ pub fn table_specs(scene: &Scene) -> Vec<TableSpec> {
             2,
             vk::ImageType::TYPE_2D,
             vk::Format::R32G32B32A32_SFLOAT,
-            [n, n, 1],
+            [scene.preint_size, scene.preint_size, 1],
             vk::Filter::LINEAR,
         )],
         Classification::MultiIso if scene.multi_iso == MultiIsoLookup::Exact => vec![],

@@ -34,7 +34,10 @@ pub fn classification_defines(fs: Variant, scene: &Scene) -> Variant {
     fs = match scene.classification {
         Classification::Post => fs.define("CLASSIFY_POST", 1).define("LIGHTING", scene.lighting as u32),
         Classification::Iso => fs.define("CLASSIFY_ISO", 1),
-        Classification::Pre => fs.define("CLASSIFY_PRE", 1).define("LIGHTING", scene.lighting as u32),
+        Classification::Pre => fs
+            .define("CLASSIFY_PRE", 1)
+            .define("LIGHTING", scene.lighting as u32)
+            .define("PREINT_SIZE", format!("{}.0", scene.preint_size)),
         Classification::MultiIso => {
             fs.define("CLASSIFY_MULTI_ISO", 1).define("ISO_TABLES", (scene.multi_iso == MultiIsoLookup::Table) as u32)
         }

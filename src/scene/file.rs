@@ -283,6 +283,7 @@ Scene keys (TOML; every key is optional, defaults are those of --print-scene):
   iso = 0.5                              iso-value, normalised [0, 1]
   iso_color = [0.9, 0.85, 0.7]
   preintegration = \"lum\"                 pre table builder: brute | engel | lum
+  preint_size = 256                      pre-integration table size (n x n)
   multi_iso = \"exact\"                    multi-iso crossing: exact (shader) | table (Fig 3.15)
   [[isos]]   value = 0.5; front = [r, g, b]; back = [r, g, b]; opacity = 1  (multi-iso, up to 8)
   lighting = true                        Blinn-Phong (thesis Eq 3.9) for post

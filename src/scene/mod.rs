@@ -343,6 +343,8 @@ pub struct Scene {
     /// Pre-integration table builder: "brute" (f64 numerical integration of Eq 3.5),
     /// "engel" (closed form, Eq 3.6) or "lum" (sub-range integration, Eq 3.8).
     pub preintegration: preint::Builder,
+    /// Pre-integration table size n (an n x n table; 256 matches the TF).
+    pub preint_size: u32,
     /// Multi-iso crossing lookup: "exact" (in the shader) or "table" (thesis Fig 3.15).
     pub multi_iso: MultiIsoLookup,
     /// Blinn-Phong lighting of post-classified samples (iso-surfaces are always lit).
@@ -376,6 +378,7 @@ impl Default for Scene {
             iso_color: [0.9, 0.85, 0.7],
             isos: Vec::new(),
             preintegration: preint::Builder::Lum,
+            preint_size: 256,
             multi_iso: MultiIsoLookup::Exact,
             lighting: true,
             samples: 256,
@@ -625,6 +628,9 @@ impl Scene {
                 }
             }
         }
+        if !(2..=2048).contains(&self.preint_size) {
+            return Err(invalid("preint_size", format!("{} is outside 2..=2048", self.preint_size)));
+        }
         if self.classification == Classification::MultiIso && (self.isos.is_empty() || self.isos.len() > 8) {
             return Err(invalid(
                 "isos",
@@ -682,8 +688,8 @@ impl Prepared {
         let normals = scene.needs_gradient().then(|| gradient::normals(&field));
         let tf = TransferFunction::load(&scene.tf)?;
         let ratio = scene.step() / field.reference_step();
-        let preint =
-            (scene.classification == Classification::Pre).then(|| PreTable::build(&tf, ratio, scene.preintegration));
+        let preint = (scene.classification == Classification::Pre)
+            .then(|| PreTable::build(&tf, ratio, scene.preintegration, scene.preint_size as usize));
         let iso_tables = (scene.classification == Classification::MultiIso && scene.multi_iso == MultiIsoLookup::Table)
             .then(|| IsoTables::build(&scene.sorted_isos_f32(), crate::classify::tf::TF_SIZE));
         Ok(Self { volume_name: volume.name, field, normals, tf, preint, iso_tables })

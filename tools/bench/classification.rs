@@ -76,7 +76,7 @@ fn main() {
         let t: Vec<f64> = (0..5)
             .map(|_| {
                 let t0 = Instant::now();
-                std::hint::black_box(PreTable::build(&tf, 1.0, b));
+                std::hint::black_box(PreTable::build(&tf, 1.0, b, 256));
                 t0.elapsed().as_secs_f64() * 1e3
             })
             .collect();
