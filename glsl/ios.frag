@@ -37,7 +37,15 @@ void main() {
     vec3 dtc = d * dt / ext;
     vec3 view = -d;
 
-#if CLASSIFY_POST
+#if FETCH_CEILING
+    // The study's throughput ceiling: a plain march of every sample with no classification
+    // (the sum keeps the fetches from being optimised away; it never reaches the image).
+    float sum = 0.0;
+    for (uint i = 0u; i < n; ++i) {
+        sum += SCALAR(texture(volume_tex, tc0 + float(i) * dtc));
+    }
+    out_color = vec4(sum * 1e-30, 0.0, 0.0, 0.0);
+#elif CLASSIFY_POST
     vec4 acc = vec4(0.0);
     for (uint i = 0u; i < n; ++i) {
         vec4 v = texture(volume_tex, tc0 + float(i) * dtc);

@@ -226,6 +226,29 @@ impl Setup<'_> {
     }
 }
 
+/// Samples along each ray in IOS sampling with no early termination: floor((t1 - t0) /
+/// step) + 1 inside the box (0 for a miss), the work of a plain march.
+pub fn full_ray_samples(scene: &Scene, prep: &Prepared) -> Vec<u32> {
+    let e = prep.field.box_extent();
+    let half = DVec3::new(e[0], e[1], e[2]) * 0.5;
+    let frame = scene.camera.frame(scene.width(), scene.height());
+    let step = scene.step();
+    let mut out = Vec::with_capacity((scene.width() * scene.height()) as usize);
+    for py in 0..scene.height() {
+        for px in 0..scene.width() {
+            let (o, d) = frame.ray(px, py, scene.width(), scene.height());
+            let (t0, t1) = intersect_box(o, d, -half, half);
+            let t0 = t0.max(0.0);
+            out.push(if t0 >= t1 {
+                0
+            } else {
+                (((t1 - t0) / step).floor() as u64 + 1).min(scene.max_samples_per_ray() as u64) as u32
+            });
+        }
+    }
+    out
+}
+
 /// Render `scene` on the CPU in f64.
 pub fn render(scene: &Scene, prep: &Prepared) -> Image {
     let e = prep.field.box_extent();

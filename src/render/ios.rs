@@ -24,6 +24,38 @@ pub fn variants(scene: &Scene) -> (Variant, Variant) {
     (vs, fs)
 }
 
+/// The fetch-throughput micro-benchmark (the study's ceiling): the scene's volume, view and
+/// samples, marched with no classification. Returns trilinear samples per second (median of
+/// `frames` after one warm-up) and the samples per frame.
+pub fn fetch_ceiling(
+    ctx: &Context,
+    shaders: &ShaderCompiler,
+    scene: &Scene,
+    prep: &Prepared,
+    frames: u32,
+) -> Result<(f64, u64), VkError> {
+    let ios = Scene { technique: crate::scene::Technique::Ios, ..scene.clone() };
+    let mut r = IosRenderer::build(ctx, shaders, &ios, prep, true)?;
+    let mut ms = Vec::new();
+    let mut result = Ok(());
+    for i in 0..=frames.max(1) {
+        match r.render(ctx, &ios) {
+            Ok(f) if i > 0 => ms.push(f.gpu_ms()),
+            Ok(_) => {}
+            Err(e) => {
+                result = Err(e);
+                break;
+            }
+        }
+    }
+    r.destroy(ctx);
+    result?;
+    ms.sort_by(f64::total_cmp);
+    let samples: u64 = crate::reference::full_ray_samples(&ios, prep).iter().map(|&n| n as u64).sum();
+    let median = ms[ms.len() / 2].max(1e-6);
+    Ok((samples as f64 / (median * 1e-3), samples))
+}
+
 /// The defines shared by the builders' fragment shaders: volume layout, classification,
 /// lighting, effects.
 pub fn classification_defines(fs: Variant, scene: &Scene) -> Variant {
@@ -75,6 +107,16 @@ pub struct IosRenderer {
 
 impl IosRenderer {
     pub fn new(ctx: &Context, shaders: &ShaderCompiler, scene: &Scene, prep: &Prepared) -> Result<Self, VkError> {
+        Self::build(ctx, shaders, scene, prep, false)
+    }
+
+    fn build(
+        ctx: &Context,
+        shaders: &ShaderCompiler,
+        scene: &Scene,
+        prep: &Prepared,
+        fetch_ceiling: bool,
+    ) -> Result<Self, VkError> {
         let shared = Shared::new(ctx, scene, prep)?;
         let mut resources = shared.resources.clone();
         let target = Image::new(
@@ -89,7 +131,10 @@ impl IosRenderer {
         let readback =
             Buffer::new(ctx, "readback", target.bytes, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?;
         resources.push(Resource::buffer("readback", readback.size));
-        let variants = variants(scene);
+        let mut variants = variants(scene);
+        if fetch_ceiling {
+            variants.1 = variants.1.define("FETCH_CEILING", 1);
+        }
         // Front faces (wound counter-clockwise from outside) are culled: the back faces
         // cover the box's footprint exactly once, whether the eye is outside or inside.
         let desc = PipelineDesc {

@@ -15,7 +15,7 @@ fn opt<T: std::fmt::Display>(v: Option<T>) -> String {
 
 pub fn csv(o: &Outcome) -> String {
     let mut s = String::from(
-        "index,config,technique,classification,dataset,viewport,samples,precision,frame_ms_median,frame_ms_min,frame_ms_max,frame_ms_iqr,cpu_submit_ms_median,fragment_invocations,occlusion_samples,samples_per_ray_mean,samples_per_ray_max,rmse,rmse_same_sampling,psnr_db,max_abs,pct_over,repeats,diff_image,note\n",
+        "index,config,technique,classification,dataset,viewport,samples,precision,frame_ms_median,frame_ms_min,frame_ms_max,frame_ms_iqr,cpu_submit_ms_median,fragment_invocations,occlusion_samples,samples_per_ray_mean,samples_per_ray_max,rmse,rmse_same_sampling,psnr_db,max_abs,pct_over,repeats,msamples_per_s,ceiling_msamples_per_s,fraction_of_ceiling,diff_image,note\n",
     );
     for r in &o.rows {
         let f = r.frame_ms;
@@ -45,6 +45,9 @@ pub fn csv(o: &Outcome) -> String {
             opt(r.max_abs.map(|v| format!("{v:.5}"))),
             opt(r.pct_over.map(|v| format!("{v:.3}"))),
             r.repeats.to_string(),
+            opt(r.msamples_per_s.map(|v| format!("{v:.3}"))),
+            opt(r.ceiling_msamples_per_s.map(|v| format!("{v:.3}"))),
+            opt(r.fraction_of_ceiling.map(|v| format!("{v:.3}"))),
             opt(r.diff_image.clone()),
             format!("\"{}\"", r.note.replace('"', "'")),
         ];
@@ -129,7 +132,9 @@ pub fn markdown(o: &Outcome, name: &str, plots: &[(String, Result<(), String>)])
          per frame comes from timestamp queries (median, min, max, interquartile range), next to the CPU wall \
          time from submit to fence. The work counters do not depend on the clock: fragment-shader invocations \
          (pipeline statistics), occlusion samples, and samples per ray (the f64 reference's count in the same \
-         sampling model). Error is against the f64 CPU reference at the same viewport: RMSE, PSNR, max \
+         sampling model). Samples per second are reported against a ceiling: the device's trilinear fetch \
+         throughput for the same volume, view and samples, measured by a plain IOS march with no \
+         classification. Error is against the f64 CPU reference at the same viewport: RMSE, PSNR, max \
          absolute error, and the share of pixels off by more than 2/255; difference images carry a key \
          (black 0, white the maximum). A configuration whose spread (max - min) / median exceeds the study's \
          limit is repeated. The tool refuses to time on a loaded host unless forced.\n"
@@ -161,7 +166,7 @@ pub fn markdown(o: &Outcome, name: &str, plots: &[(String, Result<(), String>)])
     let _ = writeln!(s, "## Frame time (thesis Tables 3.6-3.8 layout)\n\n{}", thesis_table(&measured));
     let _ = writeln!(
         s,
-        "## All configurations\n\n| # | configuration | ms median (min-max, IQR) | submit ms | fragments | samples/ray mean (max) | RMSE | RMSE same | PSNR dB | max | % > 2/255 | diff |\n|---|---|---|---|---|---|---|---|---|---|---|---|"
+        "## All configurations\n\n| # | configuration | ms median (min-max, IQR) | submit ms | fragments | samples/ray mean (max) | Msamples/s (% of fetch ceiling) | RMSE | RMSE same | PSNR dB | max | % > 2/255 | diff |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
     for r in &o.rows {
         match r.frame_ms {
@@ -169,7 +174,7 @@ pub fn markdown(o: &Outcome, name: &str, plots: &[(String, Result<(), String>)])
                 let frag: Option<u64> = r.passes.iter().map(|p| p.fragment_invocations).sum();
                 let _ = writeln!(
                     s,
-                    "| {} | {} | {:.2} ({:.2}-{:.2}, {:.2}) | {:.2} | {} | {:.1} ({}) | {:.5} | {:.5} | {:.1} | {:.4} | {:.2} | {} |",
+                    "| {} | {} | {:.2} ({:.2}-{:.2}, {:.2}) | {:.2} | {} | {:.1} ({}) | {:.1} ({:.0}%) | {:.5} | {:.5} | {:.1} | {:.4} | {:.2} | {} |",
                     r.index,
                     if r.config.is_empty() { "base".into() } else { r.config.join(" ") },
                     f.median,
@@ -180,6 +185,8 @@ pub fn markdown(o: &Outcome, name: &str, plots: &[(String, Result<(), String>)])
                     opt(frag),
                     r.samples_per_ray_mean.unwrap_or(0.0),
                     opt(r.samples_per_ray_max),
+                    r.msamples_per_s.unwrap_or(0.0),
+                    100.0 * r.fraction_of_ceiling.unwrap_or(0.0),
                     r.rmse.unwrap_or(0.0),
                     r.rmse_same_sampling.unwrap_or(0.0),
                     r.psnr_db.unwrap_or(0.0),
@@ -189,7 +196,7 @@ pub fn markdown(o: &Outcome, name: &str, plots: &[(String, Result<(), String>)])
                 );
             }
             None => {
-                let _ = writeln!(s, "| {} | {} | {} | | | | | | | | | |", r.index, r.config.join(" "), r.note);
+                let _ = writeln!(s, "| {} | {} | {} | | | | | | | | | | |", r.index, r.config.join(" "), r.note);
             }
         }
     }

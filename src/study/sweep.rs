@@ -235,6 +235,13 @@ pub struct Row {
     pub max_abs: Option<f64>,
     pub pct_over: Option<f64>,
     pub repeats: u32,
+    /// Volume samples per second: the reference's samples per ray summed, over the median
+    /// frame time.
+    pub msamples_per_s: Option<f64>,
+    /// The fetch-throughput ceiling for the same volume, view and samples (a plain IOS
+    /// march with no classification), and this configuration's fraction of it.
+    pub ceiling_msamples_per_s: Option<f64>,
+    pub fraction_of_ceiling: Option<f64>,
     pub diff_image: Option<String>,
     pub note: String,
 }
@@ -258,7 +265,11 @@ pub fn converged_scene(scene: &Scene, samples: u32) -> Scene {
     c
 }
 
-type Cache = std::collections::HashMap<String, RgbaImage>;
+#[derive(Default)]
+struct Cache {
+    converged: std::collections::HashMap<String, RgbaImage>,
+    ceiling: std::collections::HashMap<String, f64>,
+}
 
 fn measure(
     ctx: &Context,
@@ -308,12 +319,12 @@ fn measure(
         ReferenceKind::Converged => {
             let c = converged_scene(scene, s.converged_samples);
             let key = crate::scene::file::to_toml(&c);
-            if !cache.contains_key(&key) {
+            if !cache.converged.contains_key(&key) {
                 let p = Prepared::new(&c).map_err(|e| format!("converged reference: {e:#}"))?;
                 let r = crate::reference::render(&c, &p);
-                cache.insert(key.clone(), RgbaImage::from_f64(r.width, r.height, &r.rgba));
+                cache.converged.insert(key.clone(), RgbaImage::from_f64(r.width, r.height, &r.rgba));
             }
-            cache[&key].clone()
+            cache.converged[&key].clone()
         }
     };
     let e = last.image.error(&ref_img, s.visible);
@@ -321,6 +332,23 @@ fn measure(
     let diff_name = format!("diff-{index:03}.png");
     save_difference(&last.image, &ref_img, &out_dir.join(&diff_name)).map_err(|e| e.to_string())?;
     let rays: Vec<u32> = reference.samples.iter().copied().filter(|&n| n > 0).collect();
+    // The ceiling depends on the volume texture, the view and the samples, not on the
+    // technique or classification.
+    let ceiling_key = {
+        let mut c = scene.clone();
+        c.technique = crate::scene::Technique::Ios;
+        c.effects.clear();
+        format!("{:?}|{:?}|{}|{}", c.dataset, c.camera, c.samples, c.viewport.width * 100000 + c.viewport.height)
+            + &format!("{:?}", c.encoding())
+    };
+    if !cache.ceiling.contains_key(&ceiling_key) {
+        let (rate, _) =
+            crate::render::ios::fetch_ceiling(ctx, shaders, scene, &prep, s.frames).map_err(|e| e.to_string())?;
+        cache.ceiling.insert(ceiling_key.clone(), rate);
+    }
+    let ceiling = cache.ceiling[&ceiling_key];
+    let frame_median = Stats::of(&frames.iter().map(|f| f.gpu_ms()).collect::<Vec<_>>()).median.max(1e-6);
+    let rate = reference.samples.iter().map(|&n| n as f64).sum::<f64>() / (frame_median * 1e-3);
     let passes = (0..last.passes.len())
         .map(|i| PassRow {
             name: last.passes[i].name.clone(),
@@ -353,6 +381,9 @@ fn measure(
         max_abs: Some(e.max_abs),
         pct_over: Some(e.pct_over),
         repeats,
+        msamples_per_s: Some(rate * 1e-6),
+        ceiling_msamples_per_s: Some(ceiling * 1e-6),
+        fraction_of_ceiling: Some(rate / ceiling),
         diff_image: Some(diff_name),
         note: String::new(),
     };
@@ -452,7 +483,7 @@ pub fn run(
     }
     let configs = study.configurations();
     let mut rows = Vec::new();
-    let mut cache = Cache::new();
+    let mut cache = Cache::default();
     for (i, set) in configs.iter().enumerate() {
         let label = if set.is_empty() { "base".to_string() } else { set.join(" ") };
         progress(i, configs.len(), &label);
@@ -509,6 +540,9 @@ fn not_applicable(index: usize, note: String) -> Row {
         max_abs: None,
         pct_over: None,
         repeats: 0,
+        msamples_per_s: None,
+        ceiling_msamples_per_s: None,
+        fraction_of_ceiling: None,
         diff_image: None,
         note,
     }
