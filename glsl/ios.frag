@@ -68,12 +68,25 @@ void main() {
     bool hit = false;
     vec4 texel = vec4(0.0);
     uint i = 0u;
-    for (; i < n; ++i) {
-        texel = texture(volume_tex, tc0 + float(i) * dtc);
+    while (i < n) {
+        vec3 tc = tc0 + float(i) * dtc;
+        texel = texture(volume_tex, tc);
         if (SCALAR(texel) >= P.iso.w) {
             hit = true;
             break;
         }
+#if LEAPING
+        // Distance-field leaping (thesis Sect. 3.2.4): the free distance (less the safety
+        // margin) rounded down to whole samples (Fig 3.9), so the samples that are taken lie
+        // on the same grid as without leaping. Eq 3.3 takes the larger of leap and step;
+        // Eq 3.4 (P.leap.z) leaps only where more than a voxel is free.
+        float free_dist = texture(leap_tex, tc).r - P.leap.x;
+        float k = floor(free_dist / dt);
+        bool leap = k > 1.0 && (P.leap.z < 0.5 || free_dist > P.leap.y);
+        i += leap ? uint(k) : 1u;
+#else
+        i += 1u;
+#endif
     }
     if (hit) {
         vec4 c = vec4(blinn_phong(P.iso.rgb, surface_normal(texel, view), P.light_dir.xyz, view), 1.0);

@@ -6,6 +6,10 @@ vec2 table_uv(float sf, float sb) {
     return vec2(sf, sb) * (255.0 / 256.0) + 0.5 / 256.0;
 }
 
+#if LEAPING
+layout(set = 0, binding = 5) uniform sampler3D leap_tex;  // world distance to the iso-surface's voxels
+#endif
+
 #if CLASSIFY_POST
 #include "lib/opacity.glsl"
 layout(set = 0, binding = 2) uniform sampler1D tf_tex;

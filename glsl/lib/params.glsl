@@ -15,4 +15,5 @@ layout(set = 0, binding = 0, std140) uniform Params {
     vec4 iso_values[2]; // multi-iso: the iso-values in ascending order (at most 8)
     vec4 iso_front[8];  // multi-iso, per iso-value: front-face rgb, opacity
     vec4 iso_back[8];   // back-face rgb, opacity
+    vec4 leap;          // leaping: x safety margin, y one voxel (world units), z 1 for Eq 3.4
 } P;

@@ -41,6 +41,8 @@ struct Setup<'a> {
     effects: Vec<(&'static EffectDef, Vec<f64>)>,
     isos: Vec<IsoSurface>,
     planes: SlicePlanes,
+    /// Leaping: the distance field, the margin, one voxel, and Eq 3.4's threshold rule.
+    leap: Option<(&'a [f32], f64, f64, bool)>,
 }
 
 /// Blinn-Phong as in thesis Eq 3.9, I = Ia + Id Il (N.L) + Il (N.H)^m, with the material
@@ -168,6 +170,24 @@ impl Setup<'_> {
                     }
                 }
             }
+            Classification::Iso if self.leap.is_some() => {
+                // The same leaping rule as glsl/ios.frag, on the same distance values.
+                let (dist, margin, voxel, threshold) = self.leap.expect("checked");
+                let mut i = 0usize;
+                while i < points.len() {
+                    let p = points[i];
+                    taken += 1;
+                    if self.scalar(tc(p)) >= s.iso as f32 as f64 {
+                        let rgb = blinn_phong(s.iso_color, self.normal(tc(p), v), self.light_dir, v, &s.light);
+                        let rgb = self.shade_effects(p, [rgb[0], rgb[1], rgb[2], 1.0]);
+                        return ([rgb[0], rgb[1], rgb[2], 1.0], taken);
+                    }
+                    let free = trilinear_lerp(self.field.dims, tc(p), |k| dist[k] as f64) - margin;
+                    let k = (free / self.step).floor();
+                    let leap = k > 1.0 && (!threshold || free > voxel);
+                    i += if leap { k as usize } else { 1 };
+                }
+            }
             Classification::Iso => {
                 for &p in &points {
                     taken += 1;
@@ -268,6 +288,11 @@ pub fn render(scene: &Scene, prep: &Prepared) -> Image {
         effects: effects::active(scene),
         isos: scene.sorted_isos_f32(),
         planes: SlicePlanes::new(&frame, half.length(), scene.step()),
+        leap: prep.leap_distance.as_deref().map(|d| {
+            let world = prep.field.physical_extent().iter().copied().fold(0.0, f64::max);
+            let voxel = prep.field.spacing.iter().copied().fold(f64::INFINITY, f64::min) / world;
+            (d, scene.leap_margin(&prep.field), voxel, scene.accel.leap_rule == crate::scene::LeapRule::Threshold)
+        }),
     };
     let (w, h) = (scene.width() as usize, scene.height() as usize);
     let mut out = vec![([0.0; 4], 0u32); w * h];

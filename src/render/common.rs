@@ -36,6 +36,7 @@ pub struct Params {
     iso_values: [[f32; 4]; 2],
     iso_front: [[f32; 4]; MAX_ISOS],
     iso_back: [[f32; 4]; MAX_ISOS],
+    leap: [f32; 4],
 }
 
 pub fn volume_format(p: Precision, gradient: bool) -> vk::Format {
@@ -96,6 +97,17 @@ pub fn table_specs(scene: &Scene) -> Vec<TableSpec> {
                 vk::Filter::NEAREST,
             ),
         ],
+        Classification::Iso if scene.accel.leaping == crate::scene::Leaping::Distance => {
+            let [x, y, z] = scene.dataset.dims();
+            vec![t(
+                "leap distance",
+                5,
+                vk::ImageType::TYPE_3D,
+                vk::Format::R32_SFLOAT,
+                [x as u32, y as u32, z as u32],
+                vk::Filter::LINEAR,
+            )]
+        }
         Classification::Iso => vec![],
     }
 }
@@ -106,6 +118,13 @@ fn table_texels(name: &str, prep: &Prepared) -> Vec<u8> {
         "pre-integration table" => prep.preint.as_ref().expect("Prepared builds it for pre").texels(),
         "iso weight table" => prep.iso_tables.as_ref().expect("Prepared builds it for table multi-iso").weight_texels(),
         "iso colour table" => prep.iso_tables.as_ref().expect("Prepared builds it for table multi-iso").color_texels(),
+        "leap distance" => prep
+            .leap_distance
+            .as_ref()
+            .expect("Prepared builds it for leaping")
+            .iter()
+            .flat_map(|v| v.to_le_bytes())
+            .collect(),
         other => unreachable!("no texels for table {other}"),
     }
 }
@@ -161,6 +180,8 @@ pub struct Shared {
     table_ratio: f64,
     box_half: [f64; 3],
     reference_step: f64,
+    /// Leaping: safety margin, one voxel (world units), rule (0: Eq 3.3, 1: Eq 3.4).
+    leap: [f32; 4],
     /// What was created, in order.
     pub resources: Vec<Resource>,
 }
@@ -300,7 +321,15 @@ impl Shared {
             (set_layout, pool, set)
         };
         let e = prep.field.box_extent();
+        let world = prep.field.physical_extent().iter().copied().fold(0.0, f64::max);
+        let voxel = prep.field.spacing.iter().copied().fold(f64::INFINITY, f64::min) / world;
         Ok(Self {
+            leap: [
+                scene.leap_margin(&prep.field) as f32,
+                voxel as f32,
+                (scene.accel.leap_rule == crate::scene::LeapRule::Threshold) as u32 as f32,
+                0.0,
+            ],
             set_layout,
             set,
             descriptor_pool,
@@ -344,6 +373,7 @@ impl Shared {
             ],
             iso: [scene.iso_color[0] as f32, scene.iso_color[1] as f32, scene.iso_color[2] as f32, scene.iso as f32],
             counts: [scene.max_samples_per_ray(), scene.width(), scene.height(), isos.len().min(MAX_ISOS) as u32],
+            leap: self.leap,
             ..Params::default()
         };
         for (k, s) in isos.iter().enumerate().take(MAX_ISOS) {

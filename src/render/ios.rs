@@ -65,7 +65,9 @@ pub fn classification_defines(fs: Variant, scene: &Scene) -> Variant {
         .define("VOLUME_REMAPPED", (enc.gradient && enc.precision.remapped()) as u32);
     fs = match scene.classification {
         Classification::Post => fs.define("CLASSIFY_POST", 1).define("LIGHTING", scene.lighting as u32),
-        Classification::Iso => fs.define("CLASSIFY_ISO", 1),
+        Classification::Iso => fs
+            .define("CLASSIFY_ISO", 1)
+            .define("LEAPING", (scene.accel.leaping == crate::scene::Leaping::Distance) as u32),
         Classification::Pre => fs
             .define("CLASSIFY_PRE", 1)
             .define("LIGHTING", scene.lighting as u32)

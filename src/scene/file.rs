@@ -299,7 +299,7 @@ Scene keys (TOML; every key is optional, defaults are those of --print-scene):
   [camera]   projection = orthographic | perspective; yaw; pitch; zoom; fov; distance;
              pan = [x, y] (view-space eye shift)
   [light]    direction = [x, y, z] (view space); color; ambient; diffuse; specular; shininess
-  [accel]    ert = 0.98 (1 disables); leaping = \"off\"
+  [accel]    ert = 0.98 (1 disables); leaping = off | distance (IOS iso); leap_rule = max | threshold
   [oop]      clip = cpu | planes | none; iso_test = discard | alpha   (OOP has no ERT)
   [iom]      steps = 8 (samples per pass); query_every = 1; reuse_setup = false
   [[effects]] kind = \"depth-cue\"; strength = 0.6

@@ -308,6 +308,20 @@ impl Default for IomOptions {
 #[serde(rename_all = "kebab-case")]
 pub enum Leaping {
     Off,
+    /// Distance-field empty-space leaping for iso-surfaces (thesis Sect. 3.2.4): the
+    /// Euclidean distance from each voxel to the iso-surface's voxels lets a ray skip whole
+    /// samples, rounded down to the sample grid (Fig 3.9) and never past the surface.
+    Distance,
+}
+
+/// Which of the thesis's step rules leaping uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LeapRule {
+    /// Eq 3.3: the larger of the leap and the step.
+    Max,
+    /// Eq 3.4: leap only where the free distance exceeds one voxel, else step.
+    Threshold,
 }
 
 /// `[accel]`: accelerations.
@@ -317,13 +331,14 @@ pub struct Accel {
     /// Early ray termination: stop once accumulated opacity exceeds this (thesis: 0.98).
     /// 1.0 or more disables it.
     pub ert: f64,
-    /// Empty-space leaping; only "off" until the leaping issue lands.
+    /// Empty-space leaping: "off" or "distance" (iso-surfaces with IOS).
     pub leaping: Leaping,
+    pub leap_rule: LeapRule,
 }
 
 impl Default for Accel {
     fn default() -> Self {
-        Self { ert: 0.98, leaping: Leaping::Off }
+        Self { ert: 0.98, leaping: Leaping::Off, leap_rule: LeapRule::Max }
     }
 }
 
@@ -457,6 +472,14 @@ impl Scene {
             Technique::Oop => f64::INFINITY,
             _ => self.accel.ert,
         }
+    }
+
+    /// The leaping safety margin in world units: 1.5 voxel diagonals, covering the gap
+    /// between the voxel mask and the trilinear iso-surface and the interpolation of the
+    /// distance field.
+    pub fn leap_margin(&self, field: &Field) -> f64 {
+        let world = field.physical_extent().iter().copied().fold(0.0, f64::max);
+        1.5 * (field.spacing.iter().map(|s| s * s).sum::<f64>()).sqrt() / world
     }
 
     /// World-space step between samples.
@@ -628,6 +651,18 @@ impl Scene {
                 }
             }
         }
+        if self.accel.leaping == Leaping::Distance
+            && (self.technique != Technique::Ios || self.classification != Classification::Iso)
+        {
+            return Err(invalid(
+                "accel.leaping",
+                format!(
+                    "distance leaping is for iso-surfaces ray cast by IOS, not {:?} with {:?}",
+                    self.technique, self.classification
+                )
+                .to_lowercase(),
+            ));
+        }
         if !(2..=2048).contains(&self.preint_size) {
             return Err(invalid("preint_size", format!("{} is outside 2..=2048", self.preint_size)));
         }
@@ -675,6 +710,9 @@ pub struct Prepared {
     pub preint: Option<PreTable>,
     /// Iso weight and colour tables (multi-iso only).
     pub iso_tables: Option<IsoTables>,
+    /// Distance-field leaping: world-space distance from each voxel centre to the nearest
+    /// voxel at or above the iso-value (leaping only).
+    pub leap_distance: Option<Vec<f32>>,
 }
 
 impl Prepared {
@@ -692,6 +730,15 @@ impl Prepared {
             .then(|| PreTable::build(&tf, ratio, scene.preintegration, scene.preint_size as usize));
         let iso_tables = (scene.classification == Classification::MultiIso && scene.multi_iso == MultiIsoLookup::Table)
             .then(|| IsoTables::build(&scene.sorted_isos_f32(), crate::classify::tf::TF_SIZE));
-        Ok(Self { volume_name: volume.name, field, normals, tf, preint, iso_tables })
+        let leap_distance = (scene.accel.leaping == Leaping::Distance).then(|| {
+            let iso = scene.iso as f32;
+            let mask: Vec<bool> = field.values.iter().map(|v| *v >= iso).collect();
+            let world = field.physical_extent().iter().copied().fold(0.0, f64::max);
+            crate::volume::distance::distance_to(&mask, field.dims, field.spacing)
+                .into_iter()
+                .map(|d| (d as f64 / world).min(4.0) as f32)
+                .collect()
+        });
+        Ok(Self { volume_name: volume.name, field, normals, tf, preint, iso_tables, leap_distance })
     }
 }

@@ -1,0 +1,89 @@
+//! Distance-field empty-space leaping (IOS iso): with leaping on, images equal the images
+//! without it, on thin features, grazing views, anisotropic volumes and iso-values at voxel
+//! values; both step rules; fewer samples; and an over-eager leap is caught.
+
+mod common;
+use common::*;
+use voltex::scene::file::parse;
+use voltex::scene::{Prepared, Scene};
+
+fn scene(base: &str, set: &[&str]) -> Scene {
+    let o: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+    parse(base, "leap", None, &o).unwrap_or_else(|e| panic!("{e}"))
+}
+
+const SPHERES: &str = "classification = \"iso\"\niso = 0.54\nsamples = 256\nvolume_precision = \"float32\"\n[dataset]\nkind = \"sphere-meso\"\ndims = [64, 64, 8]\ninvert = true\n[viewport]\nwidth = 64\nheight = 64\n[camera]\npitch = 50.0\nzoom = 1.3\n";
+const BUCKY: &str = "classification = \"iso\"\niso = 0.4\nsamples = 192\n[dataset]\nkind = \"bucky\"\nsize = 32\n[viewport]\nwidth = 64\nheight = 64\n";
+const STEPS: &str = "classification = \"iso\"\niso = 0.33333333333333331\nsamples = 160\n[dataset]\nkind = \"steps\"\ndims = [24, 20, 13]\nlevels = 4\nspacing = [1.0, 1.0, 2.0]\n[viewport]\nwidth = 64\nheight = 64\n";
+
+/// Render with and without leaping; the images must be identical (leaps land on the same
+/// sample grid and never skip the first hit).
+fn same_with_and_without(
+    ctx: &voltex::vk::Context,
+    sh: &voltex::vk::ShaderCompiler,
+    base: &str,
+    set: &[&str],
+) -> (f64, f64) {
+    let mut on = set.to_vec();
+    on.push("accel.leaping=distance");
+    let (a, b) = (scene(base, set), scene(base, &on));
+    let (pa, pb) = (Prepared::new(&a).unwrap(), Prepared::new(&b).unwrap());
+    let (ia, ib) = (gpu_render(ctx, sh, &a, &pa).image, gpu_render(ctx, sh, &b, &pb).image);
+    let e = ib.error(&ia, VISIBLE);
+    assert!(e.max_abs == 0.0, "{set:?}: leaping changed the image: {e}");
+    check_against_reference(ctx, sh, &b, ISO_TOL, 0.01);
+    let mean = |s: &Scene, p: &Prepared| {
+        let r = voltex::reference::render(s, p);
+        r.samples.iter().map(|&n| n as f64).sum::<f64>() / r.samples.iter().filter(|&&n| n > 0).count().max(1) as f64
+    };
+    (mean(&a, &pa), mean(&b, &pb))
+}
+
+#[test]
+fn leaping_never_changes_the_image() {
+    with_gpu(|ctx, sh| {
+        for rule in ["max", "threshold"] {
+            let r = format!("accel.leap_rule={rule}");
+            // Thin features: small spheres in a thin slab.
+            same_with_and_without(ctx, sh, SPHERES, &[&r]);
+            // Empty space around the atoms: leaping saves samples.
+            let (without, with) = same_with_and_without(ctx, sh, BUCKY, &[&r, "camera.yaw=20"]);
+            eprintln!("{rule}: samples per ray {without:.1} -> {with:.1}");
+            assert!(with < 0.8 * without, "leaping must save samples: {without} -> {with}");
+            // Grazing views: nearly edge-on.
+            same_with_and_without(ctx, sh, SPHERES, &[&r, "camera.pitch=88", "camera.yaw=3"]);
+            same_with_and_without(ctx, sh, BUCKY, &[&r, "camera.yaw=45", "camera.pitch=35.26"]);
+            // Anisotropic 1:1:2 spacing, odd sizes, an iso-value equal to a voxel value.
+            same_with_and_without(ctx, sh, STEPS, &[&r, "camera.yaw=60", "camera.pitch=20"]);
+            // Perspective from close by.
+            same_with_and_without(ctx, sh, BUCKY, &[&r, "camera.projection=perspective", "camera.distance=1.2"]);
+        }
+    });
+}
+
+/// The equality check catches an over-eager leap: a distance field that claims four times
+/// the free space steps over surfaces.
+#[test]
+fn an_over_eager_leap_is_caught() {
+    with_gpu(|ctx, sh| {
+        let a = scene(BUCKY, &["camera.yaw=30"]);
+        let b = scene(BUCKY, &["camera.yaw=30", "accel.leaping=distance"]);
+        let pa = Prepared::new(&a).unwrap();
+        let mut pb = Prepared::new(&b).unwrap();
+        pb.leap_distance.as_mut().unwrap().iter_mut().for_each(|d| *d *= 4.0);
+        let e = gpu_render(ctx, sh, &b, &pb).image.error(&gpu_render(ctx, sh, &a, &pa).image, VISIBLE);
+        assert!(e.max_abs > 0.1, "a 4x overestimated distance field must break the image: {e}");
+    });
+}
+
+#[test]
+fn leaping_is_validated_and_planned() {
+    let e = parse(BUCKY, "s", None, &["classification=post".into(), "accel.leaping=distance".into()]).unwrap_err();
+    assert!(e.to_string().contains("accel.leaping"), "{e}");
+    let s = scene(BUCKY, &["accel.leaping=distance"]);
+    let plan = voltex::render::plan(&s).unwrap();
+    assert!(plan.resources.iter().any(|r| r.name == "leap distance"));
+    assert!(plan.variants[1].defines.get("LEAPING").map(String::as_str) == Some("1"));
+    let s = scene(BUCKY, &[]);
+    assert!(!voltex::render::plan(&s).unwrap().resources.iter().any(|r| r.name == "leap distance"));
+}
