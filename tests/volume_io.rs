@@ -189,10 +189,33 @@ fn real_ct_and_mri_render_like_the_reference() {
             ("ct-skin-bone.toml", common::Tolerance { rmse: 1e-3, max_abs: 0.05, pct_over: 0.5 }),
             ("ct-bone-iso.toml", common::ISO_TOL),
             ("mri-post.toml", common::Tolerance { rmse: 1e-3, max_abs: 0.05, pct_over: 0.5 }),
+            ("ct-dist.toml", common::ISO_TOL),
         ] {
             let set = ["viewport.width=64".to_string(), "viewport.height=64".to_string(), "samples=128".to_string()];
             let s = voltex::scene::file::load(&dir.join(scene), &set).unwrap();
             common::check_against_reference(ctx, sh, &s, tol, 0.05);
         }
+    });
+}
+
+/// The CTHeadDist-like field: leaping on and off give the same image.
+#[test]
+fn real_ct_distance_field_leaps_without_changing_the_image() {
+    let Some(_) = data("cranium.raw") else { return };
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/ct-dist.toml");
+    let set = |leap: &str| {
+        ["viewport.width=64", "viewport.height=64", "samples=128", leap]
+            .iter()
+            .map(|s| s.to_string())
+            .collect::<Vec<_>>()
+    };
+    let on = voltex::scene::file::load(&p, &set("accel.leaping=distance")).unwrap();
+    let off = voltex::scene::file::load(&p, &set("accel.leaping=off")).unwrap();
+    common::with_gpu(|ctx, sh| {
+        let (pa, pb) = (voltex::scene::Prepared::new(&on).unwrap(), voltex::scene::Prepared::new(&off).unwrap());
+        let a = common::gpu_render(ctx, sh, &on, &pa).image;
+        let b = common::gpu_render(ctx, sh, &off, &pb).image;
+        assert_eq!(a.error(&b, common::VISIBLE).max_abs, 0.0);
+        assert!(a.coverage() > 0.05, "the skull is visible");
     });
 }

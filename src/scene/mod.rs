@@ -71,6 +71,22 @@ pub enum DatasetKind {
     File,
 }
 
+/// `[dataset] distance = { threshold = 0.5, range = 32 }`: replace the (windowed) field by the
+/// signed Euclidean distance to the region at or above `threshold`, in voxels of the finest
+/// axis, positive outside, mapped to [0, 1] as d / (2 range) + 0.5 (so the surface is at
+/// 0.5). A CTHeadDist-like field from a CT: threshold bone. Cached on disk by its inputs.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DistanceOptions {
+    pub threshold: f64,
+    #[serde(default = "default_range")]
+    pub range: f64,
+}
+
+fn default_range() -> f64 {
+    32.0
+}
+
 /// `[dataset]`: a synthetic generator with its size, or a raw file with its loader options.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -103,6 +119,9 @@ pub struct DatasetDesc {
     /// Map the windowed value v to 1 - v: turns a distance field (positive outside) into
     /// an inside-high field whose iso-surface `scalar >= iso` is the solid.
     pub invert: bool,
+    /// Derive a distance field from the volume (applied before `invert`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub distance: Option<DistanceOptions>,
 }
 
 impl Default for DatasetDesc {
@@ -117,6 +136,7 @@ impl Default for DatasetDesc {
             spacing: [1.0; 3],
             window: None,
             invert: false,
+            distance: None,
             levels: None,
             offset: None,
             scale: None,
@@ -560,6 +580,17 @@ impl Scene {
                 return Err(invalid("dataset.window", format!("{w:?}: needs lo < hi")));
             }
         }
+        if let Some(dist) = &d.distance {
+            if !(0.0..=1.0).contains(&dist.threshold) {
+                return Err(invalid(
+                    "dataset.distance.threshold",
+                    format!("{} is outside [0, 1] (a windowed scalar)", dist.threshold),
+                ));
+            }
+            if !(dist.range > 0.0 && dist.range <= 4096.0) {
+                return Err(invalid("dataset.distance.range", format!("{} must be in (0, 4096] voxels", dist.range)));
+            }
+        }
         match d.kind {
             DatasetKind::File => {
                 if d.path.is_none() {
@@ -720,6 +751,9 @@ impl Prepared {
         scene.validate().map_err(|e| anyhow::anyhow!("{}: {}", e.key, e.message))?;
         let volume = scene.dataset.load()?;
         let mut field = volume.to_field(scene.dataset.window());
+        if let Some(d) = &scene.dataset.distance {
+            field.values = distance_field_cached(&scene.dataset, &field, d);
+        }
         if scene.dataset.invert {
             field.values.iter_mut().for_each(|v| *v = 1.0 - *v);
         }
@@ -741,4 +775,48 @@ impl Prepared {
         });
         Ok(Self { volume_name: volume.name, field, normals, tf, preint, iso_tables, leap_distance })
     }
+}
+
+/// The distance field of `DistanceOptions`, read from the on-disk cache when the same inputs
+/// made it before (`$XDG_CACHE_HOME/voltex` or `~/.cache/voltex`, a NIfTI file named by a
+/// hash of the dataset description, the field's size and the source file's length and
+/// modification time).
+fn distance_field_cached(desc: &DatasetDesc, field: &Field, opts: &DistanceOptions) -> Vec<f32> {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    format!("{desc:?}|{:?}|{:?}|v1", field.dims, field.spacing).hash(&mut h);
+    if let Some(p) = &desc.path {
+        if let Ok(m) = std::fs::metadata(p) {
+            m.len().hash(&mut h);
+            m.modified().ok().hash(&mut h);
+        }
+    }
+    let dir = std::env::var_os("XDG_CACHE_HOME")
+        .map(std::path::PathBuf::from)
+        .or_else(|| std::env::var_os("HOME").map(|d| std::path::PathBuf::from(d).join(".cache")))
+        .unwrap_or_else(std::env::temp_dir)
+        .join("voltex");
+    let path = dir.join(format!("distance-{:016x}.nii", h.finish()));
+    if let Ok(v) = crate::volume::io::load_nifti(&path) {
+        if v.dims == field.dims {
+            if let crate::volume::Voxels::F32(d) = v.voxels {
+                return d;
+            }
+        }
+    }
+    let mask: Vec<bool> = field.values.iter().map(|v| *v as f64 >= opts.threshold).collect();
+    let voxel = field.spacing.iter().copied().fold(f64::INFINITY, f64::min);
+    let values: Vec<f32> = crate::volume::distance::signed_distance(&mask, field.dims, field.spacing)
+        .into_iter()
+        .map(|d| ((d as f64 / voxel) / (2.0 * opts.range) + 0.5).clamp(0.0, 1.0) as f32)
+        .collect();
+    let vol = Volume {
+        name: "distance".into(),
+        dims: field.dims,
+        spacing: field.spacing,
+        voxels: crate::volume::Voxels::F32(values.clone()),
+    };
+    // The cache is an optimisation: failing to write it is not an error.
+    let _ = std::fs::create_dir_all(&dir).and_then(|_| std::fs::write(&path, crate::volume::io::nifti_bytes(&vol)));
+    values
 }
