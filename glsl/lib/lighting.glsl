@@ -1,23 +1,25 @@
 // Blinn-Phong, thesis Eq 3.9: I = Ia + Id Il (N.L) + Il (N.H)^m, the material colour c
 // scaling the ambient and diffuse terms, specular white. Twin of reference::blinn_phong.
-vec3 blinn_phong(vec3 c, vec3 n, vec3 l, vec3 v) {
+
+// (N.L, specular term) for normal n, light l, view v.
+vec2 blinn_phong_terms(vec3 n, vec3 l, vec3 v) {
     vec3 hs = l + v;
     vec3 h = dot(hs, hs) > 1e-24 ? normalize(hs) : vec3(0.0);
     float nl = max(dot(n, l), 0.0);
     float nh = max(dot(n, h), 0.0);
-    float spec = nh > 0.0 ? P.material.y * pow(nh, P.light_dir.w) : 0.0;
+    return vec2(nl, nh > 0.0 ? P.material.y * pow(nh, P.light_dir.w) : 0.0);
+}
+
+vec3 blinn_phong(vec3 c, vec3 n, vec3 l, vec3 v) {
+    vec2 t = blinn_phong_terms(n, l, v);
     vec3 lc = P.light_color.rgb;
-    return clamp(c * (P.light_color.w + P.material.x * lc * nl) + lc * spec, 0.0, 1.0);
+    return clamp(c * (P.light_color.w + P.material.x * lc * t.x) + lc * t.y, 0.0, 1.0);
 }
 
 // Eq 3.9 on an associated colour (c = colour * alpha, as a pre-integrated slab gives): the
 // specular term is weighted by the opacity, and the result never exceeds alpha.
 vec3 blinn_phong_associated(vec4 c, vec3 n, vec3 l, vec3 v) {
-    vec3 hs = l + v;
-    vec3 h = dot(hs, hs) > 1e-24 ? normalize(hs) : vec3(0.0);
-    float nl = max(dot(n, l), 0.0);
-    float nh = max(dot(n, h), 0.0);
-    float spec = nh > 0.0 ? P.material.y * pow(nh, P.light_dir.w) : 0.0;
+    vec2 t = blinn_phong_terms(n, l, v);
     vec3 lc = P.light_color.rgb;
-    return clamp(c.rgb * (P.light_color.w + P.material.x * lc * nl) + c.a * lc * spec, 0.0, c.a);
+    return clamp(c.rgb * (P.light_color.w + P.material.x * lc * t.x) + c.a * lc * t.y, 0.0, c.a);
 }

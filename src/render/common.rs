@@ -443,15 +443,7 @@ pub fn record_target_readback(ctx: &Context, cmd: vk::CommandBuffer, target: &Im
         (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_READ, vk::ImageLayout::TRANSFER_SRC_OPTIMAL),
     );
     record_readback(ctx, cmd, target, readback);
-    let host = [vk::BufferMemoryBarrier2::default()
-        .src_stage_mask(vk::PipelineStageFlags2::COPY)
-        .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
-        .dst_stage_mask(vk::PipelineStageFlags2::HOST)
-        .dst_access_mask(vk::AccessFlags2::HOST_READ)
-        .buffer(readback.raw)
-        .size(vk::WHOLE_SIZE)];
-    // SAFETY: recording; the buffer is alive.
-    unsafe { ctx.device.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().buffer_memory_barriers(&host)) };
+    record_host_read(ctx, cmd, readback);
 }
 
 /// IEEE half to float.
@@ -644,19 +636,43 @@ pub fn pipeline_with(
     }
 }
 
-/// Begin dynamic rendering into `target` (clearing it to 0), with viewport and scissor set.
+/// Begin dynamic rendering into `target` (cleared to 0), with viewport and scissor set.
 pub fn begin_rendering(ctx: &Context, cmd: vk::CommandBuffer, target: &Image) {
+    begin_rendering_with(ctx, cmd, target, true, None)
+}
+
+/// Begin dynamic rendering into `target`, clearing it to 0 or loading it, with an optional
+/// D32 depth attachment (cleared to 1 or loaded); viewport and scissor cover the target.
+pub fn begin_rendering_with(
+    ctx: &Context,
+    cmd: vk::CommandBuffer,
+    target: &Image,
+    clear: bool,
+    depth: Option<(&Image, bool)>,
+) {
     let extent = vk::Extent2D { width: target.extent.width, height: target.extent.height };
+    let load = |c: bool| if c { vk::AttachmentLoadOp::CLEAR } else { vk::AttachmentLoadOp::LOAD };
     let color = [vk::RenderingAttachmentInfo::default()
         .image_view(target.view)
         .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-        .load_op(vk::AttachmentLoadOp::CLEAR)
+        .load_op(load(clear))
         .store_op(vk::AttachmentStoreOp::STORE)
         .clear_value(vk::ClearValue { color: vk::ClearColorValue { float32: [0.0; 4] } })];
-    let rendering = vk::RenderingInfo::default()
+    let depth_info = depth.map(|(img, clear_depth)| {
+        vk::RenderingAttachmentInfo::default()
+            .image_view(img.view)
+            .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
+            .load_op(load(clear_depth))
+            .store_op(vk::AttachmentStoreOp::STORE)
+            .clear_value(vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 1.0, stencil: 0 } })
+    });
+    let mut rendering = vk::RenderingInfo::default()
         .render_area(vk::Rect2D { offset: vk::Offset2D::default(), extent })
         .layer_count(1)
         .color_attachments(&color);
+    if let Some(d) = &depth_info {
+        rendering = rendering.depth_attachment(d);
+    }
     let viewport = vk::Viewport {
         x: 0.0,
         y: 0.0,
@@ -665,12 +681,73 @@ pub fn begin_rendering(ctx: &Context, cmd: vk::CommandBuffer, target: &Image) {
         min_depth: 0.0,
         max_depth: 1.0,
     };
-    // SAFETY: recording; the target is in COLOR_ATTACHMENT_OPTIMAL.
+    // SAFETY: recording; the attachments are in the layouts named above.
     unsafe {
         ctx.device.cmd_begin_rendering(cmd, &rendering);
         ctx.device.cmd_set_viewport(cmd, 0, &[viewport]);
         ctx.device.cmd_set_scissor(cmd, 0, &[vk::Rect2D { offset: vk::Offset2D::default(), extent }]);
     }
+}
+
+/// The colour target of a single-pass technique and its host-visible readback buffer,
+/// recorded in `resources`.
+pub fn target_and_readback(
+    ctx: &Context,
+    name: &str,
+    format: vk::Format,
+    scene: &Scene,
+    resources: &mut Vec<Resource>,
+) -> Result<(Image, Buffer), VkError> {
+    let target = Image::new(
+        ctx,
+        name,
+        vk::ImageType::TYPE_2D,
+        format,
+        vk::Extent3D { width: scene.width(), height: scene.height(), depth: 1 },
+        vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
+    )?;
+    resources.push(Resource::image("target", &target));
+    let readback =
+        Buffer::new(ctx, "readback", target.bytes, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?;
+    resources.push(Resource::buffer("readback", readback.size));
+    Ok((target, readback))
+}
+
+/// Record a host-visibility barrier for a readback buffer written by a copy.
+pub fn record_host_read(ctx: &Context, cmd: vk::CommandBuffer, readback: &Buffer) {
+    let host = [vk::BufferMemoryBarrier2::default()
+        .src_stage_mask(vk::PipelineStageFlags2::COPY)
+        .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
+        .dst_stage_mask(vk::PipelineStageFlags2::HOST)
+        .dst_access_mask(vk::AccessFlags2::HOST_READ)
+        .buffer(readback.raw)
+        .size(vk::WHOLE_SIZE)];
+    // SAFETY: recording; the buffer is alive.
+    unsafe { ctx.device.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().buffer_memory_barriers(&host)) };
+}
+
+/// One frame of a single-pass technique: reset the queries, clear the target, bracket the
+/// pass `name` with its queries around `draw` (which binds and draws inside the rendering
+/// instance), read the target back. Returns the CPU submit-to-fence time.
+pub fn single_pass_frame(
+    ctx: &Context,
+    queries: &mut crate::vk::PassQueries,
+    target: &Image,
+    readback: &Buffer,
+    name: &str,
+    draw: impl FnOnce(vk::CommandBuffer),
+) -> Result<f64, VkError> {
+    ctx.submit_and_wait(|cmd| {
+        queries.reset(ctx, cmd);
+        target_to_attachment(ctx, cmd, target);
+        let pass = queries.begin(ctx, cmd, name);
+        begin_rendering(ctx, cmd, target);
+        draw(cmd);
+        // SAFETY: matches begin_rendering above.
+        unsafe { ctx.device.cmd_end_rendering(cmd) };
+        queries.end(ctx, cmd, pass);
+        record_target_readback(ctx, cmd, target, readback);
+    })
 }
 
 /// Record: target UNDEFINED -> COLOR_ATTACHMENT_OPTIMAL.

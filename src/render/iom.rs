@@ -302,42 +302,7 @@ impl IomRenderer {
     /// Dynamic rendering into `color` (LOAD or CLEAR), with the depth target when `depth` is
     /// given (CLEAR to 1 on the first main pass, LOAD after).
     fn begin(&self, ctx: &Context, cmd: vk::CommandBuffer, color: &Image, clear: bool, depth: Option<bool>) {
-        let extent = vk::Extent2D { width: color.extent.width, height: color.extent.height };
-        let ca = [vk::RenderingAttachmentInfo::default()
-            .image_view(color.view)
-            .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
-            .load_op(if clear { vk::AttachmentLoadOp::CLEAR } else { vk::AttachmentLoadOp::LOAD })
-            .store_op(vk::AttachmentStoreOp::STORE)
-            .clear_value(vk::ClearValue { color: vk::ClearColorValue { float32: [0.0; 4] } })];
-        let da = depth.map(|clear_depth| {
-            vk::RenderingAttachmentInfo::default()
-                .image_view(self.depth.view)
-                .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
-                .load_op(if clear_depth { vk::AttachmentLoadOp::CLEAR } else { vk::AttachmentLoadOp::LOAD })
-                .store_op(vk::AttachmentStoreOp::STORE)
-                .clear_value(vk::ClearValue { depth_stencil: vk::ClearDepthStencilValue { depth: 1.0, stencil: 0 } })
-        });
-        let mut info = vk::RenderingInfo::default()
-            .render_area(vk::Rect2D { offset: vk::Offset2D::default(), extent })
-            .layer_count(1)
-            .color_attachments(&ca);
-        if let Some(d) = &da {
-            info = info.depth_attachment(d);
-        }
-        let viewport = vk::Viewport {
-            x: 0.0,
-            y: 0.0,
-            width: extent.width as f32,
-            height: extent.height as f32,
-            min_depth: 0.0,
-            max_depth: 1.0,
-        };
-        // SAFETY: recording; attachments are in the layouts named above.
-        unsafe {
-            ctx.device.cmd_begin_rendering(cmd, &info);
-            ctx.device.cmd_set_viewport(cmd, 0, &[viewport]);
-            ctx.device.cmd_set_scissor(cmd, 0, &[vk::Rect2D { offset: vk::Offset2D::default(), extent }]);
-        }
+        common::begin_rendering_with(ctx, cmd, color, clear, depth.map(|c| (&self.depth, c)));
     }
 
     fn end(ctx: &Context, cmd: vk::CommandBuffer) {
@@ -512,17 +477,7 @@ impl IomRenderer {
                 (vk::AccessFlags2::TRANSFER_READ, vk::ImageLayout::TRANSFER_SRC_OPTIMAL),
             );
             crate::vk::memory::record_readback(ctx, cmd, result, readback);
-            let host = [vk::BufferMemoryBarrier2::default()
-                .src_stage_mask(vk::PipelineStageFlags2::COPY)
-                .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
-                .dst_stage_mask(vk::PipelineStageFlags2::HOST)
-                .dst_access_mask(vk::AccessFlags2::HOST_READ)
-                .buffer(readback.raw)
-                .size(vk::WHOLE_SIZE)];
-            // SAFETY: recording; the buffer is alive.
-            unsafe {
-                ctx.device.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().buffer_memory_barriers(&host))
-            };
+            common::record_host_read(ctx, cmd, readback);
             transition(
                 ctx,
                 cmd,

@@ -12,7 +12,6 @@ use super::{FrameResult, Plan, Resource};
 use crate::scene::{effects, Classification, MultiIsoLookup, Prepared, Scene};
 use crate::vk::{Buffer, Context, Image, PassQueries, ShaderCompiler, Stage, Variant, VkError};
 use ash::vk;
-use gpu_allocator::MemoryLocation;
 
 /// The RGBA32F target: IOS composites in the shader, so the target only stores the result.
 pub const TARGET_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
@@ -121,18 +120,7 @@ impl IosRenderer {
     ) -> Result<Self, VkError> {
         let shared = Shared::new(ctx, scene, prep)?;
         let mut resources = shared.resources.clone();
-        let target = Image::new(
-            ctx,
-            "ios target",
-            vk::ImageType::TYPE_2D,
-            TARGET_FORMAT,
-            vk::Extent3D { width: scene.width(), height: scene.height(), depth: 1 },
-            vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
-        )?;
-        resources.push(Resource::image("target", &target));
-        let readback =
-            Buffer::new(ctx, "readback", target.bytes, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?;
-        resources.push(Resource::buffer("readback", readback.size));
+        let (target, readback) = common::target_and_readback(ctx, "ios target", TARGET_FORMAT, scene, &mut resources)?;
         let mut variants = variants(scene);
         if fetch_ceiling {
             variants.1 = variants.1.define("FETCH_CEILING", 1);
@@ -167,25 +155,17 @@ impl IosRenderer {
             return Err(VkError::Setup("viewport changed: build a new renderer".into()));
         }
         self.shared.update(scene)?;
-        let queries = &mut self.queries;
-        let (target, readback) = (&self.target, &self.readback);
         let (pipeline, layout, set) = (self.pipeline, self.pipeline_layout, self.shared.set);
-        let cpu_ms = ctx.submit_and_wait(|cmd| {
-            queries.reset(ctx, cmd);
-            common::target_to_attachment(ctx, cmd, target);
-            let pass = queries.begin(ctx, cmd, "raycast");
-            common::begin_rendering(ctx, cmd, target);
-            // SAFETY: all bound objects are alive; the command buffer is recording.
-            unsafe {
-                ctx.device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
-                ctx.device.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, layout, 0, &[set], &[]);
-                // The 12 triangles of the bounding box, from gl_VertexIndex.
-                ctx.device.cmd_draw(cmd, 36, 1, 0, 0);
-                ctx.device.cmd_end_rendering(cmd);
-            }
-            queries.end(ctx, cmd, pass);
-            common::record_target_readback(ctx, cmd, target, readback);
-        })?;
+        let cpu_ms =
+            common::single_pass_frame(ctx, &mut self.queries, &self.target, &self.readback, "raycast", |cmd| {
+                // SAFETY: all bound objects are alive; recording inside the rendering instance.
+                unsafe {
+                    ctx.device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
+                    ctx.device.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, layout, 0, &[set], &[]);
+                    // The 12 triangles of the bounding box, from gl_VertexIndex.
+                    ctx.device.cmd_draw(cmd, 36, 1, 0, 0);
+                }
+            })?;
         let passes = self.queries.results(ctx)?;
         let image = common::decode_target(TARGET_FORMAT, scene.width(), scene.height(), self.readback.mapped());
         Ok(FrameResult { image, passes, cpu_submit_ms: cpu_ms })

@@ -192,18 +192,7 @@ impl OopRenderer {
             MemoryLocation::CpuToGpu,
         )?;
         resources.push(Resource::buffer("slice vertices", vertices.size));
-        let target = Image::new(
-            ctx,
-            "oop target",
-            vk::ImageType::TYPE_2D,
-            format,
-            vk::Extent3D { width: scene.width(), height: scene.height(), depth: 1 },
-            vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
-        )?;
-        resources.push(Resource::image("target", &target));
-        let readback =
-            Buffer::new(ctx, "readback", target.bytes, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?;
-        resources.push(Resource::buffer("readback", readback.size));
+        let (target, readback) = common::target_and_readback(ctx, "oop target", format, scene, &mut resources)?;
         let variants = variants(scene);
         // The over operator on associated colour: dst = src + (1 - src.a) dst, for alpha too.
         // Iso-surfaces are opaque: no blending, the nearest (last drawn) slice wins.
@@ -239,26 +228,19 @@ impl OopRenderer {
         }
         let bytes: Vec<u8> = verts.iter().flatten().flat_map(|v| v.to_le_bytes()).collect();
         self.vertices.write(&bytes);
-        let queries = &mut self.queries;
-        let (target, readback, vbuf, count) = (&self.target, &self.readback, self.vertices.raw, self.vertex_count);
+        let (vbuf, count) = (self.vertices.raw, self.vertex_count);
         let (pipeline, layout, set) = (self.pipeline, self.pipeline_layout, self.shared.set);
-        let cpu_ms = ctx.submit_and_wait(|cmd| {
-            queries.reset(ctx, cmd);
-            common::target_to_attachment(ctx, cmd, target);
-            let pass = queries.begin(ctx, cmd, "slices");
-            common::begin_rendering(ctx, cmd, target);
-            // SAFETY: all bound objects are alive; the command buffer is recording.
-            unsafe {
-                ctx.device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
-                ctx.device.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, layout, 0, &[set], &[]);
-                ctx.device.cmd_bind_vertex_buffers(cmd, 0, &[vbuf], &[0]);
-                // All slices in one draw, back to front: primitive order is blend order.
-                ctx.device.cmd_draw(cmd, count, 1, 0, 0);
-                ctx.device.cmd_end_rendering(cmd);
-            }
-            queries.end(ctx, cmd, pass);
-            common::record_target_readback(ctx, cmd, target, readback);
-        })?;
+        let cpu_ms =
+            common::single_pass_frame(ctx, &mut self.queries, &self.target, &self.readback, "slices", |cmd| {
+                // SAFETY: all bound objects are alive; recording inside the rendering instance.
+                unsafe {
+                    ctx.device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
+                    ctx.device.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, layout, 0, &[set], &[]);
+                    ctx.device.cmd_bind_vertex_buffers(cmd, 0, &[vbuf], &[0]);
+                    // All slices in one draw, back to front: primitive order is blend order.
+                    ctx.device.cmd_draw(cmd, count, 1, 0, 0);
+                }
+            })?;
         let passes = self.queries.results(ctx)?;
         let image = common::decode_target(self.format, scene.width(), scene.height(), self.readback.mapped());
         Ok(FrameResult { image, passes, cpu_submit_ms: cpu_ms })
