@@ -689,6 +689,74 @@ pub fn begin_rendering_with(
     }
 }
 
+/// What a single-pass builder (IOS, OOP) owns besides its geometry: the shared bindings,
+/// one pipeline, the target, its readback and the pass queries.
+pub struct SinglePass {
+    pub shared: Shared,
+    layout: vk::PipelineLayout,
+    pipeline: vk::Pipeline,
+    format: vk::Format,
+    target: Image,
+    readback: Buffer,
+    queries: crate::vk::PassQueries,
+}
+
+impl SinglePass {
+    /// Create the target and readback (recorded in `resources`) and the pipeline of
+    /// `variants` over the shared set.
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        ctx: &Context,
+        shaders: &crate::vk::ShaderCompiler,
+        scene: &Scene,
+        shared: Shared,
+        resources: &mut Vec<Resource>,
+        target_name: &str,
+        variants: &(crate::vk::Variant, crate::vk::Variant),
+        desc: &PipelineDesc,
+    ) -> Result<Self, VkError> {
+        let (target, readback) = target_and_readback(ctx, target_name, desc.format, scene, resources)?;
+        let (layout, pipeline) = pipeline_for(ctx, shaders, variants, shared.set_layout, desc)?;
+        let queries = crate::vk::PassQueries::new(ctx, 1)?;
+        Ok(Self { shared, layout, pipeline, format: desc.format, target, readback, queries })
+    }
+
+    /// One frame: check the viewport, write the parameters, record the pass `name` around
+    /// `draw(cmd, pipeline, layout, set)`, read the image and the queries back.
+    pub fn frame(
+        &mut self,
+        ctx: &Context,
+        scene: &Scene,
+        name: &str,
+        draw: impl FnOnce(vk::CommandBuffer, vk::Pipeline, vk::PipelineLayout, vk::DescriptorSet),
+    ) -> Result<super::FrameResult, VkError> {
+        if (scene.width(), scene.height()) != (self.target.extent.width, self.target.extent.height) {
+            return Err(VkError::Setup("viewport changed: build a new renderer".into()));
+        }
+        self.shared.update(scene)?;
+        let (pipeline, layout, set) = (self.pipeline, self.layout, self.shared.set);
+        let cpu_submit_ms = single_pass_frame(ctx, &mut self.queries, &self.target, &self.readback, name, |cmd| {
+            draw(cmd, pipeline, layout, set)
+        })?;
+        let passes = self.queries.results(ctx)?;
+        let image = decode_target(self.format, scene.width(), scene.height(), self.readback.mapped());
+        Ok(super::FrameResult { image, passes, cpu_submit_ms })
+    }
+
+    pub fn destroy(self, ctx: &Context) {
+        // SAFETY: submit_and_wait waited for every frame; nothing is in flight.
+        unsafe {
+            let _ = ctx.device.device_wait_idle();
+            ctx.device.destroy_pipeline(self.pipeline, None);
+            ctx.device.destroy_pipeline_layout(self.layout, None);
+        }
+        self.shared.destroy(ctx);
+        self.target.destroy(ctx);
+        self.readback.destroy(ctx);
+        self.queries.destroy(ctx);
+    }
+}
+
 /// The colour target of a single-pass technique and its host-visible readback buffer,
 /// recorded in `resources`.
 pub fn target_and_readback(

@@ -7,10 +7,10 @@
 //! dynamic rendering into an RGBA32F target: blending happens in the shader in float32
 //! (thesis Table 3.5: BP 32 for IOS).
 
-use super::common::{self, PipelineDesc, Shared};
+use super::common::{self, PipelineDesc, Shared, SinglePass};
 use super::{FrameResult, Plan, Resource};
 use crate::scene::{effects, Classification, MultiIsoLookup, Prepared, Scene};
-use crate::vk::{Buffer, Context, Image, PassQueries, ShaderCompiler, Stage, Variant, VkError};
+use crate::vk::{Context, ShaderCompiler, Stage, Variant, VkError};
 use ash::vk;
 
 /// The RGBA32F target: IOS composites in the shader, so the target only stores the result.
@@ -96,12 +96,7 @@ pub fn plan(scene: &Scene) -> Plan {
 
 pub struct IosRenderer {
     pub variants: (Variant, Variant),
-    shared: Shared,
-    pipeline_layout: vk::PipelineLayout,
-    pipeline: vk::Pipeline,
-    target: Image,
-    readback: Buffer,
-    queries: PassQueries,
+    pass: SinglePass,
     /// What was created, for `voltex check` and the tests.
     pub resources: Vec<Resource>,
 }
@@ -120,7 +115,6 @@ impl IosRenderer {
     ) -> Result<Self, VkError> {
         let shared = Shared::new(ctx, scene, prep)?;
         let mut resources = shared.resources.clone();
-        let (target, readback) = common::target_and_readback(ctx, "ios target", TARGET_FORMAT, scene, &mut resources)?;
         let mut variants = variants(scene);
         if fetch_ceiling {
             variants.1 = variants.1.define("FETCH_CEILING", 1);
@@ -134,53 +128,26 @@ impl IosRenderer {
             format: TARGET_FORMAT,
             depth: None,
         };
-        let (pipeline_layout, pipeline) = common::pipeline_for(ctx, shaders, &variants, shared.set_layout, &desc)?;
-        Ok(Self {
-            variants,
-            shared,
-            pipeline_layout,
-            pipeline,
-            target,
-            readback,
-            queries: PassQueries::new(ctx, 1)?,
-            resources,
-        })
+        let pass = SinglePass::new(ctx, shaders, scene, shared, &mut resources, "ios target", &variants, &desc)?;
+        Ok(Self { variants, pass, resources })
     }
 
     /// Render one frame of `scene` (camera, light, iso-value and ERT may differ from the
     /// scene the renderer was built for; the dataset, classification, tables and viewport
     /// may not).
     pub fn render(&mut self, ctx: &Context, scene: &Scene) -> Result<FrameResult, VkError> {
-        if (scene.width(), scene.height()) != (self.target.extent.width, self.target.extent.height) {
-            return Err(VkError::Setup("viewport changed: build a new renderer".into()));
-        }
-        self.shared.update(scene)?;
-        let (pipeline, layout, set) = (self.pipeline, self.pipeline_layout, self.shared.set);
-        let cpu_ms =
-            common::single_pass_frame(ctx, &mut self.queries, &self.target, &self.readback, "raycast", |cmd| {
-                // SAFETY: all bound objects are alive; recording inside the rendering instance.
-                unsafe {
-                    ctx.device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
-                    ctx.device.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, layout, 0, &[set], &[]);
-                    // The 12 triangles of the bounding box, from gl_VertexIndex.
-                    ctx.device.cmd_draw(cmd, 36, 1, 0, 0);
-                }
-            })?;
-        let passes = self.queries.results(ctx)?;
-        let image = common::decode_target(TARGET_FORMAT, scene.width(), scene.height(), self.readback.mapped());
-        Ok(FrameResult { image, passes, cpu_submit_ms: cpu_ms })
+        self.pass.frame(ctx, scene, "raycast", |cmd, pipeline, layout, set| {
+            // SAFETY: all bound objects are alive; recording inside the rendering instance.
+            unsafe {
+                ctx.device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
+                ctx.device.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, layout, 0, &[set], &[]);
+                // The 12 triangles of the bounding box, from gl_VertexIndex.
+                ctx.device.cmd_draw(cmd, 36, 1, 0, 0);
+            }
+        })
     }
 
     pub fn destroy(self, ctx: &Context) {
-        // SAFETY: submit_and_wait waited for every frame; nothing is in flight.
-        unsafe {
-            let _ = ctx.device.device_wait_idle();
-            ctx.device.destroy_pipeline(self.pipeline, None);
-            ctx.device.destroy_pipeline_layout(self.pipeline_layout, None);
-        }
-        self.shared.destroy(ctx);
-        self.target.destroy(ctx);
-        self.readback.destroy(ctx);
-        self.queries.destroy(ctx);
+        self.pass.destroy(ctx);
     }
 }

@@ -9,12 +9,12 @@
 //! oversize), or not at all (fragments outside discarded), so that the study can count what
 //! clipping saves. No early ray termination: back-to-front blending cannot stop a ray.
 
-use super::common::{self, PipelineDesc, Shared};
+use super::common::{self, PipelineDesc, Shared, SinglePass};
 use super::ios::classification_defines;
 use super::{FrameResult, Plan, Resource};
 use crate::scene::camera::{Frame, SlicePlanes};
 use crate::scene::{BlendPrecision, Classification, OopClip, OopIsoTest, Prepared, Scene};
-use crate::vk::{Buffer, Context, Image, PassQueries, ShaderCompiler, Stage, Variant, VkError};
+use crate::vk::{Buffer, Context, ShaderCompiler, Stage, Variant, VkError};
 use ash::vk;
 use glam::DVec3;
 use gpu_allocator::MemoryLocation;
@@ -153,15 +153,9 @@ fn slice_vertices(frame: &Frame, half: DVec3, step: f64, clip: OopClip) -> Vec<[
 
 pub struct OopRenderer {
     pub variants: (Variant, Variant),
-    shared: Shared,
-    pipeline_layout: vk::PipelineLayout,
-    pipeline: vk::Pipeline,
+    pass: SinglePass,
     vertices: Buffer,
     vertex_count: u32,
-    format: vk::Format,
-    target: Image,
-    readback: Buffer,
-    queries: PassQueries,
     pub resources: Vec<Resource>,
 }
 
@@ -192,72 +186,41 @@ impl OopRenderer {
             MemoryLocation::CpuToGpu,
         )?;
         resources.push(Resource::buffer("slice vertices", vertices.size));
-        let (target, readback) = common::target_and_readback(ctx, "oop target", format, scene, &mut resources)?;
         let variants = variants(scene);
         // The over operator on associated colour: dst = src + (1 - src.a) dst, for alpha too.
         // Iso-surfaces are opaque: no blending, the nearest (last drawn) slice wins.
         let blend = (scene.classification != Classification::Iso)
             .then_some((vk::BlendFactor::ONE, vk::BlendFactor::ONE_MINUS_SRC_ALPHA));
         let desc = PipelineDesc { cull: vk::CullModeFlags::NONE, blend, vertex_stride: Some(12), format, depth: None };
-        let (pipeline_layout, pipeline) = common::pipeline_for(ctx, shaders, &variants, shared.set_layout, &desc)?;
-        Ok(Self {
-            variants,
-            shared,
-            pipeline_layout,
-            pipeline,
-            vertices,
-            vertex_count,
-            format,
-            target,
-            readback,
-            queries: PassQueries::new(ctx, 1)?,
-            resources,
-        })
+        let pass = SinglePass::new(ctx, shaders, scene, shared, &mut resources, "oop target", &variants, &desc)?;
+        Ok(Self { variants, pass, vertices, vertex_count, resources })
     }
 
     pub fn render(&mut self, ctx: &Context, scene: &Scene) -> Result<FrameResult, VkError> {
-        if (scene.width(), scene.height()) != (self.target.extent.width, self.target.extent.height) {
-            return Err(VkError::Setup("viewport changed: build a new renderer".into()));
-        }
-        self.shared.update(scene)?;
         // The slices follow the view: rebuilt each frame on the CPU.
         let frame = scene.camera.frame(scene.width(), scene.height());
-        let verts = slice_vertices(&frame, DVec3::from(self.shared.box_half()), scene.step(), scene.oop.clip);
+        let verts = slice_vertices(&frame, DVec3::from(self.pass.shared.box_half()), scene.step(), scene.oop.clip);
         if verts.len() != self.vertex_count as usize {
             return Err(VkError::Setup("samples changed: build a new renderer".into()));
         }
         let bytes: Vec<u8> = verts.iter().flatten().flat_map(|v| v.to_le_bytes()).collect();
         self.vertices.write(&bytes);
         let (vbuf, count) = (self.vertices.raw, self.vertex_count);
-        let (pipeline, layout, set) = (self.pipeline, self.pipeline_layout, self.shared.set);
-        let cpu_ms =
-            common::single_pass_frame(ctx, &mut self.queries, &self.target, &self.readback, "slices", |cmd| {
-                // SAFETY: all bound objects are alive; recording inside the rendering instance.
-                unsafe {
-                    ctx.device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
-                    ctx.device.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, layout, 0, &[set], &[]);
-                    ctx.device.cmd_bind_vertex_buffers(cmd, 0, &[vbuf], &[0]);
-                    // All slices in one draw, back to front: primitive order is blend order.
-                    ctx.device.cmd_draw(cmd, count, 1, 0, 0);
-                }
-            })?;
-        let passes = self.queries.results(ctx)?;
-        let image = common::decode_target(self.format, scene.width(), scene.height(), self.readback.mapped());
-        Ok(FrameResult { image, passes, cpu_submit_ms: cpu_ms })
+        self.pass.frame(ctx, scene, "slices", |cmd, pipeline, layout, set| {
+            // SAFETY: all bound objects are alive; recording inside the rendering instance.
+            unsafe {
+                ctx.device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
+                ctx.device.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::GRAPHICS, layout, 0, &[set], &[]);
+                ctx.device.cmd_bind_vertex_buffers(cmd, 0, &[vbuf], &[0]);
+                // All slices in one draw, back to front: primitive order is blend order.
+                ctx.device.cmd_draw(cmd, count, 1, 0, 0);
+            }
+        })
     }
 
     pub fn destroy(self, ctx: &Context) {
-        // SAFETY: submit_and_wait waited for every frame; nothing is in flight.
-        unsafe {
-            let _ = ctx.device.device_wait_idle();
-            ctx.device.destroy_pipeline(self.pipeline, None);
-            ctx.device.destroy_pipeline_layout(self.pipeline_layout, None);
-        }
-        self.shared.destroy(ctx);
+        self.pass.destroy(ctx);
         self.vertices.destroy(ctx);
-        self.target.destroy(ctx);
-        self.readback.destroy(ctx);
-        self.queries.destroy(ctx);
     }
 }
 
