@@ -164,6 +164,7 @@ fn study(a: &StudyArgs) -> Result<()> {
     let ctx = Context::new(&ContextOptions {
         validation: validation(a.validation),
         device: a.device.as_deref().map(DeviceChoice::parse).unwrap_or_default(),
+        presentation: None,
     })?;
     let shaders = voltex::render::shader_compiler(Sources::from_env())?;
     out!("device: {}", ctx.info);
@@ -290,6 +291,7 @@ fn render(a: &RenderArgs) -> Result<()> {
             ValidationArg::Off => Validation::Off,
         },
         device: a.device.as_deref().map(DeviceChoice::parse).unwrap_or_default(),
+        presentation: None,
     };
     let ctx = Context::new(&opts)?;
     let shaders = voltex::render::shader_compiler(Sources::from_env())?;

@@ -743,6 +743,11 @@ impl SinglePass {
         Ok(super::FrameResult { image, passes, cpu_submit_ms })
     }
 
+    /// The last frame's target and the layout it was left in.
+    pub fn output(&self) -> (&Image, vk::ImageLayout) {
+        (&self.target, vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
+    }
+
     pub fn destroy(self, ctx: &Context) {
         // SAFETY: submit_and_wait waited for every frame; nothing is in flight.
         unsafe {
@@ -781,18 +786,7 @@ pub fn target_and_readback(
     Ok((target, readback))
 }
 
-/// Record a host-visibility barrier for a readback buffer written by a copy.
-pub fn record_host_read(ctx: &Context, cmd: vk::CommandBuffer, readback: &Buffer) {
-    let host = [vk::BufferMemoryBarrier2::default()
-        .src_stage_mask(vk::PipelineStageFlags2::COPY)
-        .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
-        .dst_stage_mask(vk::PipelineStageFlags2::HOST)
-        .dst_access_mask(vk::AccessFlags2::HOST_READ)
-        .buffer(readback.raw)
-        .size(vk::WHOLE_SIZE)];
-    // SAFETY: recording; the buffer is alive.
-    unsafe { ctx.device.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().buffer_memory_barriers(&host)) };
-}
+pub use crate::vk::memory::record_host_read;
 
 /// One frame of a single-pass technique: reset the queries, clear the target, bracket the
 /// pass `name` with its queries around `draw` (which binds and draws inside the rendering

@@ -103,6 +103,8 @@ pub struct IomRenderer {
     /// The view the ray set-up textures hold, for `iom.reuse_setup`.
     setup_view: Option<(Camera, Viewport)>,
     query_every: u32,
+    /// The accumulation target the last frame ended in.
+    last_out: usize,
     pub resources: Vec<Resource>,
 }
 
@@ -266,6 +268,7 @@ impl IomRenderer {
             acc_format,
             setup_view: None,
             query_every: scene.iom.query_every,
+            last_out: 0,
             resources,
         })
     }
@@ -467,6 +470,7 @@ impl IomRenderer {
         mut cpu_ms: f64,
         scene: &Scene,
     ) -> Result<FrameResult, VkError> {
+        self.last_out = last_out;
         let (result, readback) = (&self.acc[last_out], &self.readback);
         cpu_ms += ctx.submit_and_wait(|cmd| {
             transition(
@@ -500,6 +504,11 @@ impl IomRenderer {
         }
         let image = common::decode_target(self.acc_format, scene.width(), scene.height(), self.readback.mapped());
         Ok(FrameResult { image, passes, cpu_submit_ms: cpu_ms })
+    }
+
+    /// The last frame's result and the layout it was left in.
+    pub fn output(&self) -> (&Image, vk::ImageLayout) {
+        (&self.acc[self.last_out], vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL)
     }
 
     pub fn destroy(self, ctx: &Context) {

@@ -132,6 +132,11 @@ impl IosRenderer {
         Ok(Self { variants, pass, resources })
     }
 
+    /// The last frame's target and the layout it was left in.
+    pub fn output(&self) -> (&crate::vk::Image, vk::ImageLayout) {
+        self.pass.output()
+    }
+
     /// Render one frame of `scene` (camera, light, iso-value and ERT may differ from the
     /// scene the renderer was built for; the dataset, classification, tables and viewport
     /// may not).

@@ -100,6 +100,16 @@ impl Renderer {
         }
     }
 
+    /// The offscreen target of the last frame and the layout it was left in: what the demo
+    /// presents.
+    pub fn output(&self) -> (&crate::vk::Image, crate::vk::raw::ImageLayout) {
+        match self {
+            Renderer::Ios(r) => r.output(),
+            Renderer::Oop(r) => r.output(),
+            Renderer::Iom(r) => r.output(),
+        }
+    }
+
     pub fn resources(&self) -> &[Resource] {
         match self {
             Renderer::Ios(r) => &r.resources,

@@ -196,6 +196,11 @@ impl OopRenderer {
         Ok(Self { variants, pass, vertices, vertex_count, resources })
     }
 
+    /// The last frame's target and the layout it was left in.
+    pub fn output(&self) -> (&crate::vk::Image, vk::ImageLayout) {
+        self.pass.output()
+    }
+
     pub fn render(&mut self, ctx: &Context, scene: &Scene) -> Result<FrameResult, VkError> {
         // The slices follow the view: rebuilt each frame on the CPU.
         let frame = scene.camera.frame(scene.width(), scene.height());

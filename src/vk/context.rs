@@ -49,11 +49,14 @@ impl DeviceChoice {
 pub struct ContextOptions {
     pub validation: Validation,
     pub device: DeviceChoice,
+    /// Present to windows of this display (the demo): enables the surface instance
+    /// extensions it needs and `VK_KHR_swapchain`. None for offscreen work.
+    pub presentation: Option<raw_window_handle::RawDisplayHandle>,
 }
 
 impl Default for ContextOptions {
     fn default() -> Self {
-        Self { validation: Validation::IfInstalled, device: DeviceChoice::Auto }
+        Self { validation: Validation::IfInstalled, device: DeviceChoice::Auto, presentation: None }
     }
 }
 
@@ -186,14 +189,18 @@ fn load_entry() -> Result<ash::Entry, VkError> {
         .map_err(|e| VkError::Setup(format!("no Vulkan loader could be loaded ({e}); {INSTALL_HINT}")))
 }
 
-fn create_instance(entry: &ash::Entry, layers: &[&CStr]) -> Result<ash::Instance, VkError> {
+fn create_instance(
+    entry: &ash::Entry,
+    layers: &[&CStr],
+    extensions: &[*const std::ffi::c_char],
+) -> Result<ash::Instance, VkError> {
     let app_name = CString::new("voltex").unwrap();
     let app = vk::ApplicationInfo::default()
         .application_name(&app_name)
         .engine_name(&app_name)
         .api_version(vk::API_VERSION_1_3);
     let layer_ptrs: Vec<_> = layers.iter().map(|l| l.as_ptr()).collect();
-    let mut ext_ptrs = Vec::new();
+    let mut ext_ptrs = extensions.to_vec();
     if !layers.is_empty() {
         ext_ptrs.push(ash::ext::debug_utils::NAME.as_ptr());
     }
@@ -209,7 +216,7 @@ fn create_instance(entry: &ash::Entry, layers: &[&CStr]) -> Result<ash::Instance
 /// Every Vulkan 1.3 device, in enumeration order, with the info the CLI lists.
 pub fn list_devices() -> Result<Vec<DeviceInfo>, VkError> {
     let entry = load_entry()?;
-    let instance = create_instance(&entry, &[])?;
+    let instance = create_instance(&entry, &[], &[])?;
     let out = enumerate(&instance).map(|v| v.into_iter().map(|(_, i, _)| i).collect());
     // SAFETY: no child objects were created from this instance.
     unsafe { instance.destroy_instance(None) };
@@ -297,7 +304,12 @@ impl Context {
             Validation::Required => true,
         };
         let enabled_layers: Vec<&CStr> = if validation_enabled { vec![VALIDATION_LAYER] } else { vec![] };
-        let instance = create_instance(&entry, &enabled_layers)?;
+        let surface_extensions = match opts.presentation {
+            Some(display) => ash_window::enumerate_required_extensions(display)
+                .map_err(|e| VkError::Setup(format!("this display cannot present through Vulkan ({e})")))?,
+            None => &[],
+        };
+        let instance = create_instance(&entry, &enabled_layers, surface_extensions)?;
 
         let messages = Arc::new(MessageCounter::default());
         let debug = if validation_enabled {
@@ -359,8 +371,13 @@ impl Context {
         let priorities = [1.0f32];
         let queue_info =
             [vk::DeviceQueueCreateInfo::default().queue_family_index(queue_family).queue_priorities(&priorities)];
-        let dinfo =
-            vk::DeviceCreateInfo::default().queue_create_infos(&queue_info).enabled_features(&core).push_next(&mut f13);
+        let device_extensions: Vec<*const std::ffi::c_char> =
+            opts.presentation.map(|_| ash::khr::swapchain::NAME.as_ptr()).into_iter().collect();
+        let dinfo = vk::DeviceCreateInfo::default()
+            .queue_create_infos(&queue_info)
+            .enabled_features(&core)
+            .enabled_extension_names(&device_extensions)
+            .push_next(&mut f13);
         // SAFETY: the create info and its chain live across the call.
         let device = unsafe { instance.create_device(physical, &dinfo, None) }.map_err(|e| {
             VkError::Setup(format!(

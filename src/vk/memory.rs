@@ -273,3 +273,16 @@ pub fn record_readback(ctx: &Context, cmd: vk::CommandBuffer, image: &Image, dst
         ctx.device.cmd_copy_image_to_buffer(cmd, image.raw, vk::ImageLayout::TRANSFER_SRC_OPTIMAL, dst.raw, &[region])
     };
 }
+
+/// Record a host-visibility barrier for a readback buffer written by a copy.
+pub fn record_host_read(ctx: &Context, cmd: vk::CommandBuffer, readback: &Buffer) {
+    let host = [vk::BufferMemoryBarrier2::default()
+        .src_stage_mask(vk::PipelineStageFlags2::COPY)
+        .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
+        .dst_stage_mask(vk::PipelineStageFlags2::HOST)
+        .dst_access_mask(vk::AccessFlags2::HOST_READ)
+        .buffer(readback.raw)
+        .size(vk::WHOLE_SIZE)];
+    // SAFETY: recording; the buffer is alive.
+    unsafe { ctx.device.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().buffer_memory_barriers(&host)) };
+}

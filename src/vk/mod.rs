@@ -1,16 +1,18 @@
-//! The explicit Vulkan layer: context, memory, shaders, queries. `unsafe` and `ash` live
+//! The explicit Vulkan layer: context, memory, shaders, queries, the swapchain. `unsafe` and `ash` live
 //! here and in the command-buffer builders of `render/`, nowhere else.
 
 pub mod context;
 pub mod memory;
 pub mod query;
 pub mod shader;
+pub mod swapchain;
 
 pub use ash::vk as raw;
 pub use context::{list_devices, Context, ContextOptions, DeviceChoice, DeviceInfo, Validation};
 pub use memory::{Buffer, Image};
 pub use query::{PassQueries, PassResult};
 pub use shader::{ShaderCompiler, Sources, Stage, Variant};
+pub use swapchain::{Presented, Presenter};
 
 /// Errors of the Vulkan layer, each saying what failed and what to do.
 #[derive(Debug)]

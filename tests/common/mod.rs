@@ -12,7 +12,7 @@ use voltex::vk::{Context, ContextOptions, DeviceChoice, ShaderCompiler, Sources,
 pub fn with_gpu<T>(f: impl FnOnce(&Context, &ShaderCompiler) -> T) -> T {
     std::env::set_var("XDG_RUNTIME_DIR", std::env::var("XDG_RUNTIME_DIR").unwrap_or_else(|_| "/tmp".into()));
     let device = std::env::var("VOLTEX_DEVICE").ok().map(|d| DeviceChoice::parse(&d)).unwrap_or_default();
-    let ctx = Context::new(&ContextOptions { validation: Validation::Required, device })
+    let ctx = Context::new(&ContextOptions { validation: Validation::Required, device, presentation: None })
         .unwrap_or_else(|e| panic!("GPU tests need Vulkan with validation: {e}"));
     let counter = ctx.message_counter();
     let shaders = voltex::render::shader_compiler(Sources::Embedded).expect("shaderc");
