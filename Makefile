@@ -5,7 +5,7 @@ export XDG_RUNTIME_DIR ?= /tmp
 CARGO ?= cargo
 OUT ?= voltex.png
 
-.PHONY: setup data build release test render bench lint clean
+.PHONY: setup data build release test render demo bench lint clean
 
 setup:
 	bash tools/setup.sh
@@ -27,6 +27,10 @@ test: setup
 # The embedded default: hydrogen 64^3, IOS, lit post-classification, 512x512, 256 samples.
 render: release
 	$(CARGO) run --release --quiet -- render --frames 5 -o $(OUT)
+
+# The windowed demo on the embedded default (needs a display; see README "The windowed demo").
+demo: release
+	$(CARGO) run --release --quiet --bin voltex-demo
 
 # Benchmarks (timings and error tables; not tests). Figures name the device and driver.
 bench: setup

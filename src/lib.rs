@@ -5,9 +5,11 @@
 //! Layers, each importing only those below it:
 //! - ground floor: `vk` (explicit Vulkan), `volume`, `classify`, `frame`;
 //! - `scene`: the single description of a frame;
-//! - `render` (GPU command-buffer builders) and `reference` (the f64 CPU yardstick).
+//! - `render` (GPU command-buffer builders) and `reference` (the f64 CPU yardstick);
+//! - `study` (time and error sweeps) and `demo` (the windowed explorer), under the binaries.
 
 pub mod classify;
+pub mod demo;
 pub mod frame;
 pub mod reference;
 pub mod render;

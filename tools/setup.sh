@@ -8,7 +8,7 @@ set -euo pipefail
 packages=(
   libvulkan1 mesa-vulkan-drivers vulkan-validationlayers vulkan-tools
   libshaderc-dev glslang-dev spirv-tools
-  xvfb
+  xvfb libx11-6 libx11-xcb1 libxcursor1 libxrandr2 libxi6 libxkbcommon-x11-0
   pkg-config libfontconfig1-dev libfreetype-dev fonts-dejavu-core
 )
 

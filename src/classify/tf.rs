@@ -104,6 +104,13 @@ impl TransferFunction {
         Self::parse(spec, &text)
     }
 
+    /// Multiply every entry's opacity by `k`, clamped to [0, 1] (the scene's `tf_opacity`).
+    pub fn scale_opacity(&mut self, k: f64) {
+        if k != 1.0 {
+            self.entries.iter_mut().for_each(|e| e[3] = (e[3] as f64 * k).clamp(0.0, 1.0) as f32);
+        }
+    }
+
     /// Linear lookup at scalar `s` in [0, 1] (clamped), in f64.
     pub fn lookup(&self, s: f64) -> [f64; 4] {
         let u = s.clamp(0.0, 1.0) * (TF_SIZE - 1) as f64;
@@ -127,6 +134,19 @@ pub fn associate(c: [f64; 4]) -> [f64; 4] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn opacity_scale_multiplies_alpha_and_clamps() {
+        let base = TransferFunction::load("hydrogen").unwrap();
+        let mut t = base.clone();
+        t.scale_opacity(2.0);
+        for (a, b) in base.entries.iter().zip(&t.entries) {
+            assert_eq!(&a[..3], &b[..3]);
+            assert_eq!(b[3], (a[3] * 2.0).min(1.0));
+        }
+        t.scale_opacity(0.0);
+        assert!(t.entries.iter().all(|e| e[3] == 0.0));
+    }
 
     #[test]
     fn presets_parse_and_interpolate() {

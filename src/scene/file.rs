@@ -279,7 +279,9 @@ pub const KEYS_HELP: &str = "\
 Scene keys (TOML; every key is optional, defaults are those of --print-scene):
   technique = \"ios\" | \"oop\" | \"iom\"
   classification = \"post\" | \"pre\" | \"iso\" | \"multi-iso\"
-  tf = \"hydrogen\"                        preset (bucky, hydrogen, ramp, spiky) or .tf path
+  tf = \"hydrogen\"                        preset (bucky, hydrogen, ramp, spiky, ct-skin, ct-bone,
+                                         ct-skin-bone, mri) or .tf path
+  tf_opacity = 1.0                       opacity scale of the TF (alpha * k, clamped to 1)
   iso = 0.5                              iso-value, normalised [0, 1]
   iso_color = [0.9, 0.85, 0.7]
   preintegration = \"lum\"                 pre table builder: brute | engel | lum

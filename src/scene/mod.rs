@@ -369,6 +369,8 @@ pub struct Scene {
     pub classification: Classification,
     /// TF preset name (bucky, hydrogen, ramp, spiky) or .tf path (post-classification).
     pub tf: String,
+    /// Opacity scale of the TF: every entry's alpha is multiplied by it, clamped to 1.
+    pub tf_opacity: f64,
     /// Iso-value in the normalised [0, 1] scalar range.
     pub iso: f64,
     pub iso_color: [f64; 3],
@@ -409,6 +411,7 @@ impl Default for Scene {
             technique: Technique::Ios,
             classification: Classification::Post,
             tf: "hydrogen".into(),
+            tf_opacity: 1.0,
             iso: 0.5,
             iso_color: [0.9, 0.85, 0.7],
             isos: Vec::new(),
@@ -523,6 +526,9 @@ impl Scene {
         }
         if self.samples == 0 || self.samples > 65536 {
             return Err(invalid("samples", format!("{} is outside 1..=65536", self.samples)));
+        }
+        if !(0.0..=64.0).contains(&self.tf_opacity) {
+            return Err(invalid("tf_opacity", format!("{} is outside [0, 64]", self.tf_opacity)));
         }
         if !(0.0..=1.0).contains(&self.iso) {
             return Err(invalid("iso", format!("{} is outside [0, 1]: iso-values are normalised scalars", self.iso)));
@@ -757,8 +763,20 @@ impl Prepared {
         if scene.dataset.invert {
             field.values.iter_mut().for_each(|v| *v = 1.0 - *v);
         }
+        Self::from_field(scene, volume.name, field)
+    }
+
+    /// Everything but the field again, for a scene over the same dataset as `self`: what the
+    /// demo does when a control changes the classification, the TF or the sample count.
+    pub fn rederive(&self, scene: &Scene) -> anyhow::Result<Self> {
+        scene.validate().map_err(|e| anyhow::anyhow!("{}: {}", e.key, e.message))?;
+        Self::from_field(scene, self.volume_name.clone(), self.field.clone())
+    }
+
+    fn from_field(scene: &Scene, volume_name: String, field: Field) -> anyhow::Result<Self> {
         let normals = scene.needs_gradient().then(|| gradient::normals(&field));
-        let tf = TransferFunction::load(&scene.tf)?;
+        let mut tf = TransferFunction::load(&scene.tf)?;
+        tf.scale_opacity(scene.tf_opacity);
         let ratio = scene.step() / field.reference_step();
         let preint = (scene.classification == Classification::Pre)
             .then(|| PreTable::build(&tf, ratio, scene.preintegration, scene.preint_size as usize));
@@ -773,7 +791,7 @@ impl Prepared {
                 .map(|d| (d as f64 / world).min(4.0) as f32)
                 .collect()
         });
-        Ok(Self { volume_name: volume.name, field, normals, tf, preint, iso_tables, leap_distance })
+        Ok(Self { volume_name, field, normals, tf, preint, iso_tables, leap_distance })
     }
 }
 

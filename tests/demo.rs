@@ -1,0 +1,172 @@
+//! The windowed demo under Xvfb (started with -displayfd, so it picks a free display): it
+//! opens a window on lavapipe, presents a few dozen frames while switching techniques,
+//! classification and effects, exits with 0 validation errors, and what it presented (read
+//! back from the swapchain image) is not empty and equals what `voltex render` writes.
+
+use std::io::{BufRead, BufReader};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+
+/// An Xvfb server on a display it chose; killed when dropped.
+struct Xvfb {
+    child: Child,
+    display: String,
+}
+
+impl Xvfb {
+    fn start() -> Self {
+        let mut child = Command::new("Xvfb")
+            .args(["-displayfd", "1", "-screen", "0", "640x480x24", "-nolisten", "tcp"])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap_or_else(|e| panic!("the demo tests need Xvfb (`apt-get install xvfb`, or `make setup`): {e}"));
+        let mut line = String::new();
+        BufReader::new(child.stdout.take().unwrap()).read_line(&mut line).expect("Xvfb -displayfd");
+        let n: u32 = line.trim().parse().unwrap_or_else(|_| panic!("Xvfb printed `{line}`, not a display number"));
+        Xvfb { child, display: format!(":{n}") }
+    }
+}
+
+impl Drop for Xvfb {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("voltex-demo-test-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d.join(name)
+}
+
+fn demo(x: &Xvfb, args: &[&str]) -> (bool, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_voltex-demo"))
+        .args(args)
+        .env("DISPLAY", &x.display)
+        .env_remove("WAYLAND_DISPLAY")
+        .env("XDG_RUNTIME_DIR", std::env::var("XDG_RUNTIME_DIR").unwrap_or_else(|_| "/tmp".into()))
+        .output()
+        .expect("run voltex-demo");
+    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    (out.status.success(), text)
+}
+
+fn rgb(path: &Path) -> (u32, u32, Vec<u8>) {
+    let img = image::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())).to_rgb8();
+    (img.width(), img.height(), img.into_raw())
+}
+
+const SMALL: [&str; 6] = ["--set", "viewport.width=96", "--set", "viewport.height=96", "--set", "samples=64"];
+
+#[test]
+fn demo_presents_while_switching_techniques_with_no_validation_errors() {
+    let x = Xvfb::start();
+    let shot = tmp("switching.png");
+    let s = shot.to_str().unwrap();
+    // IOS -> OOP -> IOM -> pre -> IOS pre -> depth cue -> iso -> a light change, 40 frames;
+    // then print the scene, which `voltex render` must reproduce.
+    let keys = "5:2,10:3,15:c,20:1,25:e,30:c,33:ArrowLeft,35:],39:p";
+    let mut args = vec!["--frames", "40", "--keys", keys, "--screenshot", s, "--validation", "on"];
+    args.extend(SMALL);
+    let (ok, text) = demo(&x, &args);
+    assert!(ok, "voltex-demo failed:\n{text}");
+    assert!(text.contains("40 frames presented"), "{text}");
+    assert!(text.contains("validation: 0 errors"), "{text}");
+    for what in ["technique Oop", "technique Iom", "classification Pre", "effect depth-cue", "classification Iso"] {
+        assert!(text.contains(what), "the demo never said `{what}`:\n{text}");
+    }
+    // The live numbers: per-pass GPU times, rolling medians.
+    assert!(text.contains("ms GPU (median of"), "{text}");
+    let (w, h, px) = rgb(&shot);
+    assert_eq!((w, h), (96, 96), "the swapchain matches the window, which matches the viewport");
+    let lit = px.chunks_exact(3).filter(|p| p.iter().any(|&c| c > 8)).count();
+    let frac = lit as f64 / (w * h) as f64;
+    assert!(frac > 0.01, "the presented image is (nearly) empty: {:.1}% of pixels lit", 100.0 * frac);
+    // The printed scene reproduces the presented frame with `voltex render`.
+    let start = text.find("# the current scene").expect("`p` printed the scene");
+    let toml = &text[start..start + text[start..].find("# end of scene").expect("end marker")];
+    let scene = tmp("printed.toml");
+    std::fs::write(&scene, toml).unwrap();
+    let png = tmp("printed.png");
+    let out = Command::new(env!("CARGO_BIN_EXE_voltex"))
+        .args(["render", scene.to_str().unwrap(), "-o", png.to_str().unwrap(), "--validation", "on"])
+        .env("XDG_RUNTIME_DIR", "/tmp")
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}\n{toml}", String::from_utf8_lossy(&out.stderr));
+    assert_same_8bit("printed scene", &(w, h, px), &rgb(&png));
+}
+
+/// Presented (the driver's float-to-UNORM blit) vs written by `voltex render` (rounded on the
+/// CPU): both round to nearest, so they may differ by one step where a value sits on a half.
+fn assert_same_8bit(what: &str, a: &(u32, u32, Vec<u8>), b: &(u32, u32, Vec<u8>)) {
+    assert_eq!((a.0, a.1), (b.0, b.1), "{what}: sizes differ");
+    let diffs: Vec<u8> = a.2.iter().zip(&b.2).map(|(p, q)| p.abs_diff(*q)).collect();
+    let max = diffs.iter().copied().max().unwrap();
+    let off = diffs.iter().filter(|d| **d > 0).count() as f64 / diffs.len() as f64;
+    assert!(max <= 1 && off < 0.05, "{what}: presented vs rendered: max diff {max}, {:.1}% differ", 100.0 * off);
+}
+
+#[test]
+fn presented_image_equals_voltex_render() {
+    let x = Xvfb::start();
+    for technique in ["ios", "iom", "oop"] {
+        let shot = tmp(&format!("{technique}-demo.png"));
+        let png = tmp(&format!("{technique}-render.png"));
+        let set = format!("technique={technique}");
+        let mut args = vec!["--frames", "3", "--screenshot", shot.to_str().unwrap(), "--validation", "on"];
+        args.extend(SMALL);
+        args.extend(["--set", &set]);
+        let (ok, text) = demo(&x, &args);
+        assert!(ok, "{technique}: voltex-demo failed:\n{text}");
+        let mut rargs = vec!["render", "-o", png.to_str().unwrap(), "--validation", "on"];
+        rargs.extend(SMALL);
+        rargs.extend(["--set", &set]);
+        let out = Command::new(env!("CARGO_BIN_EXE_voltex"))
+            .args(&rargs)
+            .env("XDG_RUNTIME_DIR", "/tmp")
+            .output()
+            .expect("voltex render");
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert_same_8bit(technique, &rgb(&shot), &rgb(&png));
+    }
+}
+
+#[test]
+fn bad_arguments_fail_with_one_clear_message() {
+    let run = |args: &[&str], env_display: bool| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_voltex-demo"));
+        c.args(args).env_remove("WAYLAND_DISPLAY");
+        if !env_display {
+            c.env_remove("DISPLAY");
+        }
+        let out = c.output().unwrap();
+        (out.status.success(), String::from_utf8_lossy(&out.stderr).into_owned())
+    };
+    let (ok, err) = run(&["--keys", "5c"], true);
+    assert!(!ok && err.contains("FRAME:KEY"), "{err}");
+    let (ok, err) = run(&["--set", "samples=0"], true);
+    assert!(!ok && err.contains("samples"), "{err}");
+    let (ok, err) = run(&["--frames", "2"], false);
+    assert!(!ok && err.contains("DISPLAY") && !err.contains("panicked"), "{err}");
+    let (ok, err) = run(&["--help"], false);
+    assert!(ok || err.is_empty());
+}
+
+#[test]
+fn help_lists_the_controls() {
+    let out = Command::new(env!("CARGO_BIN_EXE_voltex-demo")).arg("--help").output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success());
+    for k in ["left drag", "technique: IOS / OOP / IOM", "print the current scene as TOML", "--frames", "--screenshot"]
+    {
+        assert!(text.contains(k), "--help lacks `{k}`:\n{text}");
+    }
+    // The README documents the same controls, line for line.
+    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+    for line in voltex::demo::controls::CONTROLS.lines() {
+        assert!(readme.contains(line.trim()), "README.md lacks the control `{}`", line.trim());
+    }
+}
