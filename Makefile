@@ -36,6 +36,7 @@ demo: release
 bench: setup
 	$(CARGO) bench --bench classification
 	$(CARGO) bench --bench oop
+	$(CARGO) bench --bench skipping
 
 lint:
 	$(CARGO) fmt --all -- --check

@@ -13,11 +13,27 @@
 //                  colour and opacity.
 // Sample i lies at entry + i * step, computed from the integer i and never accumulated, so
 // long rays do not drift (the thesis's `rayPos += direction` is the letter we depart from).
+// SKIPPING jumps over empty blocks to a later index on the same grid (lib/skip.glsl), so
+// the samples that are taken are exactly those taken without it; SAMPLE_COUNT records how
+// many each ray evaluated (Fig 3.11).
 #include "lib/params.glsl"
 #include "lib/ray.glsl"
 #include "lib/volume.glsl"
 #include "lib/classify.glsl"
 #include "lib/effect_hook.glsl"
+#include "lib/skip.glsl"
+
+#if SKIPPING
+// Sample i is in an empty box: continue the loop at the first sample that may leave it.
+#define SKIP_SAMPLE(i) { uint j_ = skip_to(i, tc0, dtc); if (j_ != i) { i = j_ - 1u; continue; } }
+// Slab i (samples i - 1, i) and those after it lie in an empty box: continue at the first
+// slab whose back sample may leave it, re-fetching its front sample.
+#define SKIP_SLAB(i) { uint j_ = skip_to(i - 1u, tc0, dtc); if (j_ > i) { i = j_ - 1u; refetch = true; continue; } \
+    if (refetch) { vf = texture(volume_tex, tc0 + float(i - 1u) * dtc); COUNT_SAMPLE(); refetch = false; } }
+#else
+#define SKIP_SAMPLE(i)
+#define SKIP_SLAB(i)
+#endif
 
 layout(location = 0) out vec4 out_color;
 
@@ -48,7 +64,9 @@ void main() {
 #elif CLASSIFY_POST
     vec4 acc = vec4(0.0);
     for (uint i = 0u; i < n; ++i) {
+        SKIP_SAMPLE(i)
         vec4 v = texture(volume_tex, tc0 + float(i) * dtc);
+        COUNT_SAMPLE();
         // 256 texels: scalar s addresses texel centre s * 255 (linear between entries).
         vec4 c = texture(tf_tex, SCALAR(v) * (255.0 / 256.0) + 0.5 / 256.0);
         float a = correct_opacity(c.a, P.material.w);
@@ -69,8 +87,16 @@ void main() {
     vec4 texel = vec4(0.0);
     uint i = 0u;
     while (i < n) {
+#if SKIPPING
+        uint j_ = skip_to(i, tc0, dtc);
+        if (j_ != i) {
+            i = j_;
+            continue;
+        }
+#endif
         vec3 tc = tc0 + float(i) * dtc;
         texel = texture(volume_tex, tc);
+        COUNT_SAMPLE();
         if (SCALAR(texel) >= P.iso.w) {
             hit = true;
             break;
@@ -96,8 +122,12 @@ void main() {
 #elif CLASSIFY_PRE
     vec4 acc = vec4(0.0);
     vec4 vf = texture(volume_tex, tc0);
+    COUNT_SAMPLE();
+    bool refetch = false;
     for (uint i = 1u; i < n; ++i) {
+        SKIP_SLAB(i)
         vec4 vb = texture(volume_tex, tc0 + float(i) * dtc);
+        COUNT_SAMPLE();
         vec4 c = texture(preint_tex, preint_uv(SCALAR(vf), SCALAR(vb)));
         if (c.a > 0.0) {
 #if LIGHTING
@@ -114,8 +144,12 @@ void main() {
 #elif CLASSIFY_MULTI_ISO
     vec4 acc = vec4(0.0);
     vec4 vf = texture(volume_tex, tc0);
+    COUNT_SAMPLE();
+    bool refetch = false;
     for (uint i = 1u; i < n; ++i) {
+        SKIP_SLAB(i)
         vec4 vb = texture(volume_tex, tc0 + float(i) * dtc);
+        COUNT_SAMPLE();
         float sf = SCALAR(vf);
         float sb = SCALAR(vb);
         float ds = sb - sf;
@@ -138,4 +172,5 @@ void main() {
 #else
 #error "ios.frag needs one of CLASSIFY_POST, CLASSIFY_ISO, CLASSIFY_PRE, CLASSIFY_MULTI_ISO"
 #endif
+    STORE_SAMPLE_COUNT();
 }

@@ -98,3 +98,33 @@ impl RgbaImage {
         image::save_buffer(path, &self.to_rgb8(background), self.width, self.height, image::ExtendedColorType::Rgb8)
     }
 }
+
+/// Samples per ray (thesis Fig 3.11): the mean over `rays` (the rays that entered the
+/// volume, e.g. the pass's occlusion count; by default those that took any sample) and the
+/// maximum.
+pub fn sample_count_stats(counts: &[u32], rays: Option<u64>) -> (f64, u32) {
+    let sum: u64 = counts.iter().map(|&c| c as u64).sum();
+    let rays = rays.unwrap_or_else(|| counts.iter().filter(|&&c| c > 0).count() as u64);
+    (if rays == 0 { 0.0 } else { sum as f64 / rays as f64 }, counts.iter().copied().max().unwrap_or(0))
+}
+
+/// A samples-per-ray image as a PNG: black for no samples, then dark blue through red to
+/// yellow up to `scale` samples (values above it saturate).
+pub fn save_counts_png(
+    path: &Path,
+    width: u32,
+    height: u32,
+    counts: &[u32],
+    scale: u32,
+) -> Result<(), image::ImageError> {
+    let ramp = |t: f64| -> [u8; 3] {
+        let stops = [[0.05, 0.05, 0.35], [0.1, 0.4, 0.9], [0.9, 0.2, 0.2], [1.0, 0.95, 0.3]];
+        let x = t.clamp(0.0, 1.0) * (stops.len() - 1) as f64;
+        let i = (x.floor() as usize).min(stops.len() - 2);
+        let f = x - i as f64;
+        [0, 1, 2].map(|c| ((stops[i][c] * (1.0 - f) + stops[i + 1][c] * f) * 255.0).round() as u8)
+    };
+    let px: Vec<u8> =
+        counts.iter().flat_map(|&c| if c == 0 { [0, 0, 0] } else { ramp(c as f64 / scale.max(1) as f64) }).collect();
+    image::save_buffer(path, &px, width, height, image::ExtendedColorType::Rgb8)
+}

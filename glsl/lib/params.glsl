@@ -16,4 +16,6 @@ layout(set = 0, binding = 0, std140) uniform Params {
     vec4 iso_front[8];  // multi-iso, per iso-value: front-face rgb, opacity
     vec4 iso_back[8];   // back-face rgb, opacity
     vec4 leap;          // leaping: x safety margin, y one voxel (world units), z 1 for Eq 3.4
+    vec4 vol_dims;      // xyz voxels per axis
+    vec4 skip;          // TF skipping: xyz block grid size; w voxels per block edge
 } P;

@@ -121,6 +121,10 @@ struct RenderArgs {
     /// Save the reference image here (implies --compare).
     #[arg(long)]
     reference_out: Option<PathBuf>,
+    /// Save the samples each ray took as a heat map PNG (IOS; sets count_samples), as in
+    /// thesis Fig 3.11, and print their mean and maximum.
+    #[arg(long, value_name = "PNG")]
+    samples_out: Option<PathBuf>,
     /// Vulkan device: index or name substring from `voltex devices` (default: discrete GPU
     /// first, else any Vulkan 1.3 device such as lavapipe).
     #[arg(long, env = "VOLTEX_DEVICE")]
@@ -273,7 +277,11 @@ fn check(a: &CheckArgs) -> Result<()> {
 }
 
 fn render(a: &RenderArgs) -> Result<()> {
-    let scene = load_scene(&a.scene)?;
+    let mut scene = load_scene(&a.scene)?;
+    if a.samples_out.is_some() {
+        scene.count_samples = true;
+        scene.validate().map_err(|e| anyhow::anyhow!("--samples-out: {}: {}", e.key, e.message))?;
+    }
     if a.print_scene {
         outp!("{}", file::to_toml(&scene));
         return Ok(());
@@ -312,6 +320,17 @@ fn render(a: &RenderArgs) -> Result<()> {
         scene.height()
     );
     let mut renderer = Renderer::new(&ctx, &shaders, &scene, &prep)?;
+    if let Some(m) = &renderer.shared().skip {
+        let [gx, gy, gz] = m.grid;
+        out!(
+            "tf skipping: {gx}x{gy}x{gz} blocks of {}^3 voxels, {} occupied ({:.1}%); distance map built in {:.3} ms GPU ({:.3} ms submit-to-fence)",
+            m.block,
+            m.occupied(),
+            100.0 * m.occupied() as f64 / m.host.len().max(1) as f64,
+            m.build_gpu_ms,
+            m.build_cpu_ms
+        );
+    }
     let mut frames = Vec::new();
     let result = (|| -> Result<()> {
         for _ in 0..a.frames {
@@ -347,6 +366,23 @@ fn render(a: &RenderArgs) -> Result<()> {
         .save_png(&a.output, scene.background)
         .with_context(|| format!("{}: cannot write the PNG", a.output.display()))?;
     out!("wrote {} ({:.1}% covered)", a.output.display(), 100.0 * last.image.coverage());
+    if let Some(counts) = &last.sample_counts {
+        let rays = last.passes.first().and_then(|p| p.occlusion_samples);
+        let (mean, max) = voltex::frame::sample_count_stats(counts, rays);
+        out!(
+            "samples per ray: mean {mean:.1} over the {} rays that entered the volume, max {max}",
+            rays.map(|r| r.to_string()).unwrap_or_else(|| "sampled".into())
+        );
+        if let Some(p) = &a.samples_out {
+            voltex::frame::save_counts_png(p, scene.width(), scene.height(), counts, scene.max_samples_per_ray())
+                .with_context(|| format!("{}: cannot write the PNG", p.display()))?;
+            out!(
+                "wrote {} (samples per ray: black none, blue few, yellow {})",
+                p.display(),
+                scene.max_samples_per_ray()
+            );
+        }
+    }
     if a.compare || a.reference_out.is_some() {
         let t = std::time::Instant::now();
         let r = voltex::reference::render(&scene, &prep);

@@ -37,6 +37,8 @@ pub struct Params {
     iso_front: [[f32; 4]; MAX_ISOS],
     iso_back: [[f32; 4]; MAX_ISOS],
     leap: [f32; 4],
+    vol_dims: [f32; 4],
+    skip: [f32; 4],
 }
 
 pub fn volume_format(p: Precision, gradient: bool) -> vk::Format {
@@ -147,7 +149,17 @@ pub fn planned_resources(scene: &Scene) -> Vec<Resource> {
     if !effect_params.is_empty() {
         out.push(Resource::buffer("effect params (uniform)", 16 * effect_params.len() as u64));
     }
+    if scene.accel.skipping == crate::scene::Skipping::Tf {
+        out.extend(super::skip::resources(scene));
+    }
+    if scene.count_samples {
+        out.push(Resource::buffer("sample counts (storage)", sample_count_bytes(scene)));
+    }
     out
+}
+
+fn sample_count_bytes(scene: &Scene) -> u64 {
+    4 * scene.width() as u64 * scene.height() as u64
 }
 
 /// A clamp-to-edge sampler with the given filter (LINEAR for the volume, the TF and the
@@ -182,12 +194,22 @@ pub struct Shared {
     reference_step: f64,
     /// Leaping: safety margin, one voxel (world units), rule (0: Eq 3.3, 1: Eq 3.4).
     leap: [f32; 4],
+    vol_dims: [f32; 4],
+    /// TF skipping: the distance map (binding 6) and its build times.
+    pub skip: Option<super::skip::SkipMap>,
+    /// Samples per ray (binding 7), host-visible, cleared every frame.
+    pub sample_counts: Option<Buffer>,
     /// What was created, in order.
     pub resources: Vec<Resource>,
 }
 
 impl Shared {
-    pub fn new(ctx: &Context, scene: &Scene, prep: &Prepared) -> Result<Self, VkError> {
+    pub fn new(
+        ctx: &Context,
+        shaders: &crate::vk::ShaderCompiler,
+        scene: &Scene,
+        prep: &Prepared,
+    ) -> Result<Self, VkError> {
         let enc = scene.encoding();
         let mut resources = Vec::new();
         // Volume texture: the thesis layout (gradient RGB + scalar A) or scalar only.
@@ -250,6 +272,29 @@ impl Shared {
             resources.push(Resource::buffer("effect params (uniform)", b.size));
             Some(b)
         };
+        let skip = match scene.accel.skipping {
+            crate::scene::Skipping::Tf => Some(super::skip::build(ctx, shaders, scene, prep, &mut resources)?),
+            crate::scene::Skipping::Off => None,
+        };
+        let sample_counts = if scene.count_samples {
+            if !ctx.has_fragment_stores {
+                return Err(VkError::Setup(format!(
+                    "{} lacks fragmentStoresAndAtomics, which count_samples needs",
+                    ctx.info.name
+                )));
+            }
+            let b = Buffer::new(
+                ctx,
+                "sample counts",
+                sample_count_bytes(scene),
+                vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
+                MemoryLocation::GpuToCpu,
+            )?;
+            resources.push(Resource::buffer("sample counts (storage)", b.size));
+            Some(b)
+        } else {
+            None
+        };
 
         let stage = |s| vk::DescriptorSetLayoutBinding::default().descriptor_count(1).stage_flags(s);
         let mut bindings = vec![
@@ -272,6 +317,15 @@ impl Shared {
                 stage(vk::ShaderStageFlags::FRAGMENT).binding(3).descriptor_type(vk::DescriptorType::UNIFORM_BUFFER),
             );
         }
+        let storage: Vec<(u32, &Buffer)> = [(6, skip.as_ref().map(|s| &s.distances)), (7, sample_counts.as_ref())]
+            .into_iter()
+            .filter_map(|(b, buf)| buf.map(|buf| (b, buf)))
+            .collect();
+        for (b, _) in &storage {
+            bindings.push(
+                stage(vk::ShaderStageFlags::FRAGMENT).binding(*b).descriptor_type(vk::DescriptorType::STORAGE_BUFFER),
+            );
+        }
         // SAFETY: every create info lives across its call; the handles are owned by Shared.
         let (set_layout, descriptor_pool, set) = unsafe {
             let set_layout = ctx.device.create_descriptor_set_layout(
@@ -284,6 +338,7 @@ impl Shared {
                     ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
                     descriptor_count: 1 + tables.len() as u32,
                 },
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 2 },
             ];
             let pool = ctx.device.create_descriptor_pool(
                 &vk::DescriptorPoolCreateInfo::default().max_sets(1).pool_sizes(&sizes),
@@ -317,13 +372,24 @@ impl Shared {
             if let Some(info) = &effect_info {
                 writes.push(write(3, vk::DescriptorType::UNIFORM_BUFFER).buffer_info(info));
             }
+            let storage_infos: Vec<_> = storage
+                .iter()
+                .map(|(_, b)| [vk::DescriptorBufferInfo { buffer: b.raw, offset: 0, range: vk::WHOLE_SIZE }])
+                .collect();
+            for ((binding, _), info) in storage.iter().zip(&storage_infos) {
+                writes.push(write(*binding, vk::DescriptorType::STORAGE_BUFFER).buffer_info(info));
+            }
             ctx.device.update_descriptor_sets(&writes, &[]);
             (set_layout, pool, set)
         };
         let e = prep.field.box_extent();
         let world = prep.field.physical_extent().iter().copied().fold(0.0, f64::max);
         let voxel = prep.field.spacing.iter().copied().fold(f64::INFINITY, f64::min) / world;
+        let [nx, ny, nz] = prep.field.dims;
         Ok(Self {
+            vol_dims: [nx as f32, ny as f32, nz as f32, 0.0],
+            skip,
+            sample_counts,
             leap: [
                 scene.leap_margin(&prep.field) as f32,
                 voxel as f32,
@@ -374,6 +440,11 @@ impl Shared {
             iso: [scene.iso_color[0] as f32, scene.iso_color[1] as f32, scene.iso_color[2] as f32, scene.iso as f32],
             counts: [scene.max_samples_per_ray(), scene.width(), scene.height(), isos.len().min(MAX_ISOS) as u32],
             leap: self.leap,
+            vol_dims: self.vol_dims,
+            skip: match &self.skip {
+                Some(m) => [m.grid[0] as f32, m.grid[1] as f32, m.grid[2] as f32, m.block as f32],
+                None => [0.0; 4],
+            },
             ..Params::default()
         };
         for (k, s) in isos.iter().enumerate().take(MAX_ISOS) {
@@ -422,6 +493,12 @@ impl Shared {
         }
         self.volume.destroy(ctx);
         self.ubo.destroy(ctx);
+        if let Some(m) = self.skip {
+            m.distances.destroy(ctx);
+        }
+        if let Some(b) = self.sample_counts {
+            b.destroy(ctx);
+        }
         if let Some(b) = self.effect_ubo {
             b.destroy(ctx);
         }
@@ -735,12 +812,16 @@ impl SinglePass {
         }
         self.shared.update(scene)?;
         let (pipeline, layout, set) = (self.pipeline, self.layout, self.shared.set);
-        let cpu_submit_ms = single_pass_frame(ctx, &mut self.queries, &self.target, &self.readback, name, |cmd| {
-            draw(cmd, pipeline, layout, set)
-        })?;
+        let counts = self.shared.sample_counts.as_ref();
+        let cpu_submit_ms =
+            single_pass_frame(ctx, &mut self.queries, &self.target, &self.readback, counts, name, |cmd| {
+                draw(cmd, pipeline, layout, set)
+            })?;
         let passes = self.queries.results(ctx)?;
         let image = decode_target(self.format, scene.width(), scene.height(), self.readback.mapped());
-        Ok(super::FrameResult { image, passes, cpu_submit_ms })
+        let sample_counts =
+            counts.map(|b| b.mapped().chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect());
+        Ok(super::FrameResult { image, passes, cpu_submit_ms, sample_counts })
     }
 
     /// The last frame's target and the layout it was left in.
@@ -796,11 +877,24 @@ pub fn single_pass_frame(
     queries: &mut crate::vk::PassQueries,
     target: &Image,
     readback: &Buffer,
+    sample_counts: Option<&Buffer>,
     name: &str,
     draw: impl FnOnce(vk::CommandBuffer),
 ) -> Result<f64, VkError> {
     ctx.submit_and_wait(|cmd| {
         queries.reset(ctx, cmd);
+        if let Some(b) = sample_counts {
+            // Rays that miss the box write nothing: start every frame from zero.
+            // SAFETY: recording outside rendering; the buffer has TRANSFER_DST usage.
+            unsafe { ctx.device.cmd_fill_buffer(cmd, b.raw, 0, vk::WHOLE_SIZE, 0) };
+            buffer_barrier(
+                ctx,
+                cmd,
+                b,
+                (vk::PipelineStageFlags2::CLEAR, vk::AccessFlags2::TRANSFER_WRITE),
+                (vk::PipelineStageFlags2::FRAGMENT_SHADER, vk::AccessFlags2::SHADER_STORAGE_WRITE),
+            );
+        }
         target_to_attachment(ctx, cmd, target);
         let pass = queries.begin(ctx, cmd, name);
         begin_rendering(ctx, cmd, target);
@@ -809,7 +903,35 @@ pub fn single_pass_frame(
         unsafe { ctx.device.cmd_end_rendering(cmd) };
         queries.end(ctx, cmd, pass);
         record_target_readback(ctx, cmd, target, readback);
+        if let Some(b) = sample_counts {
+            buffer_barrier(
+                ctx,
+                cmd,
+                b,
+                (vk::PipelineStageFlags2::FRAGMENT_SHADER, vk::AccessFlags2::SHADER_STORAGE_WRITE),
+                (vk::PipelineStageFlags2::HOST, vk::AccessFlags2::HOST_READ),
+            );
+        }
     })
+}
+
+/// Record a whole-buffer memory barrier from `src` (stage, access) to `dst`.
+pub fn buffer_barrier(
+    ctx: &Context,
+    cmd: vk::CommandBuffer,
+    buffer: &Buffer,
+    src: (vk::PipelineStageFlags2, vk::AccessFlags2),
+    dst: (vk::PipelineStageFlags2, vk::AccessFlags2),
+) {
+    let b = [vk::BufferMemoryBarrier2::default()
+        .src_stage_mask(src.0)
+        .src_access_mask(src.1)
+        .dst_stage_mask(dst.0)
+        .dst_access_mask(dst.1)
+        .buffer(buffer.raw)
+        .size(vk::WHOLE_SIZE)];
+    // SAFETY: recording; the buffer is alive.
+    unsafe { ctx.device.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().buffer_memory_barriers(&b)) };
 }
 
 /// Record: target UNDEFINED -> COLOR_ATTACHMENT_OPTIMAL.

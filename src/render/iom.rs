@@ -83,7 +83,7 @@ pub fn plan(scene: &Scene) -> Plan {
 
 pub struct IomRenderer {
     pub variants: Vec<Variant>,
-    shared: Shared,
+    pub shared: Shared,
     layout: vk::PipelineLayout,
     pipelines: [vk::Pipeline; 4],
     set_layout: vk::DescriptorSetLayout,
@@ -139,7 +139,7 @@ fn transition(
 impl IomRenderer {
     pub fn new(ctx: &Context, shaders: &ShaderCompiler, scene: &Scene, prep: &Prepared) -> Result<Self, VkError> {
         let acc_format = acc_format(scene.precision);
-        let shared = Shared::new(ctx, scene, prep)?;
+        let shared = Shared::new(ctx, shaders, scene, prep)?;
         let mut resources = shared.resources.clone();
         let (w, h) = (scene.width(), scene.height());
         let target = |name: &str, format| {
@@ -503,7 +503,7 @@ impl IomRenderer {
             }
         }
         let image = common::decode_target(self.acc_format, scene.width(), scene.height(), self.readback.mapped());
-        Ok(FrameResult { image, passes, cpu_submit_ms: cpu_ms })
+        Ok(FrameResult { image, passes, cpu_submit_ms: cpu_ms, sample_counts: None })
     }
 
     /// The last frame's result and the layout it was left in.

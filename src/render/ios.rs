@@ -19,7 +19,9 @@ pub const TARGET_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
 /// The shader variants a scene needs: only the features it uses are compiled in.
 pub fn variants(scene: &Scene) -> (Variant, Variant) {
     let vs = Variant::new("proxy_box.vert", Stage::Vertex);
-    let fs = classification_defines(Variant::new("ios.frag", Stage::Fragment), scene);
+    let fs = classification_defines(Variant::new("ios.frag", Stage::Fragment), scene)
+        .define("SKIPPING", (scene.accel.skipping == crate::scene::Skipping::Tf) as u32)
+        .define("SAMPLE_COUNT", scene.count_samples as u32);
     (vs, fs)
 }
 
@@ -113,7 +115,7 @@ impl IosRenderer {
         prep: &Prepared,
         fetch_ceiling: bool,
     ) -> Result<Self, VkError> {
-        let shared = Shared::new(ctx, scene, prep)?;
+        let shared = Shared::new(ctx, shaders, scene, prep)?;
         let mut resources = shared.resources.clone();
         let mut variants = variants(scene);
         if fetch_ceiling {
@@ -130,6 +132,10 @@ impl IosRenderer {
         };
         let pass = SinglePass::new(ctx, shaders, scene, shared, &mut resources, "ios target", &variants, &desc)?;
         Ok(Self { variants, pass, resources })
+    }
+
+    pub fn shared(&self) -> &Shared {
+        &self.pass.shared
     }
 
     /// The last frame's target and the layout it was left in.

@@ -5,6 +5,7 @@ pub mod common;
 pub mod iom;
 pub mod ios;
 pub mod oop;
+pub mod skip;
 
 use crate::frame::RgbaImage;
 use crate::scene::effects;
@@ -46,6 +47,8 @@ pub struct FrameResult {
     pub passes: Vec<PassResult>,
     /// CPU wall time from queue submit to fence signal, ms.
     pub cpu_submit_ms: f64,
+    /// Samples each ray evaluated, row-major (IOS with `count_samples`; Fig 3.11).
+    pub sample_counts: Option<Vec<u32>>,
 }
 
 impl FrameResult {
@@ -107,6 +110,15 @@ impl Renderer {
             Renderer::Ios(r) => r.output(),
             Renderer::Oop(r) => r.output(),
             Renderer::Iom(r) => r.output(),
+        }
+    }
+
+    /// The bindings every technique shares (the skip map's build report lives there).
+    pub fn shared(&self) -> &common::Shared {
+        match self {
+            Renderer::Ios(r) => r.shared(),
+            Renderer::Oop(r) => r.shared(),
+            Renderer::Iom(r) => &r.shared,
         }
     }
 

@@ -174,7 +174,7 @@ impl OopRenderer {
                 ctx.info.name
             )));
         }
-        let shared = Shared::new(ctx, scene, prep)?;
+        let shared = Shared::new(ctx, shaders, scene, prep)?;
         let mut resources = shared.resources.clone();
         let half = DVec3::from(shared.box_half());
         let vertex_count = (slice_count(scene, half) * vertices_per_slice(scene.oop.clip)) as u32;
@@ -194,6 +194,10 @@ impl OopRenderer {
         let desc = PipelineDesc { cull: vk::CullModeFlags::NONE, blend, vertex_stride: Some(12), format, depth: None };
         let pass = SinglePass::new(ctx, shaders, scene, shared, &mut resources, "oop target", &variants, &desc)?;
         Ok(Self { variants, pass, vertices, vertex_count, resources })
+    }
+
+    pub fn shared(&self) -> &Shared {
+        &self.pass.shared
     }
 
     /// The last frame's target and the layout it was left in.

@@ -292,6 +292,7 @@ Scene keys (TOML; every key is optional, defaults are those of --print-scene):
   samples = 256                          samples across the largest axis
   precision = \"rgba32f\"                  OOP blend target: rgba8 | rgba16f | rgba32f (IOS: rgba32f)
   volume_precision = \"unorm16\"           unorm8 | unorm16 | float32 volume texels
+  count_samples = false                  IOS: count samples per ray (voltex render --samples-out)
   background = [0, 0, 0]
   [dataset]  kind = bucky | hydrogen | sphere-dist | sphere-meso | raw | file | steps; size = N;
              dims = [x, y, z]; path = \"f.raw\"; type = u8|u16|i16|f32; endian = little|big;
@@ -301,7 +302,8 @@ Scene keys (TOML; every key is optional, defaults are those of --print-scene):
   [camera]   projection = orthographic | perspective; yaw; pitch; zoom; fov; distance;
              pan = [x, y] (view-space eye shift)
   [light]    direction = [x, y, z] (view space); color; ambient; diffuse; specular; shininess
-  [accel]    ert = 0.98 (1 disables); leaping = off | distance (IOS iso); leap_rule = max | threshold
+  [accel]    ert = 0.98 (1 disables); leaping = off | distance (IOS iso); leap_rule = max | threshold;
+             skipping = off | tf (IOS: TF-driven empty-space skipping); skip_block = 8 (voxels)
   [oop]      clip = cpu | planes | none; iso_test = discard | alpha   (OOP has no ERT)
   [iom]      steps = 8 (samples per pass); query_every = 1; reuse_setup = false
   [[effects]] kind = \"depth-cue\"; strength = 0.6

@@ -344,6 +344,18 @@ pub enum LeapRule {
     Threshold,
 }
 
+/// Transfer-function-driven empty-space skipping (beyond the thesis, as VkVolume does).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Skipping {
+    Off,
+    /// A block grid of scalar ranges (`skip_block` voxels a side, CPU, per dataset); a
+    /// compute shader marks the blocks the classification makes empty and builds their
+    /// Chebyshev distance map; rays jump over the empty box around each sample, landing on
+    /// the same sample grid (glsl/lib/skip.glsl).
+    Tf,
+}
+
 /// `[accel]`: accelerations.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -354,11 +366,15 @@ pub struct Accel {
     /// Empty-space leaping: "off" or "distance" (iso-surfaces with IOS).
     pub leaping: Leaping,
     pub leap_rule: LeapRule,
+    /// Transfer-function-driven skipping: "off" or "tf" (IOS, any classification).
+    pub skipping: Skipping,
+    /// Voxels per block edge of the skipping grid.
+    pub skip_block: u32,
 }
 
 impl Default for Accel {
     fn default() -> Self {
-        Self { ert: 0.98, leaping: Leaping::Off, leap_rule: LeapRule::Max }
+        Self { ert: 0.98, leaping: Leaping::Off, leap_rule: LeapRule::Max, skipping: Skipping::Off, skip_block: 8 }
     }
 }
 
@@ -392,6 +408,9 @@ pub struct Scene {
     pub precision: BlendPrecision,
     /// Volume texel precision: unorm8, unorm16 or float32.
     pub volume_precision: Precision,
+    /// IOS: also count the samples each ray evaluates (thesis Fig 3.11), read back with the
+    /// image (`voltex render --samples-out`; the study's work counter).
+    pub count_samples: bool,
     /// Background colour the PNG is composited over.
     pub background: [f64; 3],
     pub dataset: DatasetDesc,
@@ -422,6 +441,7 @@ impl Default for Scene {
             samples: 256,
             precision: BlendPrecision::Rgba32f,
             volume_precision: Precision::Unorm16,
+            count_samples: false,
             background: [0.0; 3],
             dataset: DatasetDesc::synthetic(DatasetKind::Hydrogen, 64),
             viewport: Viewport::default(),
@@ -700,6 +720,31 @@ impl Scene {
                 .to_lowercase(),
             ));
         }
+        if self.accel.skipping == Skipping::Tf {
+            if self.technique != Technique::Ios {
+                return Err(invalid(
+                    "accel.skipping",
+                    format!("TF skipping is built for IOS ray casting, not {:?}", self.technique).to_lowercase(),
+                ));
+            }
+            if self.classification == Classification::MultiIso && self.multi_iso == MultiIsoLookup::Table {
+                return Err(invalid(
+                    "accel.skipping",
+                    "the nearest-filtered iso tables report crossings a block's range excludes; \
+                     use multi_iso = \"exact\" with TF skipping"
+                        .into(),
+                ));
+            }
+            if !(2..=64).contains(&self.accel.skip_block) {
+                return Err(invalid("accel.skip_block", format!("{} is outside 2..=64", self.accel.skip_block)));
+            }
+        }
+        if self.count_samples && self.technique != Technique::Ios {
+            return Err(invalid(
+                "count_samples",
+                format!("samples per ray are counted by IOS, not {:?}", self.technique).to_lowercase(),
+            ));
+        }
         if !(2..=2048).contains(&self.preint_size) {
             return Err(invalid("preint_size", format!("{} is outside 2..=2048", self.preint_size)));
         }
@@ -747,6 +792,8 @@ pub struct Prepared {
     pub preint: Option<PreTable>,
     /// Iso weight and colour tables (multi-iso only).
     pub iso_tables: Option<IsoTables>,
+    /// TF skipping: the block grid of scalar ranges (skipping only).
+    pub blocks: Option<crate::volume::blocks::BlockGrid>,
     /// Distance-field leaping: world-space distance from each voxel centre to the nearest
     /// voxel at or above the iso-value (leaping only).
     pub leap_distance: Option<Vec<f32>>,
@@ -791,7 +838,9 @@ impl Prepared {
                 .map(|d| (d as f64 / world).min(4.0) as f32)
                 .collect()
         });
-        Ok(Self { volume_name, field, normals, tf, preint, iso_tables, leap_distance })
+        let blocks = (scene.accel.skipping == Skipping::Tf)
+            .then(|| crate::volume::blocks::BlockGrid::new(&field, scene.accel.skip_block as usize));
+        Ok(Self { volume_name, field, normals, tf, preint, iso_tables, blocks, leap_distance })
     }
 }
 

@@ -163,6 +163,8 @@ pub struct Context {
     pub has_precise_occlusion: bool,
     /// `shaderClipDistance`: OOP's hardware clip planes (thesis Sect. 3.4.1).
     pub has_clip_distance: bool,
+    /// `fragmentStoresAndAtomics`: the samples-per-ray buffer the ray caster writes.
+    pub has_fragment_stores: bool,
 }
 
 const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
@@ -363,11 +365,18 @@ impl Context {
         let has_pipeline_statistics = features.pipeline_statistics_query == vk::TRUE;
         let has_precise_occlusion = features.occlusion_query_precise == vk::TRUE;
         let has_clip_distance = features.shader_clip_distance == vk::TRUE;
+        let has_fragment_stores = features.fragment_stores_and_atomics == vk::TRUE;
         let core = vk::PhysicalDeviceFeatures::default()
             .pipeline_statistics_query(has_pipeline_statistics)
             .occlusion_query_precise(has_precise_occlusion)
-            .shader_clip_distance(has_clip_distance);
-        let mut f13 = vk::PhysicalDeviceVulkan13Features::default().dynamic_rendering(true).synchronization2(true);
+            .shader_clip_distance(has_clip_distance)
+            .fragment_stores_and_atomics(has_fragment_stores);
+        // maintenance4 (required of every 1.3 device): shaderc's SPIR-V for compute shaders
+        // declares its workgroup size with LocalSizeId.
+        let mut f13 = vk::PhysicalDeviceVulkan13Features::default()
+            .dynamic_rendering(true)
+            .synchronization2(true)
+            .maintenance4(true);
         let priorities = [1.0f32];
         let queue_info =
             [vk::DeviceQueueCreateInfo::default().queue_family_index(queue_family).queue_priorities(&priorities)];
@@ -419,6 +428,7 @@ impl Context {
             has_pipeline_statistics,
             has_precise_occlusion,
             has_clip_distance,
+            has_fragment_stores,
         })
     }
 

@@ -1,6 +1,7 @@
 //! Volumes: dimensions, anisotropic spacing, voxel types, and the normalised scalar field
 //! that both the GPU textures and the f64 reference are built from (thesis Sect. 2.1-2.2).
 
+pub mod blocks;
 pub mod distance;
 pub mod gradient;
 pub mod io;

@@ -1,0 +1,43 @@
+// TF-driven empty-space skipping in the ray caster, and the samples-per-ray counter
+// (thesis Fig 3.11). Needs lib/params.glsl.
+#ifndef SKIPPING
+#define SKIPPING 0
+#endif
+#ifndef SAMPLE_COUNT
+#define SAMPLE_COUNT 0
+#endif
+
+#if SKIPPING
+// Chebyshev distance, in blocks, from each block to the nearest occupied one (glsl/skip.comp).
+layout(std430, set = 0, binding = 6) readonly buffer SkipDistance { uint skip_dist[]; };
+
+// The first sample index >= i that may lie outside the empty box around sample i: i itself
+// when sample i's block is occupied. With distance d, every block within d - 1 of sample i's
+// block is empty, so the ray may jump to where it leaves that box, rounded to the sample grid
+// (never past it: the jump lands at or before the first sample outside).
+uint skip_to(uint i, vec3 tc0, vec3 dtc) {
+    vec3 u = (tc0 + float(i) * dtc) * P.vol_dims.xyz;
+    float edge = P.skip.w;
+    uvec3 g = uvec3(P.skip.xyz);
+    uvec3 b = min(uvec3(max(floor(u / edge), vec3(0.0))), g - 1u);
+    uint d = skip_dist[b.x + g.x * (b.y + g.y * b.z)];
+    if (d == 0u) return i;
+    vec3 lo = (vec3(b) - float(d - 1u)) * edge / P.vol_dims.xyz;
+    vec3 hi = (vec3(b) + float(d)) * edge / P.vol_dims.xyz;
+    vec3 safe = mix(dtc, vec3(1e-20), lessThan(abs(dtc), vec3(1e-20)));
+    vec3 t_exit = max((lo - tc0) / safe, (hi - tc0) / safe);
+    float exit_i = min(min(t_exit.x, t_exit.y), t_exit.z);
+    return uint(max(ceil(exit_i - 0.01), float(i + 1u)));
+}
+#endif
+
+#if SAMPLE_COUNT
+layout(std430, set = 0, binding = 7) writeonly buffer SampleCounts { uint sample_counts[]; };
+uint samples_taken = 0u;
+#define COUNT_SAMPLE() samples_taken += 1u
+#define STORE_SAMPLE_COUNT() \
+    sample_counts[uint(gl_FragCoord.y) * P.counts.y + uint(gl_FragCoord.x)] = samples_taken
+#else
+#define COUNT_SAMPLE()
+#define STORE_SAMPLE_COUNT()
+#endif

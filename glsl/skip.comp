@@ -1,0 +1,67 @@
+#version 450
+// TF-driven empty-space skipping, built on the GPU (beyond the thesis, as VkVolume does;
+// the thesis's min-max octree, Sect. 3.4.6, is its one-level ancestor).
+//   pass 0: each block of the min-max grid (src/volume/blocks.rs) is occupied (0) when a
+//           sample inside it can contribute under the scene's classification, else CAP;
+//   passes 1-3: the Chebyshev distance to the nearest occupied block, separably along x,
+//           then y, then z: d_k(p) = min over q on p's line along axis k of
+//           max(|p_k - q_k|, d_{k-1}(q)), which is exact for the max norm.
+// Rebuilt whenever the classification changes; src/render/skip.rs times it.
+layout(local_size_x = 64) in;
+
+layout(push_constant) uniform Push {
+    uvec4 grid;    // xyz grid size in blocks; w: pass (0 occupancy, 1..3 axis x, y, z)
+    vec4 rule;     // x: 0 TF opacity, 1 first-hit iso, 2 iso crossings; y: scalar margin;
+                   // z: iso-value; w: iso count
+    vec4 isos[2];  // iso crossings: the iso-values
+} C;
+
+layout(std430, set = 0, binding = 0) readonly buffer Ranges { vec2 ranges[]; };
+layout(std430, set = 0, binding = 1) readonly buffer Opacity { float tf_alpha[256]; };
+layout(std430, set = 0, binding = 2) readonly buffer Src { uint src[]; };
+layout(std430, set = 0, binding = 3) writeonly buffer Dst { uint dst[]; };
+
+const uint CAP = 255u;
+
+bool occupied(vec2 range) {
+    // The margin covers texel quantisation and the table's bilinear footprint.
+    float lo = range.x - C.rule.y;
+    float hi = range.y + C.rule.y;
+    uint rule = uint(C.rule.x);
+    if (rule == 0u) {
+        // The TF is linear between its 256 entries: a scalar in [lo, hi] reads entries
+        // floor(lo * 255) ..= ceil(hi * 255).
+        int a = clamp(int(floor(lo * 255.0)), 0, 255);
+        int b = clamp(int(ceil(hi * 255.0)), 0, 255);
+        for (int k = a; k <= b; ++k) {
+            if (tf_alpha[k] > 0.0) return true;
+        }
+        return false;
+    }
+    if (rule == 1u) return hi >= C.rule.z;
+    for (uint k = 0u; k < uint(C.rule.w); ++k) {
+        float v = C.isos[k / 4u][k % 4u];
+        if (v >= lo && v <= hi) return true;
+    }
+    return false;
+}
+
+void main() {
+    uint id = gl_GlobalInvocationID.x;
+    uvec3 g = C.grid.xyz;
+    if (id >= g.x * g.y * g.z) return;
+    if (C.grid.w == 0u) {
+        dst[id] = occupied(ranges[id]) ? 0u : CAP;
+        return;
+    }
+    uint axis = C.grid.w - 1u;
+    uvec3 p = uvec3(id % g.x, (id / g.x) % g.y, id / (g.x * g.y));
+    uint stride = axis == 0u ? 1u : (axis == 1u ? g.x : g.x * g.y);
+    uint base = id - p[axis] * stride;
+    uint best = CAP;
+    for (uint q = 0u; q < g[axis]; ++q) {
+        uint along = uint(abs(int(q) - int(p[axis])));
+        best = min(best, max(along, src[base + q * stride]));
+    }
+    dst[id] = best;
+}

@@ -1,0 +1,262 @@
+//! TF-driven empty-space skipping: the compute passes of glsl/skip.comp over the CPU block
+//! grid of scalar ranges (src/volume/blocks.rs). Pass 0 marks the blocks the classification
+//! can make visible, passes 1-3 build their Chebyshev distance map separably; the ray caster
+//! reads it as a storage buffer (glsl/lib/skip.glsl). Rebuilt with the renderer, that is
+//! whenever the classification or the TF changes; the build is timed with timestamps.
+
+use super::Resource;
+use crate::scene::{Classification, Prepared, Scene};
+use crate::vk::memory::record_host_read;
+use crate::vk::{Buffer, Context, ShaderCompiler, Stage, Variant, VkError};
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+
+/// The distance a block with no occupied block in reach holds (glsl/skip.comp `CAP`).
+pub const CAP: u32 = 255;
+
+/// What the build made and how long it took.
+pub struct SkipMap {
+    /// Chebyshev distances in blocks, x fastest (binding 6 of the shared set).
+    pub distances: Buffer,
+    pub grid: [u32; 3],
+    pub block: u32,
+    /// The same distances, read back once after the build (reports and tests).
+    pub host: Vec<u32>,
+    /// GPU time of the four passes, from timestamps.
+    pub build_gpu_ms: f64,
+    /// CPU time from submit to fence for the build.
+    pub build_cpu_ms: f64,
+}
+
+impl SkipMap {
+    pub fn occupied(&self) -> usize {
+        self.host.iter().filter(|&&d| d == 0).count()
+    }
+}
+
+/// The push constants of glsl/skip.comp.
+#[repr(C)]
+#[derive(Clone, Copy, Default)]
+struct Push {
+    grid: [u32; 4],
+    rule: [f32; 4],
+    isos: [[f32; 4]; 2],
+}
+
+/// The emptiness rule for a scene: (rule, scalar margin). The margin covers 8-bit texel
+/// quantisation and filtering (one TF entry, 1/255) and, for pre-integration, the table's
+/// bilinear footprint (one table cell).
+pub fn rule(scene: &Scene) -> (u32, f32) {
+    let quantum = 1.0 / 255.0;
+    match scene.classification {
+        Classification::Post => (0, quantum),
+        Classification::Pre => (0, quantum.max(1.0 / (scene.preint_size as f32 - 1.0))),
+        Classification::Iso => (1, quantum),
+        Classification::MultiIso => (2, quantum),
+    }
+}
+
+/// The CPU twin of glsl/skip.comp's pass 0, in the shader's float32 arithmetic: which
+/// blocks may contribute.
+pub fn occupancy(scene: &Scene, prep: &Prepared) -> Vec<bool> {
+    let grid = prep.blocks.as_ref().expect("Prepared builds the block grid for skipping");
+    let (code, margin) = rule(scene);
+    let isos: Vec<f32> = scene.sorted_isos().iter().take(8).map(|s| s.value as f32).collect();
+    grid.ranges
+        .iter()
+        .map(|r| {
+            let (lo, hi) = (r[0] - margin, r[1] + margin);
+            match code {
+                0 => {
+                    let a = ((lo * 255.0).floor() as i32).clamp(0, 255) as usize;
+                    let b = ((hi * 255.0).ceil() as i32).clamp(0, 255) as usize;
+                    prep.tf.entries[a..=b].iter().any(|e| e[3] > 0.0)
+                }
+                1 => hi >= scene.iso as f32,
+                _ => isos.iter().any(|&v| v >= lo && v <= hi),
+            }
+        })
+        .collect()
+}
+
+pub fn resources(scene: &Scene) -> Vec<Resource> {
+    let [x, y, z] = scene.dataset.dims().map(|n| n.div_ceil(scene.accel.skip_block as usize) as u64);
+    vec![Resource::buffer("skip distances (storage)", 4 * x * y * z)]
+}
+
+pub fn build(
+    ctx: &Context,
+    shaders: &ShaderCompiler,
+    scene: &Scene,
+    prep: &Prepared,
+    resources: &mut Vec<Resource>,
+) -> Result<SkipMap, VkError> {
+    let grid = prep.blocks.as_ref().expect("Prepared builds the block grid for skipping");
+    let [gx, gy, gz] = grid.dims.map(|v| v as u32);
+    let cells = grid.len() as u64;
+    let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
+    let mut ranges = Buffer::new(ctx, "skip ranges", 8 * cells, storage, MemoryLocation::CpuToGpu)?;
+    ranges.write(&grid.ranges.iter().flatten().flat_map(|v| v.to_le_bytes()).collect::<Vec<u8>>());
+    let mut alpha = Buffer::new(ctx, "skip tf opacity", 4 * 256, storage, MemoryLocation::CpuToGpu)?;
+    alpha.write(&prep.tf.entries.iter().flat_map(|e| e[3].to_le_bytes()).collect::<Vec<u8>>());
+    let copy_src = storage | vk::BufferUsageFlags::TRANSFER_SRC;
+    let distances = Buffer::new(ctx, "skip distances", 4 * cells, copy_src, MemoryLocation::GpuOnly)?;
+    resources.push(Resource::buffer("skip distances (storage)", distances.size));
+    let scratch = Buffer::new(ctx, "skip scratch", 4 * cells, storage, MemoryLocation::GpuOnly)?;
+    let readback =
+        Buffer::new(ctx, "skip readback", 4 * cells, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?;
+
+    let (code, margin) = rule(scene);
+    let isos = scene.sorted_isos();
+    let mut push = Push {
+        grid: [gx, gy, gz, 0],
+        rule: [code as f32, margin, scene.iso as f32, isos.len().min(8) as f32],
+        isos: [[0.0; 4]; 2],
+    };
+    for (k, s) in isos.iter().take(8).enumerate() {
+        push.isos[k / 4][k % 4] = s.value as f32;
+    }
+
+    let module = shaders.module(&ctx.device, &Variant::new("skip.comp", Stage::Compute))?;
+    // SAFETY: every handle below is created, used by one waited submission, and destroyed
+    // here; the create infos outlive their calls.
+    let result = unsafe {
+        (|| -> Result<(f64, f64, Vec<u32>), VkError> {
+            let binding = |b| {
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(b)
+                    .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                    .descriptor_count(1)
+                    .stage_flags(vk::ShaderStageFlags::COMPUTE)
+            };
+            let bindings = [binding(0), binding(1), binding(2), binding(3)];
+            let set_layout = ctx.device.create_descriptor_set_layout(
+                &vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings),
+                None,
+            )?;
+            let ranges_push =
+                [vk::PushConstantRange { stage_flags: vk::ShaderStageFlags::COMPUTE, offset: 0, size: 64 }];
+            let layouts = [set_layout];
+            let layout = ctx.device.create_pipeline_layout(
+                &vk::PipelineLayoutCreateInfo::default().set_layouts(&layouts).push_constant_ranges(&ranges_push),
+                None,
+            )?;
+            let stage = vk::PipelineShaderStageCreateInfo::default()
+                .stage(vk::ShaderStageFlags::COMPUTE)
+                .module(module)
+                .name(c"main");
+            let pipeline = ctx
+                .device
+                .create_compute_pipelines(
+                    vk::PipelineCache::null(),
+                    &[vk::ComputePipelineCreateInfo::default().stage(stage).layout(layout)],
+                    None,
+                )
+                .map_err(|(_, e)| VkError::Api(e))?[0];
+            let sizes = [vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 8 }];
+            let pool = ctx.device.create_descriptor_pool(
+                &vk::DescriptorPoolCreateInfo::default().max_sets(2).pool_sizes(&sizes),
+                None,
+            )?;
+            let both = [set_layout, set_layout];
+            let sets = ctx.device.allocate_descriptor_sets(
+                &vk::DescriptorSetAllocateInfo::default().descriptor_pool(pool).set_layouts(&both),
+            )?;
+            // Set 0 reads `distances` and writes `scratch`; set 1 the other way round. Passes
+            // 0-3 alternate them, so pass 3 writes `distances`.
+            let info = |b: &Buffer| [vk::DescriptorBufferInfo { buffer: b.raw, offset: 0, range: vk::WHOLE_SIZE }];
+            let (ri, ai, di, si) = (info(&ranges), info(&alpha), info(&distances), info(&scratch));
+            let mut writes = Vec::new();
+            for (set, src, dst) in [(sets[0], &di, &si), (sets[1], &si, &di)] {
+                for (b, i) in [(0, &ri), (1, &ai), (2, src), (3, dst)] {
+                    writes.push(
+                        vk::WriteDescriptorSet::default()
+                            .dst_set(set)
+                            .dst_binding(b)
+                            .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                            .buffer_info(i),
+                    );
+                }
+            }
+            ctx.device.update_descriptor_sets(&writes, &[]);
+            let timestamps = ctx.device.create_query_pool(
+                &vk::QueryPoolCreateInfo::default().query_type(vk::QueryType::TIMESTAMP).query_count(2),
+                None,
+            )?;
+            let cpu_ms = ctx.submit_and_wait(|cmd| {
+                let d = &ctx.device;
+                d.cmd_reset_query_pool(cmd, timestamps, 0, 2);
+                d.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::TOP_OF_PIPE, timestamps, 0);
+                d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipeline);
+                let groups = (gx * gy * gz).div_ceil(64);
+                for pass in 0..4u32 {
+                    let set = sets[(pass % 2) as usize];
+                    d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::COMPUTE, layout, 0, &[set], &[]);
+                    let p = Push { grid: [gx, gy, gz, pass], ..push };
+                    let bytes = std::slice::from_raw_parts(&p as *const Push as *const u8, std::mem::size_of::<Push>());
+                    d.cmd_push_constants(cmd, layout, vk::ShaderStageFlags::COMPUTE, 0, bytes);
+                    d.cmd_dispatch(cmd, groups, 1, 1);
+                    // Each pass reads what the previous one wrote.
+                    let m = [vk::MemoryBarrier2::default()
+                        .src_stage_mask(vk::PipelineStageFlags2::COMPUTE_SHADER)
+                        .src_access_mask(vk::AccessFlags2::SHADER_STORAGE_WRITE)
+                        .dst_stage_mask(
+                            vk::PipelineStageFlags2::COMPUTE_SHADER
+                                | vk::PipelineStageFlags2::FRAGMENT_SHADER
+                                | vk::PipelineStageFlags2::COPY,
+                        )
+                        .dst_access_mask(vk::AccessFlags2::SHADER_STORAGE_READ | vk::AccessFlags2::TRANSFER_READ)];
+                    d.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().memory_barriers(&m));
+                }
+                d.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::ALL_COMMANDS, timestamps, 1);
+                d.cmd_copy_buffer(
+                    cmd,
+                    distances.raw,
+                    readback.raw,
+                    &[vk::BufferCopy { src_offset: 0, dst_offset: 0, size: 4 * cells }],
+                );
+                record_host_read(ctx, cmd, &readback);
+            });
+            let mut ts = [0u64; 2];
+            let got = cpu_ms.and_then(|ms| {
+                ctx.device
+                    .get_query_pool_results(
+                        timestamps,
+                        0,
+                        &mut ts,
+                        vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
+                    )
+                    .map_err(VkError::from)
+                    .map(|_| ms)
+            });
+            ctx.device.destroy_query_pool(timestamps, None);
+            ctx.device.destroy_descriptor_pool(pool, None);
+            ctx.device.destroy_pipeline(pipeline, None);
+            ctx.device.destroy_pipeline_layout(layout, None);
+            ctx.device.destroy_descriptor_set_layout(set_layout, None);
+            let cpu_ms = got?;
+            let bits = ctx.info.timestamp_valid_bits;
+            let mask = if bits >= 64 { u64::MAX } else { (1u64 << bits) - 1 };
+            let gpu_ms =
+                ((ts[1] & mask).wrapping_sub(ts[0] & mask) & mask) as f64 * ctx.info.timestamp_period as f64 * 1e-6;
+            let host =
+                readback.mapped().chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
+            Ok((gpu_ms, cpu_ms, host))
+        })()
+    };
+    // SAFETY: the build's submission was waited for (or never made).
+    unsafe { ctx.device.destroy_shader_module(module, None) };
+    ranges.destroy(ctx);
+    alpha.destroy(ctx);
+    scratch.destroy(ctx);
+    readback.destroy(ctx);
+    match result {
+        Ok((build_gpu_ms, build_cpu_ms, host)) => {
+            Ok(SkipMap { distances, grid: [gx, gy, gz], block: grid.block as u32, host, build_gpu_ms, build_cpu_ms })
+        }
+        Err(e) => {
+            distances.destroy(ctx);
+            Err(e)
+        }
+    }
+}

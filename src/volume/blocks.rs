@@ -1,0 +1,147 @@
+//! The min-max block grid behind transfer-function-driven empty-space skipping (beyond the
+//! thesis, as VkVolume does; thesis Sect. 3.2.4 motivates skipping, 3.4.6 the octree).
+//!
+//! Block (bx, by, bz) owns the sample positions in voxel space [b B, (b + 1) B) per axis
+//! (voxel k's centre at k + 0.5). A trilinear sample at u reads voxels floor(u - 0.5) and
+//! floor(u - 0.5) + 1, so the samples of block b read voxels b B - 1 ..= (b + 1) B: its min
+//! and max are taken over that range (clamped to the volume), one voxel of overlap on each
+//! side. Whether a block is empty depends on the classification and is decided on the GPU
+//! (glsl/skip.comp); this grid depends only on the field.
+
+use super::Field;
+
+/// Per-block scalar range, x fastest.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BlockGrid {
+    /// Voxels per block edge.
+    pub block: usize,
+    pub dims: [usize; 3],
+    /// [min, max] per block.
+    pub ranges: Vec<[f32; 2]>,
+}
+
+impl BlockGrid {
+    pub fn new(field: &Field, block: usize) -> Self {
+        let block = block.max(1);
+        let dims = field.dims.map(|n| n.div_ceil(block));
+        let [gx, gy, gz] = dims;
+        let [nx, ny, nz] = field.dims;
+        // Separable: min-max along x into (gx, ny, nz), then y, then z, each over the
+        // block's voxel range with its one-voxel overlap.
+        let span = |b: usize, n: usize| (b * block).saturating_sub(1)..((b + 1) * block + 1).min(n);
+        let mut rx = vec![[f32::INFINITY, f32::NEG_INFINITY]; gx * ny * nz];
+        for z in 0..nz {
+            for y in 0..ny {
+                for bx in 0..gx {
+                    let r = &mut rx[bx + gx * (y + ny * z)];
+                    for x in span(bx, nx) {
+                        let v = field.at(x, y, z);
+                        r[0] = r[0].min(v);
+                        r[1] = r[1].max(v);
+                    }
+                }
+            }
+        }
+        let mut ry = vec![[f32::INFINITY, f32::NEG_INFINITY]; gx * gy * nz];
+        for z in 0..nz {
+            for by in 0..gy {
+                for bx in 0..gx {
+                    let r = &mut ry[bx + gx * (by + gy * z)];
+                    for y in span(by, ny) {
+                        let s = rx[bx + gx * (y + ny * z)];
+                        r[0] = r[0].min(s[0]);
+                        r[1] = r[1].max(s[1]);
+                    }
+                }
+            }
+        }
+        let mut ranges = vec![[f32::INFINITY, f32::NEG_INFINITY]; gx * gy * gz];
+        for bz in 0..gz {
+            for by in 0..gy {
+                for bx in 0..gx {
+                    let r = &mut ranges[bx + gx * (by + gy * bz)];
+                    for z in span(bz, nz) {
+                        let s = ry[bx + gx * (by + gy * z)];
+                        r[0] = r[0].min(s[0]);
+                        r[1] = r[1].max(s[1]);
+                    }
+                }
+            }
+        }
+        Self { block, dims, ranges }
+    }
+
+    pub fn len(&self) -> usize {
+        self.ranges.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.ranges.is_empty()
+    }
+}
+
+/// The Chebyshev distance, in blocks, from every block to the nearest occupied one (0 for an
+/// occupied block; `cap` where none is within `cap`): the f64-free CPU twin of the compute
+/// shader's three separable passes, by brute force. For tests and small grids.
+pub fn chebyshev_brute(dims: [usize; 3], occupied: &[bool], cap: u32) -> Vec<u32> {
+    let [gx, gy, gz] = dims;
+    let occ: Vec<[usize; 3]> = (0..gz)
+        .flat_map(|z| (0..gy).flat_map(move |y| (0..gx).map(move |x| [x, y, z])))
+        .filter(|p| occupied[p[0] + gx * (p[1] + gy * p[2])])
+        .collect();
+    (0..gz)
+        .flat_map(|z| (0..gy).flat_map(move |y| (0..gx).map(move |x| [x, y, z])))
+        .map(|p| {
+            occ.iter().map(|q| (0..3).map(|k| p[k].abs_diff(q[k])).max().unwrap() as u32).min().unwrap_or(cap).min(cap)
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ranges_cover_every_voxel_a_sample_of_the_block_reads() {
+        // A 10 x 7 x 5 field of distinct values, blocks of 4 (uneven last blocks).
+        let dims = [10, 7, 5];
+        let values: Vec<f32> = (0..350).map(|i| ((i * 37) % 101) as f32 / 100.0).collect();
+        let field = Field { dims, spacing: [1.0; 3], values };
+        let g = BlockGrid::new(&field, 4);
+        assert_eq!(g.dims, [3, 2, 2]);
+        for bz in 0..2 {
+            for by in 0..2 {
+                for bx in 0..3 {
+                    let b = [bx, by, bz];
+                    let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+                    for z in 0..5 {
+                        for y in 0..7 {
+                            for x in 0..10 {
+                                let p = [x, y, z];
+                                // Voxel p is read by a sample of block b when it lies in
+                                // b*4 - 1 ..= b*4 + 4 on every axis.
+                                if (0..3).all(|k| p[k] + 1 >= b[k] * 4 && p[k] <= b[k] * 4 + 4) {
+                                    lo = lo.min(field.at(x, y, z));
+                                    hi = hi.max(field.at(x, y, z));
+                                }
+                            }
+                        }
+                    }
+                    assert_eq!(g.ranges[bx + 3 * (by + 2 * bz)], [lo, hi], "block {b:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn chebyshev_brute_is_the_max_norm() {
+        let dims = [5, 4, 3];
+        let mut occ = vec![false; 60];
+        occ[0] = true; // (0, 0, 0)
+        let d = chebyshev_brute(dims, &occ, 255);
+        assert_eq!(d[0], 0);
+        assert_eq!(d[4 + 5 * (3 + 4 * 2)], 4); // (4, 3, 2)
+        assert_eq!(d[1 + 5 * (1 + 4)], 1); // (1, 1, 1)
+        assert!(chebyshev_brute(dims, &[false; 60], 7).iter().all(|&v| v == 7));
+    }
+}

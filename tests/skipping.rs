@@ -1,0 +1,217 @@
+//! TF-driven empty-space skipping (IOS): the GPU's distance map equals a brute-force CPU
+//! one; with skipping on, images equal the images without it (skips land on the same sample
+//! grid and pass only samples that contribute nothing) on thin features in value space,
+//! grazing views, anisotropic volumes and iso-values at voxel values, for every
+//! classification; the GPU's samples-per-ray counts agree with the reference's model and
+//! fall with skipping; and an over-eager skip map is caught.
+
+mod common;
+use common::*;
+use voltex::render::{skip, Renderer};
+use voltex::scene::file::parse;
+use voltex::scene::{Prepared, Scene};
+use voltex::volume::blocks::chebyshev_brute;
+
+fn scene(base: &str, set: &[&str]) -> Scene {
+    let o: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+    parse(base, "skip", None, &o).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Hydrogen under the spiky TF: three narrow opaque shells, empty space between them.
+const SPIKY: &str = "tf = \"spiky\"\nsamples = 192\n[dataset]\nkind = \"hydrogen\"\nsize = 48\n[viewport]\nwidth = 64\nheight = 64\n[camera]\nyaw = 30.0\npitch = 20.0\n";
+const BUCKY: &str =
+    "tf = \"bucky\"\nsamples = 160\n[dataset]\nkind = \"bucky\"\nsize = 32\n[viewport]\nwidth = 64\nheight = 64\n";
+/// Anisotropic 1:1:2, odd sizes, plateaus whose values are voxel values.
+const STEPS: &str = "tf = \"spiky\"\nsamples = 160\n[dataset]\nkind = \"steps\"\ndims = [24, 20, 13]\nlevels = 4\nspacing = [1.0, 1.0, 2.0]\n[viewport]\nwidth = 64\nheight = 64\n[camera]\nyaw = 60.0\npitch = 20.0\n";
+
+fn render_counts(ctx: &voltex::vk::Context, sh: &voltex::vk::ShaderCompiler, s: &Scene) -> voltex::render::FrameResult {
+    let mut s = s.clone();
+    s.count_samples = true;
+    let p = Prepared::new(&s).unwrap();
+    gpu_render(ctx, sh, &s, &p)
+}
+
+/// With and without skipping: identical images. Returns the mean samples per ray of both.
+fn same_with_and_without(
+    ctx: &voltex::vk::Context,
+    sh: &voltex::vk::ShaderCompiler,
+    base: &str,
+    set: &[&str],
+) -> (f64, f64) {
+    let mut on = set.to_vec();
+    on.push("accel.skipping=tf");
+    let (a, b) = (scene(base, set), scene(base, &on));
+    let (fa, fb) = (render_counts(ctx, sh, &a), render_counts(ctx, sh, &b));
+    assert!(fb.image.first_non_finite().is_none());
+    let e = fb.image.error(&fa.image, VISIBLE);
+    assert!(e.max_abs == 0.0, "{set:?}: skipping changed the image: {e}");
+    assert!(fa.image.coverage() > 0.01, "{set:?}: the view shows too little to test");
+    let mean = |f: &voltex::render::FrameResult| {
+        voltex::frame::sample_count_stats(f.sample_counts.as_ref().unwrap(), f.passes[0].occlusion_samples).0
+    };
+    (mean(&fa), mean(&fb))
+}
+
+#[test]
+fn skipping_never_changes_the_image() {
+    with_gpu(|ctx, sh| {
+        for class in ["post", "pre", "iso", "multi-iso"] {
+            let c = format!("classification={class}");
+            let isos =
+                "isos=[{value = 0.3, front = [1, 0.5, 0.2], opacity = 0.5}, {value = 0.5, front = [0.3, 0.6, 1]}]";
+            let mut set = vec![c.as_str(), "iso=0.5"];
+            if class == "multi-iso" {
+                set.push(isos);
+            }
+            let (without, with) = same_with_and_without(ctx, sh, SPIKY, &set);
+            eprintln!("{class}: samples per ray {without:.1} -> {with:.1}");
+            assert!(with < 0.9 * without, "{class}: skipping must save samples on a sparse TF: {without} -> {with}");
+            // Grazing, nearly axis-aligned views.
+            let mut g = set.clone();
+            g.extend(["camera.pitch=89", "camera.yaw=0.5"]);
+            same_with_and_without(ctx, sh, SPIKY, &g);
+            // Anisotropic 1:1:2 spacing, odd sizes, iso-values equal to voxel values (1/3).
+            let mut st = set.clone();
+            st.push("iso=0.33333333333333331");
+            if class == "multi-iso" {
+                st.push("isos=[{value = 0.33333333333333331, front = [1, 1, 1]}]");
+            }
+            same_with_and_without(ctx, sh, STEPS, &st);
+            // Perspective from close by, smaller blocks.
+            let mut p = set.clone();
+            p.extend(["camera.projection=perspective", "camera.distance=1.3", "accel.skip_block=4"]);
+            same_with_and_without(ctx, sh, BUCKY, &p);
+        }
+        // ERT off, 8-bit texels, 2-voxel blocks.
+        same_with_and_without(ctx, sh, SPIKY, &["accel.ert=1", "volume_precision=unorm8", "accel.skip_block=2"]);
+        // A skipped scene still matches the f64 reference.
+        check_against_reference(
+            ctx,
+            sh,
+            &scene(BUCKY, &["accel.skipping=tf"]),
+            Tolerance { rmse: 0.01, max_abs: 0.1, pct_over: 2.0 },
+            0.05,
+        );
+    });
+}
+
+/// The compute shader's occupancy and Chebyshev map equal the CPU twin and brute force.
+#[test]
+fn distance_map_matches_brute_force() {
+    with_gpu(|ctx, sh| {
+        for set in [
+            vec!["accel.skipping=tf"],
+            vec!["accel.skipping=tf", "classification=pre", "preint_size=64"],
+            vec!["accel.skipping=tf", "classification=iso", "iso=0.6", "accel.skip_block=4"],
+            vec!["accel.skipping=tf", "classification=multi-iso", "isos=[{value = 0.7, front = [1, 1, 1]}]"],
+            vec!["accel.skipping=tf", "tf=ct-bone", "accel.skip_block=3"],
+        ] {
+            let mut useful = false;
+            for base in [SPIKY, STEPS] {
+                let s = scene(base, &set);
+                let p = Prepared::new(&s).unwrap();
+                let r = Renderer::new(ctx, sh, &s, &p).unwrap();
+                let m = r.shared().skip.as_ref().expect("a skip map");
+                let occ = skip::occupancy(&s, &p);
+                let want = chebyshev_brute(p.blocks.as_ref().unwrap().dims, &occ, skip::CAP);
+                let got = m.host.clone();
+                let occupied = m.occupied();
+                assert!(m.build_gpu_ms.is_finite() && m.build_gpu_ms >= 0.0);
+                r.destroy(ctx);
+                assert_eq!(got, want, "{set:?}: GPU distance map differs from brute force");
+                eprintln!("{set:?}: {occupied} of {} blocks occupied", got.len());
+                useful |= occupied > 0 && occupied < got.len();
+            }
+            assert!(useful, "{set:?}: no base scene has both empty and occupied blocks");
+        }
+    });
+}
+
+/// The GPU's samples-per-ray image (Fig 3.11) agrees with the reference's model of the same
+/// sampling, without skipping.
+#[test]
+fn sample_counts_agree_with_the_reference() {
+    with_gpu(|ctx, sh| {
+        for set in [vec![], vec!["classification=iso"], vec!["classification=pre", "accel.ert=1"]] {
+            let mut s = scene(SPIKY, &set);
+            s.count_samples = true;
+            let p = Prepared::new(&s).unwrap();
+            let f = gpu_render(ctx, sh, &s, &p);
+            let gpu = f.sample_counts.unwrap();
+            let r = voltex::reference::render(&s, &p);
+            let off: Vec<i64> = gpu.iter().zip(&r.samples).map(|(&g, &c)| g as i64 - c as i64).collect();
+            let exact = off.iter().filter(|d| **d == 0).count() as f64 / off.len() as f64;
+            let far = off.iter().filter(|d| d.abs() > 1).count();
+            eprintln!("{set:?}: {:.2}% of rays exact", 100.0 * exact);
+            assert!(
+                exact > 0.98 && far <= off.len() / 200,
+                "{set:?}: {:.2}% exact, {far} off by more than 1",
+                100.0 * exact
+            );
+        }
+    });
+}
+
+/// The equality check catches an over-eager skip map: block ranges without the one-voxel
+/// overlap that trilinear samples near a block face read.
+#[test]
+fn an_over_eager_skip_map_is_caught() {
+    with_gpu(|ctx, sh| {
+        let a = scene(SPIKY, &[]);
+        let b = scene(SPIKY, &["accel.skipping=tf", "accel.skip_block=4"]);
+        let pa = Prepared::new(&a).unwrap();
+        let mut pb = Prepared::new(&b).unwrap();
+        let f = &pb.field;
+        let g = pb.blocks.as_mut().unwrap();
+        let [gx, gy, _] = g.dims;
+        for (i, r) in g.ranges.iter_mut().enumerate() {
+            let b = [i % gx, (i / gx) % gy, i / (gx * gy)];
+            let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+            for z in b[2] * 4..((b[2] + 1) * 4).min(f.dims[2]) {
+                for y in b[1] * 4..((b[1] + 1) * 4).min(f.dims[1]) {
+                    for x in b[0] * 4..((b[0] + 1) * 4).min(f.dims[0]) {
+                        lo = lo.min(f.at(x, y, z));
+                        hi = hi.max(f.at(x, y, z));
+                    }
+                }
+            }
+            *r = [lo, hi];
+        }
+        let e = gpu_render(ctx, sh, &b, &pb).image.error(&gpu_render(ctx, sh, &a, &pa).image, VISIBLE);
+        eprintln!("no overlap: {e}");
+        assert!(e.max_abs > 0.05, "block ranges without their overlap must break the image: {e}");
+    });
+}
+
+#[test]
+fn skipping_is_validated_and_planned() {
+    let bad = [
+        (vec!["accel.skipping=tf", "technique=oop"], "accel.skipping"),
+        (vec!["accel.skipping=tf", "accel.skip_block=1"], "accel.skip_block"),
+        (
+            vec![
+                "accel.skipping=tf",
+                "classification=multi-iso",
+                "multi_iso=table",
+                "isos=[{value = 0.5, front = [1, 1, 1]}]",
+            ],
+            "accel.skipping",
+        ),
+        (vec!["count_samples=true", "technique=iom"], "count_samples"),
+    ];
+    for (set, key) in bad {
+        let o: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+        let e = parse(SPIKY, "skip", None, &o).expect_err("must be refused");
+        assert!(e.to_string().contains(key), "{set:?}: {e}");
+    }
+    let s = scene(SPIKY, &["accel.skipping=tf", "count_samples=true"]);
+    let plan = voltex::render::plan(&s).unwrap();
+    let names: Vec<&str> = plan.resources.iter().map(|r| r.name.as_str()).collect();
+    assert!(names.contains(&"skip distances (storage)") && names.contains(&"sample counts (storage)"), "{names:?}");
+    with_gpu(|ctx, sh| {
+        let p = Prepared::new(&s).unwrap();
+        let r = Renderer::new(ctx, sh, &s, &p).unwrap();
+        assert_eq!(r.resources(), &plan.resources[..], "the builder creates what the plan says");
+        r.destroy(ctx);
+    });
+}

@@ -1,0 +1,213 @@
+//! Empty-space skipping benchmark (not a test): `cargo bench --bench skipping`. Issue 7's
+//! evidence, every ratio measured in one run on one device:
+//!
+//! 1. IOS on the CT-derived distance field (assets/scenes/ct-dist.toml), 512^2, 256 samples:
+//!    plain first-hit iso vs distance-field leaping (Eq 3.3), TF (iso-rule) skipping, both.
+//!    (Deferred shading is always on in the iso variant; ERT is inherent in first-hit iso.)
+//! 2. TF skipping on a sparse fuzzy TF: the CT under ct-bone, lit post-classification.
+//! 3. The performance bar: a 256^3 float volume with about half its voxels transparent under
+//!    the TF, lit composite, 512^2, 256 samples; plain, ERT, ERT + TF skipping.
+//! 4. Plain IOS against the fetch-throughput ceiling (the study's micro-benchmark) at the same
+//!    sample count.
+//!
+//! GPU time: median, min, max of 7 frames after a warm-up (timestamp queries); with each,
+//! fragment invocations and samples per ray (mean over the rays that entered the volume,
+//! max) from the ray caster's own counter.
+
+use std::path::Path;
+use voltex::frame::sample_count_stats;
+use voltex::render::Renderer;
+use voltex::scene::file::{load, parse};
+use voltex::scene::{Prepared, Scene};
+use voltex::vk::{Context, ContextOptions, ShaderCompiler, Sources, Validation};
+
+const FRAMES: usize = 7;
+
+struct Row {
+    median: f64,
+    min: f64,
+    max: f64,
+    fragments: u64,
+    mean_samples: f64,
+    max_samples: u32,
+    image: voltex::frame::RgbaImage,
+}
+
+fn measure(ctx: &Context, sh: &ShaderCompiler, scene: &Scene, prep: &Prepared) -> Row {
+    let mut s = scene.clone();
+    s.count_samples = true;
+    let prep = prep.rederive(&s).expect("prepare");
+    let mut r = Renderer::new(ctx, sh, &s, &prep).expect("renderer");
+    if let Some(m) = &r.shared().skip {
+        println!(
+            "    (skip map: {}x{}x{} blocks, {} occupied, built in {:.2} ms GPU)",
+            m.grid[0],
+            m.grid[1],
+            m.grid[2],
+            m.occupied(),
+            m.build_gpu_ms
+        );
+    }
+    let _ = r.render(ctx, &s).expect("warm-up");
+    let mut frames: Vec<_> = (0..FRAMES).map(|_| r.render(ctx, &s).expect("render")).collect();
+    r.destroy(ctx);
+    let mut ms: Vec<f64> = frames.iter().map(|f| f.gpu_ms()).collect();
+    ms.sort_by(f64::total_cmp);
+    let f = frames.pop().unwrap();
+    let (mean_samples, max_samples) =
+        sample_count_stats(f.sample_counts.as_ref().unwrap(), f.passes[0].occlusion_samples);
+    Row {
+        median: ms[FRAMES / 2],
+        min: ms[0],
+        max: ms[FRAMES - 1],
+        fragments: f.passes[0].fragment_invocations.unwrap_or(0),
+        mean_samples,
+        max_samples,
+        image: f.image,
+    }
+}
+
+fn header() {
+    println!("| configuration | GPU ms (median, min-max) | speed-up | fragment invocations | samples/ray mean | max | image vs first row |");
+    println!("|---|---|---|---|---|---|---|");
+}
+
+fn table(ctx: &Context, sh: &ShaderCompiler, rows: &[(&str, Scene)]) -> Vec<Row> {
+    header();
+    let prep = Prepared::new(&rows[0].1).expect("prepare");
+    let mut out: Vec<Row> = Vec::new();
+    for (name, s) in rows {
+        let r = measure(ctx, sh, s, &prep);
+        let base = out.first().map(|b| b.median).unwrap_or(r.median);
+        let diff = out.first().map(|b| format!("max diff {:.1e}", r.image.error(&b.image, 2.0 / 255.0).max_abs));
+        println!(
+            "| {name} | {:.1} ({:.1}-{:.1}) | {:.2}x | {} | {:.1} | {} | {} |",
+            r.median,
+            r.min,
+            r.max,
+            base / r.median,
+            r.fragments,
+            r.mean_samples,
+            r.max_samples,
+            diff.unwrap_or_else(|| "-".into())
+        );
+        out.push(r);
+    }
+    println!();
+    out
+}
+
+fn with(s: &Scene, set: &[&str]) -> Scene {
+    let text = voltex::scene::file::to_toml(s);
+    let o: Vec<String> = set.iter().map(|x| x.to_string()).collect();
+    parse(&text, "bench", None, &o).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn main() {
+    std::env::set_var("XDG_RUNTIME_DIR", std::env::var("XDG_RUNTIME_DIR").unwrap_or_else(|_| "/tmp".into()));
+    let ctx = Context::new(&ContextOptions { validation: Validation::Off, ..Default::default() }).expect("vulkan");
+    let sh = voltex::render::shader_compiler(Sources::Embedded).expect("shaderc");
+    println!("device: {}", ctx.info);
+    println!("host: {} logical CPUs; timestamps on a CPU device are CPU clock readings after a flush\n", {
+        std::thread::available_parallelism().map(|n| n.get()).unwrap_or(0)
+    });
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let full = ["viewport.width=512", "viewport.height=512", "samples=256"];
+
+    if root.join("data/cranium.raw").exists() {
+        println!("## 1. CT distance field (CTHeadDist-like), first-hit iso, 512^2, 256 samples\n");
+        let dist = load(&root.join("assets/scenes/ct-dist.toml"), &[]).expect("ct-dist.toml");
+        let plain = with(&dist, &[&full[..], &["accel.leaping=off"]].concat());
+        table(
+            &ctx,
+            &sh,
+            &[
+                ("plain IOS iso", plain.clone()),
+                ("+ leaping (Eq 3.3)", with(&plain, &["accel.leaping=distance"])),
+                ("+ leaping (Eq 3.4)", with(&plain, &["accel.leaping=distance", "accel.leap_rule=threshold"])),
+                ("+ TF skipping (iso rule)", with(&plain, &["accel.skipping=tf"])),
+                ("+ leaping + TF skipping", with(&plain, &["accel.leaping=distance", "accel.skipping=tf"])),
+            ],
+        );
+        println!("## 2. CT, sparse fuzzy TF (ct-bone), lit post-classification, 512^2, 256 samples\n");
+        let ct = load(&root.join("assets/scenes/ct-skin-bone.toml"), &[]).expect("ct-skin-bone.toml");
+        let bone = with(&ct, &[&full[..], &["tf=\"ct-bone\"", "lighting=true"]].concat());
+        table(
+            &ctx,
+            &sh,
+            &[
+                ("no ERT, no skipping", with(&bone, &["accel.ert=1"])),
+                ("no ERT, TF skipping", with(&bone, &["accel.ert=1", "accel.skipping=tf"])),
+                ("ERT 0.98", bone.clone()),
+                ("ERT 0.98 + TF skipping", with(&bone, &["accel.skipping=tf"])),
+            ],
+        );
+    } else {
+        println!("(sections 1 and 2 need the real CT: run tools/fetch-data.sh)\n");
+    }
+
+    println!("## 3. Performance bar: 256^3 float, half transparent, lit composite, 512^2, 256 samples\n");
+    // SphereDist 256^3 (float): a TF transparent below the field's median and rising to a
+    // semi-transparent 0.35 above it, so about half the voxels are transparent.
+    let sd = parse("[dataset]\nkind = \"sphere-dist\"\nsize = 256\n", "bench", None, &[]).unwrap();
+    let field = Prepared::new(&with(&sd, &["classification=iso"])).expect("sphere-dist").field;
+    let mut v = field.values.clone();
+    v.sort_by(f32::total_cmp);
+    let median = v[v.len() / 2] as f64;
+    let tf_path = std::env::temp_dir().join("voltex-bench-half.tf");
+    std::fs::write(
+        &tf_path,
+        format!("0 0 0 0 0\n{median:.4} 0.9 0.6 0.3 0\n{:.4} 1 0.9 0.6 0.35\n1 1 1 1 0.35\n", (median + 0.1).min(1.0)),
+    )
+    .unwrap();
+    let tf = format!("tf={:?}", tf_path.to_str().unwrap());
+    let bar = with(
+        &sd,
+        &[&full[..], &[tf.as_str(), "volume_precision=float32", "lighting=true", "camera.yaw=30", "camera.pitch=20"]]
+            .concat(),
+    );
+    let p = Prepared::new(&bar).unwrap();
+    let transparent = p.field.values.iter().filter(|&&s| p.tf.lookup(s as f64)[3] == 0.0).count();
+    println!(
+        "{}^3 float32 voxels, {:.1}% transparent under the TF (median scalar {median:.3})\n",
+        p.field.dims[0],
+        100.0 * transparent as f64 / p.field.values.len() as f64
+    );
+    let rows = table(
+        &ctx,
+        &sh,
+        &[
+            ("plain (no ERT, no skipping)", with(&bar, &["accel.ert=1"])),
+            ("ERT 0.98", bar.clone()),
+            ("ERT 0.98 + TF skipping (8^3 blocks)", with(&bar, &["accel.skipping=tf"])),
+            ("ERT 0.98 + TF skipping (4^3 blocks)", with(&bar, &["accel.skipping=tf", "accel.skip_block=4"])),
+            ("ERT 0.98 + TF skipping (16^3 blocks)", with(&bar, &["accel.skipping=tf", "accel.skip_block=16"])),
+        ],
+    );
+    let best = rows.iter().map(|r| r.median).fold(f64::INFINITY, f64::min);
+    println!("performance bar (<= 150 ms): best {best:.1} ms: {}\n", if best <= 150.0 { "met" } else { "NOT met" });
+
+    println!("## 4. Plain IOS against the fetch-throughput ceiling, same scene and samples\n");
+    let plain_unlit = with(&bar, &["accel.ert=1", "lighting=false"]);
+    let prep = Prepared::new(&plain_unlit).unwrap();
+    let (rate, samples) = voltex::render::ios::fetch_ceiling(&ctx, &sh, &plain_unlit, &prep, FRAMES as u32).unwrap();
+    let ceiling_ms = samples as f64 / rate * 1e3;
+    println!("ceiling: {samples} trilinear samples a frame at {:.1} M samples/s = {ceiling_ms:.1} ms", rate * 1e-6);
+    header();
+    for (name, s) in
+        [("plain IOS post, unlit", plain_unlit.clone()), ("plain IOS post, lit", with(&bar, &["accel.ert=1"]))]
+    {
+        let r = measure(&ctx, &sh, &s, &prep);
+        println!(
+            "| {name} | {:.1} ({:.1}-{:.1}) | {:.2}x the ceiling | {} | {:.1} | {} | - |",
+            r.median,
+            r.min,
+            r.max,
+            r.median / ceiling_ms,
+            r.fragments,
+            r.mean_samples,
+            r.max_samples
+        );
+    }
+    println!("\n(target: plain IOS within 1.3x of the ceiling)");
+}
