@@ -63,16 +63,19 @@ void main() {
     out_color = vec4(sum * 1e-30, 0.0, 0.0, 0.0);
 #elif CLASSIFY_POST
     vec4 acc = vec4(0.0);
+#if LIGHTING
+    vec3 half_vec = half_vector(P.light_dir.xyz, view);
+#endif
     for (uint i = 0u; i < n; ++i) {
         SKIP_SAMPLE(i)
         vec4 v = texture(volume_tex, tc0 + float(i) * dtc);
         COUNT_SAMPLE();
         // 256 texels: scalar s addresses texel centre s * 255 (linear between entries).
-        vec4 c = texture(tf_tex, SCALAR(v) * (255.0 / 256.0) + 0.5 / 256.0);
+        vec4 c = tf_lookup(SCALAR(v));
         float a = correct_opacity(c.a, P.material.w);
         if (a <= 0.0) continue;
 #if LIGHTING
-        c.rgb = blinn_phong(c.rgb, surface_normal(v, view), P.light_dir.xyz, view);
+        c.rgb = blinn_phong_h(c.rgb, surface_normal(v, view), P.light_dir.xyz, half_vec);
 #endif
         c.a = a;
         EFFECT_SHADE(c, o + d * (t.x + float(i) * dt));

@@ -33,7 +33,7 @@ void main() {
 
 #if CLASSIFY_POST
     vec4 v = texture(volume_tex, tc);
-    vec4 c = texture(tf_tex, SCALAR(v) * (255.0 / 256.0) + 0.5 / 256.0);
+    vec4 c = tf_lookup(SCALAR(v));
     float a = correct_opacity(c.a, P.material.w);
     if (a <= 0.0) discard;
 #if LIGHTING

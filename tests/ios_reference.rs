@@ -240,3 +240,22 @@ fn variants_and_resources_follow_the_scene() {
         let _ = TransferFunction::load("bucky").unwrap();
     });
 }
+
+/// One sample per voxel (dt/ds = 1): the builders compile opacity correction out through
+/// specialisation constant 0; either way the image matches the reference, and a ratio of
+/// 1 +- 1e-3 (correction compiled in) stays within the same tolerance.
+#[test]
+fn opacity_correction_identity_and_near_identity() {
+    with_gpu(|ctx, sh| {
+        for samples in [64, 63, 65] {
+            let mut s = scene(DatasetDesc::synthetic(DatasetKind::Hydrogen, 64), Classification::Post, "hydrogen");
+            s.samples = samples;
+            let prep = Prepared::new(&s).unwrap();
+            let r = voltex::render::Renderer::new(ctx, sh, &s, &prep).unwrap();
+            let identity = r.shared().opacity_identity();
+            r.destroy(ctx);
+            assert_eq!(identity, samples == 64, "{samples} samples");
+            check_against_reference(ctx, sh, &s, POST, 0.05);
+        }
+    });
+}

@@ -13,6 +13,13 @@ layout(set = 0, binding = 5) uniform sampler3D leap_tex;  // world distance to t
 #if CLASSIFY_POST
 #include "lib/opacity.glsl"
 layout(set = 0, binding = 2) uniform sampler1D tf_tex;
+
+// The TF at scalar s: linear between the 256 entries, entry k at s = k / 255 (a linear
+// sampler addressed at texel centres). A filtered fetch: on lavapipe it measured faster
+// than interpolating the entries from a uniform buffer.
+vec4 tf_lookup(float s) {
+    return texture(tf_tex, s * (255.0 / 256.0) + 0.5 / 256.0);
+}
 #endif
 #if CLASSIFY_PRE
 layout(set = 0, binding = 2) uniform sampler2D preint_tex;  // x: front scalar, y: back

@@ -14,7 +14,13 @@ float one_minus_exp(float y) {
     return 1.0 - exp(y);
 }
 
+// Specialisation constant 0, set by the builders (src/render/common.rs PipelineDesc): the
+// step equals the reference step, dt/ds = 1, where Eq 2.20 is the identity; the driver then
+// compiles the correction out instead of evaluating log and exp for every sample.
+layout(constant_id = 0) const bool OPACITY_IDENTITY = false;
+
 float correct_opacity(float a, float r) {
+    if (OPACITY_IDENTITY) return clamp(a, 0.0, 1.0);
     if (!(a > 0.0) || !(r > 0.0)) return 0.0;
     if (a >= 1.0) return 1.0;
     return clamp(one_minus_exp(r * log1m(a)), 0.0, 1.0);

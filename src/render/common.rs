@@ -317,6 +317,7 @@ impl Shared {
                 stage(vk::ShaderStageFlags::FRAGMENT).binding(3).descriptor_type(vk::DescriptorType::UNIFORM_BUFFER),
             );
         }
+
         let storage: Vec<(u32, &Buffer)> = [(6, skip.as_ref().map(|s| &s.distances)), (7, sample_counts.as_ref())]
             .into_iter()
             .filter_map(|(b, buf)| buf.map(|buf| (b, buf)))
@@ -372,6 +373,7 @@ impl Shared {
             if let Some(info) = &effect_info {
                 writes.push(write(3, vk::DescriptorType::UNIFORM_BUFFER).buffer_info(info));
             }
+
             let storage_infos: Vec<_> = storage
                 .iter()
                 .map(|(_, b)| [vk::DescriptorBufferInfo { buffer: b.raw, offset: 0, range: vk::WHOLE_SIZE }])
@@ -409,6 +411,11 @@ impl Shared {
             reference_step: prep.field.reference_step(),
             resources,
         })
+    }
+
+    /// Whether the step is the reference step, so that Eq 2.20 is the identity.
+    pub fn opacity_identity(&self) -> bool {
+        (self.table_ratio - 1.0).abs() < 1e-9
     }
 
     pub fn box_half(&self) -> [f64; 3] {
@@ -575,6 +582,9 @@ pub struct PipelineDesc {
     pub format: vk::Format,
     /// A D32_SFLOAT depth attachment: (compare op, depth writes).
     pub depth: Option<(vk::CompareOp, bool)>,
+    /// Fragment specialisation constant 0 (glsl/lib/opacity.glsl): the step equals the
+    /// reference step, so opacity correction (Eq 2.20) is the identity and is compiled out.
+    pub opacity_identity: bool,
 }
 
 /// A graphics pipeline for dynamic rendering into one colour attachment, viewport and
@@ -589,9 +599,16 @@ pub unsafe fn build_pipeline(
     fs: vk::ShaderModule,
     desc: &PipelineDesc,
 ) -> Result<vk::Pipeline, VkError> {
+    let constants = [desc.opacity_identity as u32];
+    let entries = [vk::SpecializationMapEntry { constant_id: 0, offset: 0, size: 4 }];
+    let spec = vk::SpecializationInfo::default().map_entries(&entries).data(bytes_of_u32(&constants));
     let stages = [
         vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::VERTEX).module(vs).name(c"main"),
-        vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::FRAGMENT).module(fs).name(c"main"),
+        vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::FRAGMENT)
+            .module(fs)
+            .name(c"main")
+            .specialization_info(&spec),
     ];
     let bindings: Vec<vk::VertexInputBindingDescription> = desc
         .vertex_stride
@@ -665,6 +682,11 @@ pub unsafe fn build_pipeline(
         .create_graphics_pipelines(vk::PipelineCache::null(), &[info], None)
         .map(|p| p[0])
         .map_err(|(_, e)| VkError::Api(e))
+}
+
+fn bytes_of_u32(v: &[u32]) -> &[u8] {
+    // SAFETY: u32 has no padding; the slice covers exactly the values' bytes.
+    unsafe { std::slice::from_raw_parts(v.as_ptr() as *const u8, std::mem::size_of_val(v)) }
 }
 
 /// Compile the two stages and build the pipeline and its layout over the shared set.

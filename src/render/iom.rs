@@ -224,7 +224,15 @@ impl IomRenderer {
 
         let v = variants(scene);
         let layouts = [shared.set_layout, set_layout];
-        let desc = |cull, format, depth| PipelineDesc { cull, blend: None, vertex_stride: None, format, depth };
+        let opacity_identity = shared.opacity_identity();
+        let desc = |cull, format, depth| PipelineDesc {
+            cull,
+            blend: None,
+            vertex_stride: None,
+            format,
+            depth,
+            opacity_identity,
+        };
         let descs = [
             // Pass 1: front faces (back faces culled) -> entry points.
             desc(vk::CullModeFlags::BACK, RAY_FORMAT, None),

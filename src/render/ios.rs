@@ -129,6 +129,7 @@ impl IosRenderer {
             vertex_stride: None,
             format: TARGET_FORMAT,
             depth: None,
+            opacity_identity: shared.opacity_identity(),
         };
         let pass = SinglePass::new(ctx, shaders, scene, shared, &mut resources, "ios target", &variants, &desc)?;
         Ok(Self { variants, pass, resources })

@@ -191,7 +191,14 @@ impl OopRenderer {
         // Iso-surfaces are opaque: no blending, the nearest (last drawn) slice wins.
         let blend = (scene.classification != Classification::Iso)
             .then_some((vk::BlendFactor::ONE, vk::BlendFactor::ONE_MINUS_SRC_ALPHA));
-        let desc = PipelineDesc { cull: vk::CullModeFlags::NONE, blend, vertex_stride: Some(12), format, depth: None };
+        let desc = PipelineDesc {
+            cull: vk::CullModeFlags::NONE,
+            blend,
+            vertex_stride: Some(12),
+            format,
+            depth: None,
+            opacity_identity: shared.opacity_identity(),
+        };
         let pass = SinglePass::new(ctx, shaders, scene, shared, &mut resources, "oop target", &variants, &desc)?;
         Ok(Self { variants, pass, vertices, vertex_count, resources })
     }

@@ -188,23 +188,26 @@ fn main() {
     println!("performance bar (<= 150 ms): best {best:.1} ms: {}\n", if best <= 150.0 { "met" } else { "NOT met" });
 
     println!("## 4. Plain IOS against the fetch-throughput ceiling, same scene and samples\n");
-    let plain_unlit = with(&bar, &["accel.ert=1", "lighting=false"]);
-    let prep = Prepared::new(&plain_unlit).unwrap();
-    let (rate, samples) = voltex::render::ios::fetch_ceiling(&ctx, &sh, &plain_unlit, &prep, FRAMES as u32).unwrap();
-    let ceiling_ms = samples as f64 / rate * 1e3;
-    println!("ceiling: {samples} trilinear samples a frame at {:.1} M samples/s = {ceiling_ms:.1} ms", rate * 1e-6);
-    header();
-    for (name, s) in
-        [("plain IOS post, unlit", plain_unlit.clone()), ("plain IOS post, lit", with(&bar, &["accel.ert=1"]))]
-    {
+    println!("The ceiling marches every sample of the same volume texture (R32F unlit, RGBA32F gradient");
+    println!("layout lit) with no classification; plain IOS adds the TF fetch, opacity correction,");
+    println!("compositing and, lit, the gradient normal and Blinn-Phong.\n");
+    println!("| configuration | GPU ms (median, min-max) | ceiling ms | ratio | samples/ray mean | max |");
+    println!("|---|---|---|---|---|---|");
+    for (name, s) in [
+        ("plain IOS post, unlit", with(&bar, &["accel.ert=1", "lighting=false"])),
+        ("plain IOS post, lit", with(&bar, &["accel.ert=1"])),
+    ] {
+        let prep = Prepared::new(&s).unwrap();
+        let (rate, samples) = voltex::render::ios::fetch_ceiling(&ctx, &sh, &s, &prep, FRAMES as u32).unwrap();
+        let ceiling_ms = samples as f64 / rate * 1e3;
         let r = measure(&ctx, &sh, &s, &prep);
         println!(
-            "| {name} | {:.1} ({:.1}-{:.1}) | {:.2}x the ceiling | {} | {:.1} | {} | - |",
+            "| {name} | {:.1} ({:.1}-{:.1}) | {ceiling_ms:.1} ({:.1} M samples/s) | {:.2}x | {:.1} | {} |",
             r.median,
             r.min,
             r.max,
+            rate * 1e-6,
             r.median / ceiling_ms,
-            r.fragments,
             r.mean_samples,
             r.max_samples
         );
