@@ -37,6 +37,7 @@ bench: setup
 	$(CARGO) bench --bench classification
 	$(CARGO) bench --bench oop
 	$(CARGO) bench --bench skipping
+	$(CARGO) bench --bench iom
 
 lint:
 	$(CARGO) fmt --all -- --check

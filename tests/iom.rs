@@ -120,3 +120,37 @@ fn query_interval_and_reused_setup_give_the_same_image() {
         assert_eq!(second.image.data, base.image.data);
     });
 }
+
+/// Conditional rendering instead of host reads: the whole frame is one submission, each pass
+/// predicated on the previous main pass's live-ray count. Same image as the host-read stop
+/// for every classification, the same live-ray counts, and every pass after the first empty
+/// main pass draws nothing (its draws discarded by the predicate).
+#[test]
+fn conditional_rendering_stop_gives_the_same_frame() {
+    with_gpu(|ctx, sh| {
+        for class in ["post", "pre", "iso", "multi-iso"] {
+            let c = format!("classification={class}");
+            let host = scene(&[&c]);
+            let cond = scene(&[&c, "iom.stop=conditional"]);
+            let prep = Prepared::new(&host).unwrap();
+            let (fh, fc) = (gpu_render(ctx, sh, &host, &prep), gpu_render(ctx, sh, &cond, &prep));
+            assert_eq!(fc.image.data, fh.image.data, "{class}: conditional stop changed the image");
+            let (lh, lc) = (main_passes(&fh), main_passes(&fc));
+            assert_eq!(&lc[..lh.len()], &lh[..], "{class}: live rays per main pass");
+            assert!(lc[lh.len()..].iter().all(|&n| n == 0), "{class}: {lc:?}");
+            let cap = voltex::render::iom::max_passes(&cond) as usize;
+            assert_eq!(lc.len(), cap, "{class}: every pass up to the cap is recorded");
+            let off: Vec<&str> =
+                fc.passes.iter().filter(|p| p.name.ends_with("(predicated off)")).map(|p| p.name.as_str()).collect();
+            assert_eq!(off.len(), 2 * (cap - lh.len()), "{class}: {off:?}");
+            for p in fc.passes.iter().filter(|p| p.name.ends_with("(predicated off)")) {
+                assert_eq!(p.fragment_invocations.unwrap_or(0), 0, "{class}: {} drew", p.name);
+            }
+        }
+        // Every ray misses: the first main pass has none alive, the rest are predicated off.
+        let s = scene(&["camera.pan=[5.0, 0.0]", "iom.stop=conditional"]);
+        let f = gpu_render(ctx, sh, &s, &Prepared::new(&s).unwrap());
+        assert!(main_passes(&f).iter().all(|&n| n == 0));
+        assert!(f.image.data.iter().all(|p| *p == [0.0; 4]));
+    });
+}

@@ -219,3 +219,51 @@ fn real_ct_distance_field_leaps_without_changing_the_image() {
         assert!(a.coverage() > 0.05, "the skull is visible");
     });
 }
+
+/// The fuzz targets' seed corpus (tools/fuzz/seeds, where cargo fuzz's reproducers are kept
+/// too) runs here on every CI build: each file parses to a self-consistent volume or gives
+/// one error, and the well-formed seeds parse.
+#[test]
+fn fuzz_seeds_parse_or_fail_cleanly() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("tools/fuzz/seeds");
+    let mut seen = 0;
+    for (dir, parse) in [
+        (
+            "nifti",
+            voltex::volume::io::decode_nifti as fn(&Path, &[u8]) -> Result<Volume, voltex::volume::raw::LoadError>,
+        ),
+        ("nrrd", parse_nrrd),
+    ] {
+        let mut files: Vec<PathBuf> = std::fs::read_dir(root.join(dir)).unwrap().map(|e| e.unwrap().path()).collect();
+        files.sort();
+        for f in files {
+            let bytes = std::fs::read(&f).unwrap();
+            let name = f.file_name().unwrap().to_string_lossy().into_owned();
+            // The parser sees the seed under its own name (gzip is chosen by the name).
+            match parse(Path::new(&name), &bytes) {
+                Ok(v) => assert_eq!(v.voxels.len(), v.dims.iter().product::<usize>(), "{name}"),
+                Err(e) => {
+                    let expected_bad = ["truncated", "dev-zero", "crash-", "oom-", "timeout-"];
+                    assert!(expected_bad.iter().any(|b| name.contains(b)), "{name}: a well-formed seed failed: {e}");
+                    assert!(e.to_string().starts_with(&name), "{name}: {e}");
+                }
+            }
+            seen += 1;
+        }
+    }
+    assert!(seen >= 10, "the seed corpus is missing ({seen} files)");
+}
+
+/// A detached data file that is a device (or a FIFO) is refused, not read forever.
+#[test]
+fn nrrd_data_file_must_be_a_bounded_regular_file() {
+    let hdr = "NRRD0004\ntype: float\ndimension: 3\nsizes: 2 2 2\nencoding: raw\ndata file: /dev/zero\n\n";
+    let e = parse_nrrd(Path::new("z.nhdr"), hdr.as_bytes()).unwrap_err();
+    assert_eq!(e.field, "data file", "{e}");
+    assert!(e.message.contains("regular file"), "{e}");
+    tmp("big.raw", &vec![0u8; 1 << 20]);
+    let p =
+        tmp("big.nhdr", b"NRRD0004\ntype: float\ndimension: 3\nsizes: 2 2 2\nencoding: raw\ndata file: big.raw\n\n");
+    let e = load_file(&p).unwrap_err();
+    assert!(e.field == "data file" && e.message.contains("more than"), "{e}");
+}

@@ -14,16 +14,20 @@
 //!    hit. The main passes test depth LESS against the box's depth (> 0), so the early-z
 //!    test culls finished rays from then on; depth is cleared once per frame.
 //!
-//! A precise occlusion query around each main pass counts the rays still alive. Reading it
-//! stalls the CPU, so it is read every `iom.query_every` passes (one submission each); the
-//! frame stops at the first main pass with no live ray, or at a hard cap of
-//! ceil(max samples / steps) + 1 passes. Barriers between the ping-pong targets are
-//! synchronization2 image barriers.
+//! A precise occlusion query around each main pass counts the rays still alive. With
+//! `iom.stop = "host"` reading it stalls the CPU, so it is read every `iom.query_every`
+//! passes (one submission each); the frame stops at the first main pass with no live ray, or
+//! at a hard cap of ceil(max samples / steps) + 1 passes. With `iom.stop = "conditional"`
+//! the whole frame up to the cap is one submission: after each main pass the query result is
+//! copied into a predicate buffer, and the next main and intermediate passes are recorded
+//! inside vkCmdBeginConditionalRenderingEXT on it, so the device discards their draws once no
+//! ray is alive (their barriers, load and store still run: the measured trade-off). Barriers
+//! between the ping-pong targets are synchronization2 image barriers.
 
 use super::common::{self, PipelineDesc, Shared};
 use super::ios::classification_defines;
 use super::{FrameResult, Plan, Resource};
-use crate::scene::{BlendPrecision, Camera, Prepared, Scene, Viewport};
+use crate::scene::{BlendPrecision, Camera, IomStop, Prepared, Scene, Viewport};
 use crate::vk::memory::{barrier, barrier_range, depth_range};
 use crate::vk::{Buffer, Context, Image, PassQueries, ShaderCompiler, Stage, Variant, VkError};
 use ash::vk;
@@ -78,6 +82,9 @@ pub fn plan(scene: &Scene) -> Plan {
         img("depth", DEPTH_FORMAT),
     ]);
     resources.push(Resource::buffer("readback", w as u64 * h as u64 * crate::vk::memory::texel_size(acc)));
+    if scene.iom.stop == IomStop::Conditional {
+        resources.push(Resource::buffer("live-ray predicates", 4 * max_passes(scene) as u64));
+    }
     Plan { variants, resources, passes: vec!["entry", "exit", "main k", "intermediate k"] }
 }
 
@@ -105,6 +112,8 @@ pub struct IomRenderer {
     query_every: u32,
     /// The accumulation target the last frame ended in.
     last_out: usize,
+    /// `iom.stop = "conditional"`: one 32-bit live-ray count per main pass, the predicates.
+    predicates: Option<Buffer>,
     pub resources: Vec<Resource>,
 }
 
@@ -169,6 +178,25 @@ impl IomRenderer {
         let readback =
             Buffer::new(ctx, "readback", acc[0].bytes, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?;
         resources.push(Resource::buffer("readback", readback.size));
+        let predicates = if scene.iom.stop == IomStop::Conditional {
+            if ctx.conditional_rendering.is_none() {
+                return Err(VkError::Setup(format!(
+                    "{} lacks VK_EXT_conditional_rendering, which iom.stop = \"conditional\" needs; use \"host\"",
+                    ctx.info.name
+                )));
+            }
+            let b = Buffer::new(
+                ctx,
+                "live-ray predicates",
+                4 * max_passes(scene) as u64,
+                vk::BufferUsageFlags::CONDITIONAL_RENDERING_EXT | vk::BufferUsageFlags::TRANSFER_DST,
+                MemoryLocation::GpuOnly,
+            )?;
+            resources.push(Resource::buffer("live-ray predicates", b.size));
+            Some(b)
+        } else {
+            None
+        };
         let sampler = common::sampler(ctx, vk::Filter::NEAREST)?;
 
         // SAFETY: create infos live across their calls; handles are owned by self.
@@ -277,6 +305,7 @@ impl IomRenderer {
             setup_view: None,
             query_every: scene.iom.query_every,
             last_out: 0,
+            predicates,
             resources,
         })
     }
@@ -370,8 +399,10 @@ impl IomRenderer {
         last_out: &mut usize,
     ) -> Result<(), VkError> {
         let this = self;
+        let conditional = self.predicates.as_ref().map(|b| (b.raw, ctx.conditional_rendering.as_ref().unwrap()));
         loop {
-            let batch_end = (*pass + self.query_every).min(cap);
+            // Conditional rendering: the whole frame, up to the cap, in one submission.
+            let batch_end = if conditional.is_some() { cap } else { (*pass + self.query_every).min(cap) };
             let (start, is_first) = (*pass, *first);
             *cpu_ms += ctx.submit_and_wait(|cmd| {
                 if is_first {
@@ -437,9 +468,20 @@ impl IomRenderer {
                 }
                 for p in start..batch_end {
                     let (out, inp) = ((p % 2) as usize, ((p + 1) % 2) as usize);
+                    // Conditional stop: main and intermediate pass p draw only if main pass
+                    // p - 1 had a live ray.
+                    let predicated = conditional.filter(|_| p > 0);
+                    if let Some((buffer, ext)) = predicated {
+                        let info =
+                            vk::ConditionalRenderingBeginInfoEXT::default().buffer(buffer).offset(4 * (p as u64 - 1));
+                        // SAFETY: recording outside rendering; the predicate was written and
+                        // made visible by the barrier after main pass p - 1.
+                        unsafe { (ext.fp().cmd_begin_conditional_rendering_ext)(cmd, &info) };
+                    }
                     // Main pass p: read acc[inp], write acc[out].
                     transition(ctx, cmd, &this.acc[out], READ, ATTACH);
-                    let q = queries.begin(ctx, cmd, &format!("main {p}"));
+                    let q_main = queries.begin(ctx, cmd, &format!("main {p}"));
+                    let q = q_main;
                     this.begin(ctx, cmd, &this.acc[out], false, Some(p == 0));
                     this.draw_box(ctx, cmd, 2, Some(this.set_read[inp]), p, steps);
                     Self::end(ctx, cmd);
@@ -456,13 +498,41 @@ impl IomRenderer {
                     queries.end(ctx, cmd, q);
                     transition(ctx, cmd, &this.acc[inp], ATTACH, READ);
                     this.depth_barrier(ctx, cmd, false);
+                    if let Some((buffer, ext)) = conditional {
+                        if predicated.is_some() {
+                            // SAFETY: matches the begin above, outside rendering.
+                            unsafe { (ext.fp().cmd_end_conditional_rendering_ext)(cmd) };
+                        }
+                        // Main pass p's live-ray count becomes pass p + 1's predicate.
+                        queries.copy_occlusion(ctx, cmd, q_main, buffer, 4 * p as u64);
+                        let m = [vk::MemoryBarrier2::default()
+                            .src_stage_mask(vk::PipelineStageFlags2::COPY)
+                            .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
+                            .dst_stage_mask(vk::PipelineStageFlags2::CONDITIONAL_RENDERING_EXT)
+                            .dst_access_mask(vk::AccessFlags2::CONDITIONAL_RENDERING_READ_EXT)];
+                        // SAFETY: recording outside rendering.
+                        unsafe {
+                            ctx.device.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().memory_barriers(&m))
+                        };
+                    }
                 }
             })?;
             *first = false;
             *last_out = ((batch_end - 1) % 2) as usize;
             *pass = batch_end;
-            // Rays alive at the start of the last main pass of the batch.
             let results = queries.results(ctx)?;
+            if conditional.is_some() {
+                // The first main pass with no live ray holds the result (the intermediate pass
+                // before it copied every finished ray there); later passes drew nothing.
+                let q = results
+                    .iter()
+                    .filter(|r| r.name.starts_with("main"))
+                    .position(|r| r.occlusion_samples == Some(0))
+                    .unwrap_or(cap as usize - 1);
+                *last_out = q % 2;
+                return Ok(());
+            }
+            // Rays alive at the start of the last main pass of the batch.
             let alive = results.iter().rev().find(|r| r.name.starts_with("main")).and_then(|r| r.occlusion_samples);
             if alive == Some(0) || *pass >= cap {
                 return Ok(());
@@ -510,6 +580,21 @@ impl IomRenderer {
                 p.clipping_primitives = None;
             }
         }
+        if self.predicates.is_some() {
+            // Conditional stop: name the passes whose draws the predicate discarded (their
+            // barriers, load and store still ran, and their time is the price of not waiting).
+            let q = passes
+                .iter()
+                .filter(|p| p.name.starts_with("main"))
+                .position(|p| p.occlusion_samples == Some(0))
+                .unwrap_or(usize::MAX);
+            for p in &mut passes {
+                let index = p.name.rsplit(' ').next().and_then(|n| n.parse::<usize>().ok());
+                if index.is_some_and(|i| i > q) {
+                    p.name.push_str(" (predicated off)");
+                }
+            }
+        }
         let image = common::decode_target(self.acc_format, scene.width(), scene.height(), self.readback.mapped());
         Ok(FrameResult { image, passes, cpu_submit_ms: cpu_ms, sample_counts: None })
     }
@@ -539,6 +624,9 @@ impl IomRenderer {
             a.destroy(ctx);
         }
         self.readback.destroy(ctx);
+        if let Some(b) = self.predicates {
+            b.destroy(ctx);
+        }
         if let Some(q) = self.queries {
             q.destroy(ctx);
         }

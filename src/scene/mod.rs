@@ -316,12 +316,24 @@ pub struct IomOptions {
     pub query_every: u32,
     /// Skip the two ray set-up passes when the view has not changed since the last frame.
     pub reuse_setup: bool,
+    /// How the frame stops once no ray is alive: "host" reads the occlusion query on the CPU
+    /// every `query_every` passes (a stall each time); "conditional" records every pass up to
+    /// the cap in one submission, each predicated on the previous main pass's live-ray count
+    /// (VK_EXT_conditional_rendering), so the CPU never waits mid-frame.
+    pub stop: IomStop,
 }
 
 impl Default for IomOptions {
     fn default() -> Self {
-        Self { steps: 8, query_every: 1, reuse_setup: false }
+        Self { steps: 8, query_every: 1, reuse_setup: false, stop: IomStop::Host }
     }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum IomStop {
+    Host,
+    Conditional,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]

@@ -165,6 +165,9 @@ pub struct Context {
     pub has_clip_distance: bool,
     /// `fragmentStoresAndAtomics`: the samples-per-ray buffer the ray caster writes.
     pub has_fragment_stores: bool,
+    /// VK_EXT_conditional_rendering, when the device has it: IOM's alternative to reading
+    /// the occlusion query on the host (thesis Sect. 3.4.5).
+    pub conditional_rendering: Option<ash::ext::conditional_rendering::Device>,
 }
 
 const VALIDATION_LAYER: &CStr = c"VK_LAYER_KHRONOS_validation";
@@ -380,13 +383,29 @@ impl Context {
         let priorities = [1.0f32];
         let queue_info =
             [vk::DeviceQueueCreateInfo::default().queue_family_index(queue_family).queue_priorities(&priorities)];
-        let device_extensions: Vec<*const std::ffi::c_char> =
+        // SAFETY: valid physical device.
+        let available = unsafe { instance.enumerate_device_extension_properties(physical) }.unwrap_or_default();
+        let has_extension = |name: &CStr| available.iter().any(|e| e.extension_name_as_c_str().ok() == Some(name));
+        let mut conditional = vk::PhysicalDeviceConditionalRenderingFeaturesEXT::default();
+        let mut features2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut conditional);
+        if has_extension(ash::ext::conditional_rendering::NAME) {
+            // SAFETY: valid physical device; the chained struct lives across the call.
+            unsafe { instance.get_physical_device_features2(physical, &mut features2) };
+        }
+        let has_conditional = conditional.conditional_rendering == vk::TRUE;
+        let mut device_extensions: Vec<*const std::ffi::c_char> =
             opts.presentation.map(|_| ash::khr::swapchain::NAME.as_ptr()).into_iter().collect();
+        if has_conditional {
+            device_extensions.push(ash::ext::conditional_rendering::NAME.as_ptr());
+        }
+        let mut enable_conditional =
+            vk::PhysicalDeviceConditionalRenderingFeaturesEXT::default().conditional_rendering(has_conditional);
         let dinfo = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queue_info)
             .enabled_features(&core)
             .enabled_extension_names(&device_extensions)
             .push_next(&mut f13);
+        let dinfo = if has_conditional { dinfo.push_next(&mut enable_conditional) } else { dinfo };
         // SAFETY: the create info and its chain live across the call.
         let device = unsafe { instance.create_device(physical, &dinfo, None) }.map_err(|e| {
             VkError::Setup(format!(
@@ -396,6 +415,8 @@ impl Context {
         })?;
         // SAFETY: family and index exist, as requested above.
         let queue = unsafe { device.get_device_queue(queue_family, 0) };
+        let conditional_rendering =
+            has_conditional.then(|| ash::ext::conditional_rendering::Device::new(&instance, &device));
         let pool_info = vk::CommandPoolCreateInfo::default()
             .queue_family_index(queue_family)
             .flags(vk::CommandPoolCreateFlags::RESET_COMMAND_BUFFER);
@@ -429,6 +450,7 @@ impl Context {
             has_precise_occlusion,
             has_clip_distance,
             has_fragment_stores,
+            conditional_rendering,
         })
     }
 

@@ -110,6 +110,24 @@ impl PassQueries {
         }
     }
 
+    /// Record a copy of pass `i`'s occlusion count (32 bits, waiting for it on the device)
+    /// into `dst` at `offset`: a conditional-rendering predicate.
+    pub fn copy_occlusion(&self, ctx: &Context, cmd: vk::CommandBuffer, i: u32, dst: vk::Buffer, offset: u64) {
+        // SAFETY: recording outside rendering; the query was ended earlier in this buffer.
+        unsafe {
+            ctx.device.cmd_copy_query_pool_results(
+                cmd,
+                self.occlusion,
+                i,
+                1,
+                dst,
+                offset,
+                4,
+                vk::QueryResultFlags::WAIT,
+            )
+        };
+    }
+
     /// Read the results of the passes recorded this frame (after the frame's fence).
     pub fn results(&self, ctx: &Context) -> Result<Vec<PassResult>, VkError> {
         let n = self.names.len();

@@ -69,8 +69,17 @@ fn decode(
 /// byte order (detected from sizeof_hdr).
 pub fn load_nifti(file: &Path) -> Result<Volume, LoadError> {
     let raw = std::fs::read(file).map_err(|e| err(file, "file", format!("cannot be read: {e}")))?;
-    let bytes = if raw.starts_with(&[0x1f, 0x8b]) { gunzip(file, &raw, MAX_VOXELS * 4 + (1 << 20))? } else { raw };
-    parse_nifti(file, &bytes)
+    decode_nifti(file, &raw)
+}
+
+/// The bytes of a .nii or .nii.gz file (gzip recognised by its magic, inflated within the
+/// volume size limit): what `load_nifti` does after reading, and what the fuzzer drives.
+pub fn decode_nifti(file: &Path, raw: &[u8]) -> Result<Volume, LoadError> {
+    if raw.starts_with(&[0x1f, 0x8b]) {
+        parse_nifti(file, &gunzip(file, raw, MAX_VOXELS * 4 + (1 << 20))?)
+    } else {
+        parse_nifti(file, raw)
+    }
 }
 
 pub fn parse_nifti(file: &Path, b: &[u8]) -> Result<Volume, LoadError> {
@@ -257,7 +266,7 @@ pub fn parse_nrrd(file: &Path, raw: &[u8]) -> Result<Volume, LoadError> {
     let bytes_needed = sizes[0] * sizes[1] * sizes[2] * ty.size();
     let payload: Vec<u8> = if let Some(df) = fields.get("data file").or(fields.get("datafile")) {
         let p = file.parent().unwrap_or(Path::new(".")).join(df);
-        std::fs::read(&p).map_err(|e| err(file, "data file", format!("{}: {e}", p.display())))?
+        read_bounded(&p, bytes_needed).map_err(|m| err(file, "data file", format!("{}: {m}", p.display())))?
     } else {
         data.to_vec()
     };
@@ -269,6 +278,24 @@ pub fn parse_nrrd(file: &Path, raw: &[u8]) -> Result<Volume, LoadError> {
     let mut v = decode(file, &payload, ty, endian, [sizes[0], sizes[1], sizes[2]], spacing, None)?;
     v.name = file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     Ok(v)
+}
+
+/// A detached data file: a regular file only (never a device or a FIFO, which could block or
+/// never end), and at most what a payload of `bytes_needed` can take (raw, or gzip of it).
+fn read_bounded(p: &Path, bytes_needed: usize) -> Result<Vec<u8>, String> {
+    use std::io::Read;
+    let meta = std::fs::metadata(p).map_err(|e| e.to_string())?;
+    if !meta.is_file() {
+        return Err("is not a regular file".into());
+    }
+    // Deflate never grows data by more than about 0.1% plus a few bytes a block.
+    let limit = bytes_needed as u64 + bytes_needed as u64 / 8 + (1 << 16);
+    if meta.len() > limit {
+        return Err(format!("is {} bytes, more than the {bytes_needed} bytes the header's sizes need", meta.len()));
+    }
+    let mut out = Vec::with_capacity(meta.len() as usize);
+    std::fs::File::open(p).and_then(|f| f.take(limit).read_to_end(&mut out)).map_err(|e| e.to_string())?;
+    Ok(out)
 }
 
 /// A volume file by extension: .nii / .nii.gz (NIfTI-1), .nrrd / .nhdr (NRRD).
