@@ -109,10 +109,16 @@ void main() {
         // margin) rounded down to whole samples (Fig 3.9), so the samples that are taken lie
         // on the same grid as without leaping. Eq 3.3 takes the larger of leap and step;
         // Eq 3.4 (P.leap.z) leaps only where more than a voxel is free.
+#if LEAP_LUT
+        // The same rule precomputed per distance bin, looked up at the bin below.
+        float d_ = texture(leap_tex, tc).r;
+        i += uint(texelFetch(leap_lut, clamp(int(d_ * P.leap.w), 0, textureSize(leap_lut, 0) - 1), 0).r);
+#else
         float free_dist = texture(leap_tex, tc).r - P.leap.x;
         float k = floor(free_dist / dt);
         bool leap = k > 1.0 && (P.leap.z < 0.5 || free_dist > P.leap.y);
         i += leap ? uint(k) : 1u;
+#endif
 #else
         i += 1u;
 #endif

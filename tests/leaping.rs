@@ -61,6 +61,40 @@ fn leaping_never_changes_the_image() {
     });
 }
 
+/// The thesis's precomputed 1D leap table in place of in-shader arithmetic: images still
+/// equal the images without leaping, and it leaps nearly as far (it is conservative by up to
+/// one distance bin).
+#[test]
+fn leap_table_never_changes_the_image() {
+    with_gpu(|ctx, sh| {
+        for rule in ["max", "threshold"] {
+            let r = format!("accel.leap_rule={rule}");
+            same_with_and_without(ctx, sh, SPHERES, &[&r, "accel.leap_lut=true"]);
+            same_with_and_without(ctx, sh, STEPS, &[&r, "accel.leap_lut=true", "camera.yaw=60", "camera.pitch=20"]);
+            let (_, arithmetic) = same_with_and_without(ctx, sh, BUCKY, &[&r, "camera.yaw=20"]);
+            let (without, table) = same_with_and_without(ctx, sh, BUCKY, &[&r, "camera.yaw=20", "accel.leap_lut=true"]);
+            eprintln!("{rule}: samples per ray {without:.1}, arithmetic {arithmetic:.1}, table {table:.1}");
+            assert!(table < 0.8 * without, "the table must leap: {without} -> {table}");
+        }
+        // The GPU's own counter: the table takes at least as many samples as the arithmetic
+        // (never leaps further), and within 10% of it.
+        let count = |set: &[&str]| {
+            let mut s = scene(BUCKY, set);
+            s.count_samples = true;
+            let p = Prepared::new(&s).unwrap();
+            let f = gpu_render(ctx, sh, &s, &p);
+            voxel_sum(f.sample_counts.as_ref().unwrap())
+        };
+        let a = count(&["camera.yaw=20", "accel.leaping=distance"]);
+        let t = count(&["camera.yaw=20", "accel.leaping=distance", "accel.leap_lut=true"]);
+        assert!(t >= a && (t as f64) < 1.1 * a as f64, "arithmetic {a} samples, table {t}");
+    });
+}
+
+fn voxel_sum(v: &[u32]) -> u64 {
+    v.iter().map(|&c| c as u64).sum()
+}
+
 /// The equality check catches an over-eager leap: a distance field that claims four times
 /// the free space steps over surfaces.
 #[test]

@@ -9,6 +9,11 @@ vec2 table_uv(float sf, float sb) {
 #if LEAPING
 layout(set = 0, binding = 5) uniform sampler3D leap_tex;  // world distance to the iso-surface's voxels
 #endif
+#if LEAP_LUT
+// The thesis's precomputed leap: whole samples to leap per distance bin (src/scene/mod.rs
+// leap_table); P.leap.w bins per world unit.
+layout(set = 0, binding = 8) uniform sampler1D leap_lut;
+#endif
 
 #if CLASSIFY_POST
 #include "lib/opacity.glsl"

@@ -101,14 +101,26 @@ pub fn table_specs(scene: &Scene) -> Vec<TableSpec> {
         ],
         Classification::Iso if scene.accel.leaping == crate::scene::Leaping::Distance => {
             let [x, y, z] = scene.dataset.dims();
-            vec![t(
+            let mut v = vec![t(
                 "leap distance",
                 5,
                 vk::ImageType::TYPE_3D,
                 vk::Format::R32_SFLOAT,
                 [x as u32, y as u32, z as u32],
                 vk::Filter::LINEAR,
-            )]
+            )];
+            if scene.accel.leap_lut {
+                let n = crate::scene::LEAP_LUT_SIZE as u32;
+                v.push(t(
+                    "leap table",
+                    8,
+                    vk::ImageType::TYPE_1D,
+                    vk::Format::R32_SFLOAT,
+                    [n, 1, 1],
+                    vk::Filter::NEAREST,
+                ));
+            }
+            v
         }
         Classification::Iso => vec![],
     }
@@ -120,6 +132,13 @@ fn table_texels(name: &str, prep: &Prepared) -> Vec<u8> {
         "pre-integration table" => prep.preint.as_ref().expect("Prepared builds it for pre").texels(),
         "iso weight table" => prep.iso_tables.as_ref().expect("Prepared builds it for table multi-iso").weight_texels(),
         "iso colour table" => prep.iso_tables.as_ref().expect("Prepared builds it for table multi-iso").color_texels(),
+        "leap table" => prep
+            .leap_lut
+            .as_ref()
+            .expect("Prepared builds it for leap_lut")
+            .iter()
+            .flat_map(|v| v.to_le_bytes())
+            .collect(),
         "leap distance" => prep
             .leap_distance
             .as_ref()
@@ -396,7 +415,7 @@ impl Shared {
                 scene.leap_margin(&prep.field) as f32,
                 voxel as f32,
                 (scene.accel.leap_rule == crate::scene::LeapRule::Threshold) as u32 as f32,
-                0.0,
+                (crate::scene::LEAP_LUT_SIZE as f64 / crate::scene::LEAP_LUT_RANGE) as f32,
             ],
             set_layout,
             set,

@@ -68,7 +68,11 @@ pub fn classification_defines(fs: Variant, scene: &Scene) -> Variant {
         Classification::Post => fs.define("CLASSIFY_POST", 1).define("LIGHTING", scene.lighting as u32),
         Classification::Iso => fs
             .define("CLASSIFY_ISO", 1)
-            .define("LEAPING", (scene.accel.leaping == crate::scene::Leaping::Distance) as u32),
+            .define("LEAPING", (scene.accel.leaping == crate::scene::Leaping::Distance) as u32)
+            .define(
+                "LEAP_LUT",
+                (scene.accel.leaping == crate::scene::Leaping::Distance && scene.accel.leap_lut) as u32,
+            ),
         Classification::Pre => fs
             .define("CLASSIFY_PRE", 1)
             .define("LIGHTING", scene.lighting as u32)

@@ -303,6 +303,7 @@ Scene keys (TOML; every key is optional, defaults are those of --print-scene):
              pan = [x, y] (view-space eye shift)
   [light]    direction = [x, y, z] (view space); color; ambient; diffuse; specular; shininess
   [accel]    ert = 0.98 (1 disables); leaping = off | distance (IOS iso); leap_rule = max | threshold;
+             leap_lut = false (the thesis's precomputed 1D leap table instead of shader arithmetic);
              skipping = off | tf (IOS: TF-driven empty-space skipping); skip_block = 8 (voxels)
   [oop]      clip = cpu | planes | none; iso_test = discard | alpha   (OOP has no ERT)
   [iom]      steps = 8 (samples per pass); query_every = 1; reuse_setup = false;

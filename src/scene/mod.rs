@@ -378,6 +378,9 @@ pub struct Accel {
     /// Empty-space leaping: "off" or "distance" (iso-surfaces with IOS).
     pub leaping: Leaping,
     pub leap_rule: LeapRule,
+    /// Distance leaping through the thesis's precomputed 1D leap table (distance -> whole
+    /// samples to leap, conservative) instead of in-shader arithmetic.
+    pub leap_lut: bool,
     /// Transfer-function-driven skipping: "off" or "tf" (IOS, any classification).
     pub skipping: Skipping,
     /// Voxels per block edge of the skipping grid.
@@ -386,7 +389,14 @@ pub struct Accel {
 
 impl Default for Accel {
     fn default() -> Self {
-        Self { ert: 0.98, leaping: Leaping::Off, leap_rule: LeapRule::Max, skipping: Skipping::Off, skip_block: 8 }
+        Self {
+            ert: 0.98,
+            leaping: Leaping::Off,
+            leap_rule: LeapRule::Max,
+            leap_lut: false,
+            skipping: Skipping::Off,
+            skip_block: 8,
+        }
     }
 }
 
@@ -804,6 +814,9 @@ pub struct Prepared {
     pub preint: Option<PreTable>,
     /// Iso weight and colour tables (multi-iso only).
     pub iso_tables: Option<IsoTables>,
+    /// Leaping with `accel.leap_lut`: whole samples to leap for each of LEAP_LUT_SIZE
+    /// distance bins over [0, LEAP_LUT_RANGE) world units.
+    pub leap_lut: Option<Vec<f32>>,
     /// TF skipping: the block grid of scalar ranges (skipping only).
     pub blocks: Option<crate::volume::blocks::BlockGrid>,
     /// Distance-field leaping: world-space distance from each voxel centre to the nearest
@@ -845,15 +858,49 @@ impl Prepared {
             let iso = scene.iso as f32;
             let mask: Vec<bool> = field.values.iter().map(|v| *v >= iso).collect();
             let world = field.physical_extent().iter().copied().fold(0.0, f64::max);
-            crate::volume::distance::distance_to(&mask, field.dims, field.spacing)
+            let mut bar = TransformProgress::new("leap distance", mask.len());
+            crate::volume::distance::distance_to_with(&mask, field.dims, field.spacing, &mut |f| bar.set(f))
                 .into_iter()
                 .map(|d| (d as f64 / world).min(4.0) as f32)
                 .collect()
         });
+        let leap_lut =
+            (scene.accel.leaping == Leaping::Distance && scene.accel.leap_lut).then(|| leap_table(scene, &field));
         let blocks = (scene.accel.skipping == Skipping::Tf)
             .then(|| crate::volume::blocks::BlockGrid::new(&field, scene.accel.skip_block as usize));
-        Ok(Self { volume_name, field, normals, tf, preint, iso_tables, blocks, leap_distance })
+        Ok(Self { volume_name, field, normals, tf, preint, iso_tables, blocks, leap_distance, leap_lut })
     }
+}
+
+/// Entries of the leap table (`accel.leap_lut`).
+pub const LEAP_LUT_SIZE: usize = 4096;
+/// The distances the leap table covers, world units (the leap distance field is clamped to
+/// 4, see `Prepared::leap_distance`).
+pub const LEAP_LUT_RANGE: f64 = 4.0;
+
+/// The thesis's precomputed leap (Sect. 3.2.4): bin j covers distances
+/// [j, j + 1) * RANGE / SIZE and holds the leap, in whole samples, of the bin's lower end
+/// (a hair below it), so that a lookup never leaps further than the in-shader arithmetic of
+/// glsl/ios.frag would for the same distance: the safety margin subtracted, rounded down to
+/// the sample grid (Fig 3.9), Eq 3.3 or Eq 3.4, at least one sample.
+fn leap_table(scene: &Scene, field: &Field) -> Vec<f32> {
+    let margin = scene.leap_margin(field);
+    let world = field.physical_extent().iter().copied().fold(0.0, f64::max);
+    let voxel = field.spacing.iter().copied().fold(f64::INFINITY, f64::min) / world;
+    let dt = scene.step();
+    (0..LEAP_LUT_SIZE)
+        .map(|j| {
+            let d = (j as f64 * LEAP_LUT_RANGE / LEAP_LUT_SIZE as f64 - 1e-6).max(0.0);
+            let free = d - margin;
+            let k = (free / dt).floor();
+            let leap = k > 1.0 && (scene.accel.leap_rule == LeapRule::Max || free > voxel);
+            if leap {
+                k as f32
+            } else {
+                1.0
+            }
+        })
+        .collect()
 }
 
 /// The distance field of `DistanceOptions`, read from the on-disk cache when the same inputs
@@ -885,10 +932,12 @@ fn distance_field_cached(desc: &DatasetDesc, field: &Field, opts: &DistanceOptio
     }
     let mask: Vec<bool> = field.values.iter().map(|v| *v as f64 >= opts.threshold).collect();
     let voxel = field.spacing.iter().copied().fold(f64::INFINITY, f64::min);
-    let values: Vec<f32> = crate::volume::distance::signed_distance(&mask, field.dims, field.spacing)
-        .into_iter()
-        .map(|d| ((d as f64 / voxel) / (2.0 * opts.range) + 0.5).clamp(0.0, 1.0) as f32)
-        .collect();
+    let mut bar = TransformProgress::new("distance field", mask.len());
+    let values: Vec<f32> =
+        crate::volume::distance::signed_distance_with(&mask, field.dims, field.spacing, &mut |f| bar.set(f))
+            .into_iter()
+            .map(|d| ((d as f64 / voxel) / (2.0 * opts.range) + 0.5).clamp(0.0, 1.0) as f32)
+            .collect();
     let vol = Volume {
         name: "distance".into(),
         dims: field.dims,
@@ -898,4 +947,37 @@ fn distance_field_cached(desc: &DatasetDesc, field: &Field, opts: &DistanceOptio
     // The cache is an optimisation: failing to write it is not an error.
     let _ = std::fs::create_dir_all(&dir).and_then(|_| std::fs::write(&path, crate::volume::io::nifti_bytes(&vol)));
     values
+}
+
+/// A progress bar on stderr for distance transforms of volumes with at least 2^22 voxels
+/// (seconds of work; smaller ones finish too fast to need one). Hidden when stderr is not a
+/// terminal (indicatif's default).
+struct TransformProgress(Option<indicatif::ProgressBar>);
+
+impl TransformProgress {
+    fn new(what: &str, voxels: usize) -> Self {
+        Self((voxels >= 1 << 22).then(|| {
+            let bar = indicatif::ProgressBar::new(1000);
+            bar.set_style(
+                indicatif::ProgressStyle::with_template("{msg} {bar:30} {percent}% ETA {eta}")
+                    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+            );
+            bar.set_message(format!("{what}: exact Euclidean distance transform of {voxels} voxels"));
+            bar
+        }))
+    }
+
+    fn set(&mut self, fraction: f64) {
+        if let Some(b) = &self.0 {
+            b.set_position((fraction.clamp(0.0, 1.0) * 1000.0) as u64);
+        }
+    }
+}
+
+impl Drop for TransformProgress {
+    fn drop(&mut self) {
+        if let Some(b) = self.0.take() {
+            b.finish_and_clear();
+        }
+    }
 }

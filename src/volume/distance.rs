@@ -68,6 +68,11 @@ fn line(f: &[f64], w: f64, out: &mut [f64], v: &mut [usize], z: &mut [f64]) {
 /// Distance from every voxel centre to the nearest voxel with `mask` set (0 on those), in
 /// physical units; INFINITY everywhere when the mask is empty.
 pub fn distance_to(mask: &[bool], dims: [usize; 3], spacing: [f64; 3]) -> Vec<f32> {
+    distance_to_with(mask, dims, spacing, &mut |_| {})
+}
+
+/// `distance_to`, reporting progress as a fraction in [0, 1] after each slab of lines.
+pub fn distance_to_with(mask: &[bool], dims: [usize; 3], spacing: [f64; 3], progress: &mut dyn FnMut(f64)) -> Vec<f32> {
     let [nx, ny, nz] = dims;
     assert_eq!(mask.len(), nx * ny * nz);
     let mut g: Vec<f64> = mask.iter().map(|&m| if m { 0.0 } else { f64::INFINITY }).collect();
@@ -84,6 +89,7 @@ pub fn distance_to(mask: &[bool], dims: [usize; 3], spacing: [f64; 3]) -> Vec<f3
             _ => (nx, ny),
         };
         for j in 0..b {
+            progress((axis as f64 + j as f64 / b as f64) / 3.0);
             for i in 0..a {
                 let at = |t: usize| match axis {
                     0 => idx(t, i, j),
@@ -100,15 +106,26 @@ pub fn distance_to(mask: &[bool], dims: [usize; 3], spacing: [f64; 3]) -> Vec<f3
             }
         }
     }
+    progress(1.0);
     g.into_iter().map(|d| d.sqrt() as f32).collect()
 }
 
 /// Signed distance to the mask boundary: positive outside (distance to the nearest inside
 /// voxel), negative inside (minus the distance to the nearest outside voxel).
 pub fn signed_distance(mask: &[bool], dims: [usize; 3], spacing: [f64; 3]) -> Vec<f32> {
-    let outside = distance_to(mask, dims, spacing);
+    signed_distance_with(mask, dims, spacing, &mut |_| {})
+}
+
+/// `signed_distance`, reporting progress as a fraction in [0, 1].
+pub fn signed_distance_with(
+    mask: &[bool],
+    dims: [usize; 3],
+    spacing: [f64; 3],
+    progress: &mut dyn FnMut(f64),
+) -> Vec<f32> {
+    let outside = distance_to_with(mask, dims, spacing, &mut |f| progress(0.5 * f));
     let inv: Vec<bool> = mask.iter().map(|m| !m).collect();
-    let inside = distance_to(&inv, dims, spacing);
+    let inside = distance_to_with(&inv, dims, spacing, &mut |f| progress(0.5 + 0.5 * f));
     outside.iter().zip(&inside).zip(mask).map(|((o, i), &m)| if m { -*i } else { *o }).collect()
 }
 
@@ -158,6 +175,17 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn progress_rises_to_one_and_changes_nothing() {
+        let dims = [7, 5, 4];
+        let mask: Vec<bool> = (0..140).map(|i| i % 11 == 0).collect();
+        let mut seen = Vec::new();
+        let d = signed_distance_with(&mask, dims, [1.0, 2.0, 0.5], &mut |f| seen.push(f));
+        assert_eq!(d, signed_distance(&mask, dims, [1.0, 2.0, 0.5]));
+        assert!(seen.windows(2).all(|w| w[0] <= w[1]), "{seen:?}");
+        assert_eq!(seen.last(), Some(&1.0));
     }
 
     #[test]
