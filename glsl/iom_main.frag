@@ -4,13 +4,18 @@
 // acc_tex and writes the other target). Early fragment tests are forced, so rays the
 // intermediate pass has finished are culled before this shader runs; it never writes
 // depth. Slab classifications refetch the sample before the pass's first (one extra fetch
-// per pass; within a pass the back sample is reused).
+// per pass; within a pass the back sample is reused). BACK_TO_FRONT (iso, multi-iso): the
+// thesis's order within a pass, Figs 3.37 and 3.38.
 layout(early_fragment_tests) in;
 #include "lib/params.glsl"
 #include "lib/volume.glsl"
 #include "lib/classify.glsl"
 #include "lib/effect_hook.glsl"
 #include "lib/iom.glsl"
+
+#ifndef BACK_TO_FRONT
+#define BACK_TO_FRONT 0
+#endif
 
 layout(location = 0) out vec4 out_acc;
 
@@ -45,6 +50,56 @@ void main() {
         acc.a += w;
         if (acc.a > P.material.z) break;
     }
+#elif CLASSIFY_ISO && BACK_TO_FRONT
+    // Thesis Fig 3.37: the pass's samples back to front with no branch out of the loop; the
+    // last hit recorded is the first along the ray, and only it is shaded (local deferred
+    // shading).
+    bool hit = false;
+    vec4 hit_texel = vec4(0.0);
+    uint hit_i = 0u;
+    for (uint k = i1; k > i0; --k) {
+        uint i = k - 1u;
+        vec4 v = texture(volume_tex, tc0 + float(i) * dtc);
+        if (SCALAR(v) >= P.iso.w) {
+            hit = true;
+            hit_texel = v;
+            hit_i = i;
+        }
+    }
+    if (hit) {
+        vec4 c = vec4(blinn_phong(P.iso.rgb, surface_normal(hit_texel, view), P.light_dir.xyz, view), 1.0);
+        EFFECT_SHADE(c, e + float(hit_i) * step_world);
+        acc = vec4(c.rgb, 1.0);
+    }
+#elif CLASSIFY_MULTI_ISO && BACK_TO_FRONT
+    // Thesis Fig 3.38 for several semi-transparent surfaces: the pass's slabs back to front,
+    // each crossing composited under the pass's local result ("over" from behind), which is
+    // then composited front to back onto the ray's result. No early termination inside a
+    // pass (the intermediate pass does it).
+    uint first = max(i0, 1u);
+    vec4 local = vec4(0.0);
+    if (i1 > first) {
+        vec4 vb = texture(volume_tex, tc0 + float(i1 - 1u) * dtc);
+        for (uint k = i1 - 1u; k >= first; --k) {
+            vec4 vf = texture(volume_tex, tc0 + float(k - 1u) * dtc);
+            float sf = SCALAR(vf);
+            float sb = SCALAR(vb);
+            float ds = sb - sf;
+            int j = slab_iso(sf, sb);
+            if (j >= 0 && ds != 0.0) {
+                float w = clamp((iso_value(j) - sf) / ds, 0.0, 1.0);
+                vec4 face = slab_face(j, sf, sb);
+                vec3 nrm = oriented_normal(mix(vf, vb, w), view, ds > 0.0 ? 1.0 : -1.0);
+                vec4 c = vec4(blinn_phong(face.rgb, nrm, P.light_dir.xyz, view), face.a);
+                EFFECT_SHADE(c, e + (float(k) - 1.0 + w) * step_world);
+                local.rgb = c.a * c.rgb + (1.0 - c.a) * local.rgb;
+                local.a = c.a + (1.0 - c.a) * local.a;
+            }
+            vb = vf;
+            if (k == first) break;
+        }
+    }
+    acc += (1.0 - acc.a) * local;
 #elif CLASSIFY_ISO
     for (uint i = i0; i < i1; ++i) {
         vec4 v = texture(volume_tex, tc0 + float(i) * dtc);

@@ -154,3 +154,29 @@ fn conditional_rendering_stop_gives_the_same_frame() {
         assert!(f.image.data.iter().all(|p| *p == [0.0; 4]));
     });
 }
+
+/// The thesis's back-to-front order within a pass (Figs 3.37, 3.38): the same first hit for
+/// opaque iso-surfaces (an identical image), and for several semi-transparent surfaces the
+/// same image to float32 rounding when no ray terminates early inside a pass (with ERT, a
+/// pass composites all its samples where front to back stops at 0.98: at most 2% of the
+/// light differs).
+#[test]
+fn back_to_front_within_a_pass_matches_front_to_back() {
+    with_gpu(|ctx, sh| {
+        let a = scene(&["classification=iso"]);
+        let b = scene(&["classification=iso", "iom.order=back-to-front"]);
+        let prep = Prepared::new(&a).unwrap();
+        assert_eq!(gpu_render(ctx, sh, &b, &prep).image.data, gpu_render(ctx, sh, &a, &prep).image.data);
+        for (ert, tol) in [("accel.ert=1", 1e-5), ("accel.ert=0.98", 0.021)] {
+            let a = scene(&["classification=multi-iso", ert]);
+            let b = scene(&["classification=multi-iso", ert, "iom.order=back-to-front"]);
+            let prep = Prepared::new(&a).unwrap();
+            let (ia, ib) = (gpu_render(ctx, sh, &a, &prep).image, gpu_render(ctx, sh, &b, &prep).image);
+            let e = ib.error(&ia, VISIBLE);
+            assert!(e.max_abs <= tol, "{ert}: {e}");
+            check_against_reference(ctx, sh, &b, Tolerance { rmse: 0.01, max_abs: f64::INFINITY, pct_over: 1.0 }, 0.05);
+        }
+        let bad = parse("technique = \"iom\"\n[iom]\norder = \"back-to-front\"\n", "t", None, &[]).unwrap_err();
+        assert!(bad.to_string().contains("iom.order"), "{bad}");
+    });
+}

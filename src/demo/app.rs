@@ -2,10 +2,13 @@
 //! Vulkan context with a swapchain, and the same `Renderer` that `voltex render` uses,
 //! drawing into its offscreen target, which `Presenter` blits into the swapchain image.
 //!
-//! A frame: wait for the previous blit (it read the target the renderer is about to
-//! overwrite), render (one submission, waited on its fence, exactly as `voltex render`), read
-//! that frame's timestamp queries, blit, present. Camera and light changes update uniforms
-//! only; anything else builds a new renderer (the old one stays until the new one works).
+//! A frame, one in flight: wait for the previous blit (queued after the previous frame, so
+//! that frame is finished too), collect the previous frame (its timestamp queries are read
+//! now, one frame late, when the device is done with them: no stall on the query), submit
+//! this frame without waiting (IOS and OOP; IOM renders synchronously), blit, present. The
+//! CPU handles input and the title while the device renders. Camera and light changes
+//! update uniforms only; anything else builds a new renderer (the old one stays until the
+//! new one works).
 
 use super::controls::{self, Command, Outcome};
 use super::stats::Rolling;
@@ -87,6 +90,8 @@ struct App {
     cursor: PhysicalPosition<f64>,
     /// A screenshot asked for by a key, taken at the next presented frame.
     pending_shot: Option<PathBuf>,
+    /// A submitted frame not yet collected.
+    in_flight: bool,
     error: Option<anyhow::Error>,
     counter: Option<Arc<MessageCounter>>,
 }
@@ -108,6 +113,7 @@ pub fn run(opts: Options) -> Result<Report> {
         drag: None,
         cursor: PhysicalPosition::new(0.0, 0.0),
         pending_shot: None,
+        in_flight: false,
         error: None,
         counter: None,
     };
@@ -178,8 +184,10 @@ impl App {
         let prep = if scene.dataset == self.scene.dataset { gpu.prep.rederive(scene)? } else { Prepared::new(scene)? };
         let renderer = Renderer::new(&gpu.ctx, &gpu.shaders, scene, &prep)?;
         if let Some(old) = gpu.renderer.replace(renderer) {
+            // Waits for its pending frame, whose numbers are dropped with the old settings.
             old.destroy(&gpu.ctx);
         }
+        self.in_flight = false;
         gpu.prep = prep;
         self.report.rebuilds += 1;
         Ok(())
@@ -255,11 +263,16 @@ impl App {
             _ => return Ok(()),
         };
         presenter.wait(&gpu.ctx)?;
-        let frame = renderer.render(&gpu.ctx, &self.scene)?;
-        if frame.image.data.iter().flatten().any(|v| !v.is_finite()) {
-            self.report.non_finite_frames += 1;
+        if self.in_flight {
+            let frame = renderer.collect(&gpu.ctx)?;
+            self.in_flight = false;
+            if frame.image.data.iter().flatten().any(|v| !v.is_finite()) {
+                self.report.non_finite_frames += 1;
+            }
+            self.stats.push(&frame.passes);
         }
-        self.stats.push(&frame.passes);
+        renderer.submit(&gpu.ctx, &self.scene)?;
+        self.in_flight = true;
         let (target, layout) = renderer.output();
         let bg = self.scene.background.map(|c| c as f32);
         match presenter.present(&gpu.ctx, target, layout, bg, shot.is_some())? {

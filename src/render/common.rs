@@ -817,6 +817,8 @@ pub struct SinglePass {
     target: Image,
     readback: Buffer,
     queries: crate::vk::PassQueries,
+    /// The submitted frame `collect` waits for.
+    pending: Option<crate::vk::Pending>,
 }
 
 impl SinglePass {
@@ -836,32 +838,53 @@ impl SinglePass {
         let (target, readback) = target_and_readback(ctx, target_name, desc.format, scene, resources)?;
         let (layout, pipeline) = pipeline_for(ctx, shaders, variants, shared.set_layout, desc)?;
         let queries = crate::vk::PassQueries::new(ctx, 1)?;
-        Ok(Self { shared, layout, pipeline, format: desc.format, target, readback, queries })
+        Ok(Self { shared, layout, pipeline, format: desc.format, target, readback, queries, pending: None })
     }
 
-    /// One frame: check the viewport, write the parameters, record the pass `name` around
-    /// `draw(cmd, pipeline, layout, set)`, read the image and the queries back.
-    pub fn frame(
+    /// Start a frame: check the viewport, write the parameters, record the pass `name`
+    /// around `draw(cmd, pipeline, layout, set)` with the target's readback, and submit it
+    /// without waiting. `collect` waits for it and reads the image and the queries back. A
+    /// frame still pending is refused (its parameters and queries are in use).
+    pub fn submit(
         &mut self,
         ctx: &Context,
         scene: &Scene,
         name: &str,
         draw: impl FnOnce(vk::CommandBuffer, vk::Pipeline, vk::PipelineLayout, vk::DescriptorSet),
-    ) -> Result<super::FrameResult, VkError> {
+    ) -> Result<(), VkError> {
+        if self.pending.is_some() {
+            return Err(VkError::Setup("a frame is still pending: collect it before submitting the next".into()));
+        }
         if (scene.width(), scene.height()) != (self.target.extent.width, self.target.extent.height) {
             return Err(VkError::Setup("viewport changed: build a new renderer".into()));
         }
         self.shared.update(scene)?;
         let (pipeline, layout, set) = (self.pipeline, self.layout, self.shared.set);
         let counts = self.shared.sample_counts.as_ref();
-        let cpu_submit_ms =
-            single_pass_frame(ctx, &mut self.queries, &self.target, &self.readback, counts, name, |cmd| {
-                draw(cmd, pipeline, layout, set)
-            })?;
+        let pending = single_pass_frame(ctx, &mut self.queries, &self.target, &self.readback, counts, name, |cmd| {
+            draw(cmd, pipeline, layout, set)
+        })?;
+        self.pending = Some(pending);
+        Ok(())
+    }
+
+    /// Whether a submitted frame waits to be collected.
+    pub fn is_pending(&self) -> bool {
+        self.pending.is_some()
+    }
+
+    /// Wait for the submitted frame; its image, sample counts and per-pass queries.
+    pub fn collect(&mut self, ctx: &Context) -> Result<super::FrameResult, VkError> {
+        let pending = self.pending.take().ok_or_else(|| VkError::Setup("no frame was submitted".into()))?;
+        let cpu_submit_ms = pending.wait(ctx)?;
         let passes = self.queries.results(ctx)?;
-        let image = decode_target(self.format, scene.width(), scene.height(), self.readback.mapped());
-        let sample_counts =
-            counts.map(|b| b.mapped().chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect());
+        let (w, h) = (self.target.extent.width, self.target.extent.height);
+        let image = decode_target(self.format, w, h, self.readback.mapped());
+        let sample_counts = self
+            .shared
+            .sample_counts
+            .as_ref()
+            .map(|b| b.mapped().chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect());
         Ok(super::FrameResult { image, passes, cpu_submit_ms, sample_counts })
     }
 
@@ -870,8 +893,11 @@ impl SinglePass {
         (&self.target, vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
     }
 
-    pub fn destroy(self, ctx: &Context) {
-        // SAFETY: submit_and_wait waited for every frame; nothing is in flight.
+    pub fn destroy(mut self, ctx: &Context) {
+        if let Some(p) = self.pending.take() {
+            let _ = p.wait(ctx);
+        }
+        // SAFETY: every submitted frame was waited for; nothing is in flight.
         unsafe {
             let _ = ctx.device.device_wait_idle();
             ctx.device.destroy_pipeline(self.pipeline, None);
@@ -912,7 +938,7 @@ pub use crate::vk::memory::record_host_read;
 
 /// One frame of a single-pass technique: reset the queries, clear the target, bracket the
 /// pass `name` with its queries around `draw` (which binds and draws inside the rendering
-/// instance), read the target back. Returns the CPU submit-to-fence time.
+/// instance), read the target back. Submitted, not waited for.
 pub fn single_pass_frame(
     ctx: &Context,
     queries: &mut crate::vk::PassQueries,
@@ -921,8 +947,8 @@ pub fn single_pass_frame(
     sample_counts: Option<&Buffer>,
     name: &str,
     draw: impl FnOnce(vk::CommandBuffer),
-) -> Result<f64, VkError> {
-    ctx.submit_and_wait(|cmd| {
+) -> Result<crate::vk::Pending, VkError> {
+    ctx.submit(|cmd| {
         queries.reset(ctx, cmd);
         if let Some(b) = sample_counts {
             // Rays that miss the box write nothing: start every frame from zero.
@@ -975,13 +1001,14 @@ pub fn buffer_barrier(
     unsafe { ctx.device.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().buffer_memory_barriers(&b)) };
 }
 
-/// Record: target UNDEFINED -> COLOR_ATTACHMENT_OPTIMAL.
+/// Record: target UNDEFINED -> COLOR_ATTACHMENT_OPTIMAL, after every earlier command that
+/// may still read it (the demo's blit of the previous frame, submitted before this one).
 pub fn target_to_attachment(ctx: &Context, cmd: vk::CommandBuffer, target: &Image) {
     barrier(
         ctx,
         cmd,
         target.raw,
-        (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE, vk::ImageLayout::UNDEFINED),
+        (vk::PipelineStageFlags2::ALL_COMMANDS, vk::AccessFlags2::NONE, vk::ImageLayout::UNDEFINED),
         (
             vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
             vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,

@@ -48,7 +48,10 @@ pub fn variants(scene: &Scene) -> [(Variant, Variant); 4] {
     let vs = Variant::new("proxy_box.vert", Stage::Vertex).define("WORLD_OUT", 1);
     // The marching passes read the ray state by pixel, not the box position.
     let vs_plain = Variant::new("proxy_box.vert", Stage::Vertex);
-    let main = classification_defines(Variant::new("iom_main.frag", Stage::Fragment), scene);
+    let mut main = classification_defines(Variant::new("iom_main.frag", Stage::Fragment), scene);
+    if scene.iom.order == crate::scene::IomOrder::BackToFront {
+        main = main.define("BACK_TO_FRONT", 1);
+    }
     let mut inter = Variant::new("iom_intermediate.frag", Stage::Fragment);
     if scene.classification == crate::scene::Classification::Iso {
         inter = inter.define("CLASSIFY_ISO", 1);
@@ -114,6 +117,9 @@ pub struct IomRenderer {
     last_out: usize,
     /// `iom.stop = "conditional"`: one 32-bit live-ray count per main pass, the predicates.
     predicates: Option<Buffer>,
+    /// A frame `submit` rendered (synchronously: the host-read stop cannot run ahead of the
+    /// device), for `collect`.
+    done: Option<FrameResult>,
     pub resources: Vec<Resource>,
 }
 
@@ -306,6 +312,7 @@ impl IomRenderer {
             query_every: scene.iom.query_every,
             last_out: 0,
             predicates,
+            done: None,
             resources,
         })
     }
@@ -360,6 +367,16 @@ impl IomRenderer {
             (tests, rw, layout)
         };
         barrier_range(ctx, cmd, self.depth.raw, depth_range(), src, (tests, rw, layout));
+    }
+
+    /// `render`, keeping the result for `collect` (IOM renders synchronously).
+    pub fn submit(&mut self, ctx: &Context, scene: &Scene) -> Result<(), VkError> {
+        self.done = Some(self.render(ctx, scene)?);
+        Ok(())
+    }
+
+    pub fn collect(&mut self, _ctx: &Context) -> Result<FrameResult, VkError> {
+        self.done.take().ok_or_else(|| VkError::Setup("no frame was submitted".into()))
     }
 
     pub fn render(&mut self, ctx: &Context, scene: &Scene) -> Result<FrameResult, VkError> {

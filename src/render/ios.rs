@@ -151,8 +151,20 @@ impl IosRenderer {
     /// Render one frame of `scene` (camera, light, iso-value and ERT may differ from the
     /// scene the renderer was built for; the dataset, classification, tables and viewport
     /// may not).
+    /// Render one frame: `submit`, then `collect`.
     pub fn render(&mut self, ctx: &Context, scene: &Scene) -> Result<FrameResult, VkError> {
-        self.pass.frame(ctx, scene, "raycast", |cmd, pipeline, layout, set| {
+        self.submit(ctx, scene)?;
+        self.collect(ctx)
+    }
+
+    /// Wait for the submitted frame and read it back.
+    pub fn collect(&mut self, ctx: &Context) -> Result<FrameResult, VkError> {
+        self.pass.collect(ctx)
+    }
+
+    /// Submit one frame without waiting for it.
+    pub fn submit(&mut self, ctx: &Context, scene: &Scene) -> Result<(), VkError> {
+        self.pass.submit(ctx, scene, "raycast", |cmd, pipeline, layout, set| {
             // SAFETY: all bound objects are alive; recording inside the rendering instance.
             unsafe {
                 ctx.device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);

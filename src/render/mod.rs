@@ -95,6 +95,25 @@ impl Renderer {
         }
     }
 
+    /// Submit a frame without waiting for it (IOS, OOP; IOM renders synchronously here): the
+    /// CPU is free until `collect`, which waits for it and reads it back. What the demo uses
+    /// to read a frame's timestamps only once the device has finished it.
+    pub fn submit(&mut self, ctx: &Context, scene: &Scene) -> Result<(), VkError> {
+        match self {
+            Renderer::Ios(r) => r.submit(ctx, scene),
+            Renderer::Oop(r) => r.submit(ctx, scene),
+            Renderer::Iom(r) => r.submit(ctx, scene),
+        }
+    }
+
+    pub fn collect(&mut self, ctx: &Context) -> Result<FrameResult, VkError> {
+        match self {
+            Renderer::Ios(r) => r.collect(ctx),
+            Renderer::Oop(r) => r.collect(ctx),
+            Renderer::Iom(r) => r.collect(ctx),
+        }
+    }
+
     pub fn render(&mut self, ctx: &Context, scene: &Scene) -> Result<FrameResult, VkError> {
         match self {
             Renderer::Ios(r) => r.render(ctx, scene),

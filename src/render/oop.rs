@@ -212,7 +212,22 @@ impl OopRenderer {
         self.pass.output()
     }
 
+    /// Render one frame: `submit`, then `collect`.
     pub fn render(&mut self, ctx: &Context, scene: &Scene) -> Result<FrameResult, VkError> {
+        self.submit(ctx, scene)?;
+        self.collect(ctx)
+    }
+
+    /// Wait for the submitted frame and read it back.
+    pub fn collect(&mut self, ctx: &Context) -> Result<FrameResult, VkError> {
+        self.pass.collect(ctx)
+    }
+
+    /// Submit one frame without waiting for it.
+    pub fn submit(&mut self, ctx: &Context, scene: &Scene) -> Result<(), VkError> {
+        if self.pass.is_pending() {
+            return Err(VkError::Setup("a frame is still pending: collect it before submitting the next".into()));
+        }
         // The slices follow the view: rebuilt each frame on the CPU.
         let frame = scene.camera.frame(scene.width(), scene.height());
         let verts = slice_vertices(&frame, DVec3::from(self.pass.shared.box_half()), scene.step(), scene.oop.clip);
@@ -222,7 +237,7 @@ impl OopRenderer {
         let bytes: Vec<u8> = verts.iter().flatten().flat_map(|v| v.to_le_bytes()).collect();
         self.vertices.write(&bytes);
         let (vbuf, count) = (self.vertices.raw, self.vertex_count);
-        self.pass.frame(ctx, scene, "slices", |cmd, pipeline, layout, set| {
+        self.pass.submit(ctx, scene, "slices", |cmd, pipeline, layout, set| {
             // SAFETY: all bound objects are alive; recording inside the rendering instance.
             unsafe {
                 ctx.device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);

@@ -307,6 +307,7 @@ Scene keys (TOML; every key is optional, defaults are those of --print-scene):
              skipping = off | tf (IOS: TF-driven empty-space skipping); skip_block = 8 (voxels)
   [oop]      clip = cpu | planes | none; iso_test = discard | alpha   (OOP has no ERT)
   [iom]      steps = 8 (samples per pass); query_every = 1; reuse_setup = false;
-             stop = host | conditional (occlusion read on the CPU, or conditional rendering)
+             stop = host | conditional (occlusion read on the CPU, or conditional rendering);
+             order = front-to-back | back-to-front (iso, multi-iso: thesis Figs 3.37, 3.38)
   [[effects]] kind = \"depth-cue\"; strength = 0.6
 Override any key with --set, e.g. --set samples=512 --set camera.yaw=30 --set effects.0.strength=0.3";

@@ -321,12 +321,23 @@ pub struct IomOptions {
     /// the cap in one submission, each predicated on the previous main pass's live-ray count
     /// (VK_EXT_conditional_rendering), so the CPU never waits mid-frame.
     pub stop: IomStop,
+    /// Sample order within a main pass for iso and multi-iso: "front-to-back" (stop at the
+    /// first hit) or "back-to-front" (the thesis's Figs 3.37, 3.38: no branch out of the
+    /// loop, the last hit recorded is the first along the ray).
+    pub order: IomOrder,
 }
 
 impl Default for IomOptions {
     fn default() -> Self {
-        Self { steps: 8, query_every: 1, reuse_setup: false, stop: IomStop::Host }
+        Self { steps: 8, query_every: 1, reuse_setup: false, stop: IomStop::Host, order: IomOrder::FrontToBack }
     }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum IomOrder {
+    FrontToBack,
+    BackToFront,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -738,6 +749,18 @@ impl Scene {
                 format!(
                     "distance leaping is for iso-surfaces ray cast by IOS, not {:?} with {:?}",
                     self.technique, self.classification
+                )
+                .to_lowercase(),
+            ));
+        }
+        if self.iom.order == IomOrder::BackToFront
+            && !matches!(self.classification, Classification::Iso | Classification::MultiIso)
+        {
+            return Err(invalid(
+                "iom.order",
+                format!(
+                    "back-to-front order within a pass is the thesis's iso-surface variant (Figs 3.37, 3.38), not for {:?}",
+                    self.classification
                 )
                 .to_lowercase(),
             ));

@@ -474,29 +474,67 @@ impl Context {
     /// Record commands into a fresh primary command buffer, submit, and wait on a fence.
     /// Returns the CPU wall time from submit to fence signal, in milliseconds.
     pub fn submit_and_wait(&self, record: impl FnOnce(vk::CommandBuffer)) -> Result<f64, VkError> {
+        self.submit(record)?.wait(self)
+    }
+
+    /// Record commands into a fresh primary command buffer and submit them with a fence,
+    /// without waiting: `Pending::wait` waits and frees them.
+    pub fn submit(&self, record: impl FnOnce(vk::CommandBuffer)) -> Result<Pending, VkError> {
         let alloc = vk::CommandBufferAllocateInfo::default()
             .command_pool(self.command_pool)
             .level(vk::CommandBufferLevel::PRIMARY)
             .command_buffer_count(1);
-        // SAFETY: all handles are owned by this context; the fence wait bounds the lifetime of
-        // the command buffer, which is freed afterwards.
+        // SAFETY: all handles are owned by this context; the command buffer and fence live
+        // until `Pending::wait`, which waits for the fence before freeing them.
         unsafe {
             let cmd = self.device.allocate_command_buffers(&alloc)?[0];
             let begin = vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
-            self.device.begin_command_buffer(cmd, &begin)?;
-            record(cmd);
-            self.device.end_command_buffer(cmd)?;
-            let fence = self.device.create_fence(&vk::FenceCreateInfo::default(), None)?;
+            let recorded = self.device.begin_command_buffer(cmd, &begin).map(|_| record(cmd));
+            let fence = recorded
+                .and_then(|_| self.device.end_command_buffer(cmd))
+                .and_then(|_| self.device.create_fence(&vk::FenceCreateInfo::default(), None));
+            let fence = match fence {
+                Ok(f) => f,
+                Err(e) => {
+                    self.device.free_command_buffers(self.command_pool, &[cmd]);
+                    return Err(e.into());
+                }
+            };
             let cmds = [vk::CommandBufferSubmitInfo::default().command_buffer(cmd)];
             let submit = [vk::SubmitInfo2::default().command_buffer_infos(&cmds)];
             let t0 = std::time::Instant::now();
-            let result = self
-                .device
-                .queue_submit2(self.queue, &submit, fence)
-                .and_then(|_| self.device.wait_for_fences(&[fence], true, u64::MAX));
-            let ms = t0.elapsed().as_secs_f64() * 1e3;
-            self.device.destroy_fence(fence, None);
-            self.device.free_command_buffers(self.command_pool, &[cmd]);
+            if let Err(e) = self.device.queue_submit2(self.queue, &submit, fence) {
+                self.device.destroy_fence(fence, None);
+                self.device.free_command_buffers(self.command_pool, &[cmd]);
+                return Err(e.into());
+            }
+            Ok(Pending { cmd, fence, t0 })
+        }
+    }
+}
+
+/// A submitted command buffer and its fence.
+#[must_use = "a pending submission must be waited for"]
+pub struct Pending {
+    cmd: vk::CommandBuffer,
+    fence: vk::Fence,
+    t0: std::time::Instant,
+}
+
+impl Pending {
+    /// Wait for the fence, free the command buffer; the CPU time from submit to signal, ms.
+    pub fn wait(self, ctx: &Context) -> Result<f64, VkError> {
+        // SAFETY: the fence and command buffer belong to `ctx`; after the wait the GPU no
+        // longer uses them.
+        unsafe {
+            let result = ctx.device.wait_for_fences(&[self.fence], true, u64::MAX);
+            let ms = self.t0.elapsed().as_secs_f64() * 1e3;
+            if result.is_err() {
+                // Device loss: nothing will signal; make sure the GPU is done before freeing.
+                let _ = ctx.device.device_wait_idle();
+            }
+            ctx.device.destroy_fence(self.fence, None);
+            ctx.device.free_command_buffers(ctx.command_pool, &[self.cmd]);
             result?;
             Ok(ms)
         }

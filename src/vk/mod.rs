@@ -8,7 +8,7 @@ pub mod shader;
 pub mod swapchain;
 
 pub use ash::vk as raw;
-pub use context::{list_devices, Context, ContextOptions, DeviceChoice, DeviceInfo, Validation};
+pub use context::{list_devices, Context, ContextOptions, DeviceChoice, DeviceInfo, Pending, Validation};
 pub use memory::{Buffer, Image};
 pub use query::{PassQueries, PassResult};
 pub use shader::{ShaderCompiler, Sources, Stage, Variant};
