@@ -54,14 +54,24 @@ fn measure(
     (gpu, cpu, kinds.into_iter().map(|(k, v)| (k, med(v))).collect(), frames.into_iter().last().unwrap())
 }
 
+/// Live rays at the start of main passes 0, 1, 2, 4, 8, ... and the last.
 fn live(f: &FrameResult) -> String {
-    let v: Vec<String> = f
+    let v: Vec<u64> = f
         .passes
         .iter()
         .filter(|p| p.name.starts_with("main") && !p.name.ends_with("(predicated off)"))
-        .map(|p| p.occlusion_samples.unwrap_or(0).to_string())
+        .map(|p| p.occlusion_samples.unwrap_or(0))
         .collect();
-    v.join(" ")
+    let mut out = Vec::new();
+    let mut k = 0;
+    while k < v.len() {
+        out.push(format!("{k}:{}", v[k]));
+        k = if k == 0 { 1 } else { 2 * k };
+    }
+    if let Some(l) = v.last() {
+        out.push(format!("{}:{l}", v.len() - 1));
+    }
+    out.join(" ")
 }
 
 fn main() {
@@ -87,8 +97,8 @@ fn main() {
     } else {
         println!("(the CT rows need the real CT: run tools/fetch-data.sh)\n");
     }
-    println!("| dataset | viewport | samples | class | GPU ms | entry+exit | main | intermediate | passes | live rays per main pass | RMSE vs f64 |");
-    println!("|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("| dataset | viewport | samples | class | GPU ms | submit-to-fence ms | entry+exit | main | intermediate | passes | live rays per main pass | RMSE vs f64 |");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
     for (name, base) in &datasets {
         let base = with(base, &["camera.yaw=0".into(), "camera.pitch=0".into(), isos.into()]);
         let prep_base = Prepared::new(&base).expect("prepare");
@@ -104,7 +114,7 @@ fn main() {
                     ],
                 );
                 let prep = prep_base.rederive(&s).expect("prepare");
-                let (gpu, _, kinds, f) = measure(&ctx, &sh, &s, &prep);
+                let (gpu, cpu, kinds, f) = measure(&ctx, &sh, &s, &prep);
                 let error = if size == 512 && samples <= 256 {
                     let r = voltex::reference::render(&s, &prep);
                     format!("{:.2e}", f.image.error(&RgbaImage::from_f64(r.width, r.height, &r.rgba), 2.0 / 255.0).rmse)
@@ -113,7 +123,7 @@ fn main() {
                 };
                 let k = |n: &str| kinds.get(n).copied().unwrap_or(0.0);
                 println!(
-                    "| {name} | {size}^2 | {samples} | {class} | {gpu:.1} | {:.1} | {:.1} | {:.1} | {} | {} | {error} |",
+                    "| {name} | {size}^2 | {samples} | {class} | {gpu:.1} | {cpu:.1} | {:.1} | {:.1} | {:.1} | {} | {} | {error} |",
                     k("entry") + k("exit"),
                     k("main"),
                     k("intermediate"),
@@ -124,7 +134,9 @@ fn main() {
         }
     }
 
-    println!("\n## Stopping: host reads vs conditional rendering (BuckyBall, 512^2, 256 samples)\n");
+    println!("\n## Stopping: host reads vs conditional rendering (BuckyBall, 512^2, 256 samples, yaw 30, pitch 20)\n");
+    println!("(on lavapipe, per-pass timestamps inside one multi-pass submission are not a reliable");
+    println!("clock; submit-to-fence is. \"predicated off\" counts main and intermediate passes.)\n");
     println!("| class | stop | GPU ms (sum of passes) | submit-to-fence ms | submissions | main passes recorded | predicated off |");
     println!("|---|---|---|---|---|---|---|");
     let (_, b) = &datasets[0];
