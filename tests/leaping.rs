@@ -24,9 +24,7 @@ fn same_with_and_without(
     base: &str,
     set: &[&str],
 ) -> (f64, f64) {
-    let mut on = set.to_vec();
-    on.push("accel.leaping=distance");
-    let (a, b) = (scene(base, set), scene(base, &on));
+    let (a, b) = scene_pair(base, "leap", set, "accel.leaping=distance");
     let (pa, pb) = (Prepared::new(&a).unwrap(), Prepared::new(&b).unwrap());
     let (ia, ib) = (gpu_render(ctx, sh, &a, &pa).image, gpu_render(ctx, sh, &b, &pb).image);
     let e = ib.error(&ia, VISIBLE);

@@ -38,9 +38,7 @@ fn same_with_and_without(
     base: &str,
     set: &[&str],
 ) -> (f64, f64) {
-    let mut on = set.to_vec();
-    on.push("accel.skipping=tf");
-    let (a, b) = (scene(base, set), scene(base, &on));
+    let (a, b) = scene_pair(base, "skip", set, "accel.skipping=tf");
     let (fa, fb) = (render_counts(ctx, sh, &a), render_counts(ctx, sh, &b));
     assert!(fb.image.first_non_finite().is_none());
     let e = fb.image.error(&fa.image, VISIBLE);

@@ -40,6 +40,15 @@ pub struct Presenter {
     stale: bool,
 }
 
+type State = (vk::PipelineStageFlags2, vk::AccessFlags2, vk::ImageLayout);
+const CLEARED: State =
+    (vk::PipelineStageFlags2::CLEAR, vk::AccessFlags2::TRANSFER_WRITE, vk::ImageLayout::TRANSFER_DST_OPTIMAL);
+const BLITTED: State =
+    (vk::PipelineStageFlags2::BLIT, vk::AccessFlags2::TRANSFER_WRITE, vk::ImageLayout::TRANSFER_DST_OPTIMAL);
+const COPY_SOURCE: State =
+    (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_READ, vk::ImageLayout::TRANSFER_SRC_OPTIMAL);
+const PRESENTABLE: State = (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE, vk::ImageLayout::PRESENT_SRC_KHR);
+
 /// Swapchain formats the blit can write without an sRGB re-encoding, so the window shows
 /// the same 8-bit values as the PNG `voltex render` writes.
 const FORMATS: [vk::Format; 2] = [vk::Format::B8G8R8A8_UNORM, vk::Format::R8G8B8A8_UNORM];
@@ -258,21 +267,7 @@ impl Presenter {
             );
             let bg = vk::ClearColorValue { float32: [background[0], background[1], background[2], 1.0] };
             ctx.device.cmd_clear_color_image(cmd, image, vk::ImageLayout::TRANSFER_DST_OPTIMAL, &bg, &[color_range()]);
-            barrier(
-                ctx,
-                cmd,
-                image,
-                (
-                    vk::PipelineStageFlags2::CLEAR,
-                    vk::AccessFlags2::TRANSFER_WRITE,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                ),
-                (
-                    vk::PipelineStageFlags2::BLIT,
-                    vk::AccessFlags2::TRANSFER_WRITE,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                ),
-            );
+            barrier(ctx, cmd, image, CLEARED, BLITTED);
             let (sw, sh) = (source.extent.width, source.extent.height);
             let [x0, y0, x1, y1] = letterbox([sw, sh], [self.extent.width, self.extent.height]);
             let layers = color_layers();
@@ -305,21 +300,7 @@ impl Presenter {
             let (w, h) = (self.extent.width, self.extent.height);
             let mut readback = None;
             if capture && self.can_capture {
-                barrier(
-                    ctx,
-                    cmd,
-                    image,
-                    (
-                        vk::PipelineStageFlags2::BLIT,
-                        vk::AccessFlags2::TRANSFER_WRITE,
-                        vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    ),
-                    (
-                        vk::PipelineStageFlags2::COPY,
-                        vk::AccessFlags2::TRANSFER_READ,
-                        vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
-                    ),
-                );
+                barrier(ctx, cmd, image, BLITTED, COPY_SOURCE);
                 let buf = Buffer::new(
                     ctx,
                     "screenshot",
@@ -340,26 +321,10 @@ impl Presenter {
                     &[region],
                 );
                 record_host_read(ctx, cmd, &buf);
-                barrier(
-                    ctx,
-                    cmd,
-                    image,
-                    (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::NONE, vk::ImageLayout::TRANSFER_SRC_OPTIMAL),
-                    (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE, vk::ImageLayout::PRESENT_SRC_KHR),
-                );
+                barrier(ctx, cmd, image, (COPY_SOURCE.0, vk::AccessFlags2::NONE, COPY_SOURCE.2), PRESENTABLE);
                 readback = Some(buf);
             } else {
-                barrier(
-                    ctx,
-                    cmd,
-                    image,
-                    (
-                        vk::PipelineStageFlags2::BLIT,
-                        vk::AccessFlags2::TRANSFER_WRITE,
-                        vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    ),
-                    (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE, vk::ImageLayout::PRESENT_SRC_KHR),
-                );
+                barrier(ctx, cmd, image, BLITTED, PRESENTABLE);
             }
             ctx.device.end_command_buffer(cmd)?;
             let waits = [vk::SemaphoreSubmitInfo::default()

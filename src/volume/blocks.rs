@@ -23,50 +23,12 @@ pub struct BlockGrid {
 impl BlockGrid {
     pub fn new(field: &Field, block: usize) -> Self {
         let block = block.max(1);
-        let dims = field.dims.map(|n| n.div_ceil(block));
-        let [gx, gy, gz] = dims;
-        let [nx, ny, nz] = field.dims;
-        // Separable: min-max along x into (gx, ny, nz), then y, then z, each over the
-        // block's voxel range with its one-voxel overlap.
-        let span = |b: usize, n: usize| (b * block).saturating_sub(1)..((b + 1) * block + 1).min(n);
-        let mut rx = vec![[f32::INFINITY, f32::NEG_INFINITY]; gx * ny * nz];
-        for z in 0..nz {
-            for y in 0..ny {
-                for bx in 0..gx {
-                    let r = &mut rx[bx + gx * (y + ny * z)];
-                    for x in span(bx, nx) {
-                        let v = field.at(x, y, z);
-                        r[0] = r[0].min(v);
-                        r[1] = r[1].max(v);
-                    }
-                }
-            }
-        }
-        let mut ry = vec![[f32::INFINITY, f32::NEG_INFINITY]; gx * gy * nz];
-        for z in 0..nz {
-            for by in 0..gy {
-                for bx in 0..gx {
-                    let r = &mut ry[bx + gx * (by + gy * z)];
-                    for y in span(by, ny) {
-                        let s = rx[bx + gx * (y + ny * z)];
-                        r[0] = r[0].min(s[0]);
-                        r[1] = r[1].max(s[1]);
-                    }
-                }
-            }
-        }
-        let mut ranges = vec![[f32::INFINITY, f32::NEG_INFINITY]; gx * gy * gz];
-        for bz in 0..gz {
-            for by in 0..gy {
-                for bx in 0..gx {
-                    let r = &mut ranges[bx + gx * (by + gy * bz)];
-                    for z in span(bz, nz) {
-                        let s = ry[bx + gx * (by + gy * z)];
-                        r[0] = r[0].min(s[0]);
-                        r[1] = r[1].max(s[1]);
-                    }
-                }
-            }
+        // Separable: each voxel is the range [v, v]; reduce along x, then y, then z, each
+        // over the block's voxel range with its one-voxel overlap.
+        let mut dims = field.dims;
+        let mut ranges: Vec<[f32; 2]> = field.values.iter().map(|&v| [v, v]).collect();
+        for axis in 0..3 {
+            (ranges, dims) = reduce_axis(&ranges, dims, axis, block);
         }
         Self { block, dims, ranges }
     }
@@ -78,6 +40,36 @@ impl BlockGrid {
     pub fn is_empty(&self) -> bool {
         self.ranges.is_empty()
     }
+}
+
+/// Merge the ranges of `dims` (x fastest) along `axis` into blocks of `block` cells with one
+/// cell of overlap on each side: the new grid has ceil(n / block) cells on that axis.
+fn reduce_axis(src: &[[f32; 2]], dims: [usize; 3], axis: usize, block: usize) -> (Vec<[f32; 2]>, [usize; 3]) {
+    let n = dims[axis];
+    let mut out_dims = dims;
+    out_dims[axis] = n.div_ceil(block);
+    let s_in = [1, dims[0], dims[0] * dims[1]][axis];
+    let [ox, oy, oz] = out_dims;
+    let mut out = vec![[f32::INFINITY, f32::NEG_INFINITY]; ox * oy * oz];
+    for z in 0..oz {
+        for y in 0..oy {
+            for x in 0..ox {
+                let p = [x, y, z];
+                let o = x + ox * (y + oy * z);
+                // The same cell in the source grid with the blocked coordinate at 0.
+                let mut base = [x, y, z];
+                base[axis] = 0;
+                let b = base[0] + dims[0] * (base[1] + dims[1] * base[2]);
+                let r = &mut out[o];
+                for t in (p[axis] * block).saturating_sub(1)..((p[axis] + 1) * block + 1).min(n) {
+                    let v = src[b + t * s_in];
+                    r[0] = r[0].min(v[0]);
+                    r[1] = r[1].max(v[1]);
+                }
+            }
+        }
+    }
+    (out, out_dims)
 }
 
 /// The Chebyshev distance, in blocks, from every block to the nearest occupied one (0 for an

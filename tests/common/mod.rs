@@ -75,3 +75,15 @@ pub fn check_against_reference(
     );
     err
 }
+
+/// A scene parsed from `base` with `set` overrides, and the same with `extra` added: the
+/// pair an acceleration test compares (with and without the acceleration).
+pub fn scene_pair(base: &str, origin: &str, set: &[&str], extra: &str) -> (Scene, Scene) {
+    let parse = |set: &[&str]| {
+        let o: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+        voltex::scene::file::parse(base, origin, None, &o).unwrap_or_else(|e| panic!("{e}"))
+    };
+    let mut on = set.to_vec();
+    on.push(extra);
+    (parse(set), parse(&on))
+}
