@@ -131,8 +131,9 @@ pub fn markdown(o: &Outcome, name: &str, plots: &[(String, Result<(), String>)])
         "## Method\n\nEach configuration renders W warm-up frames, then N timed frames. GPU time per pass and \
          per frame comes from timestamp queries (median, min, max, interquartile range), next to the CPU wall \
          time from submit to fence. The work counters do not depend on the clock: fragment-shader invocations \
-         (pipeline statistics), occlusion samples, and samples per ray (the f64 reference's count in the same \
-         sampling model). Samples per second are reported against a ceiling: the device's trilinear fetch \
+         (pipeline statistics), occlusion samples, and samples per ray (IOS: the ray caster's own count, \
+         which sees early termination, leaping and skipping; OOP and IOM: the f64 reference's count in the \
+         same sampling model). Samples per second are reported against a ceiling: the device's trilinear fetch \
          throughput for the same volume, view and samples, measured by a plain IOS march with no \
          classification. Error is against the f64 CPU reference at the same viewport: RMSE, PSNR, max \
          absolute error, and the share of pixels off by more than 2/255; difference images carry a key \

@@ -235,7 +235,7 @@ pub struct Row {
     pub max_abs: Option<f64>,
     pub pct_over: Option<f64>,
     pub repeats: u32,
-    /// Volume samples per second: the reference's samples per ray summed, over the median
+    /// Volume samples per second: the samples per ray summed (as counted above), over the median
     /// frame time.
     pub msamples_per_s: Option<f64>,
     /// The fetch-throughput ceiling for the same volume, view and samples (a plain IOS
@@ -281,13 +281,16 @@ fn measure(
     cache: &mut Cache,
 ) -> Result<(Row, ImageError), String> {
     let prep = Prepared::new(scene).map_err(|e| format!("{e:#}"))?;
-    let mut r = Renderer::new(ctx, shaders, scene, &prep).map_err(|e| e.to_string())?;
+    // IOS counts the samples each ray takes itself (Fig 3.11): the study's work counter,
+    // which sees leaping and skipping; the other techniques report the reference's model.
+    let counted = Scene { count_samples: scene.technique == crate::scene::Technique::Ios, ..scene.clone() };
+    let mut r = Renderer::new(ctx, shaders, &counted, &prep).map_err(|e| e.to_string())?;
     let mut attempt = 0;
     let result = loop {
         let mut frames = Vec::new();
         let mut err = None;
         for i in 0..(s.warmup + s.frames) {
-            match r.render(ctx, scene) {
+            match r.render(ctx, &counted) {
                 Ok(f) if i >= s.warmup => frames.push(f),
                 Ok(_) => {}
                 Err(e) => {
@@ -331,7 +334,12 @@ fn measure(
     let e_same = last.image.error(&same, s.visible);
     let diff_name = format!("diff-{index:03}.png");
     save_difference(&last.image, &ref_img, &out_dir.join(&diff_name)).map_err(|e| e.to_string())?;
-    let rays: Vec<u32> = reference.samples.iter().copied().filter(|&n| n > 0).collect();
+    let (counts, rays) = match &last.sample_counts {
+        // The GPU's counts over the rays that entered the volume (the pass's occlusion count).
+        Some(c) => (c.clone(), last.passes.first().and_then(|p| p.occlusion_samples)),
+        None => (reference.samples.clone(), None),
+    };
+    let (spr_mean, spr_max) = crate::frame::sample_count_stats(&counts, rays);
     // The ceiling depends on the volume texture, the view and the samples, not on the
     // technique or classification.
     let ceiling_key = {
@@ -348,7 +356,7 @@ fn measure(
     }
     let ceiling = cache.ceiling[&ceiling_key];
     let frame_median = Stats::of(&frames.iter().map(|f| f.gpu_ms()).collect::<Vec<_>>()).median.max(1e-6);
-    let rate = reference.samples.iter().map(|&n| n as f64).sum::<f64>() / (frame_median * 1e-3);
+    let rate = counts.iter().map(|&n| n as f64).sum::<f64>() / (frame_median * 1e-3);
     let passes = (0..last.passes.len())
         .map(|i| PassRow {
             name: last.passes[i].name.clone(),
@@ -372,9 +380,8 @@ fn measure(
         frame_ms: Some(Stats::of(&frames.iter().map(|f| f.gpu_ms()).collect::<Vec<_>>())),
         cpu_submit_ms: Some(Stats::of(&frames.iter().map(|f| f.cpu_submit_ms).collect::<Vec<_>>())),
         passes,
-        samples_per_ray_mean: (!rays.is_empty())
-            .then(|| rays.iter().map(|&n| n as f64).sum::<f64>() / rays.len() as f64),
-        samples_per_ray_max: rays.iter().copied().max(),
+        samples_per_ray_mean: (spr_max > 0).then_some(spr_mean),
+        samples_per_ray_max: (spr_max > 0).then_some(spr_max),
         rmse: Some(e.rmse),
         rmse_same_sampling: Some(e_same.rmse),
         psnr_db: Some(e.psnr_db),
