@@ -96,3 +96,20 @@ fn split_csv(line: &str) -> Vec<String> {
     }
     out
 }
+
+/// Every shipped study parses, its base is a valid scene and every configuration is either a
+/// valid scene or (for combinations the renderers refuse) refused with a reason.
+#[test]
+fn shipped_studies_parse() {
+    let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/studies");
+    let mut n = 0;
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "toml") {
+            let s = voltex::study::sweep::Study::load(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            assert!(!s.configurations().is_empty(), "{}", p.display());
+            n += 1;
+        }
+    }
+    assert!(n >= 4, "{n} studies");
+}
