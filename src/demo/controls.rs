@@ -159,10 +159,25 @@ pub fn key(scene: &Scene, initial: &Scene, key: &str) -> Outcome {
         "q" | "Escape" => return Outcome::Command(Command::Quit),
         _ => return Outcome::Ignored,
     };
-    if let Err(e) = s.validate() {
-        return Outcome::Refused(format!("{what}: refused, {}: {}", e.key, e.message));
+    let mut what = what;
+    // Switching technique or classification turns off the options that only the old one
+    // had (leaping, TF skipping, IOM's back-to-front order), saying so, rather than refusing.
+    let switching = matches!(key, "1" | "2" | "3" | "c");
+    for _ in 0..4 {
+        match s.validate() {
+            Ok(()) => return Outcome::Scene(Box::new(s), what),
+            Err(e) if switching && ["accel.leaping", "accel.skipping", "iom.order"].contains(&e.key.as_str()) => {
+                match e.key.as_str() {
+                    "accel.leaping" => s.accel.leaping = Leaping::Off,
+                    "accel.skipping" => s.accel.skipping = crate::scene::Skipping::Off,
+                    _ => s.iom.order = crate::scene::IomOrder::FrontToBack,
+                }
+                what = format!("{what} ({} turned off: {})", e.key, e.message);
+            }
+            Err(e) => return Outcome::Refused(format!("{what}: refused, {}: {}", e.key, e.message)),
+        }
     }
-    Outcome::Scene(Box::new(s), what)
+    Outcome::Refused(format!("{what}: refused"))
 }
 
 /// Rotate a view-space direction by `yaw` degrees about the view's up axis and `pitch`
@@ -282,6 +297,28 @@ mod tests {
             other => panic!("{other:?}"),
         }
         assert_eq!(key(&s, &s, "F7"), Outcome::Ignored);
+    }
+
+    #[test]
+    fn switching_away_turns_off_what_only_the_old_setting_had() {
+        let mut s = Scene::default();
+        s.classification = Classification::Iso;
+        s.accel.leaping = Leaping::Distance;
+        s.validate().unwrap();
+        let n = match key(&s, &s, "c") {
+            Outcome::Scene(n, what) => {
+                assert!(what.contains("accel.leaping turned off"), "{what}");
+                *n
+            }
+            o => panic!("{o:?}"),
+        };
+        assert_eq!((n.classification, n.accel.leaping), (Classification::MultiIso, Leaping::Off));
+        s.accel.skipping = crate::scene::Skipping::Tf;
+        let n = apply(&s, "2");
+        assert_eq!(
+            (n.technique, n.accel.leaping, n.accel.skipping),
+            (Technique::Oop, Leaping::Off, crate::scene::Skipping::Off)
+        );
     }
 
     #[test]
