@@ -301,8 +301,7 @@ mod tests {
 
     #[test]
     fn switching_away_turns_off_what_only_the_old_setting_had() {
-        let mut s = Scene::default();
-        s.classification = Classification::Iso;
+        let mut s = Scene { classification: Classification::Iso, ..Scene::default() };
         s.accel.leaping = Leaping::Distance;
         s.validate().unwrap();
         let n = match key(&s, &s, "c") {
