@@ -934,7 +934,7 @@ pub fn target_and_readback(
     Ok((target, readback))
 }
 
-pub use crate::vk::memory::record_host_read;
+pub use crate::vk::memory::{buffer_barrier, record_host_read};
 
 /// One frame of a single-pass technique: reset the queries, clear the target, bracket the
 /// pass `name` with its queries around `draw` (which binds and draws inside the rendering
@@ -980,25 +980,6 @@ pub fn single_pass_frame(
             );
         }
     })
-}
-
-/// Record a whole-buffer memory barrier from `src` (stage, access) to `dst`.
-pub fn buffer_barrier(
-    ctx: &Context,
-    cmd: vk::CommandBuffer,
-    buffer: &Buffer,
-    src: (vk::PipelineStageFlags2, vk::AccessFlags2),
-    dst: (vk::PipelineStageFlags2, vk::AccessFlags2),
-) {
-    let b = [vk::BufferMemoryBarrier2::default()
-        .src_stage_mask(src.0)
-        .src_access_mask(src.1)
-        .dst_stage_mask(dst.0)
-        .dst_access_mask(dst.1)
-        .buffer(buffer.raw)
-        .size(vk::WHOLE_SIZE)];
-    // SAFETY: recording; the buffer is alive.
-    unsafe { ctx.device.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().buffer_memory_barriers(&b)) };
 }
 
 /// Record: target UNDEFINED -> COLOR_ATTACHMENT_OPTIMAL, after every earlier command that

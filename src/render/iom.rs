@@ -64,6 +64,11 @@ pub fn variants(scene: &Scene) -> [(Variant, Variant); 4] {
     ]
 }
 
+/// The index of the first main pass that found no live ray.
+fn first_empty_main(passes: &[crate::vk::PassResult]) -> Option<usize> {
+    passes.iter().filter(|p| p.name.starts_with("main")).position(|p| p.occlusion_samples == Some(0))
+}
+
 /// The hard cap on main passes.
 pub fn max_passes(scene: &Scene) -> u32 {
     scene.max_samples_per_ray().div_ceil(scene.iom.steps) + 1
@@ -541,12 +546,7 @@ impl IomRenderer {
             if conditional.is_some() {
                 // The first main pass with no live ray holds the result (the intermediate pass
                 // before it copied every finished ray there); later passes drew nothing.
-                let q = results
-                    .iter()
-                    .filter(|r| r.name.starts_with("main"))
-                    .position(|r| r.occlusion_samples == Some(0))
-                    .unwrap_or(cap as usize - 1);
-                *last_out = q % 2;
+                *last_out = first_empty_main(&results).unwrap_or(cap as usize - 1) % 2;
                 return Ok(());
             }
             // Rays alive at the start of the last main pass of the batch.
@@ -600,11 +600,7 @@ impl IomRenderer {
         if self.predicates.is_some() {
             // Conditional stop: name the passes whose draws the predicate discarded (their
             // barriers, load and store still ran, and their time is the price of not waiting).
-            let q = passes
-                .iter()
-                .filter(|p| p.name.starts_with("main"))
-                .position(|p| p.occlusion_samples == Some(0))
-                .unwrap_or(usize::MAX);
+            let q = first_empty_main(&passes).unwrap_or(usize::MAX);
             for p in &mut passes {
                 let index = p.name.rsplit(' ').next().and_then(|n| n.parse::<usize>().ok());
                 if index.is_some_and(|i| i > q) {

@@ -114,12 +114,10 @@ impl Renderer {
         }
     }
 
+    /// One frame: `submit`, then `collect`.
     pub fn render(&mut self, ctx: &Context, scene: &Scene) -> Result<FrameResult, VkError> {
-        match self {
-            Renderer::Ios(r) => r.render(ctx, scene),
-            Renderer::Oop(r) => r.render(ctx, scene),
-            Renderer::Iom(r) => r.render(ctx, scene),
-        }
+        self.submit(ctx, scene)?;
+        self.collect(ctx)
     }
 
     /// The offscreen target of the last frame and the layout it was left in: what the demo

@@ -212,12 +212,6 @@ impl OopRenderer {
         self.pass.output()
     }
 
-    /// Render one frame: `submit`, then `collect`.
-    pub fn render(&mut self, ctx: &Context, scene: &Scene) -> Result<FrameResult, VkError> {
-        self.submit(ctx, scene)?;
-        self.collect(ctx)
-    }
-
     /// Wait for the submitted frame and read it back.
     pub fn collect(&mut self, ctx: &Context) -> Result<FrameResult, VkError> {
         self.pass.collect(ctx)

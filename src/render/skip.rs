@@ -235,10 +235,7 @@ pub fn build(
             ctx.device.destroy_pipeline_layout(layout, None);
             ctx.device.destroy_descriptor_set_layout(set_layout, None);
             let cpu_ms = got?;
-            let bits = ctx.info.timestamp_valid_bits;
-            let mask = if bits >= 64 { u64::MAX } else { (1u64 << bits) - 1 };
-            let gpu_ms =
-                ((ts[1] & mask).wrapping_sub(ts[0] & mask) & mask) as f64 * ctx.info.timestamp_period as f64 * 1e-6;
+            let gpu_ms = crate::vk::timestamp_ms(ctx, ts[0], ts[1]);
             let host =
                 readback.mapped().chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
             Ok((gpu_ms, cpu_ms, host))

@@ -276,13 +276,30 @@ pub fn record_readback(ctx: &Context, cmd: vk::CommandBuffer, image: &Image, dst
 
 /// Record a host-visibility barrier for a readback buffer written by a copy.
 pub fn record_host_read(ctx: &Context, cmd: vk::CommandBuffer, readback: &Buffer) {
-    let host = [vk::BufferMemoryBarrier2::default()
-        .src_stage_mask(vk::PipelineStageFlags2::COPY)
-        .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
-        .dst_stage_mask(vk::PipelineStageFlags2::HOST)
-        .dst_access_mask(vk::AccessFlags2::HOST_READ)
-        .buffer(readback.raw)
+    buffer_barrier(
+        ctx,
+        cmd,
+        readback,
+        (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_WRITE),
+        (vk::PipelineStageFlags2::HOST, vk::AccessFlags2::HOST_READ),
+    );
+}
+
+/// Record a whole-buffer memory barrier from `src` (stage, access) to `dst`.
+pub fn buffer_barrier(
+    ctx: &Context,
+    cmd: vk::CommandBuffer,
+    buffer: &Buffer,
+    src: (vk::PipelineStageFlags2, vk::AccessFlags2),
+    dst: (vk::PipelineStageFlags2, vk::AccessFlags2),
+) {
+    let b = [vk::BufferMemoryBarrier2::default()
+        .src_stage_mask(src.0)
+        .src_access_mask(src.1)
+        .dst_stage_mask(dst.0)
+        .dst_access_mask(dst.1)
+        .buffer(buffer.raw)
         .size(vk::WHOLE_SIZE)];
     // SAFETY: recording; the buffer is alive.
-    unsafe { ctx.device.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().buffer_memory_barriers(&host)) };
+    unsafe { ctx.device.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().buffer_memory_barriers(&b)) };
 }

@@ -25,6 +25,15 @@ pub struct PassResult {
     pub occlusion_samples: Option<u64>,
 }
 
+/// Milliseconds between two raw timestamps of `ctx`'s graphics queue: masked by its
+/// `timestampValidBits` (a narrow counter wraps modulo 2^bits) and scaled by the device's
+/// `timestampPeriod`.
+pub fn timestamp_ms(ctx: &Context, t0: u64, t1: u64) -> f64 {
+    let bits = ctx.info.timestamp_valid_bits;
+    let mask = if bits >= 64 { u64::MAX } else { (1u64 << bits) - 1 };
+    ((t1 & mask).wrapping_sub(t0 & mask) & mask) as f64 * ctx.info.timestamp_period as f64 * 1e-6
+}
+
 /// Up to `capacity` passes: two timestamps, one statistics and one occlusion query each.
 pub struct PassQueries {
     timestamps: vk::QueryPool,
@@ -32,8 +41,6 @@ pub struct PassQueries {
     occlusion: vk::QueryPool,
     capacity: u32,
     names: Vec<String>,
-    period_ns: f64,
-    valid_mask: u64,
     precise: bool,
 }
 
@@ -61,8 +68,6 @@ impl PassQueries {
                 occlusion: ctx.device.create_query_pool(&oc, None)?,
                 capacity,
                 names: Vec::new(),
-                period_ns: ctx.info.timestamp_period as f64,
-                valid_mask: if bits >= 64 { u64::MAX } else { (1u64 << bits) - 1 },
                 precise: ctx.has_precise_occlusion,
             })
         }
@@ -150,16 +155,12 @@ impl PassQueries {
         }
         Ok((0..n)
             .map(|i| {
-                let t0 = ts[2 * i] & self.valid_mask;
-                let t1 = ts[2 * i + 1] & self.valid_mask;
-                // Wrap-around of a narrow counter: the difference modulo 2^validBits.
-                let ticks = t1.wrapping_sub(t0) & self.valid_mask;
                 // Statistics are written in increasing bit order: CLIPPING_PRIMITIVES (0x40)
                 // before FRAGMENT_SHADER_INVOCATIONS (0x80).
                 let (clip, frag) = (st[2 * i], st[2 * i + 1]);
                 PassResult {
                     name: self.names[i].clone(),
-                    gpu_ms: ticks as f64 * self.period_ns * 1e-6,
+                    gpu_ms: timestamp_ms(ctx, ts[2 * i], ts[2 * i + 1]),
                     fragment_invocations: self.statistics.map(|_| frag),
                     clipping_primitives: self.statistics.map(|_| clip),
                     occlusion_samples: Some(oc[i]),
