@@ -10,7 +10,7 @@ layout(early_fragment_tests) in;
 #include "lib/params.glsl"
 #include "lib/volume.glsl"
 #include "lib/classify.glsl"
-#include "lib/effect_hook.glsl"
+#include "lib/sample.glsl"
 #include "lib/iom.glsl"
 
 #ifndef BACK_TO_FRONT
@@ -28,23 +28,17 @@ void main() {
     uint n = ray_samples(ray);
     uint i0 = PASS.index * PASS.steps;
     uint i1 = min(i0 + PASS.steps, n);
-    vec3 ext = P.box_max.xyz - P.box_min.xyz;
+    vec3 ext = box_extent();
     vec3 tc0 = (e - P.box_min.xyz) / ext;
     vec3 dtc = ray.xyz / ext;
-    vec3 step_world = ray.xyz;
-    vec3 view = length(step_world) > 0.0 ? -normalize(step_world) : -P.forward.xyz;
+    vec3 view = length(ray.xyz) > 0.0 ? -normalize(ray.xyz) : -P.forward.xyz;
 
 #if CLASSIFY_POST
+    vec3 half_vec = half_vector(P.light_dir.xyz, view);
     for (uint i = i0; i < i1; ++i) {
-        vec4 v = texture(volume_tex, tc0 + float(i) * dtc);
-        vec4 c = tf_lookup(SCALAR(v));
-        float a = correct_opacity(c.a, P.material.w);
-        if (a <= 0.0) continue;
-#if LIGHTING
-        c.rgb = blinn_phong(c.rgb, surface_normal(v, view), P.light_dir.xyz, view);
-#endif
-        c.a = a;
-        EFFECT_SHADE(c, e + float(i) * step_world);
+        vec3 tc = tc0 + float(i) * dtc;
+        vec4 c = classify_sample(fetch(tc), tc, view, half_vec);
+        if (c.a <= 0.0) continue;
         float w = (1.0 - acc.a) * c.a;
         acc.rgb += w * c.rgb;
         acc.a += w;
@@ -56,20 +50,18 @@ void main() {
     // shading).
     bool hit = false;
     vec4 hit_texel = vec4(0.0);
-    uint hit_i = 0u;
+    vec3 hit_tc = vec3(0.0);
     for (uint k = i1; k > i0; --k) {
-        uint i = k - 1u;
-        vec4 v = texture(volume_tex, tc0 + float(i) * dtc);
-        if (SCALAR(v) >= P.iso.w) {
+        vec3 tc = tc0 + float(k - 1u) * dtc;
+        vec4 v = fetch(tc);
+        if (iso_hit(v)) {
             hit = true;
             hit_texel = v;
-            hit_i = i;
+            hit_tc = tc;
         }
     }
     if (hit) {
-        vec4 c = vec4(blinn_phong(P.iso.rgb, surface_normal(hit_texel, view), P.light_dir.xyz, view), 1.0);
-        EFFECT_SHADE(c, e + float(hit_i) * step_world);
-        acc = vec4(c.rgb, 1.0);
+        acc = vec4(shade_iso(hit_texel, hit_tc, view).rgb, 1.0);
     }
 #elif CLASSIFY_MULTI_ISO && BACK_TO_FRONT
     // Thesis Fig 3.38 for several semi-transparent surfaces: the pass's slabs back to front,
@@ -79,70 +71,50 @@ void main() {
     uint first = max(i0, 1u);
     vec4 local = vec4(0.0);
     if (i1 > first) {
-        vec4 vb = texture(volume_tex, tc0 + float(i1 - 1u) * dtc);
+        vec3 tcb = tc0 + float(i1 - 1u) * dtc;
+        vec4 vb = fetch(tcb);
         for (uint k = i1 - 1u; k >= first; --k) {
-            vec4 vf = texture(volume_tex, tc0 + float(k - 1u) * dtc);
-            float sf = SCALAR(vf);
-            float sb = SCALAR(vb);
-            float ds = sb - sf;
-            int j = slab_iso(sf, sb);
-            if (j >= 0 && ds != 0.0) {
-                float w = clamp((iso_value(j) - sf) / ds, 0.0, 1.0);
-                vec4 face = slab_face(j, sf, sb);
-                vec3 nrm = oriented_normal(mix(vf, vb, w), view, ds > 0.0 ? 1.0 : -1.0);
-                vec4 c = vec4(blinn_phong(face.rgb, nrm, P.light_dir.xyz, view), face.a);
-                EFFECT_SHADE(c, e + (float(k) - 1.0 + w) * step_world);
-                local.rgb = c.a * c.rgb + (1.0 - c.a) * local.rgb;
-                local.a = c.a + (1.0 - c.a) * local.a;
-            }
+            vec3 tcf = tc0 + float(k - 1u) * dtc;
+            vec4 vf = fetch(tcf);
+            float w_;
+            vec4 c = classify_slab_iso(vf, vb, tcf, tcb, view, w_);
+            local.rgb = c.a * c.rgb + (1.0 - c.a) * local.rgb;
+            local.a = c.a + (1.0 - c.a) * local.a;
             vb = vf;
+            tcb = tcf;
             if (k == first) break;
         }
     }
     acc += (1.0 - acc.a) * local;
 #elif CLASSIFY_ISO
     for (uint i = i0; i < i1; ++i) {
-        vec4 v = texture(volume_tex, tc0 + float(i) * dtc);
-        if (SCALAR(v) >= P.iso.w) {
+        vec3 tc = tc0 + float(i) * dtc;
+        vec4 v = fetch(tc);
+        if (iso_hit(v)) {
             // Local deferred shading: only the hit is lit.
-            vec4 c = vec4(blinn_phong(P.iso.rgb, surface_normal(v, view), P.light_dir.xyz, view), 1.0);
-            EFFECT_SHADE(c, e + float(i) * step_world);
-            acc = vec4(c.rgb, 1.0);
+            acc = vec4(shade_iso(v, tc, view).rgb, 1.0);
             break;
         }
     }
 #elif CLASSIFY_PRE || CLASSIFY_MULTI_ISO
+    // The slab before the pass's first sample is re-fetched (one extra fetch a pass); within
+    // the pass the back sample becomes the next front sample.
     uint first = max(i0, 1u);
-    vec4 vf = texture(volume_tex, tc0 + float(first - 1u) * dtc);
+    vec4 vf = fetch(tc0 + float(first - 1u) * dtc);
     for (uint i = first; i < i1; ++i) {
-        vec4 vb = texture(volume_tex, tc0 + float(i) * dtc);
+        vec3 tcf = tc0 + float(i - 1u) * dtc;
+        vec3 tcb = tc0 + float(i) * dtc;
+        vec4 vb = fetch(tcb);
 #if CLASSIFY_PRE
-        vec4 c = texture(preint_tex, preint_uv(SCALAR(vf), SCALAR(vb)));
-        if (c.a > 0.0) {
-#if LIGHTING
-            c.rgb = blinn_phong_associated(c, surface_normal(mix(vf, vb, 0.5), view), P.light_dir.xyz, view);
-#endif
-            EFFECT_SHADE(c, e + (float(i) - 0.5) * step_world);
-            acc += (1.0 - acc.a) * c;
-            if (acc.a > P.material.z) break;
-        }
+        acc += (1.0 - acc.a) * classify_slab(vf, vb, tcf, tcb, view);
 #else
-        float sf = SCALAR(vf);
-        float sb = SCALAR(vb);
-        float ds = sb - sf;
-        int k = slab_iso(sf, sb);
-        if (k >= 0 && ds != 0.0) {
-            float w = clamp((iso_value(k) - sf) / ds, 0.0, 1.0);
-            vec4 face = slab_face(k, sf, sb);
-            vec3 nrm = oriented_normal(mix(vf, vb, w), view, ds > 0.0 ? 1.0 : -1.0);
-            vec4 c = vec4(blinn_phong(face.rgb, nrm, P.light_dir.xyz, view), face.a);
-            EFFECT_SHADE(c, e + (float(i) - 1.0 + w) * step_world);
-            float a = (1.0 - acc.a) * c.a;
-            acc.rgb += a * c.rgb;
-            acc.a += a;
-            if (acc.a > P.material.z) break;
-        }
+        float w_;
+        vec4 c = classify_slab_iso(vf, vb, tcf, tcb, view, w_);
+        float a = (1.0 - acc.a) * c.a;
+        acc.rgb += a * c.rgb;
+        acc.a += a;
 #endif
+        if (acc.a > P.material.z) break;
         vf = vb;
     }
 #else

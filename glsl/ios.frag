@@ -20,7 +20,7 @@
 #include "lib/ray.glsl"
 #include "lib/volume.glsl"
 #include "lib/classify.glsl"
-#include "lib/effect_hook.glsl"
+#include "lib/sample.glsl"
 #include "lib/skip.glsl"
 
 #if SKIPPING
@@ -29,7 +29,7 @@
 // Slab i (samples i - 1, i) and those after it lie in an empty box: continue at the first
 // slab whose back sample may leave it, re-fetching its front sample.
 #define SKIP_SLAB(i) { uint j_ = skip_to(i - 1u, tc0, dtc); if (j_ > i) { i = j_ - 1u; refetch = true; continue; } \
-    if (refetch) { vf = texture(volume_tex, tc0 + float(i - 1u) * dtc); COUNT_SAMPLE(); refetch = false; } }
+    if (refetch) { vf = fetch(tc0 + float(i - 1u) * dtc); COUNT_SAMPLE(); refetch = false; } }
 #else
 #define SKIP_SAMPLE(i)
 #define SKIP_SLAB(i)
@@ -48,7 +48,7 @@ void main() {
 
     float dt = P.box_max.w;
     uint n = min(uint(floor((t.y - t.x) / dt)) + 1u, P.counts.x);
-    vec3 ext = P.box_max.xyz - P.box_min.xyz;
+    vec3 ext = box_extent();
     vec3 tc0 = (o + d * t.x - P.box_min.xyz) / ext;
     vec3 dtc = d * dt / ext;
     vec3 view = -d;
@@ -63,22 +63,14 @@ void main() {
     out_color = vec4(sum * 1e-30, 0.0, 0.0, 0.0);
 #elif CLASSIFY_POST
     vec4 acc = vec4(0.0);
-#if LIGHTING
+    // A ray's view and light are constant: the half vector is hoisted out of the loop.
     vec3 half_vec = half_vector(P.light_dir.xyz, view);
-#endif
     for (uint i = 0u; i < n; ++i) {
         SKIP_SAMPLE(i)
-        vec4 v = texture(volume_tex, tc0 + float(i) * dtc);
+        vec3 tc = tc0 + float(i) * dtc;
+        vec4 c = classify_sample(fetch(tc), tc, view, half_vec);
         COUNT_SAMPLE();
-        // 256 texels: scalar s addresses texel centre s * 255 (linear between entries).
-        vec4 c = tf_lookup(SCALAR(v));
-        float a = correct_opacity(c.a, P.material.w);
-        if (a <= 0.0) continue;
-#if LIGHTING
-        c.rgb = blinn_phong_h(c.rgb, surface_normal(v, view), P.light_dir.xyz, half_vec);
-#endif
-        c.a = a;
-        EFFECT_SHADE(c, o + d * (t.x + float(i) * dt));
+        if (c.a <= 0.0) continue;
         float w = (1.0 - acc.a) * c.a;
         acc.rgb += w * c.rgb;
         acc.a += w;
@@ -88,6 +80,7 @@ void main() {
 #elif CLASSIFY_ISO
     bool hit = false;
     vec4 texel = vec4(0.0);
+    vec3 tc = tc0;
     uint i = 0u;
     while (i < n) {
 #if SKIPPING
@@ -97,10 +90,10 @@ void main() {
             continue;
         }
 #endif
-        vec3 tc = tc0 + float(i) * dtc;
-        texel = texture(volume_tex, tc);
+        tc = tc0 + float(i) * dtc;
+        texel = fetch(tc);
         COUNT_SAMPLE();
-        if (SCALAR(texel) >= P.iso.w) {
+        if (iso_hit(texel)) {
             hit = true;
             break;
         }
@@ -124,57 +117,32 @@ void main() {
 #endif
     }
     if (hit) {
-        vec4 c = vec4(blinn_phong(P.iso.rgb, surface_normal(texel, view), P.light_dir.xyz, view), 1.0);
-        EFFECT_SHADE(c, o + d * (t.x + float(i) * dt));
-        out_color = vec4(c.rgb, 1.0);
+        out_color = vec4(shade_iso(texel, tc, view).rgb, 1.0);
     }
-#elif CLASSIFY_PRE
+#elif CLASSIFY_PRE || CLASSIFY_MULTI_ISO
     vec4 acc = vec4(0.0);
-    vec4 vf = texture(volume_tex, tc0);
+    vec4 vf = fetch(tc0);
     COUNT_SAMPLE();
     bool refetch = false;
     for (uint i = 1u; i < n; ++i) {
         SKIP_SLAB(i)
-        vec4 vb = texture(volume_tex, tc0 + float(i) * dtc);
+        vec3 tcf = tc0 + float(i - 1u) * dtc;
+        vec3 tcb = tc0 + float(i) * dtc;
+        vec4 vb = fetch(tcb);
         COUNT_SAMPLE();
-        vec4 c = texture(preint_tex, preint_uv(SCALAR(vf), SCALAR(vb)));
-        if (c.a > 0.0) {
-#if LIGHTING
-            c.rgb = blinn_phong_associated(c, surface_normal(mix(vf, vb, 0.5), view), P.light_dir.xyz, view);
+#if CLASSIFY_PRE
+        // Associated colour of the slab.
+        vec4 c = classify_slab(vf, vb, tcf, tcb, view);
+        acc += (1.0 - acc.a) * c;
+#else
+        // The surface crossed in the slab, non-associated.
+        float w_;
+        vec4 c = classify_slab_iso(vf, vb, tcf, tcb, view, w_);
+        float a = (1.0 - acc.a) * c.a;
+        acc.rgb += a * c.rgb;
+        acc.a += a;
 #endif
-            // Effects see the slab's associated colour at the slab centre.
-            EFFECT_SHADE(c, o + d * (t.x + (float(i) - 0.5) * dt));
-            acc += (1.0 - acc.a) * c;
-            if (acc.a > P.material.z) break;
-        }
-        vf = vb;
-    }
-    out_color = acc;
-#elif CLASSIFY_MULTI_ISO
-    vec4 acc = vec4(0.0);
-    vec4 vf = texture(volume_tex, tc0);
-    COUNT_SAMPLE();
-    bool refetch = false;
-    for (uint i = 1u; i < n; ++i) {
-        SKIP_SLAB(i)
-        vec4 vb = texture(volume_tex, tc0 + float(i) * dtc);
-        COUNT_SAMPLE();
-        float sf = SCALAR(vf);
-        float sb = SCALAR(vb);
-        float ds = sb - sf;
-        int k = slab_iso(sf, sb);
-        if (k >= 0 && ds != 0.0) {
-            // Eq 3.7 with the exact iso-value: the hit lands on the surface.
-            float w = clamp((iso_value(k) - sf) / ds, 0.0, 1.0);
-            vec4 face = slab_face(k, sf, sb);
-            vec3 nrm = oriented_normal(mix(vf, vb, w), view, ds > 0.0 ? 1.0 : -1.0);
-            vec4 c = vec4(blinn_phong(face.rgb, nrm, P.light_dir.xyz, view), face.a);
-            EFFECT_SHADE(c, o + d * (t.x + (float(i) - 1.0 + w) * dt));
-            float a = (1.0 - acc.a) * c.a;
-            acc.rgb += a * c.rgb;
-            acc.a += a;
-            if (acc.a > P.material.z) break;
-        }
+        if (acc.a > P.material.z) break;
         vf = vb;
     }
     out_color = acc;

@@ -13,13 +13,13 @@
 #include "lib/params.glsl"
 #include "lib/volume.glsl"
 #include "lib/classify.glsl"
-#include "lib/effect_hook.glsl"
+#include "lib/sample.glsl"
 
 layout(location = 0) in vec3 v_world;
 layout(location = 0) out vec4 out_color;
 
 vec3 tex_coord(vec3 p) {
-    return (p - P.box_min.xyz) / (P.box_max.xyz - P.box_min.xyz);
+    return (p - P.box_min.xyz) / box_extent();
 }
 
 void main() {
@@ -32,54 +32,36 @@ void main() {
     float dt = P.box_max.w;
 
 #if CLASSIFY_POST
-    vec4 v = texture(volume_tex, tc);
-    vec4 c = tf_lookup(SCALAR(v));
-    float a = correct_opacity(c.a, P.material.w);
-    if (a <= 0.0) discard;
-#if LIGHTING
-    c.rgb = blinn_phong(c.rgb, surface_normal(v, view), P.light_dir.xyz, view);
-#endif
-    c.a = a;
-    EFFECT_SHADE(c, v_world);
-    out_color = vec4(c.rgb * c.a, c.a);
-#elif CLASSIFY_PRE
-    vec3 pb = v_world + P.forward.xyz * dt;
-    vec4 vf = texture(volume_tex, tc);
-    vec4 vb = texture(volume_tex, tex_coord(pb));
-    vec4 c = texture(preint_tex, preint_uv(SCALAR(vf), SCALAR(vb)));
+    vec4 c = classify_sample(fetch(tc), tc, view, half_vector(P.light_dir.xyz, view));
     if (c.a <= 0.0) discard;
-#if LIGHTING
-    c.rgb = blinn_phong_associated(c, surface_normal(mix(vf, vb, 0.5), view), P.light_dir.xyz, view);
-#endif
-    EFFECT_SHADE(c, 0.5 * (v_world + pb));
-    out_color = c;
+    out_color = vec4(c.rgb * c.a, c.a);
 #elif CLASSIFY_ISO
-    vec4 v = texture(volume_tex, tc);
+    vec4 v = fetch(tc);
 #if ISO_ALPHA_TEST
-    vec4 c = vec4(blinn_phong(P.iso.rgb, surface_normal(v, view), P.light_dir.xyz, view), SCALAR(v));
+    // Every sample is lit, the scalar carried in alpha, the test after (Fig 3.26).
+    vec4 c = vec4(shade_iso(v, tc, view).rgb, SCALAR(v));
     if (c.a < P.iso.w) discard;
 #else
-    if (SCALAR(v) < P.iso.w) discard;
-    vec4 c = vec4(blinn_phong(P.iso.rgb, surface_normal(v, view), P.light_dir.xyz, view), 1.0);
+    if (!iso_hit(v)) discard;
+    vec4 c = shade_iso(v, tc, view);
 #endif
-    c.a = 1.0;
-    EFFECT_SHADE(c, v_world);
     out_color = vec4(c.rgb, 1.0);
-#elif CLASSIFY_MULTI_ISO
-    vec3 pb = v_world + P.forward.xyz * dt;
-    vec4 vf = texture(volume_tex, tc);
-    vec4 vb = texture(volume_tex, tex_coord(pb));
-    float sf = SCALAR(vf);
-    float sb = SCALAR(vb);
-    float ds = sb - sf;
-    int k = slab_iso(sf, sb);
-    if (k < 0 || ds == 0.0) discard;
-    float w = clamp((iso_value(k) - sf) / ds, 0.0, 1.0);
-    vec4 face = slab_face(k, sf, sb);
-    vec3 nrm = oriented_normal(mix(vf, vb, w), view, ds > 0.0 ? 1.0 : -1.0);
-    vec4 c = vec4(blinn_phong(face.rgb, nrm, P.light_dir.xyz, view), face.a);
-    EFFECT_SHADE(c, mix(v_world, pb, w));
+#elif CLASSIFY_PRE || CLASSIFY_MULTI_ISO
+    // The slab from this slice to one step behind it along the view direction (the second
+    // texture coordinate set of Figs 3.22, 3.27).
+    vec3 tcb = tex_coord(v_world + P.forward.xyz * dt);
+    vec4 vf = fetch(tc);
+    vec4 vb = fetch(tcb);
+#if CLASSIFY_PRE
+    vec4 c = classify_slab(vf, vb, tc, tcb, view);
+    if (c.a <= 0.0) discard;
+    out_color = c;
+#else
+    float w;
+    vec4 c = classify_slab_iso(vf, vb, tc, tcb, view, w);
+    if (c.a <= 0.0) discard;
     out_color = vec4(c.rgb * c.a, c.a);
+#endif
 #else
 #error "oop.frag needs one of CLASSIFY_POST, CLASSIFY_PRE, CLASSIFY_ISO, CLASSIFY_MULTI_ISO"
 #endif

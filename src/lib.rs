@@ -11,6 +11,7 @@
 pub mod classify;
 pub mod demo;
 pub mod frame;
+pub mod noise;
 pub mod reference;
 pub mod render;
 pub mod scene;

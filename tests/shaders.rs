@@ -16,7 +16,7 @@ fn dir_with(files: &[(&str, &str)]) -> std::path::PathBuf {
 
 #[test]
 fn every_embedded_ios_variant_compiles() {
-    let sh = ShaderCompiler::new(Sources::Embedded).unwrap();
+    let sh = voltex::render::shader_compiler(Sources::Embedded).unwrap();
     sh.spirv(&Variant::new("proxy_box.vert", Stage::Vertex)).unwrap();
     for grad in [0, 1] {
         for remap in [0, 1] {
@@ -39,7 +39,7 @@ fn every_embedded_ios_variant_compiles() {
 
 #[test]
 fn cache_returns_the_same_words_and_keys_on_defines() {
-    let sh = ShaderCompiler::new(Sources::Embedded).unwrap();
+    let sh = voltex::render::shader_compiler(Sources::Embedded).unwrap();
     let v = Variant::new("ios.frag", Stage::Fragment).define("VOLUME_GRADIENT", 1).define("CLASSIFY_ISO", 1);
     let a = sh.spirv(&v).unwrap();
     let b = sh.spirv(&v).unwrap();

@@ -1,11 +1,10 @@
 // Depth cueing (thesis Sect. 2.4): intensity falls off linearly with depth from the image
-// plane across the volume's bounding sphere. Twin of `depth_cue` in src/scene/effects.rs.
-// Parameters: E.v[base].x = strength.
-vec4 depth_cue_shade(vec4 c, vec3 p, uint base) {
-    float strength = E.v[base].x;
+// plane across the volume's bounding sphere. A `shade` stage; twin of DepthCue in
+// src/scene/effects/depth_cue.rs.
+vec4 depth_cue_shade(vec4 c, Sample x) {
     float centre = -dot(P.eye.xyz, P.forward.xyz);
     const float R = 0.8660254037844386;
-    float depth = dot(p - P.eye.xyz, P.forward.xyz);
+    float depth = dot(x.p - P.eye.xyz, P.forward.xyz);
     float f = clamp((depth - (centre - R)) / (2.0 * R), 0.0, 1.0);
-    return vec4(c.rgb * (1.0 - strength * f), c.a);
+    return vec4(c.rgb * (1.0 - E.depth_cue.strength * f), c.a);
 }

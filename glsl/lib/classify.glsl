@@ -7,17 +7,17 @@ vec2 table_uv(float sf, float sb) {
 }
 
 #if LEAPING
-layout(set = 0, binding = 5) uniform sampler3D leap_tex;  // world distance to the iso-surface's voxels
+layout(set = 0, binding = B_LEAP_DISTANCE) uniform sampler3D leap_tex;  // world distance to the iso-surface's voxels
 #endif
 #if LEAP_LUT
 // The thesis's precomputed leap: whole samples to leap per distance bin (src/scene/mod.rs
 // leap_table); P.leap.w bins per world unit.
-layout(set = 0, binding = 8) uniform sampler1D leap_lut;
+layout(set = 0, binding = B_LEAP_LUT) uniform sampler1D leap_lut;
 #endif
 
 #if CLASSIFY_POST
 #include "lib/opacity.glsl"
-layout(set = 0, binding = 2) uniform sampler1D tf_tex;
+layout(set = 0, binding = B_TABLE) uniform sampler1D tf_tex;
 
 // The TF at scalar s: linear between the 256 entries, entry k at s = k / 255 (a linear
 // sampler addressed at texel centres). A filtered fetch: on lavapipe it measured faster
@@ -27,7 +27,7 @@ vec4 tf_lookup(float s) {
 }
 #endif
 #if CLASSIFY_PRE
-layout(set = 0, binding = 2) uniform sampler2D preint_tex;  // x: front scalar, y: back
+layout(set = 0, binding = B_TABLE) uniform sampler2D preint_tex;  // x: front scalar, y: back
 
 // Texel centre of entry s * (n - 1) of the n x n pre-integration table.
 vec2 preint_uv(float sf, float sb) {
@@ -35,8 +35,8 @@ vec2 preint_uv(float sf, float sb) {
 }
 #endif
 #if CLASSIFY_MULTI_ISO && ISO_TABLES
-layout(set = 0, binding = 2) uniform sampler2D iso_weight_tex;  // r: weight, g: iso index
-layout(set = 0, binding = 4) uniform sampler2D iso_color_tex;   // rgb: face colour, a: opacity
+layout(set = 0, binding = B_TABLE) uniform sampler2D iso_weight_tex;  // r: weight, g: iso index
+layout(set = 0, binding = B_ISO_COLOR) uniform sampler2D iso_color_tex;   // rgb: face colour, a: opacity
 #endif
 #if CLASSIFY_MULTI_ISO
 float iso_value(int k) {
@@ -81,7 +81,7 @@ vec4 slab_face(int k, float sf, float sb) {
 #endif
 }
 #endif
-#if LIGHTING || CLASSIFY_ISO || CLASSIFY_MULTI_ISO
+// Lighting is always in scope (the per-sample library names the half vector everywhere);
+// only the variants that light call it, so the others compile none of it.
 #include "lib/lighting.glsl"
-#endif
 

@@ -1,6 +1,7 @@
 // Frame parameters shared by the IOS stages (std140). Filled by src/render/ios.rs from the
 // scene; the camera fields follow src/scene/camera.rs.
-layout(set = 0, binding = 0, std140) uniform Params {
+#include "generated/bindings.glsl"
+layout(set = 0, binding = B_PARAMS, std140) uniform Params {
     vec4 eye;         // xyz eye position; w: 1 perspective, 0 orthographic
     vec4 right;       // xyz; w: sx (half width, or tan of the half field of view times aspect)
     vec4 up;          // xyz; w: sy
@@ -18,4 +19,5 @@ layout(set = 0, binding = 0, std140) uniform Params {
     vec4 leap;          // leaping: x safety margin, y one voxel (world units), z 1 for Eq 3.4
     vec4 vol_dims;      // xyz voxels per axis
     vec4 skip;          // TF skipping: xyz block grid size; w voxels per block edge
+    float time;         // scene time, seconds (every effect stage reads it)
 } P;

@@ -9,7 +9,7 @@
 
 #if SKIPPING
 // Chebyshev distance, in blocks, from each block to the nearest occupied one (glsl/skip.comp).
-layout(std430, set = 0, binding = 6) readonly buffer SkipDistance { uint skip_dist[]; };
+layout(std430, set = 0, binding = B_SKIP_DISTANCE) readonly buffer SkipDistance { uint skip_dist[]; };
 
 // The first sample index >= i that may lie outside the empty box around sample i: i itself
 // when sample i's block is occupied. With distance d, every block within d - 1 of sample i's
@@ -32,7 +32,7 @@ uint skip_to(uint i, vec3 tc0, vec3 dtc) {
 #endif
 
 #if SAMPLE_COUNT
-layout(std430, set = 0, binding = 7) writeonly buffer SampleCounts { uint sample_counts[]; };
+layout(std430, set = 0, binding = B_SAMPLE_COUNTS) writeonly buffer SampleCounts { uint sample_counts[]; };
 uint samples_taken = 0u;
 #define COUNT_SAMPLE() samples_taken += 1u
 #define STORE_SAMPLE_COUNT() \

@@ -268,9 +268,11 @@ fn check(a: &CheckArgs) -> Result<()> {
     if active.is_empty() {
         out!("effects: none");
     } else {
-        for (def, params) in active {
-            let p: Vec<String> = def.params.iter().zip(params).map(|(d, v)| format!("{}={v}", d.name)).collect();
-            out!("effect {} ({}): {}", def.kind, def.glsl, p.join(", "));
+        for a in active {
+            let p: Vec<String> =
+                a.values.0.iter().filter_map(|(n, v)| v.to_toml().map(|t| format!("{n}={t}"))).collect();
+            let stages: Vec<&str> = a.def.stages.iter().map(|s| s.name()).collect();
+            out!("effect {} ({}; stages {}): {}", a.def.kind, a.def.glsl, stages.join(", "), p.join(", "));
         }
     }
     Ok(())

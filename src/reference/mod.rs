@@ -10,7 +10,7 @@ use crate::classify::iso::{self, IsoSurface};
 use crate::classify::{correct_opacity, preint, TransferFunction};
 use crate::scene::camera::SlicePlanes;
 use crate::scene::camera::{intersect_box, Frame};
-use crate::scene::effects::{self, EffectDef, ShadeInput};
+use crate::scene::effects::{self, SampleCtx};
 use crate::scene::{Classification, Light, Prepared, Scene, Technique};
 use crate::volume::{trilinear, trilinear_lerp, Field};
 use glam::DVec3;
@@ -38,7 +38,9 @@ struct Setup<'a> {
     step: f64,
     ratio: f64,
     light_dir: DVec3,
-    effects: Vec<(&'static EffectDef, Vec<f64>)>,
+    /// The twins of the scene's effects, in scene order.
+    effects: Vec<effects::Instance>,
+    time: f64,
     isos: Vec<IsoSurface>,
     planes: SlicePlanes,
     /// Leaping: the distance field, the margin, one voxel, and Eq 3.4's threshold rule.
@@ -69,6 +71,14 @@ pub fn blinn_phong_associated(c: [f64; 4], n: DVec3, l: DVec3, v: DVec3, light: 
     })
 }
 
+/// A sample as fetched: its ray position, where the volume was read (after the position
+/// stages) and the scalar (after the density stages).
+struct Fetched {
+    p: DVec3,
+    at: [f64; 3],
+    s: f64,
+}
+
 impl Setup<'_> {
     fn scalar(&self, tc: [f64; 3]) -> f64 {
         trilinear_lerp(self.field.dims, tc, |k| self.field.values[k] as f64)
@@ -96,18 +106,77 @@ impl Setup<'_> {
         }
     }
 
-    fn normal(&self, tc: [f64; 3], v: DVec3) -> DVec3 {
-        self.oriented(self.gradient(tc), v, 1.0)
+    fn tc(&self, p: DVec3) -> [f64; 3] {
+        let t = (p - self.bmin) / (self.bmax - self.bmin);
+        [t.x, t.y, t.z]
     }
 
-    /// The scene's effect hooks (f64 twins), in scene order; returns the RGB.
-    fn shade_effects(&self, p: DVec3, c: [f64; 4]) -> [f64; 3] {
-        if self.effects.is_empty() {
-            return [c[0], c[1], c[2]];
+    /// One sample at ray position p (twin of `fetch` in glsl/lib/sample.glsl): the position
+    /// stages move where the volume is read, the density stages change the scalar.
+    fn fetch(&self, p: DVec3) -> Fetched {
+        let mut q = p;
+        for e in &self.effects {
+            q = e.twin.position(q, self.time);
         }
-        let input = ShadeInput { world_pos: p, eye: self.frame.eye, forward: self.frame.forward };
-        let c = effects::reference_shade(&self.effects, &input, c);
-        [c[0], c[1], c[2]]
+        let at = self.tc(q);
+        let mut s = self.scalar(at);
+        for e in &self.effects {
+            s = e.twin.density(s, p, self.time);
+        }
+        Fetched { p, at, s }
+    }
+
+    /// The surface stages (twin of `surface_color`): albedo, the normal from the stored
+    /// gradient g (`side` -1 on a back face) and its stage, Blinn-Phong where `lit`, shade.
+    /// Colour in and out non-associated.
+    #[allow(clippy::too_many_arguments)]
+    fn surface(&self, c: [f64; 4], p: DVec3, s: f64, g: DVec3, v: DVec3, side: f64, lit: bool) -> [f64; 4] {
+        if self.effects.is_empty() && !lit {
+            return c;
+        }
+        let x = SampleCtx {
+            p,
+            tc: DVec3::from(self.tc(p)),
+            s,
+            g,
+            v,
+            l: self.light_dir,
+            eye: self.frame.eye,
+            forward: self.frame.forward,
+            time: self.time,
+        };
+        let mut c = c;
+        for e in &self.effects {
+            c = e.twin.albedo(c, &x);
+        }
+        if lit {
+            let mut n = self.oriented(g, v, side);
+            for e in &self.effects {
+                n = e.twin.normal(n, &x);
+            }
+            let rgb = blinn_phong([c[0], c[1], c[2]], n, self.light_dir, v, &self.scene.light);
+            c = [rgb[0], rgb[1], rgb[2], c[3]];
+        }
+        for e in &self.effects {
+            c = e.twin.shade(c, &x);
+        }
+        c
+    }
+
+    /// The stored gradient at a fetch, zero where the scene stores none.
+    fn gradient_at(&self, f: &Fetched) -> DVec3 {
+        if self.normals.is_some() {
+            self.gradient(f.at)
+        } else {
+            DVec3::ZERO
+        }
+    }
+
+    /// A lit first-hit iso-surface sample (twin of `shade_iso`).
+    fn shade_iso(&self, f: &Fetched, v: DVec3) -> [f64; 4] {
+        let c = [self.scene.iso_color[0], self.scene.iso_color[1], self.scene.iso_color[2], 1.0];
+        let c = self.surface(c, f.p, f.s, self.gradient_at(f), v, 1.0, true);
+        [c[0], c[1], c[2], 1.0]
     }
 
     fn ray(&self, px: u32, py: u32) -> ([f64; 4], u32) {
@@ -133,13 +202,9 @@ impl Setup<'_> {
             Technique::Oop => points.iter().map(|p| (*p, *p + self.frame.forward * self.step)).collect(),
             _ => points.windows(2).map(|w| (w[0], w[1])).collect(),
         };
-        let ext = self.bmax - self.bmin;
-        let tc = |p: DVec3| -> [f64; 3] {
-            let t = (p - self.bmin) / ext;
-            [t.x, t.y, t.z]
-        };
         let v = -d;
         let ert = s.effective_ert();
+        let lit = s.lighting;
         let mut acc = [0.0f64; 4];
         let mut taken = 0u32;
         // Front-to-back over (Eq 2.19) of an associated colour; true when ERT stops the ray.
@@ -150,22 +215,22 @@ impl Setup<'_> {
             }
             acc[3] > ert
         };
+        // The iso-value as the GPU holds it (float32), so that an iso-value equal to a voxel
+        // value is compared alike.
+        let iso = s.iso as f32 as f64;
         match s.classification {
             Classification::Post => {
                 for &p in &points {
                     taken += 1;
-                    let c = self.tf.lookup(self.scalar(tc(p)));
+                    let f = self.fetch(p);
+                    let c = self.tf.lookup(f.s);
                     let a = correct_opacity(c[3], self.ratio);
                     if a <= 0.0 {
                         continue;
                     }
-                    let rgb = if s.lighting {
-                        blinn_phong([c[0], c[1], c[2]], self.normal(tc(p), v), self.light_dir, v, &s.light)
-                    } else {
-                        [c[0], c[1], c[2]]
-                    };
-                    let rgb = self.shade_effects(p, [rgb[0], rgb[1], rgb[2], a]);
-                    if composite([rgb[0] * a, rgb[1] * a, rgb[2] * a, a]) {
+                    let g = if lit { self.gradient_at(&f) } else { DVec3::ZERO };
+                    let c = self.surface([c[0], c[1], c[2], a], p, f.s, g, v, 1.0, lit);
+                    if composite([c[0] * c[3], c[1] * c[3], c[2] * c[3], c[3]]) {
                         break;
                     }
                 }
@@ -177,12 +242,11 @@ impl Setup<'_> {
                 while i < points.len() {
                     let p = points[i];
                     taken += 1;
-                    if self.scalar(tc(p)) >= s.iso as f32 as f64 {
-                        let rgb = blinn_phong(s.iso_color, self.normal(tc(p), v), self.light_dir, v, &s.light);
-                        let rgb = self.shade_effects(p, [rgb[0], rgb[1], rgb[2], 1.0]);
-                        return ([rgb[0], rgb[1], rgb[2], 1.0], taken);
+                    let f = self.fetch(p);
+                    if f.s >= iso {
+                        return (self.shade_iso(&f, v), taken);
                     }
-                    let free = trilinear_lerp(self.field.dims, tc(p), |k| dist[k] as f64) - margin;
+                    let free = trilinear_lerp(self.field.dims, self.tc(p), |k| dist[k] as f64) - margin;
                     let k = (free / self.step).floor();
                     let leap = k > 1.0 && (!threshold || free > voxel);
                     i += if leap { k as usize } else { 1 };
@@ -191,31 +255,26 @@ impl Setup<'_> {
             Classification::Iso => {
                 for &p in &points {
                     taken += 1;
-                    // The iso-value as the GPU holds it (float32), so that an iso-value equal
-                    // to a voxel value is compared alike.
-                    if self.scalar(tc(p)) >= s.iso as f32 as f64 {
-                        let rgb = blinn_phong(s.iso_color, self.normal(tc(p), v), self.light_dir, v, &s.light);
-                        let rgb = self.shade_effects(p, [rgb[0], rgb[1], rgb[2], 1.0]);
-                        return ([rgb[0], rgb[1], rgb[2], 1.0], taken);
+                    let f = self.fetch(p);
+                    if f.s >= iso {
+                        return (self.shade_iso(&f, v), taken);
                     }
                 }
             }
             Classification::Pre => {
                 // The exact slab integral (Eq 3.5) of each slab, with the scalar linear along
-                // it, instead of the GPU's 256^2 table.
+                // it, instead of the GPU's 256^2 table; lit and textured at the slab centre
+                // on its colour divided by its opacity, then associated again.
                 taken = 1;
                 for &(pf, pb) in &slabs {
                     taken += 1;
-                    let (sf, sb) = (self.scalar(tc(pf)), self.scalar(tc(pb)));
-                    let mut c = preint::slab_exact(self.tf, sf, sb, self.ratio, 16);
+                    let (ff, fb) = (self.fetch(pf), self.fetch(pb));
+                    let c = preint::slab_exact(self.tf, ff.s, fb.s, self.ratio, 16);
                     if c[3] > 0.0 {
-                        if s.lighting {
-                            let g = 0.5 * (self.gradient(tc(pf)) + self.gradient(tc(pb)));
-                            let rgb = blinn_phong_associated(c, self.oriented(g, v, 1.0), self.light_dir, v, &s.light);
-                            c = [rgb[0], rgb[1], rgb[2], c[3]];
-                        }
-                        let rgb = self.shade_effects(0.5 * (pf + pb), c);
-                        if composite([rgb[0], rgb[1], rgb[2], c[3]]) {
+                        let g = if lit { 0.5 * (self.gradient_at(&ff) + self.gradient_at(&fb)) } else { DVec3::ZERO };
+                        let u = [c[0] / c[3], c[1] / c[3], c[2] / c[3], c[3]];
+                        let u = self.surface(u, 0.5 * (pf + pb), 0.5 * (ff.s + fb.s), g, v, 1.0, lit);
+                        if composite([u[0] * u[3], u[1] * u[3], u[2] * u[3], u[3]]) {
                             break;
                         }
                     }
@@ -226,16 +285,16 @@ impl Setup<'_> {
                 taken = 1;
                 for &(pf, pb) in &slabs {
                     taken += 1;
-                    let (sf, sb) = (self.scalar(tc(pf)), self.scalar(tc(pb)));
-                    if let Some(x) = iso::first_crossing(&self.isos, sf, sb) {
+                    let (ff, fb) = (self.fetch(pf), self.fetch(pb));
+                    if let Some(x) = iso::first_crossing(&self.isos, ff.s, fb.s) {
                         let surf = &self.isos[x.index];
-                        let g = self.gradient(tc(pf)) * (1.0 - x.weight) + self.gradient(tc(pb)) * x.weight;
+                        let g = self.gradient_at(&ff) * (1.0 - x.weight) + self.gradient_at(&fb) * x.weight;
                         let side = if x.front { 1.0 } else { -1.0 };
                         let face = if x.front { surf.front } else { surf.back_color() };
-                        let rgb = blinn_phong(face, self.oriented(g, v, side), self.light_dir, v, &s.light);
-                        let rgb = self.shade_effects(pf + (pb - pf) * x.weight, [rgb[0], rgb[1], rgb[2], surf.opacity]);
-                        let a = surf.opacity;
-                        if composite([rgb[0] * a, rgb[1] * a, rgb[2] * a, a]) {
+                        let sx = ff.s + (fb.s - ff.s) * x.weight;
+                        let c = [face[0], face[1], face[2], surf.opacity];
+                        let c = self.surface(c, pf + (pb - pf) * x.weight, sx, g, v, side, true);
+                        if composite([c[0] * c[3], c[1] * c[3], c[2] * c[3], c[3]]) {
                             break;
                         }
                     }
@@ -285,7 +344,8 @@ pub fn render(scene: &Scene, prep: &Prepared) -> Image {
         step: scene.step(),
         ratio: scene.step() / prep.field.reference_step(),
         light_dir: frame.view_to_world(scene.light.direction),
-        effects: effects::active(scene),
+        effects: effects::instances(scene, &prep.effect_textures),
+        time: scene.time,
         isos: scene.sorted_isos_f32(),
         planes: SlicePlanes::new(&frame, half.length(), scene.step()),
         leap: prep.leap_distance.as_deref().map(|d| {

@@ -3,10 +3,11 @@
 //! set over them; plus the target readback. The builders own their pipelines, passes and
 //! targets; this owns only shared bindings.
 
-use super::Resource;
+use super::{bindings, Resource};
 use crate::classify::tf::TF_SIZE;
 use crate::frame::RgbaImage;
-use crate::scene::{effects, Classification, MultiIsoLookup, Prepared, Scene};
+use crate::scene::effects::{self, texture as effect_texture};
+use crate::scene::{Classification, MultiIsoLookup, Prepared, Scene};
 use crate::vk::memory::{barrier, record_readback};
 use crate::vk::{Buffer, Context, Image, VkError};
 use crate::volume::texture::{self, Precision};
@@ -39,6 +40,8 @@ pub struct Params {
     leap: [f32; 4],
     vol_dims: [f32; 4],
     skip: [f32; 4],
+    time: f32,
+    _pad: [f32; 3],
 }
 
 pub fn volume_format(p: Precision, gradient: bool) -> vk::Format {
@@ -77,11 +80,18 @@ pub fn table_specs(scene: &Scene) -> Vec<TableSpec> {
     let t = |name, binding, ty, format, extent, filter| TableSpec { name, binding, ty, format, extent, filter };
     match scene.classification {
         Classification::Post => {
-            vec![t("transfer function", 2, vk::ImageType::TYPE_1D, TF_FORMAT, [n, 1, 1], vk::Filter::LINEAR)]
+            vec![t(
+                "transfer function",
+                bindings::TABLE,
+                vk::ImageType::TYPE_1D,
+                TF_FORMAT,
+                [n, 1, 1],
+                vk::Filter::LINEAR,
+            )]
         }
         Classification::Pre => vec![t(
             "pre-integration table",
-            2,
+            bindings::TABLE,
             vk::ImageType::TYPE_2D,
             vk::Format::R32G32B32A32_SFLOAT,
             [scene.preint_size, scene.preint_size, 1],
@@ -89,10 +99,17 @@ pub fn table_specs(scene: &Scene) -> Vec<TableSpec> {
         )],
         Classification::MultiIso if scene.multi_iso == MultiIsoLookup::Exact => vec![],
         Classification::MultiIso => vec![
-            t("iso weight table", 2, vk::ImageType::TYPE_2D, vk::Format::R32G32_SFLOAT, [n, n, 1], vk::Filter::NEAREST),
+            t(
+                "iso weight table",
+                bindings::TABLE,
+                vk::ImageType::TYPE_2D,
+                vk::Format::R32G32_SFLOAT,
+                [n, n, 1],
+                vk::Filter::NEAREST,
+            ),
             t(
                 "iso colour table",
-                4,
+                bindings::ISO_COLOR,
                 vk::ImageType::TYPE_2D,
                 vk::Format::R32G32B32A32_SFLOAT,
                 [n, n, 1],
@@ -103,7 +120,7 @@ pub fn table_specs(scene: &Scene) -> Vec<TableSpec> {
             let [x, y, z] = scene.dataset.dims();
             let mut v = vec![t(
                 "leap distance",
-                5,
+                bindings::LEAP_DISTANCE,
                 vk::ImageType::TYPE_3D,
                 vk::Format::R32_SFLOAT,
                 [x as u32, y as u32, z as u32],
@@ -113,7 +130,7 @@ pub fn table_specs(scene: &Scene) -> Vec<TableSpec> {
                 let n = crate::scene::LEAP_LUT_SIZE as u32;
                 v.push(t(
                     "leap table",
-                    8,
+                    bindings::LEAP_LUT,
                     vk::ImageType::TYPE_1D,
                     vk::Format::R32_SFLOAT,
                     [n, 1, 1],
@@ -166,7 +183,10 @@ pub fn planned_resources(scene: &Scene) -> Vec<Resource> {
     out.push(Resource::buffer("params (uniform)", std::mem::size_of::<Params>() as u64));
     let effect_params = effects::gpu_params(scene);
     if !effect_params.is_empty() {
-        out.push(Resource::buffer("effect params (uniform)", 16 * effect_params.len() as u64));
+        out.push(Resource::buffer("effect params (uniform)", effect_params.len() as u64));
+    }
+    for d in effect_textures(scene) {
+        out.push(effect_texture_resource(&d));
     }
     if scene.accel.skipping == crate::scene::Skipping::Tf {
         out.extend(super::skip::resources(scene));
@@ -177,6 +197,33 @@ pub fn planned_resources(scene: &Scene) -> Vec<Resource> {
     out
 }
 
+/// The textures the scene's effects own, in binding order from
+/// `bindings::FIRST_EFFECT_TEXTURE`: read back from the variant's EFFECTS define, as the
+/// generated GLSL declares them.
+pub fn effect_textures(scene: &Scene) -> Vec<effects::TextureDecl> {
+    effects::effects_define(scene)
+        .map(|d| effects::parse_define(&d).expect("a validated scene's define parses"))
+        .unwrap_or_default()
+        .iter()
+        .flat_map(|a| a.textures())
+        .collect()
+}
+
+fn effect_texture_type(d: &effects::TextureDecl) -> (vk::ImageType, vk::Format) {
+    let ty = match d.dim {
+        effect_texture::Dim::D1 => vk::ImageType::TYPE_1D,
+        effect_texture::Dim::D2 => vk::ImageType::TYPE_2D,
+        effect_texture::Dim::D3 => vk::ImageType::TYPE_3D,
+    };
+    let format = if d.channels == 4 { vk::Format::R32G32B32A32_SFLOAT } else { vk::Format::R32_SFLOAT };
+    (ty, format)
+}
+
+fn effect_texture_resource(d: &effects::TextureDecl) -> Resource {
+    let (ty, format) = effect_texture_type(d);
+    image_resource(&format!("effect texture {}", d.name), ty, format, d.extent)
+}
+
 fn sample_count_bytes(scene: &Scene) -> u64 {
     4 * scene.width() as u64 * scene.height() as u64
 }
@@ -184,13 +231,18 @@ fn sample_count_bytes(scene: &Scene) -> u64 {
 /// A clamp-to-edge sampler with the given filter (LINEAR for the volume, the TF and the
 /// pre-integration table; NEAREST for the iso tables, whose entries must not blend).
 pub fn sampler(ctx: &Context, filter: vk::Filter) -> Result<vk::Sampler, VkError> {
+    sampler_with(ctx, filter, vk::SamplerAddressMode::CLAMP_TO_EDGE)
+}
+
+/// A sampler with the given filter and address mode on every axis, level 0 only.
+pub fn sampler_with(ctx: &Context, filter: vk::Filter, wrap: vk::SamplerAddressMode) -> Result<vk::Sampler, VkError> {
     let info = vk::SamplerCreateInfo::default()
         .mag_filter(filter)
         .min_filter(filter)
         .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
-        .address_mode_u(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-        .address_mode_v(vk::SamplerAddressMode::CLAMP_TO_EDGE)
-        .address_mode_w(vk::SamplerAddressMode::CLAMP_TO_EDGE)
+        .address_mode_u(wrap)
+        .address_mode_v(wrap)
+        .address_mode_w(wrap)
         .max_lod(0.0);
     // SAFETY: valid device and create info.
     Ok(unsafe { ctx.device.create_sampler(&info, None) }?)
@@ -284,13 +336,45 @@ impl Shared {
             let b = Buffer::new(
                 ctx,
                 "effect params",
-                16 * effect_params.len() as u64,
+                effect_params.len() as u64,
                 vk::BufferUsageFlags::UNIFORM_BUFFER,
                 MemoryLocation::CpuToGpu,
             )?;
             resources.push(Resource::buffer("effect params (uniform)", b.size));
             Some(b)
         };
+        // The effects' own textures, at the bindings the generated GLSL declares them at.
+        let prepared: Vec<_> = prep.effect_textures.iter().flatten().collect();
+        let decls = effect_textures(scene);
+        if decls.len() != prepared.len() || decls.iter().zip(&prepared).any(|(d, p)| *d != p.decl) {
+            return Err(VkError::Setup("the prepared effect textures are not this scene's: prepare it again".into()));
+        }
+        for (k, data) in prepared.into_iter().enumerate() {
+            let d = &data.decl;
+            let (ty, format) = effect_texture_type(d);
+            let [w, h, depth] = d.extent;
+            let name = format!("effect texture {}", d.name);
+            let img = Image::new(
+                ctx,
+                &name,
+                ty,
+                format,
+                vk::Extent3D { width: w, height: h, depth },
+                vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+            )?;
+            img.upload(ctx, &data.upload_bytes())?;
+            resources.push(Resource::image(&name, &img));
+            let filter = match d.filter {
+                effect_texture::Filter::Linear => vk::Filter::LINEAR,
+                effect_texture::Filter::Nearest => vk::Filter::NEAREST,
+            };
+            let wrap = match d.wrap {
+                effect_texture::Wrap::ClampToEdge => vk::SamplerAddressMode::CLAMP_TO_EDGE,
+                effect_texture::Wrap::Repeat => vk::SamplerAddressMode::REPEAT,
+                effect_texture::Wrap::MirroredRepeat => vk::SamplerAddressMode::MIRRORED_REPEAT,
+            };
+            tables.push((bindings::FIRST_EFFECT_TEXTURE + k as u32, img, sampler_with(ctx, filter, wrap)?));
+        }
         let skip = match scene.accel.skipping {
             crate::scene::Skipping::Tf => Some(super::skip::build(ctx, shaders, scene, prep, &mut resources)?),
             crate::scene::Skipping::Off => None,
@@ -318,10 +402,10 @@ impl Shared {
         let stage = |s| vk::DescriptorSetLayoutBinding::default().descriptor_count(1).stage_flags(s);
         let mut bindings = vec![
             stage(vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT)
-                .binding(0)
+                .binding(bindings::PARAMS)
                 .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER),
             stage(vk::ShaderStageFlags::FRAGMENT)
-                .binding(1)
+                .binding(bindings::VOLUME)
                 .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER),
         ];
         for (binding, _, _) in &tables {
@@ -333,14 +417,19 @@ impl Shared {
         }
         if effect_ubo.is_some() {
             bindings.push(
-                stage(vk::ShaderStageFlags::FRAGMENT).binding(3).descriptor_type(vk::DescriptorType::UNIFORM_BUFFER),
+                stage(vk::ShaderStageFlags::FRAGMENT)
+                    .binding(bindings::EFFECT_PARAMS)
+                    .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER),
             );
         }
 
-        let storage: Vec<(u32, &Buffer)> = [(6, skip.as_ref().map(|s| &s.distances)), (7, sample_counts.as_ref())]
-            .into_iter()
-            .filter_map(|(b, buf)| buf.map(|buf| (b, buf)))
-            .collect();
+        let storage: Vec<(u32, &Buffer)> = [
+            (bindings::SKIP_DISTANCE, skip.as_ref().map(|s| &s.distances)),
+            (bindings::SAMPLE_COUNTS, sample_counts.as_ref()),
+        ]
+        .into_iter()
+        .filter_map(|(b, buf)| buf.map(|buf| (b, buf)))
+        .collect();
         for (b, _) in &storage {
             bindings.push(
                 stage(vk::ShaderStageFlags::FRAGMENT).binding(*b).descriptor_type(vk::DescriptorType::STORAGE_BUFFER),
@@ -383,14 +472,14 @@ impl Shared {
             let write =
                 |binding, ty| vk::WriteDescriptorSet::default().dst_set(set).dst_binding(binding).descriptor_type(ty);
             let mut writes = vec![
-                write(0, vk::DescriptorType::UNIFORM_BUFFER).buffer_info(&ubo_info),
-                write(1, vk::DescriptorType::COMBINED_IMAGE_SAMPLER).image_info(&vol_info),
+                write(bindings::PARAMS, vk::DescriptorType::UNIFORM_BUFFER).buffer_info(&ubo_info),
+                write(bindings::VOLUME, vk::DescriptorType::COMBINED_IMAGE_SAMPLER).image_info(&vol_info),
             ];
             for ((binding, _, _), info) in tables.iter().zip(&table_infos) {
                 writes.push(write(*binding, vk::DescriptorType::COMBINED_IMAGE_SAMPLER).image_info(info));
             }
             if let Some(info) = &effect_info {
-                writes.push(write(3, vk::DescriptorType::UNIFORM_BUFFER).buffer_info(info));
+                writes.push(write(bindings::EFFECT_PARAMS, vk::DescriptorType::UNIFORM_BUFFER).buffer_info(info));
             }
 
             let storage_infos: Vec<_> = storage
@@ -471,6 +560,7 @@ impl Shared {
                 Some(m) => [m.grid[0] as f32, m.grid[1] as f32, m.grid[2] as f32, m.block as f32],
                 None => [0.0; 4],
             },
+            time: scene.time as f32,
             ..Params::default()
         };
         for (k, s) in isos.iter().enumerate().take(MAX_ISOS) {
@@ -497,7 +587,7 @@ impl Shared {
             unsafe { std::slice::from_raw_parts(&params as *const Params as *const u8, std::mem::size_of::<Params>()) };
         self.ubo.write(bytes);
         if let Some(b) = &mut self.effect_ubo {
-            let packed: Vec<u8> = effects::gpu_params(scene).iter().flatten().flat_map(|v| v.to_le_bytes()).collect();
+            let packed = effects::gpu_params(scene);
             if packed.len() as u64 != b.size {
                 return Err(VkError::Setup("the scene's effects changed: build a new renderer".into()));
             }

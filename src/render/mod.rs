@@ -1,6 +1,7 @@
 //! The GPU techniques, each its own command-buffer builder (thesis Chapter 3):
 //! `ios` (image-order single-pass ray casting) now; `oop` and `iom` join beside it.
 
+pub mod bindings;
 pub mod common;
 pub mod iom;
 pub mod ios;
@@ -13,12 +14,18 @@ use crate::scene::{Prepared, Scene, Technique};
 use crate::vk::{Context, PassResult, ShaderCompiler, Sources, Variant, VkError};
 use std::sync::Arc;
 
-/// The shader compiler with the generator of `generated/effects.glsl` installed: the one
-/// place where the effect registry reaches the shaders.
+/// The shader compiler with the generators of `generated/bindings.glsl` and
+/// `generated/effects.glsl` installed: the one place where the binding numbers and the
+/// effect registry reach the shaders.
 pub fn shader_compiler(sources: Sources) -> Result<ShaderCompiler, VkError> {
-    Ok(ShaderCompiler::new(sources)?.with_generator(Arc::new(|name: &str, variant: &Variant| {
-        (name == "generated/effects.glsl")
-            .then(|| effects::generated_glsl(variant.defines.get("EFFECTS").map(String::as_str).unwrap_or("")))
+    Ok(ShaderCompiler::new(sources)?.with_generator(Arc::new(|name: &str, variant: &Variant| match name {
+        "generated/bindings.glsl" => Some(Ok(bindings::glsl())),
+        "generated/effects.glsl" => Some(effects::glsl::generated_glsl(
+            variant.defines.get("EFFECTS").map(String::as_str).unwrap_or(""),
+            bindings::EFFECT_PARAMS,
+            bindings::FIRST_EFFECT_TEXTURE,
+        )),
+        _ => None,
     })))
 }
 

@@ -180,6 +180,17 @@ pub fn parse(text: &str, origin: &str, base_dir: Option<&Path>, overrides: &[Str
         if !is_preset && Path::new(&scene.tf).is_relative() {
             scene.tf = dir.join(&scene.tf).to_string_lossy().into_owned();
         }
+        // Effect parameters that name files are relative to the scene's folder too.
+        for spec in &mut scene.effects {
+            let Some(def) = super::effects::find(&spec.kind) else { continue };
+            for p in def.params.iter().filter(|p| matches!(p.kind, super::effects::ParamKind::Path { .. })) {
+                if let Some(toml::Value::String(f)) = spec.params.get_mut(p.name) {
+                    if Path::new(f.as_str()).is_relative() {
+                        *f = dir.join(&*f).to_string_lossy().into_owned();
+                    }
+                }
+            }
+        }
     }
     scene.validate().map_err(|inv| {
         // An override of the key or of a table above it (`effects` for `effects[0].kind`).
@@ -265,9 +276,11 @@ pub fn to_toml(scene: &Scene) -> String {
         _ => s.dataset.size = Some(s.dataset.dims()[0]),
     }
     for spec in &mut s.effects {
-        if let Some(def) = super::effects::find(&spec.kind) {
-            for (p, v) in def.params.iter().zip(super::effects::resolved_params(def, spec)) {
-                spec.params.insert(p.name.into(), toml::Value::Float(v));
+        if let Some(values) = super::effects::find(&spec.kind).and_then(|d| super::effects::resolve(d, spec).ok()) {
+            for (name, v) in values.0 {
+                if let Some(t) = v.to_toml() {
+                    spec.params.insert(name.into(), t);
+                }
             }
         }
     }

@@ -454,6 +454,8 @@ pub struct Scene {
     pub oop: OopOptions,
     pub iom: IomOptions,
     pub effects: Vec<EffectSpec>,
+    /// Scene time in seconds: every effect stage reads it (animation, 4D noise).
+    pub time: f64,
 }
 
 impl Default for Scene {
@@ -484,6 +486,7 @@ impl Default for Scene {
             oop: OopOptions::default(),
             iom: IomOptions::default(),
             effects: Vec::new(),
+            time: 0.0,
         }
     }
 }
@@ -623,6 +626,9 @@ impl Scene {
         }
         if l.direction.iter().all(|x| *x == 0.0) || l.direction.iter().any(|x| !x.is_finite()) {
             return Err(invalid("light.direction", format!("{:?} must be a finite non-zero vector", l.direction)));
+        }
+        if !(self.time.is_finite() && self.time.abs() <= 1e6) {
+            return Err(invalid("time", format!("{} must be finite, within 1e6 seconds", self.time)));
         }
         self.validate_dataset()?;
         self.validate_technique()?;
@@ -845,6 +851,9 @@ pub struct Prepared {
     /// Distance-field leaping: world-space distance from each voxel centre to the nearest
     /// voxel at or above the iso-value (leaping only).
     pub leap_distance: Option<Vec<f32>>,
+    /// The textures each of the scene's effects owns, built on the CPU (cached), in scene
+    /// order: what the builders upload and the reference's twins sample.
+    pub effect_textures: Vec<Vec<std::sync::Arc<effects::TextureData>>>,
 }
 
 impl Prepared {
@@ -891,7 +900,19 @@ impl Prepared {
             (scene.accel.leaping == Leaping::Distance && scene.accel.leap_lut).then(|| leap_table(scene, &field));
         let blocks = (scene.accel.skipping == Skipping::Tf)
             .then(|| crate::volume::blocks::BlockGrid::new(&field, scene.accel.skip_block as usize));
-        Ok(Self { volume_name, field, normals, tf, preint, iso_tables, blocks, leap_distance, leap_lut })
+        let effect_textures = effects::active(scene).iter().map(effects::Active::build_textures).collect();
+        Ok(Self {
+            volume_name,
+            field,
+            normals,
+            tf,
+            preint,
+            iso_tables,
+            blocks,
+            leap_distance,
+            leap_lut,
+            effect_textures,
+        })
     }
 }
 

@@ -1,0 +1,141 @@
+// The per-sample pipeline every technique shares (thesis chapters 4 and 5: the volume
+// texturing pipeline): position -> fetch -> density -> classification -> albedo -> normal
+// -> lighting (Eq 3.9) -> shade. OOP, IOM and IOS call these and keep only their marching
+// and compositing; each hook stage is placed once, here, and is compiled in only where a
+// scene's effect provides it (lib/effect_hook.glsl). Twin: src/reference/mod.rs, stage for
+// stage. Needs lib/params.glsl, lib/volume.glsl and lib/classify.glsl.
+
+// What an effect stage sees of a sample (src/scene/effects SampleCtx).
+struct Sample {
+    vec3 p;   // object-space position (world units of the volume box)
+    vec3 tc;  // volume texture coordinate
+    float s;  // scalar after the density stage
+    vec3 g;   // interpolated stored gradient (zero without gradients)
+    vec3 v;   // toward the viewer
+    vec3 l;   // toward the light
+};
+
+#include "lib/effect_hook.glsl"
+
+#define SURFACE_LIT (LIGHTING || CLASSIFY_ISO || CLASSIFY_MULTI_ISO)
+
+vec3 box_extent() {
+    return P.box_max.xyz - P.box_min.xyz;
+}
+
+// Object-space position of a volume texture coordinate.
+vec3 world_of(vec3 tc) {
+    return P.box_min.xyz + tc * box_extent();
+}
+
+// One volume sample at texture coordinate tc: the position stage moves where it is
+// fetched, the density stage changes the scalar the classification then sees (written
+// back into the texel's scalar channel, so SCALAR() reads it everywhere).
+vec4 fetch(vec3 tc) {
+#if HAS_STAGE_POSITION
+    vec3 at = (effect_position(world_of(tc)) - P.box_min.xyz) / box_extent();
+    vec4 v = texture(volume_tex, at);
+#else
+    vec4 v = texture(volume_tex, tc);
+#endif
+#if HAS_STAGE_DENSITY
+    SET_SCALAR(v, effect_density(SCALAR(v), world_of(tc)));
+#endif
+    return v;
+}
+
+Sample make_sample(vec4 v, vec3 tc, vec3 view) {
+    Sample x;
+    x.p = world_of(tc);
+    x.tc = tc;
+    x.s = SCALAR(v);
+    x.g = stored_gradient(v);
+    x.v = view;
+    x.l = P.light_dir.xyz;
+    return x;
+}
+
+// The surface stages for colour c (non-associated RGBA) of the sample texel v at tc:
+// albedo, the normal (`side` -1 on a back face) and its stage, Blinn-Phong with the half
+// vector h where the classification lights, shade.
+vec4 surface_color(vec4 c, vec4 v, vec3 tc, vec3 view, vec3 h, float side) {
+#if HAS_SURFACE_STAGE
+    Sample x = make_sample(v, tc, view);
+#endif
+#if HAS_STAGE_ALBEDO
+    c = effect_albedo(c, x);
+#endif
+#if SURFACE_LIT
+    vec3 n = oriented_normal(v, view, side);
+#if HAS_STAGE_NORMAL
+    n = effect_normal(n, x);
+#endif
+    c.rgb = blinn_phong_h(c.rgb, n, P.light_dir.xyz, h);
+#endif
+#if HAS_STAGE_SHADE
+    c = effect_shade(c, x);
+#endif
+    return c;
+}
+
+#if CLASSIFY_POST
+// Post-classification of one sample (Fig 3.39): the TF, opacity correction (Eq 2.20), then
+// the surface stages. Non-associated RGB with the corrected opacity; alpha 0 where the TF
+// is transparent.
+vec4 classify_sample(vec4 v, vec3 tc, vec3 view, vec3 h) {
+    vec4 c = tf_lookup(SCALAR(v));
+    c.a = correct_opacity(c.a, P.material.w);
+    if (c.a <= 0.0) return vec4(0.0);
+    return surface_color(c, v, tc, view, h, 1.0);
+}
+#endif
+
+#if CLASSIFY_ISO
+bool iso_hit(vec4 v) {
+    return SCALAR(v) >= P.iso.w;
+}
+
+// A first-hit iso-surface sample (Fig 3.41, deferred shading): opaque, lit.
+vec4 shade_iso(vec4 v, vec3 tc, vec3 view) {
+    return surface_color(vec4(P.iso.rgb, 1.0), v, tc, view, half_vector(P.light_dir.xyz, view), 1.0);
+}
+#endif
+
+#if CLASSIFY_PRE
+// A pre-integrated slab (Fig 3.40) from texel vf at tcf to vb at tcb: its associated colour.
+// Lit with the gradient blended at the slab centre; the surface stages see the slab's
+// colour divided by its opacity there, and the result is associated again.
+vec4 classify_slab(vec4 vf, vec4 vb, vec3 tcf, vec3 tcb, vec3 view) {
+    vec4 c = texture(preint_tex, preint_uv(SCALAR(vf), SCALAR(vb)));
+    if (c.a <= 0.0) return vec4(0.0);
+#if HAS_SURFACE_STAGE
+    vec4 u = surface_color(vec4(c.rgb / c.a, c.a), mix(vf, vb, 0.5), 0.5 * (tcf + tcb), view,
+                           half_vector(P.light_dir.xyz, view), 1.0);
+    return vec4(u.rgb * u.a, u.a);
+#else
+#if LIGHTING
+    c.rgb = blinn_phong_associated(c, surface_normal(mix(vf, vb, 0.5), view), P.light_dir.xyz, view);
+#endif
+    return c;
+#endif
+}
+#endif
+
+#if CLASSIFY_MULTI_ISO
+// The iso-surface crossed in a slab (Fig 3.42): Eq 3.7 with the exact iso-value places the
+// hit at weight w between the slab's samples; its face colour (front going up in scalar,
+// back going down) is lit there. Non-associated RGB and the surface's opacity; alpha 0
+// and w = 0 where no surface is crossed.
+vec4 classify_slab_iso(vec4 vf, vec4 vb, vec3 tcf, vec3 tcb, vec3 view, out float w) {
+    w = 0.0;
+    float sf = SCALAR(vf);
+    float sb = SCALAR(vb);
+    float ds = sb - sf;
+    int k = slab_iso(sf, sb);
+    if (k < 0 || ds == 0.0) return vec4(0.0);
+    w = clamp((iso_value(k) - sf) / ds, 0.0, 1.0);
+    vec4 face = slab_face(k, sf, sb);
+    return surface_color(face, mix(vf, vb, w), mix(tcf, tcb, w), view, half_vector(P.light_dir.xyz, view),
+                         ds > 0.0 ? 1.0 : -1.0);
+}
+#endif

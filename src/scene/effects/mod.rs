@@ -1,0 +1,440 @@
+//! The effect mechanism (thesis chapters 4 and 5). An effect is a scene keyword with
+//! typed parameters (`params.rs`), the hook stages it provides, the textures it owns
+//! (`texture.rs`), one GLSL include that defines its stage functions, and an f64 twin of
+//! those stages for the reference renderer. The builders never name an effect: they compile
+//! the generated `generated/effects.glsl` (`glsl.rs`) into the variant, upload the packed
+//! uniforms into one block and the declared textures at the bindings that follow from the
+//! declarations. A scene without effects has no effect code in its SPIR-V and no effect
+//! resources.
+//!
+//! The stages, each placed once in the shared per-sample library glsl/lib/sample.glsl, so
+//! they run alike in OOP, IOM and IOS (the same order in `crate::reference`):
+//!   `position`  `vec3 <prefix>_position(vec3 p)`: before every fetch (displacement);
+//!   `density`   `float <prefix>_density(float s, vec3 p)`: after the fetch, before the TF,
+//!               the iso test or the slab lookup (hypertexture);
+//!   `albedo`    `vec4 <prefix>_albedo(vec4 c, Sample x)`: the colour before lighting
+//!               (solid and 2D textures);
+//!   `normal`    `vec3 <prefix>_normal(vec3 n, Sample x)`: between the gradient normal and
+//!               lighting (bump mapping);
+//!   `shade`     `vec4 <prefix>_shade(vec4 c, Sample x)`: after lighting (depth cue).
+//! Colour convention, GPU and twin alike: `albedo` and `shade` see and return
+//! non-associated RGBA (for a pre-integrated slab, its colour divided by its opacity, at the
+//! slab centre); the library associates before compositing. `Sample` (and `SampleCtx`)
+//! carry the object-space position, texture coordinate, scalar, stored gradient, view and
+//! light vectors; `P.time` (and `SampleCtx::time`) the scene time in seconds.
+
+pub mod depth_cue;
+pub mod glsl;
+pub mod params;
+pub mod solid_texture;
+pub mod texture;
+
+use super::{Classification, Invalid, Leaping, Scene, Skipping, Technique};
+use glam::DVec3;
+pub use params::{ParamDef, ParamKind, Value, Values};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::sync::Arc;
+pub use texture::{TextureData, TextureDecl};
+
+/// `[[effects]]` in a scene: `kind` plus the effect's parameters.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EffectSpec {
+    pub kind: String,
+    #[serde(flatten)]
+    pub params: BTreeMap<String, toml::Value>,
+}
+
+/// A hook stage of the per-sample library.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Stage {
+    Position,
+    Density,
+    Albedo,
+    Normal,
+    Shade,
+}
+
+impl Stage {
+    pub const ALL: [Stage; 5] = [Stage::Position, Stage::Density, Stage::Albedo, Stage::Normal, Stage::Shade];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Stage::Position => "position",
+            Stage::Density => "density",
+            Stage::Albedo => "albedo",
+            Stage::Normal => "normal",
+            Stage::Shade => "shade",
+        }
+    }
+
+    /// Whether the stage changes what is sampled, so that an acceleration built from the
+    /// stored volume (distance-field leaping, TF skipping) no longer bounds it.
+    pub fn changes_sampling(self) -> bool {
+        matches!(self, Stage::Position | Stage::Density)
+    }
+}
+
+/// What an effect's f64 twin sees of a sample (the twin of GLSL `Sample` plus the frame).
+#[derive(Clone, Copy, Debug)]
+pub struct SampleCtx {
+    /// Object-space (world) position of the sample.
+    pub p: DVec3,
+    /// Volume texture coordinate.
+    pub tc: DVec3,
+    /// Scalar after the density stage.
+    pub s: f64,
+    /// Interpolated stored gradient (zero without gradients).
+    pub g: DVec3,
+    /// Unit vectors toward the viewer and the light.
+    pub v: DVec3,
+    pub l: DVec3,
+    pub eye: DVec3,
+    pub forward: DVec3,
+    /// Scene time, seconds.
+    pub time: f64,
+}
+
+/// The f64 twin of an effect's stages; a stage the effect does not provide is the identity.
+pub trait Twin: Send + Sync {
+    fn position(&self, p: DVec3, _time: f64) -> DVec3 {
+        p
+    }
+    fn density(&self, s: f64, _p: DVec3, _time: f64) -> f64 {
+        s
+    }
+    fn albedo(&self, c: [f64; 4], _x: &SampleCtx) -> [f64; 4] {
+        c
+    }
+    fn normal(&self, n: DVec3, _x: &SampleCtx) -> DVec3 {
+        n
+    }
+    fn shade(&self, c: [f64; 4], _x: &SampleCtx) -> [f64; 4] {
+        c
+    }
+}
+
+pub struct EffectDef {
+    pub kind: &'static str,
+    pub summary: &'static str,
+    /// The include under glsl/ that defines `<prefix>_<stage>` for each stage.
+    pub glsl: &'static str,
+    /// GLSL prefix: stage functions, the `E.<prefix>` uniform member, define names.
+    pub prefix: &'static str,
+    pub stages: &'static [Stage],
+    pub params: &'static [ParamDef],
+    pub techniques: &'static [Technique],
+    pub classifications: &'static [Classification],
+    /// The textures the effect owns. Reads compile-time parameters only (the generated
+    /// GLSL declares them from the variant's defines).
+    pub textures: fn(&Values) -> Vec<TextureDecl>,
+    /// The texels of one declared texture (may read every parameter).
+    pub build_texture: fn(&TextureDecl, &Values) -> TextureData,
+    /// Checks across parameters beyond each one's range: Err((parameter, message)).
+    pub check: fn(&Values) -> Result<(), (&'static str, String)>,
+    /// The values the uniform block gets (e.g. a domain offset reduced by the noise's
+    /// period, so float32 holds it); the twin sees the values as written.
+    pub uniforms: fn(&Values) -> Values,
+    /// The f64 twin for these values and the textures `build_texture` made.
+    pub twin: fn(&Values, &[Arc<TextureData>]) -> Box<dyn Twin>,
+}
+
+impl EffectDef {
+    /// `E.<prefix>`'s struct type in the generated GLSL.
+    pub fn struct_name(&self) -> String {
+        let mut s: String = self
+            .prefix
+            .split('_')
+            .map(|w| {
+                let mut c = w.chars();
+                c.next().map(|f| f.to_ascii_uppercase().to_string() + c.as_str()).unwrap_or_default()
+            })
+            .collect();
+        s.push_str("Params");
+        s
+    }
+}
+
+pub fn no_textures(_: &Values) -> Vec<TextureDecl> {
+    Vec::new()
+}
+
+pub fn no_texture_data(d: &TextureDecl, _: &Values) -> TextureData {
+    unreachable!("texture {} was never declared", d.name)
+}
+
+pub fn same_uniforms(v: &Values) -> Values {
+    v.clone()
+}
+
+pub fn no_check(_: &Values) -> Result<(), (&'static str, String)> {
+    Ok(())
+}
+
+pub const REGISTRY: &[EffectDef] = &[depth_cue::DEF, solid_texture::DEF];
+
+pub fn find(kind: &str) -> Option<&'static EffectDef> {
+    REGISTRY.iter().find(|d| d.kind == kind)
+}
+
+/// Levenshtein distance, for "did you mean" suggestions.
+pub fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut prev: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut cur = vec![i + 1];
+        for (j, cb) in b.iter().enumerate() {
+            cur.push((prev[j] + (ca != *cb) as usize).min(prev[j + 1] + 1).min(cur[j] + 1));
+        }
+        prev = cur;
+    }
+    prev[b.len()]
+}
+
+/// The closest candidate within a small edit distance.
+pub fn suggest<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    candidates
+        .into_iter()
+        .map(|c| (edit_distance(word, c), c))
+        .filter(|(d, c)| *d <= 2.max(c.len() / 3))
+        .min_by_key(|(d, _)| *d)
+        .map(|(_, c)| c)
+}
+
+fn did_you_mean(word: &str, candidates: Vec<&str>) -> String {
+    match suggest(word, candidates.iter().copied()) {
+        Some(s) => format!("; did you mean `{s}`?"),
+        None => format!("; known: {}", candidates.join(", ")),
+    }
+}
+
+/// Every parameter resolved, defaults filled in; the first bad one as Err((param, why)).
+pub fn resolve(def: &EffectDef, spec: &EffectSpec) -> Result<Values, (String, String)> {
+    for name in spec.params.keys() {
+        if !def.params.iter().any(|p| p.name == name) {
+            let hint = did_you_mean(name, def.params.iter().map(|p| p.name).collect());
+            return Err((name.clone(), format!("`{}` has no parameter `{name}`{hint}", def.kind)));
+        }
+    }
+    let mut out = Vec::new();
+    for p in def.params {
+        let v = match spec.params.get(p.name) {
+            Some(v) => p.parse(v).map_err(|m| (p.name.to_string(), m))?,
+            None => p.default_value(),
+        };
+        out.push((p.name, v));
+    }
+    let values = Values(out);
+    (def.check)(&values).map_err(|(p, m)| (p.to_string(), m))?;
+    Ok(values)
+}
+
+pub fn validate(scene: &Scene) -> Result<(), Invalid> {
+    let mut seen = Vec::new();
+    for (i, spec) in scene.effects.iter().enumerate() {
+        let key = format!("effects[{i}]");
+        let Some(def) = find(&spec.kind) else {
+            return Err(Invalid {
+                key: format!("{key}.kind"),
+                message: format!(
+                    "unknown effect `{}`{}",
+                    spec.kind,
+                    did_you_mean(&spec.kind, REGISTRY.iter().map(|d| d.kind).collect())
+                ),
+            });
+        };
+        if seen.contains(&def.kind) {
+            return Err(Invalid { key, message: format!("effect `{}` is listed twice", def.kind) });
+        }
+        seen.push(def.kind);
+        if !def.techniques.contains(&scene.technique) {
+            return Err(Invalid {
+                key,
+                message: format!("effect `{}` is not available with technique {:?}", def.kind, scene.technique),
+            });
+        }
+        if !def.classifications.contains(&scene.classification) {
+            return Err(Invalid {
+                key,
+                message: format!(
+                    "effect `{}` is not available with {:?} classification",
+                    def.kind, scene.classification
+                ),
+            });
+        }
+        resolve(def, spec).map_err(|(p, message)| Invalid { key: format!("{key}.{p}"), message })?;
+        // An effect that moves or modulates what is sampled invalidates accelerations built
+        // from the stored volume: refuse the pair by name rather than render wrongly.
+        if let Some(stage) = def.stages.iter().find(|s| s.changes_sampling()) {
+            let accel = if scene.accel.leaping != Leaping::Off {
+                Some("accel.leaping")
+            } else if scene.accel.skipping != Skipping::Off {
+                Some("accel.skipping")
+            } else {
+                None
+            };
+            if let Some(accel) = accel {
+                return Err(Invalid {
+                    key,
+                    message: format!(
+                        "effect `{}` changes the {} of every sample, which {accel} (built from the stored \
+                         volume) does not see: turn {accel} off or drop the effect",
+                        def.kind,
+                        stage.name()
+                    ),
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// An effect of a scene, resolved.
+pub struct Active {
+    pub def: &'static EffectDef,
+    pub values: Values,
+}
+
+impl Active {
+    pub fn textures(&self) -> Vec<TextureDecl> {
+        (self.def.textures)(&self.values)
+    }
+
+    /// Built (or cached) texels of every texture this effect declares.
+    pub fn build_textures(&self) -> Vec<Arc<TextureData>> {
+        self.textures()
+            .into_iter()
+            .map(|d| {
+                let key = format!("{}:{d:?}:{:?}", self.def.kind, self.values);
+                texture::cached(key, || (self.def.build_texture)(&d, &self.values))
+            })
+            .collect()
+    }
+}
+
+/// The effects of a validated scene, in scene order.
+pub fn active(scene: &Scene) -> Vec<Active> {
+    scene
+        .effects
+        .iter()
+        .filter_map(|s| {
+            let def = find(&s.kind)?;
+            resolve(def, s).ok().map(|values| Active { def, values })
+        })
+        .collect()
+}
+
+/// The value of the `EFFECTS` define: what the effects compile into the variant, in scene
+/// order: each kind, with its compile-time parameters in parentheses,
+/// e.g. `depth-cue,solid-texture(pattern=marble;noise=local;octaves=4)`.
+pub fn effects_define(scene: &Scene) -> Option<String> {
+    let items: Vec<String> = active(scene)
+        .iter()
+        .map(|a| {
+            let ct: Vec<String> = a
+                .def
+                .params
+                .iter()
+                .zip(&a.values.0)
+                .filter(|(p, _)| p.compile_time())
+                .map(|(p, (_, v))| format!("{}={}", p.name, v.define_text()))
+                .collect();
+            if ct.is_empty() {
+                a.def.kind.to_string()
+            } else {
+                format!("{}({})", a.def.kind, ct.join(";"))
+            }
+        })
+        .collect();
+    (!items.is_empty()).then(|| items.join(","))
+}
+
+/// Parse an `EFFECTS` define back: each definition with its compile-time values (uniform
+/// parameters at their defaults: they do not reach the generated code).
+pub fn parse_define(define: &str) -> Result<Vec<Active>, String> {
+    let mut out = Vec::new();
+    for item in define.split(',').filter(|k| !k.is_empty()) {
+        let (kind, args) = match item.split_once('(') {
+            Some((k, rest)) => (k, rest.strip_suffix(')').ok_or_else(|| format!("unclosed `(` in `{item}`"))?),
+            None => (item, ""),
+        };
+        let def = find(kind).ok_or_else(|| format!("EFFECTS names unknown effect `{kind}`"))?;
+        let mut spec = EffectSpec { kind: kind.into(), params: BTreeMap::new() };
+        for a in args.split(';').filter(|a| !a.is_empty()) {
+            let (k, v) = a.split_once('=').ok_or_else(|| format!("`{a}` in `{item}` is not name=value"))?;
+            let p = def.params.iter().find(|p| p.name == k).ok_or_else(|| format!("`{kind}` has no `{k}`"))?;
+            let value = match p.kind {
+                ParamKind::Int { .. } => toml::Value::Integer(v.parse().map_err(|e| format!("{k}={v}: {e}"))?),
+                ParamKind::Bool { .. } => toml::Value::Boolean(v == "1"),
+                _ => toml::Value::String(v.into()),
+            };
+            spec.params.insert(k.into(), value);
+        }
+        let values = resolve(def, &spec).map_err(|(p, m)| format!("{kind}.{p}: {m}"))?;
+        out.push(Active { def, values });
+    }
+    Ok(out)
+}
+
+/// The uniform block contents: each effect's std140 struct, in scene order (each struct is
+/// 16-aligned and a multiple of 16 long, so concatenation is the block's layout).
+pub fn gpu_params(scene: &Scene) -> Vec<u8> {
+    active(scene).iter().flat_map(|a| params::pack_std140(a.def.params, &(a.def.uniforms)(&a.values))).collect()
+}
+
+/// One effect of a frame in the reference: the twin built over its textures.
+pub struct Instance {
+    pub def: &'static EffectDef,
+    pub twin: Box<dyn Twin>,
+}
+
+/// The twins of a scene's effects, over the textures `Prepared` built for them.
+pub fn instances(scene: &Scene, textures: &[Vec<Arc<TextureData>>]) -> Vec<Instance> {
+    active(scene)
+        .into_iter()
+        .zip(textures.iter().map(Vec::as_slice).chain(std::iter::repeat(&[][..])))
+        .map(|(a, t)| Instance { def: a.def, twin: (a.def.twin)(&a.values, t) })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn suggestions_find_near_misses_only() {
+        assert_eq!(suggest("depth-que", ["depth-cue"]), Some("depth-cue"));
+        assert_eq!(suggest("strenght", ["strength"]), Some("strength"));
+        assert_eq!(suggest("fireball", ["depth-cue"]), None);
+    }
+
+    #[test]
+    fn the_define_round_trips_compile_time_values() {
+        let spec = EffectSpec {
+            kind: "solid-texture".into(),
+            params: [
+                ("pattern".to_string(), toml::Value::String("wood".into())),
+                ("octaves".to_string(), toml::Value::Integer(3)),
+                ("scale".to_string(), toml::Value::Float(7.0)),
+            ]
+            .into_iter()
+            .collect(),
+        };
+        let scene = Scene { effects: vec![spec], classification: Classification::Iso, ..Scene::default() };
+        let define = effects_define(&scene).unwrap();
+        assert!(
+            define.starts_with("solid-texture(") && define.contains("pattern=wood") && define.contains("octaves=3")
+        );
+        assert!(!define.contains("scale"), "uniforms do not reach the define: {define}");
+        let back = parse_define(&define).unwrap();
+        let orig = active(&scene);
+        assert_eq!(back[0].textures(), orig[0].textures());
+        assert_eq!(back[0].values.choice("pattern"), "wood");
+        assert!(parse_define("nope").is_err());
+    }
+
+    #[test]
+    fn struct_names_are_camel_case() {
+        assert_eq!(depth_cue::DEF.struct_name(), "DepthCueParams");
+    }
+}
