@@ -41,7 +41,9 @@ pub(crate) const P: [u8; 512] = {
     p
 };
 
-/// Split one coordinate into its cell index modulo 256 and its fractional part in [0, 1).
+/// Split one coordinate into its cell index modulo 256 and its fractional part in [0, 1]
+/// (1 only by rounding, for tiny negatives: -1e-20 is cell 255 at 1.0, which is the same
+/// point as cell 0 at 0.0, and the noise is continuous there).
 ///
 /// Both are exact for every finite f64: `x - floor(x)` is exact, and `floor(x) mod 256`
 /// is computed in f64 (`rem_euclid` of an integer-valued double by a power of two is exact),
@@ -108,6 +110,7 @@ mod tests {
     fn split_is_exact_and_wraps_for_any_finite_input() {
         assert_eq!(split(3.25), (3, 0.25));
         assert_eq!(split(-0.25), (255, 0.75));
+        assert_eq!(split(-1e-20), (255, 1.0));
         assert_eq!(split(256.5), (0, 0.5));
         assert_eq!(split(-256.0), (0, 0.0));
         // 1e6 = 3906 * 256 + 64.
