@@ -103,6 +103,13 @@ impl NoiseBlock {
     }
 }
 
+/// Four-octave turbulence (thesis Eq 4.2) from one fetch of an [`BlockKind::Octaves4`] block,
+/// whose channel c holds noise(2^c p): `sum_c |t_c| / 2^c`. The GLSL twin is
+/// `octaves4_turbulence` in glsl/lib/noise.glsl.
+pub fn octaves4_turbulence(t: [f64; 4]) -> f64 {
+    t[0].abs() + t[1].abs() / 2.0 + t[2].abs() / 4.0 + t[3].abs() / 8.0
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -132,6 +139,18 @@ mod tests {
                     }
                 }
             }
+        }
+    }
+
+    #[test]
+    fn one_octaves4_texel_gives_four_octave_turbulence() {
+        // Catches channels holding the wrong frequencies (e.g. c * x for 2^c x).
+        let (size, cells) = (6, 2.3);
+        let b = NoiseBlock::build(BlockKind::Octaves4, size, cells);
+        for (i, j, k) in [(0, 0, 0), (1, 4, 2), (5, 5, 5), (3, 0, 4)] {
+            let t = [0, 1, 2, 3].map(|c| b.texel(i, j, k, c) as f64);
+            let p = [centre(i, size, cells), centre(j, size, cells), centre(k, size, cells)];
+            assert!((octaves4_turbulence(t) - turbulence3(p, 4)).abs() < 1e-6);
         }
     }
 
