@@ -5,7 +5,7 @@
 //! The model is Ken Perlin's "Improving Noise" (SIGGRAPH 2002): the doubled 256-entry
 //! permutation, the quintic fade, and gradients picked by `hash & 15` from the 12 directions to
 //! the edge midpoints of a cube (four repeated to make 16). The 4D version (time as the fourth
-//! axis, for the animation of Sect. 4.3) picks one of the 32 directions to the edge midpoints of
+//! axis, for the animation of Sect. 4.4) picks one of the 32 directions to the edge midpoints of
 //! a tesseract by `hash & 31`: (0, ±1, ±1, ±1) and its permutations.
 
 use super::lattice::{fade, lerp, split, P};
@@ -85,7 +85,7 @@ pub fn perlin3(p: [f64; 3]) -> f64 {
 pub const NOISE4_SCALE: f64 = 0.75;
 
 /// 4D improved noise (thesis Eq 4.1 in four dimensions; the fourth axis is time for the
-/// animated textures of Sect. 4.3). Range about [-1, 1], 0 at lattice points, period 256 in
+/// animated textures of Sect. 4.4). Range about [-1, 1], 0 at lattice points, period 256 in
 /// every axis; the same large-coordinate and non-finite rules as [`perlin3`].
 pub fn perlin4(p: [f64; 4]) -> f64 {
     if !p.iter().all(|c| c.is_finite()) {
