@@ -102,7 +102,7 @@ fn textures(v: &Values) -> Vec<TextureDecl> {
 }
 
 fn build_texture(d: &TextureDecl, v: &Values) -> TextureData {
-    let b = noise::build(block_kind(v), d.extent[0] as usize, v.float("cells"));
+    let b = noise::NoiseBlock::build(block_kind(v), d.extent[0] as usize, v.float("cells"));
     TextureData { decl: d.clone(), texels: b.texels }
 }
 
