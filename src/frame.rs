@@ -94,8 +94,10 @@ impl RgbaImage {
             .collect()
     }
 
-    pub fn save_png(&self, path: &Path, background: [f64; 3]) -> Result<(), image::ImageError> {
-        image::save_buffer(path, &self.to_rgb8(background), self.width, self.height, image::ExtendedColorType::Rgb8)
+    /// Write the PNG whole or not at all (see `fsio::write_atomic`): an existing file is
+    /// replaced only once the new one is complete.
+    pub fn save_png(&self, path: &Path, background: [f64; 3]) -> Result<(), crate::fsio::FileError> {
+        write_rgb_png(path, &self.to_rgb8(background), self.width, self.height)
     }
 }
 
@@ -108,6 +110,13 @@ pub fn sample_count_stats(counts: &[u32], rays: Option<u64>) -> (f64, u32) {
     (if rays == 0 { 0.0 } else { sum as f64 / rays as f64 }, counts.iter().copied().max().unwrap_or(0))
 }
 
+/// An RGB8 PNG written through a temporary file in the same folder.
+pub fn write_rgb_png(path: &Path, rgb: &[u8], width: u32, height: u32) -> Result<(), crate::fsio::FileError> {
+    crate::fsio::write_atomic(path, |w| {
+        image::write_buffer_with_format(w, rgb, width, height, image::ExtendedColorType::Rgb8, image::ImageFormat::Png)
+    })
+}
+
 /// A samples-per-ray image as a PNG: black for no samples, then dark blue through red to
 /// yellow up to `scale` samples (values above it saturate).
 pub fn save_counts_png(
@@ -116,7 +125,7 @@ pub fn save_counts_png(
     height: u32,
     counts: &[u32],
     scale: u32,
-) -> Result<(), image::ImageError> {
+) -> Result<(), crate::fsio::FileError> {
     let ramp = |t: f64| -> [u8; 3] {
         let stops = [[0.05, 0.05, 0.35], [0.1, 0.4, 0.9], [0.9, 0.2, 0.2], [1.0, 0.95, 0.3]];
         let x = t.clamp(0.0, 1.0) * (stops.len() - 1) as f64;
@@ -126,5 +135,5 @@ pub fn save_counts_png(
     };
     let px: Vec<u8> =
         counts.iter().flat_map(|&c| if c == 0 { [0, 0, 0] } else { ramp(c as f64 / scale.max(1) as f64) }).collect();
-    image::save_buffer(path, &px, width, height, image::ExtendedColorType::Rgb8)
+    write_rgb_png(path, &px, width, height)
 }

@@ -3,7 +3,8 @@
 //! the map of the thesis.
 //!
 //! Layers, each importing only those below it:
-//! - ground floor: `vk` (explicit Vulkan), `volume`, `classify`, `frame`;
+//! - ground floor: `fsio` (bounded input files, safe output files), `vk` (explicit Vulkan),
+//!   `volume`, `classify`, `frame`;
 //! - `scene`: the single description of a frame;
 //! - `render` (GPU command-buffer builders) and `reference` (the f64 CPU yardstick);
 //! - `study` (time and error sweeps) and `demo` (the windowed explorer), under the binaries.
@@ -11,6 +12,7 @@
 pub mod classify;
 pub mod demo;
 pub mod frame;
+pub mod fsio;
 pub mod reference;
 pub mod render;
 pub mod scene;

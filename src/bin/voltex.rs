@@ -289,6 +289,15 @@ fn render(a: &RenderArgs) -> Result<()> {
     if a.frames == 0 {
         bail!("--frames 0: render at least one frame");
     }
+    // Every output is checked before any work: an unsupported extension, a folder, a device or
+    // an unwritable folder is refused now, not after the render (and nothing is truncated).
+    voltex::fsio::check_output(&a.output, "-o", &["png"])?;
+    if let Some(p) = &a.samples_out {
+        voltex::fsio::check_output(p, "--samples-out", &["png"])?;
+    }
+    if let Some(p) = &a.reference_out {
+        voltex::fsio::check_output(p, "--reference-out", &["png"])?;
+    }
     let t = std::time::Instant::now();
     let prep = Prepared::new(&scene)?;
     let prep_ms = t.elapsed().as_secs_f64() * 1e3;
@@ -331,20 +340,30 @@ fn render(a: &RenderArgs) -> Result<()> {
             m.build_cpu_ms
         );
     }
-    let mut frames = Vec::new();
+    // Only the timings of every frame are kept, and the last frame whole: `--frames 100000`
+    // must not hold 100000 float images.
+    let mut pass_ms: Vec<Vec<f64>> = Vec::new();
+    let mut cpu: Vec<f64> = Vec::new();
+    let mut last = None;
     let result = (|| -> Result<()> {
         for _ in 0..a.frames {
-            frames.push(renderer.render(&ctx, &scene)?);
+            let f = renderer.render(&ctx, &scene)?;
+            pass_ms.resize(f.passes.len(), Vec::new());
+            for (v, p) in pass_ms.iter_mut().zip(&f.passes) {
+                v.push(p.gpu_ms);
+            }
+            cpu.push(f.cpu_submit_ms);
+            last = Some(f);
         }
         Ok(())
     })();
     renderer.destroy(&ctx);
     result?;
-    let last = frames.last().expect("at least one frame");
-    for (i, pass) in last.passes.iter().enumerate() {
-        let mut ms: Vec<f64> = frames.iter().map(|f| f.passes[i].gpu_ms).collect();
-        let (med, lo, hi) = stats(&mut ms);
-        outp!("pass {}: GPU {med:.3} ms (median of {}, min {lo:.3}, max {hi:.3})", pass.name, frames.len());
+    let last = last.expect("at least one frame");
+    for (pass, ms) in last.passes.iter().zip(&mut pass_ms) {
+        let n = ms.len();
+        let (med, lo, hi) = stats(ms);
+        outp!("pass {}: GPU {med:.3} ms (median of {n}, min {lo:.3}, max {hi:.3})", pass.name);
         if let Some(n) = pass.fragment_invocations {
             outp!(", {n} fragment invocations");
         }
@@ -353,7 +372,6 @@ fn render(a: &RenderArgs) -> Result<()> {
         }
         out!();
     }
-    let mut cpu: Vec<f64> = frames.iter().map(|f| f.cpu_submit_ms).collect();
     let (med, lo, hi) = stats(&mut cpu);
     out!("frame: submit-to-fence {med:.3} ms (min {lo:.3}, max {hi:.3})");
     if ctx.info.device_type == "CPU" {
@@ -362,9 +380,7 @@ fn render(a: &RenderArgs) -> Result<()> {
     if let Some((x, y)) = last.image.first_non_finite() {
         bail!("the rendered image holds NaN or Inf at pixel ({x}, {y}): this is a bug, please report the scene");
     }
-    last.image
-        .save_png(&a.output, scene.background)
-        .with_context(|| format!("{}: cannot write the PNG", a.output.display()))?;
+    last.image.save_png(&a.output, scene.background)?;
     out!("wrote {} ({:.1}% covered)", a.output.display(), 100.0 * last.image.coverage());
     if let Some(counts) = &last.sample_counts {
         let rays = last.passes.first().and_then(|p| p.occlusion_samples);
@@ -374,8 +390,7 @@ fn render(a: &RenderArgs) -> Result<()> {
             rays.map(|r| r.to_string()).unwrap_or_else(|| "sampled".into())
         );
         if let Some(p) = &a.samples_out {
-            voltex::frame::save_counts_png(p, scene.width(), scene.height(), counts, scene.max_samples_per_ray())
-                .with_context(|| format!("{}: cannot write the PNG", p.display()))?;
+            voltex::frame::save_counts_png(p, scene.width(), scene.height(), counts, scene.max_samples_per_ray())?;
             out!(
                 "wrote {} (samples per ray: black none, blue few, yellow {})",
                 p.display(),
@@ -393,7 +408,7 @@ fn render(a: &RenderArgs) -> Result<()> {
             last.image.error(&reference, 2.0 / 255.0)
         );
         if let Some(p) = &a.reference_out {
-            reference.save_png(p, scene.background).with_context(|| format!("{}: cannot write", p.display()))?;
+            reference.save_png(p, scene.background)?;
             out!("wrote {}", p.display());
         }
     }

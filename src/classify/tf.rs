@@ -97,9 +97,9 @@ impl TransferFunction {
             return Self::parse(n, text);
         }
         let path = Path::new(spec);
-        let text = std::fs::read_to_string(path).map_err(|e| {
+        let text = crate::fsio::read_text(path, "transfer function").map_err(|e| {
             let names: Vec<_> = PRESETS.iter().map(|p| p.0).collect();
-            TfError(format!("{spec}: not a preset ({}) and not a readable file: {e}", names.join(", ")))
+            TfError(format!("{e}; not a preset either ({})", names.join(", ")))
         })?;
         Self::parse(spec, &text)
     }

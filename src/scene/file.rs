@@ -242,11 +242,11 @@ fn check_files(scene: &Scene, origin: &str, text: &str) -> Result<(), SceneError
 
 /// Load a scene file.
 pub fn load(path: &Path, overrides: &[String]) -> Result<Scene, SceneError> {
-    let text = std::fs::read_to_string(path).map_err(|e| SceneError {
+    let text = crate::fsio::read_text(path, "scene file").map_err(|e| SceneError {
         origin: path.display().to_string(),
         line: None,
         key: None,
-        message: format!("cannot be read: {e}"),
+        message: e.to_string().trim_start_matches(&format!("{}: ", path.display())).to_string(),
     })?;
     parse(&text, &path.display().to_string(), path.parent(), overrides)
 }

@@ -83,7 +83,7 @@ fn toml_value_text(v: &toml::Value) -> String {
 
 impl Study {
     pub fn load(path: &Path) -> Result<Self, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: cannot be read: {e}", path.display()))?;
+        let text = crate::fsio::read_text(path, "study file").map_err(|e| e.to_string())?;
         let dir = path.parent().map(Path::to_path_buf);
         Self::parse(&text, &path.display().to_string(), dir)
     }
@@ -108,7 +108,7 @@ impl Study {
             None => (file::DEFAULT_SCENE.to_string(), None, "<embedded default scene>".to_string()),
             Some(toml::Value::String(p)) => {
                 let p = dir.as_ref().map(|d| d.join(p)).unwrap_or_else(|| PathBuf::from(p));
-                let t = std::fs::read_to_string(&p).map_err(|e| format!("{origin}: base = {}: {e}", p.display()))?;
+                let t = crate::fsio::read_text(&p, "scene file").map_err(|e| format!("{origin}: base = {e}"))?;
                 (t, p.parent().map(Path::to_path_buf), p.display().to_string())
             }
             Some(toml::Value::Table(t)) => {
