@@ -3,6 +3,7 @@
 //! back fully resolved (`voltex render --print-scene`). The renderer builds exactly what a
 //! scene names: shader variants, textures, tables and passes follow from it.
 
+pub mod budget;
 pub mod camera;
 pub mod effects;
 pub mod file;
@@ -122,6 +123,9 @@ pub struct DatasetDesc {
     /// Derive a distance field from the volume (applied before `invert`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub distance: Option<DistanceOptions>,
+    /// Let an NRRD header name a detached data file outside its own folder.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub allow_external_data: bool,
 }
 
 impl Default for DatasetDesc {
@@ -140,6 +144,7 @@ impl Default for DatasetDesc {
             levels: None,
             offset: None,
             scale: None,
+            allow_external_data: false,
         }
     }
 }
@@ -194,7 +199,8 @@ impl DatasetDesc {
                 self.scale.unwrap_or(1.0),
             ),
             DatasetKind::File => {
-                let mut v = crate::volume::io::load_file(&self.path.clone().unwrap_or_default())?;
+                let opts = crate::volume::io::LoadOptions { allow_external_data: self.allow_external_data };
+                let mut v = crate::volume::io::load_file_with(&self.path.clone().unwrap_or_default(), opts)?;
                 // A spacing given in the scene overrides the file's.
                 if self.spacing != [1.0; 3] {
                     v.spacing = self.spacing;
@@ -850,6 +856,8 @@ pub struct Prepared {
 impl Prepared {
     pub fn new(scene: &Scene) -> anyhow::Result<Self> {
         scene.validate().map_err(|e| anyhow::anyhow!("{}: {}", e.key, e.message))?;
+        let (dims, ty) = budget::volume_shape(scene)?;
+        budget::check(scene, dims, ty)?;
         let volume = scene.dataset.load()?;
         let mut field = volume.to_field(scene.dataset.window());
         if let Some(d) = &scene.dataset.distance {

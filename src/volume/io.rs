@@ -4,9 +4,9 @@
 
 use super::raw::{Endian, LoadError};
 use super::{Volume, VoxelType, Voxels};
-use flate2::read::GzDecoder;
+use flate2::read::MultiGzDecoder;
 use std::io::Read;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 fn err(file: &Path, field: &'static str, message: impl Into<String>) -> LoadError {
     LoadError { file: file.to_path_buf(), field, message: message.into() }
@@ -16,9 +16,20 @@ fn err(file: &Path, field: &'static str, message: impl Into<String>) -> LoadErro
 /// gigabytes.
 const MAX_VOXELS: usize = 1 << 31;
 
+/// The largest volume file read at all (compressed or not): the largest volume plus its
+/// header, with deflate's worst-case growth.
+const MAX_FILE_BYTES: u64 = (MAX_VOXELS as u64) * 4 + (MAX_VOXELS as u64) / 2 + (1 << 24);
+
+fn file_err(file: &Path, e: crate::fsio::FileError) -> LoadError {
+    let m = e.to_string();
+    let prefix = format!("{}: ", file.display());
+    err(file, "file", m.strip_prefix(&prefix).unwrap_or(&m).to_string())
+}
+
 fn gunzip(file: &Path, bytes: &[u8], limit: usize) -> Result<Vec<u8>, LoadError> {
     let mut out = Vec::new();
-    GzDecoder::new(bytes)
+    // Every member of a multi-member stream (bgzip and pigz write those), not just the first.
+    MultiGzDecoder::new(bytes)
         .take(limit as u64 + 1)
         .read_to_end(&mut out)
         .map_err(|e| err(file, "gzip", format!("cannot be decompressed: {e}")))?;
@@ -68,21 +79,91 @@ fn decode(
 /// datatype (uint8, int16, uint16, float32), vox_offset, scl_slope / scl_inter, either
 /// byte order (detected from sizeof_hdr).
 pub fn load_nifti(file: &Path) -> Result<Volume, LoadError> {
-    let raw = std::fs::read(file).map_err(|e| err(file, "file", format!("cannot be read: {e}")))?;
-    decode_nifti(file, &raw)
+    let bytes = nifti_bytes_of(file, usize::MAX)?;
+    parse_nifti(file, &bytes)
+}
+
+/// The header of a NIfTI file, without its data (what `voltex check` and the memory budget
+/// read first).
+pub fn nifti_header_of(file: &Path) -> Result<NiftiHeader, LoadError> {
+    nifti_header(file, &nifti_bytes_of(file, 348)?)
+}
+
+/// The header and data bytes of a .nii / .nii.gz file, at most `max` of them: the header is
+/// read first, then exactly the bytes it implies (vox_offset plus the voxels), and no more,
+/// however large the file or its inflated stream.
+fn nifti_bytes_of(file: &Path, max: usize) -> Result<Vec<u8>, LoadError> {
+    crate::fsio::check_input(file, "volume file", MAX_FILE_BYTES).map_err(|e| file_err(file, e))?;
+    let f = std::fs::File::open(file).map_err(|e| err(file, "file", format!("cannot be read: {e}")))?;
+    let mut r = std::io::BufReader::new(f);
+    let gz = {
+        use std::io::BufRead;
+        r.fill_buf().map(|b| b.starts_with(&[0x1f, 0x8b])).unwrap_or(false)
+    };
+    if gz {
+        read_nifti(file, MultiGzDecoder::new(r), max)
+    } else {
+        read_nifti(file, r, max)
+    }
+}
+
+/// Read a NIfTI stream: the 348-byte header, then what it implies (within `max`).
+fn read_nifti(file: &Path, mut r: impl Read, max: usize) -> Result<Vec<u8>, LoadError> {
+    let io = |e: std::io::Error| err(file, "file", format!("cannot be read or inflated: {e}"));
+    let mut b = Vec::with_capacity(348);
+    (&mut r).take(348).read_to_end(&mut b).map_err(io)?;
+    if b.len() < 348 || max <= 348 {
+        return Ok(b);
+    }
+    let h = nifti_header(file, &b)?;
+    let total = (h.vox_offset + h.data_bytes()).min(max);
+    b.reserve_exact(total.saturating_sub(b.len()));
+    r.take((total - b.len()) as u64).read_to_end(&mut b).map_err(io)?;
+    Ok(b)
 }
 
 /// The bytes of a .nii or .nii.gz file (gzip recognised by its magic, inflated within the
 /// volume size limit): what `load_nifti` does after reading, and what the fuzzer drives.
 pub fn decode_nifti(file: &Path, raw: &[u8]) -> Result<Volume, LoadError> {
     if raw.starts_with(&[0x1f, 0x8b]) {
-        parse_nifti(file, &gunzip(file, raw, MAX_VOXELS * 4 + (1 << 20))?)
+        parse_nifti(file, &read_nifti(file, MultiGzDecoder::new(raw), usize::MAX)?)
     } else {
         parse_nifti(file, raw)
     }
 }
 
+/// What a NIfTI-1 header says, validated.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NiftiHeader {
+    pub dims: [usize; 3],
+    pub ty: VoxelType,
+    pub endian: Endian,
+    pub spacing: [f64; 3],
+    /// scl_slope, scl_inter (None: no scaling).
+    pub scale: Option<(f64, f64)>,
+    pub vox_offset: usize,
+}
+
+impl NiftiHeader {
+    /// Bytes of voxel data the header implies.
+    pub fn data_bytes(&self) -> usize {
+        self.dims.iter().product::<usize>() * self.ty.size()
+    }
+}
+
 pub fn parse_nifti(file: &Path, b: &[u8]) -> Result<Volume, LoadError> {
+    let h = nifti_header(file, b)?;
+    let off = h.vox_offset;
+    let data = b
+        .get(off..)
+        .ok_or_else(|| err(file, "vox_offset", format!("{off} is past the end of the file ({} bytes)", b.len())))?;
+    let mut v = decode(file, data, h.ty, h.endian, h.dims, h.spacing, h.scale)?;
+    v.name = file.file_stem().map(|s| s.to_string_lossy().trim_end_matches(".nii").to_string()).unwrap_or_default();
+    Ok(v)
+}
+
+/// Validate the 348-byte NIfTI-1 header at the start of `b`.
+pub fn nifti_header(file: &Path, b: &[u8]) -> Result<NiftiHeader, LoadError> {
     if b.len() < 348 {
         return Err(err(file, "header", format!("is {} bytes; a NIfTI-1 header has 348", b.len())));
     }
@@ -159,7 +240,8 @@ pub fn parse_nifti(file: &Path, b: &[u8]) -> Result<Volume, LoadError> {
         *s = p;
     }
     let vox_offset = f32_at(108);
-    if !(vox_offset.is_finite() && vox_offset >= 348.0) {
+    // Bytes 348..352 are the extension flag of a single .nii file: data starts at 352 or later.
+    if !(vox_offset.is_finite() && vox_offset >= 352.0 && vox_offset <= (1u32 << 30) as f32) {
         return Err(err(file, "vox_offset", format!("is {vox_offset}; data starts at byte 352 or later")));
     }
     let (slope, inter) = (f32_at(112) as f64, f32_at(116) as f64);
@@ -172,36 +254,133 @@ pub fn parse_nifti(file: &Path, b: &[u8]) -> Result<Volume, LoadError> {
     let Some(_) = count else {
         return Err(err(file, "dim", format!("{dims:?} is too large")));
     };
-    let off = vox_offset as usize;
-    let data = b
-        .get(off..)
-        .ok_or_else(|| err(file, "vox_offset", format!("{off} is past the end of the file ({} bytes)", b.len())))?;
-    let mut v = decode(file, data, ty, endian, dims, spacing, scale)?;
-    v.name = file.file_stem().map(|s| s.to_string_lossy().trim_end_matches(".nii").to_string()).unwrap_or_default();
-    Ok(v)
+    Ok(NiftiHeader { dims, ty, endian, spacing, scale, vox_offset: vox_offset as usize })
+}
+
+/// Options of the file loaders that widen what a file may reach.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LoadOptions {
+    /// Let an NRRD header name a detached data file outside its own folder (`[dataset]
+    /// allow_external_data = true`); by default `data file: /etc/passwd` or `../x.raw` is
+    /// refused.
+    pub allow_external_data: bool,
 }
 
 /// NRRD (.nrrd with attached data, or .nhdr naming a data file): type, dimension 3, sizes,
-/// endian, encoding raw or gzip, spacings or space directions.
+/// endian, encoding raw or gzip, spacings or space directions, line skip and byte skip.
 pub fn load_nrrd(file: &Path) -> Result<Volume, LoadError> {
-    let raw = std::fs::read(file).map_err(|e| err(file, "file", format!("cannot be read: {e}")))?;
-    parse_nrrd(file, &raw)
+    load_nrrd_with(file, LoadOptions::default())
+}
+
+pub fn load_nrrd_with(file: &Path, opts: LoadOptions) -> Result<Volume, LoadError> {
+    let (header, f) = read_nrrd_header(file)?;
+    let h = nrrd_header(file, &header)?;
+    let payload = if h.data_file.is_some() {
+        Vec::new()
+    } else {
+        // Attached data: at most what the payload can take (raw, or gzip of it), after skips.
+        let limit = h.bytes_needed as u64 + h.bytes_needed as u64 / 8 + (1 << 16) + h.skip_allowance();
+        let mut out = Vec::new();
+        f.take(limit + 1).read_to_end(&mut out).map_err(|e| err(file, "data", format!("cannot be read: {e}")))?;
+        if out.len() as u64 > limit {
+            return Err(err(file, "data", format!("is more than {limit} bytes, more than the header's sizes need")));
+        }
+        out
+    };
+    nrrd_volume(file, &h, &payload, opts)
+}
+
+/// The header of an NRRD file without its data (what `voltex check` and the memory budget
+/// read first).
+pub fn nrrd_header_of(file: &Path) -> Result<NrrdHeader, LoadError> {
+    let (header, _) = read_nrrd_header(file)?;
+    nrrd_header(file, &header)
+}
+
+/// The header text of an NRRD file (up to its first empty line, LF or CRLF), and the file
+/// positioned after it.
+fn read_nrrd_header(file: &Path) -> Result<(Vec<u8>, std::io::BufReader<std::fs::File>), LoadError> {
+    use std::io::BufRead;
+    crate::fsio::check_input(file, "volume file", MAX_FILE_BYTES).map_err(|e| file_err(file, e))?;
+    let f = std::fs::File::open(file).map_err(|e| err(file, "file", format!("cannot be read: {e}")))?;
+    let mut r = std::io::BufReader::new(f);
+    let mut header = Vec::new();
+    loop {
+        let start = header.len();
+        let n = (&mut r)
+            .take(crate::fsio::MAX_TEXT_BYTES + 1 - header.len().min(crate::fsio::MAX_TEXT_BYTES as usize) as u64)
+            .read_until(b'\n', &mut header)
+            .map_err(|e| err(file, "file", format!("cannot be read: {e}")))?;
+        if header.len() as u64 > crate::fsio::MAX_TEXT_BYTES {
+            return Err(err(file, "header", "has no empty line in its first 16 MiB (where is the data?)"));
+        }
+        let line = &header[start..];
+        if n == 0 || line == b"\n" || line == b"\r\n" {
+            break;
+        }
+        if start == 0 && !line.starts_with(b"NRRD000") {
+            break;
+        }
+    }
+    Ok((header, r))
+}
+
+/// A parsed NRRD header.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NrrdHeader {
+    pub dims: [usize; 3],
+    pub ty: VoxelType,
+    pub endian: Endian,
+    pub spacing: [f64; 3],
+    pub gzip: bool,
+    /// The detached data file as written in the header.
+    pub data_file: Option<String>,
+    pub line_skip: usize,
+    /// Bytes to skip before the data (of the decompressed stream with gzip); -1 with raw
+    /// encoding: the data are the last bytes of the file.
+    pub byte_skip: i64,
+    pub bytes_needed: usize,
+}
+
+impl NrrdHeader {
+    fn skip_allowance(&self) -> u64 {
+        self.byte_skip.max(0) as u64 + self.line_skip as u64 * 4096
+    }
 }
 
 pub fn parse_nrrd(file: &Path, raw: &[u8]) -> Result<Volume, LoadError> {
     if !raw.starts_with(b"NRRD000") {
         return Err(err(file, "magic", "does not start with NRRD000x: not a NRRD file"));
     }
-    // The header ends at the first empty line.
-    let end = raw.windows(2).position(|w| w == b"\n\n").map(|p| p + 2);
+    // The header ends at the first empty line (LF or CRLF line ends).
+    let mut end = None;
+    let mut pos = 0;
+    while pos < raw.len() {
+        let next = raw[pos..].iter().position(|&c| c == b'\n').map(|i| pos + i + 1).unwrap_or(raw.len());
+        let line = &raw[pos..next];
+        if line == b"\n" || line == b"\r\n" {
+            end = Some(next);
+            break;
+        }
+        pos = next;
+    }
     let (header, data) = match end {
         Some(e) => (&raw[..e], &raw[e..]),
         None => (raw, &raw[raw.len()..]),
     };
+    let h = nrrd_header(file, header)?;
+    nrrd_volume(file, &h, data, LoadOptions::default())
+}
+
+/// Validate the header text (the magic line through the empty line).
+pub fn nrrd_header(file: &Path, header: &[u8]) -> Result<NrrdHeader, LoadError> {
+    if !header.starts_with(b"NRRD000") {
+        return Err(err(file, "magic", "does not start with NRRD000x: not a NRRD file"));
+    }
     let header = std::str::from_utf8(header).map_err(|_| err(file, "header", "is not text"))?;
     let mut fields = std::collections::HashMap::new();
     for line in header.lines().skip(1) {
-        if line.starts_with('#') || line.is_empty() {
+        if line.starts_with('#') || line.trim().is_empty() {
             continue;
         }
         if let Some((k, v)) = line.split_once(": ") {
@@ -263,55 +442,137 @@ pub fn parse_nrrd(file: &Path, raw: &[u8]) -> Result<Volume, LoadError> {
     } else {
         [1.0; 3]
     };
-    let bytes_needed = sizes[0] * sizes[1] * sizes[2] * ty.size();
-    let payload: Vec<u8> = if let Some(df) = fields.get("data file").or(fields.get("datafile")) {
-        let p = file.parent().unwrap_or(Path::new(".")).join(df);
-        read_bounded(&p, bytes_needed).map_err(|m| err(file, "data file", format!("{}: {m}", p.display())))?
-    } else {
-        data.to_vec()
-    };
-    let payload = match get("encoding")?.as_str() {
-        "raw" => payload,
-        "gzip" | "gz" => gunzip(file, &payload, bytes_needed + 16)?,
+    let gzip = match get("encoding")?.as_str() {
+        "raw" => false,
+        "gzip" | "gz" => true,
         other => return Err(err(file, "encoding", format!("`{other}` is not supported; use raw or gzip"))),
     };
-    let mut v = decode(file, &payload, ty, endian, [sizes[0], sizes[1], sizes[2]], spacing, None)?;
+    let line_skip = match fields.get("line skip").or(fields.get("lineskip")) {
+        None => 0,
+        Some(v) => v
+            .parse::<usize>()
+            .ok()
+            .filter(|&n| n <= 1 << 20)
+            .ok_or_else(|| err(file, "line skip", format!("`{v}` must be a number of lines, 0 to 1048576")))?,
+    };
+    let byte_skip = match fields.get("byte skip").or(fields.get("byteskip")) {
+        None => 0,
+        Some(v) => {
+            v.parse::<i64>().ok().filter(|&n| (-1..=1 << 32).contains(&n) && !(gzip && n == -1)).ok_or_else(|| {
+                err(file, "byte skip", format!("`{v}` must be a byte count, or -1 (data at the end) with raw encoding"))
+            })?
+        }
+    };
+    Ok(NrrdHeader {
+        dims: [sizes[0], sizes[1], sizes[2]],
+        ty,
+        endian,
+        spacing,
+        gzip,
+        data_file: fields.get("data file").or(fields.get("datafile")).cloned(),
+        line_skip,
+        byte_skip,
+        bytes_needed: sizes[0] * sizes[1] * sizes[2] * ty.size(),
+    })
+}
+
+/// The voxels of a parsed header: from the attached `data`, or from its detached data file
+/// (in the header's folder or below it unless `opts` allows more).
+fn nrrd_volume(file: &Path, h: &NrrdHeader, data: &[u8], opts: LoadOptions) -> Result<Volume, LoadError> {
+    let need = h.bytes_needed;
+    let detached;
+    let mut payload: &[u8] = match &h.data_file {
+        Some(df) => {
+            let p = detached_path(file, df, opts)?;
+            let limit = need as u64 + need as u64 / 8 + (1 << 16) + h.skip_allowance();
+            detached = crate::fsio::read_bounded(&p, "detached data file", limit)
+                .map_err(|e| err(file, "data file", e.to_string()))?;
+            &detached
+        }
+        None => data,
+    };
+    for _ in 0..h.line_skip {
+        match payload.iter().position(|&c| c == b'\n') {
+            Some(i) => payload = &payload[i + 1..],
+            None => return Err(err(file, "line skip", format!("{} lines are more than the data holds", h.line_skip))),
+        }
+    }
+    let inflated;
+    if h.gzip {
+        inflated = gunzip(file, payload, need + h.byte_skip.max(0) as usize + 16)?;
+        payload = &inflated;
+    }
+    let payload = match h.byte_skip {
+        -1 => payload.get(payload.len().saturating_sub(need)..).unwrap_or(payload),
+        n => payload
+            .get(n as usize..)
+            .ok_or_else(|| err(file, "byte skip", format!("{n} is more than the {} bytes of data", payload.len())))?,
+    };
+    let mut v = decode(file, payload, h.ty, h.endian, h.dims, h.spacing, None)?;
     v.name = file.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     Ok(v)
 }
 
-/// A detached data file: a regular file only (never a device or a FIFO, which could block or
-/// never end), and at most what a payload of `bytes_needed` can take (raw, or gzip of it).
-fn read_bounded(p: &Path, bytes_needed: usize) -> Result<Vec<u8>, String> {
-    use std::io::Read;
-    let meta = std::fs::metadata(p).map_err(|e| e.to_string())?;
-    if !meta.is_file() {
-        return Err("is not a regular file".into());
+/// The detached data file `df` of header `file`: resolved against the header's folder,
+/// symlinks resolved, and refused outside that folder unless allowed.
+fn detached_path(file: &Path, df: &str, opts: LoadOptions) -> Result<PathBuf, LoadError> {
+    let dir = match file.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let p = dir.join(df);
+    if opts.allow_external_data {
+        return Ok(p);
     }
-    // Deflate never grows data by more than about 0.1% plus a few bytes a block.
-    let limit = bytes_needed as u64 + bytes_needed as u64 / 8 + (1 << 16);
-    if meta.len() > limit {
-        return Err(format!("is {} bytes, more than the {bytes_needed} bytes the header's sizes need", meta.len()));
+    let real_dir =
+        std::fs::canonicalize(&dir).map_err(|e| err(file, "data file", format!("{}: {e}", dir.display())))?;
+    let real = std::fs::canonicalize(&p).map_err(|e| err(file, "data file", format!("{}: {e}", p.display())))?;
+    if !real.starts_with(&real_dir) {
+        return Err(err(
+            file,
+            "data file",
+            format!(
+                "`{df}` resolves to {}, outside the header's folder {}; move the data beside the header, \
+                 or set `allow_external_data = true` in [dataset] if you trust this header",
+                real.display(),
+                real_dir.display()
+            ),
+        ));
     }
-    let mut out = Vec::with_capacity(meta.len() as usize);
-    std::fs::File::open(p).and_then(|f| f.take(limit).read_to_end(&mut out)).map_err(|e| e.to_string())?;
-    Ok(out)
+    Ok(real)
 }
 
 /// A volume file by extension: .nii / .nii.gz (NIfTI-1), .nrrd / .nhdr (NRRD).
 pub fn load_file(file: &Path) -> Result<Volume, LoadError> {
+    load_file_with(file, LoadOptions::default())
+}
+
+pub fn load_file_with(file: &Path, opts: LoadOptions) -> Result<Volume, LoadError> {
     let name = file.file_name().map(|n| n.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
     if name.ends_with(".nii") || name.ends_with(".nii.gz") {
         load_nifti(file)
     } else if name.ends_with(".nrrd") || name.ends_with(".nhdr") {
-        load_nrrd(file)
+        load_nrrd_with(file, opts)
     } else {
-        Err(err(
-            file,
-            "file",
-            "has no known extension: .nii, .nii.gz, .nrrd or .nhdr (headerless data: kind = \"raw\")",
-        ))
+        Err(unknown_extension(file))
     }
+}
+
+/// Dimensions and voxel type of a volume file from its header alone: what `voltex check`
+/// reports and what the memory budget is computed from, before any voxel is read.
+pub fn probe_file(file: &Path) -> Result<([usize; 3], VoxelType), LoadError> {
+    let name = file.file_name().map(|n| n.to_string_lossy().to_ascii_lowercase()).unwrap_or_default();
+    if name.ends_with(".nii") || name.ends_with(".nii.gz") {
+        nifti_header_of(file).map(|h| (h.dims, h.ty))
+    } else if name.ends_with(".nrrd") || name.ends_with(".nhdr") {
+        nrrd_header_of(file).map(|h| (h.dims, h.ty))
+    } else {
+        Err(unknown_extension(file))
+    }
+}
+
+fn unknown_extension(file: &Path) -> LoadError {
+    err(file, "file", "has no known extension: .nii, .nii.gz, .nrrd or .nhdr (headerless data: kind = \"raw\")")
 }
 
 /// Write a NIfTI-1 file (little-endian, uncompressed): for tests and for caching derived
