@@ -215,7 +215,15 @@ fn check_hard(dir: &std::path::Path) -> Result<()> {
     let shaders = voltex::render::shader_compiler(Sources::from_env())?;
     out!("device: {}, validation {}", ctx.info, if ctx.validation_enabled { "on" } else { "off" });
     let mut results = Vec::new();
+    let mut broken = 0;
     for c in &cases {
+        // A case must be a valid scene as written: random bytes or an unknown key is a broken
+        // case (a failure), not "n/a" for every technique.
+        if let Err(e) = file::load(c, &[]) {
+            eprintln!("FAIL {}: the case file is not a valid scene: {e}", c.display());
+            broken += 1;
+            continue;
+        }
         let r = voltex::study::hard::run_case(&ctx, &shaders, c);
         for x in &r {
             if let voltex::study::hard::Status::Fail(m) = &x.status {
@@ -225,7 +233,7 @@ fn check_hard(dir: &std::path::Path) -> Result<()> {
         results.extend(r);
     }
     out!("{}", voltex::study::hard::matrix(&results));
-    let failed = results.iter().filter(|r| matches!(r.status, voltex::study::hard::Status::Fail(_))).count();
+    let failed = broken + results.iter().filter(|r| matches!(r.status, voltex::study::hard::Status::Fail(_))).count();
     if failed > 0 {
         bail!("{failed} hard-case run(s) failed");
     }
@@ -239,9 +247,19 @@ fn check(a: &CheckArgs) -> Result<()> {
     }
     let a = &a.scene;
     let scene = load_scene(a)?;
-    let plan = voltex::render::plan(&scene).map_err(anyhow::Error::msg)?;
     let name = a.scene.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| "<embedded default>".into());
-    let [nx, ny, nz] = scene.dataset.dims();
+    // What render refuses, check refuses: the volume's header gives the real sizes, the
+    // memory budget is applied to them, and the voxels are loaded (NaN, truncated data).
+    let (dims, ty) = voltex::scene::budget::volume_shape(&scene)?;
+    let estimate = voltex::scene::budget::check(&scene, dims, ty)?;
+    scene.dataset.load()?;
+    // The plan of a file dataset with the sizes its header gives.
+    let mut planned = scene.clone();
+    if scene.dataset.kind == voltex::scene::DatasetKind::File {
+        planned.dataset.dims = Some(dims);
+    }
+    let plan = voltex::render::plan(&planned).map_err(anyhow::Error::msg)?;
+    let [nx, ny, nz] = dims;
     out!("scene {name}: valid");
     out!(
         "technique {:?}, {:?} classification, {} samples, {}x{}",
@@ -251,7 +269,12 @@ fn check(a: &CheckArgs) -> Result<()> {
         scene.width(),
         scene.height()
     );
-    out!("dataset {:?} {nx}x{ny}x{nz}, spacing {:?}", scene.dataset.kind, scene.dataset.spacing);
+    out!(
+        "dataset {:?} {nx}x{ny}x{nz} {ty}, spacing {:?}; preparation needs about {} of memory",
+        scene.dataset.kind,
+        scene.dataset.spacing,
+        mib(estimate.total())
+    );
     out!("shader variants:");
     for v in &plan.variants {
         out!("  {v}");
