@@ -101,7 +101,8 @@ pub fn key(scene: &Scene, initial: &Scene, key: &str) -> Outcome {
         }
         "[" | "]" => {
             let n = if key == "]" { s.samples.saturating_mul(2) } else { s.samples / 2 };
-            s.samples = n.clamp(8, 4096);
+            // The scene's own range (samples = 65536 stays there; it used to drop to 4096).
+            s.samples = n.clamp(8, 65536);
             format!("{} samples", s.samples)
         }
         "," | "." => {
@@ -219,6 +220,35 @@ pub fn needs_rebuild(old: &Scene, new: &Scene) -> bool {
     a != *new
 }
 
+/// Every key `key` acts on (what `--keys` accepts).
+pub const KEYS: &[&str] = &[
+    "1",
+    "2",
+    "3",
+    "c",
+    "e",
+    "[",
+    "]",
+    ",",
+    ".",
+    "ArrowLeft",
+    "ArrowRight",
+    "ArrowUp",
+    "ArrowDown",
+    "t",
+    "-",
+    "=",
+    "r",
+    "l",
+    "v",
+    "0",
+    "s",
+    "p",
+    "h",
+    "q",
+    "Escape",
+];
+
 /// Parse `--keys`: comma-separated `FRAME:KEY` pairs, e.g. "10:2,20:3,30:c".
 pub fn parse_script(text: &str) -> Result<Vec<(u64, String)>, String> {
     text.split(',')
@@ -229,6 +259,12 @@ pub fn parse_script(text: &str) -> Result<Vec<(u64, String)>, String> {
             let frame = f.parse::<u64>().map_err(|e| format!("--keys: `{f}` in `{p}` is not a frame number ({e})"))?;
             if k.is_empty() {
                 return Err(format!("--keys: `{p}` names no key"));
+            }
+            if !KEYS.contains(&k) {
+                return Err(format!(
+                    "--keys: `{k}` in `{p}` is not a control; the keys are {} (see --help)",
+                    KEYS.join(" ")
+                ));
             }
             Ok((frame, k.to_string()))
         })
@@ -348,5 +384,9 @@ mod tests {
         assert_eq!(parse_script("10:2, 20:c").unwrap(), vec![(10, "2".into()), (20, "c".into())]);
         assert!(parse_script("10").unwrap_err().contains("FRAME:KEY"));
         assert!(parse_script("x:c").unwrap_err().contains("frame number"));
+        assert!(parse_script("1:zz").unwrap_err().contains("`zz`"));
+        let mut s = Scene { samples: 65536, ..Scene::default() };
+        s = apply(&s, "]");
+        assert_eq!(s.samples, 65536, "] at the top of the range stays there");
     }
 }

@@ -76,6 +76,13 @@ pub struct Study {
     pub axes: Vec<(String, Vec<String>)>,
 }
 
+/// The most configurations a study may have (the product of its axes' lengths).
+pub const MAX_CONFIGURATIONS: usize = 10_000;
+/// The most extra repeats of a configuration whose spread is too wide.
+pub const MAX_REPEATS: u32 = 20;
+/// The most frames (and warm-up frames) a configuration is timed over.
+pub const MAX_FRAMES: u32 = 10_000;
+
 /// A value as it is written inline in TOML (what `--set key=value` takes).
 fn toml_value_text(v: &toml::Value) -> String {
     v.to_string()
@@ -101,8 +108,19 @@ impl Study {
             }
             None => Settings::default(),
         };
-        if settings.frames == 0 {
-            return Err(format!("{origin}: study.frames must be at least 1"));
+        if settings.frames == 0 || settings.frames > MAX_FRAMES || settings.warmup > MAX_FRAMES {
+            return Err(format!(
+                "{origin}: study.frames must be in 1..={MAX_FRAMES} and study.warmup at most {MAX_FRAMES}"
+            ));
+        }
+        if !(settings.max_spread.is_finite() && settings.max_spread >= 0.0) {
+            return Err(format!(
+                "{origin}: study.max_spread is {}; give a finite spread >= 0, e.g. 0.5",
+                settings.max_spread
+            ));
+        }
+        if settings.repeats > MAX_REPEATS {
+            return Err(format!("{origin}: study.repeats is {}; at most {MAX_REPEATS}", settings.repeats));
         }
         let (base_text, base_dir, base_origin) = match table.get("base") {
             None => (file::DEFAULT_SCENE.to_string(), None, "<embedded default scene>".to_string()),
@@ -116,7 +134,7 @@ impl Study {
             }
             Some(_) => return Err(format!("{origin}: base must be a scene file path or a [base] table")),
         };
-        let mut axes = Vec::new();
+        let mut axes: Vec<(String, Vec<String>)> = Vec::new();
         if let Some(a) = table.get("axes") {
             let a = a.as_table().ok_or_else(|| format!("{origin}: [axes] must be a table of key = [values]"))?;
             for (k, v) in flatten_axes(a, "") {
@@ -126,6 +144,15 @@ impl Study {
                 }
                 axes.push((k, values.iter().map(toml_value_text).collect()));
             }
+        }
+        let count = axes.iter().try_fold(1usize, |n, (_, v)| n.checked_mul(v.len()));
+        if count.is_none_or(|n| n > MAX_CONFIGURATIONS) {
+            let sizes: Vec<String> = axes.iter().map(|(k, v)| format!("{k} {}", v.len())).collect();
+            return Err(format!(
+                "{origin}: [axes] make {} configurations ({}), more than {MAX_CONFIGURATIONS}; split the study",
+                count.map(|n| n.to_string()).unwrap_or_else(|| "more than 2^64".into()),
+                sizes.join(" x ")
+            ));
         }
         let study = Self { settings, base_text, base_dir, base_origin, axes };
         // The base itself must be a valid scene.
