@@ -123,6 +123,12 @@ fn set_in(t: &mut dyn toml_edit::TableLike, parts: &[&str], value: toml_edit::Va
         return Ok(());
     }
     if t.get(first).is_none() {
+        if let Ok(i) = rest[0].parse::<usize>() {
+            return Err(format!(
+                "`{key}`: the scene has no `{first}` entries to index ({i}); add one in the file, e.g. \
+                 [[{first}]] kind = \"...\", or set a whole list, e.g. --set '{first}=[{{kind = \"...\"}}]'"
+            ));
+        }
         t.insert(first, toml_edit::Item::Table(toml_edit::Table::new()));
     }
     let item = t.get_mut(first).expect("inserted above");
