@@ -18,7 +18,9 @@ fn collect(dir: &Path, root: &Path, out: &mut Vec<(String, String)>) {
 }
 
 fn main() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("glsl");
+    // At run time of the script, not its compile time: a build script compiled in another
+    // checkout (a copied target/ folder) must embed this checkout's shaders.
+    let root = Path::new(&env::var("CARGO_MANIFEST_DIR").unwrap()).join("glsl");
     println!("cargo:rerun-if-changed={}", root.display());
     let mut files = Vec::new();
     collect(&root, &root, &mut files);
