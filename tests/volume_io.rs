@@ -258,7 +258,14 @@ fn fuzz_seeds_parse_or_fail_cleanly() {
 #[test]
 fn nrrd_data_file_must_be_a_bounded_regular_file() {
     let hdr = "NRRD0004\ntype: float\ndimension: 3\nsizes: 2 2 2\nencoding: raw\ndata file: /dev/zero\n\n";
+    // Outside the header's folder: refused before it is even opened.
     let e = parse_nrrd(Path::new("z.nhdr"), hdr.as_bytes()).unwrap_err();
+    assert_eq!(e.field, "data file", "{e}");
+    assert!(e.message.contains("outside the header's folder"), "{e}");
+    // Allowed outside, a device is still not a data file.
+    let z = tmp("z.nhdr", hdr.as_bytes());
+    let opts = voltex::volume::io::LoadOptions { allow_external_data: true };
+    let e = voltex::volume::io::load_file_with(&z, opts).unwrap_err();
     assert_eq!(e.field, "data file", "{e}");
     assert!(e.message.contains("regular file"), "{e}");
     tmp("big.raw", &vec![0u8; 1 << 20]);
