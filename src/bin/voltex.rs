@@ -215,7 +215,15 @@ fn check_hard(dir: &std::path::Path) -> Result<()> {
     let shaders = voltex::render::shader_compiler(Sources::from_env())?;
     out!("device: {}, validation {}", ctx.info, if ctx.validation_enabled { "on" } else { "off" });
     let mut results = Vec::new();
+    let mut broken = 0;
     for c in &cases {
+        // A case must be a valid scene as written: random bytes or an unknown key is a broken
+        // case (a failure), not "n/a" for every technique.
+        if let Err(e) = file::load(c, &[]) {
+            eprintln!("FAIL {}: the case file is not a valid scene: {e}", c.display());
+            broken += 1;
+            continue;
+        }
         let r = voltex::study::hard::run_case(&ctx, &shaders, c);
         for x in &r {
             if let voltex::study::hard::Status::Fail(m) = &x.status {
@@ -225,7 +233,7 @@ fn check_hard(dir: &std::path::Path) -> Result<()> {
         results.extend(r);
     }
     out!("{}", voltex::study::hard::matrix(&results));
-    let failed = results.iter().filter(|r| matches!(r.status, voltex::study::hard::Status::Fail(_))).count();
+    let failed = broken + results.iter().filter(|r| matches!(r.status, voltex::study::hard::Status::Fail(_))).count();
     if failed > 0 {
         bail!("{failed} hard-case run(s) failed");
     }
@@ -239,9 +247,19 @@ fn check(a: &CheckArgs) -> Result<()> {
     }
     let a = &a.scene;
     let scene = load_scene(a)?;
-    let plan = voltex::render::plan(&scene).map_err(anyhow::Error::msg)?;
     let name = a.scene.as_ref().map(|p| p.display().to_string()).unwrap_or_else(|| "<embedded default>".into());
-    let [nx, ny, nz] = scene.dataset.dims();
+    // What render refuses, check refuses: the volume's header gives the real sizes, the
+    // memory budget is applied to them, and the voxels are loaded (NaN, truncated data).
+    let (dims, ty) = voltex::scene::budget::volume_shape(&scene)?;
+    let estimate = voltex::scene::budget::check(&scene, dims, ty)?;
+    scene.dataset.load()?;
+    // The plan of a file dataset with the sizes its header gives.
+    let mut planned = scene.clone();
+    if scene.dataset.kind == voltex::scene::DatasetKind::File {
+        planned.dataset.dims = Some(dims);
+    }
+    let plan = voltex::render::plan(&planned).map_err(anyhow::Error::msg)?;
+    let [nx, ny, nz] = dims;
     out!("scene {name}: valid");
     out!(
         "technique {:?}, {:?} classification, {} samples, {}x{}",
@@ -251,7 +269,12 @@ fn check(a: &CheckArgs) -> Result<()> {
         scene.width(),
         scene.height()
     );
-    out!("dataset {:?} {nx}x{ny}x{nz}, spacing {:?}", scene.dataset.kind, scene.dataset.spacing);
+    out!(
+        "dataset {:?} {nx}x{ny}x{nz} {ty}, spacing {:?}; preparation needs about {} of memory",
+        scene.dataset.kind,
+        scene.dataset.spacing,
+        mib(estimate.total())
+    );
     out!("shader variants:");
     for v in &plan.variants {
         out!("  {v}");
@@ -290,6 +313,15 @@ fn render(a: &RenderArgs) -> Result<()> {
     }
     if a.frames == 0 {
         bail!("--frames 0: render at least one frame");
+    }
+    // Every output is checked before any work: an unsupported extension, a folder, a device or
+    // an unwritable folder is refused now, not after the render (and nothing is truncated).
+    voltex::fsio::check_output(&a.output, "-o", &["png"])?;
+    if let Some(p) = &a.samples_out {
+        voltex::fsio::check_output(p, "--samples-out", &["png"])?;
+    }
+    if let Some(p) = &a.reference_out {
+        voltex::fsio::check_output(p, "--reference-out", &["png"])?;
     }
     let t = std::time::Instant::now();
     let prep = Prepared::new(&scene)?;
@@ -333,20 +365,30 @@ fn render(a: &RenderArgs) -> Result<()> {
             m.build_cpu_ms
         );
     }
-    let mut frames = Vec::new();
+    // Only the timings of every frame are kept, and the last frame whole: `--frames 100000`
+    // must not hold 100000 float images.
+    let mut pass_ms: Vec<Vec<f64>> = Vec::new();
+    let mut cpu: Vec<f64> = Vec::new();
+    let mut last = None;
     let result = (|| -> Result<()> {
         for _ in 0..a.frames {
-            frames.push(renderer.render(&ctx, &scene)?);
+            let f = renderer.render(&ctx, &scene)?;
+            pass_ms.resize(f.passes.len(), Vec::new());
+            for (v, p) in pass_ms.iter_mut().zip(&f.passes) {
+                v.push(p.gpu_ms);
+            }
+            cpu.push(f.cpu_submit_ms);
+            last = Some(f);
         }
         Ok(())
     })();
     renderer.destroy(&ctx);
     result?;
-    let last = frames.last().expect("at least one frame");
-    for (i, pass) in last.passes.iter().enumerate() {
-        let mut ms: Vec<f64> = frames.iter().map(|f| f.passes[i].gpu_ms).collect();
-        let (med, lo, hi) = stats(&mut ms);
-        outp!("pass {}: GPU {med:.3} ms (median of {}, min {lo:.3}, max {hi:.3})", pass.name, frames.len());
+    let last = last.expect("at least one frame");
+    for (pass, ms) in last.passes.iter().zip(&mut pass_ms) {
+        let n = ms.len();
+        let (med, lo, hi) = stats(ms);
+        outp!("pass {}: GPU {med:.3} ms (median of {n}, min {lo:.3}, max {hi:.3})", pass.name);
         if let Some(n) = pass.fragment_invocations {
             outp!(", {n} fragment invocations");
         }
@@ -355,7 +397,6 @@ fn render(a: &RenderArgs) -> Result<()> {
         }
         out!();
     }
-    let mut cpu: Vec<f64> = frames.iter().map(|f| f.cpu_submit_ms).collect();
     let (med, lo, hi) = stats(&mut cpu);
     out!("frame: submit-to-fence {med:.3} ms (min {lo:.3}, max {hi:.3})");
     if ctx.info.device_type == "CPU" {
@@ -364,9 +405,7 @@ fn render(a: &RenderArgs) -> Result<()> {
     if let Some((x, y)) = last.image.first_non_finite() {
         bail!("the rendered image holds NaN or Inf at pixel ({x}, {y}): this is a bug, please report the scene");
     }
-    last.image
-        .save_png(&a.output, scene.background)
-        .with_context(|| format!("{}: cannot write the PNG", a.output.display()))?;
+    last.image.save_png(&a.output, scene.background)?;
     out!("wrote {} ({:.1}% covered)", a.output.display(), 100.0 * last.image.coverage());
     if let Some(counts) = &last.sample_counts {
         let rays = last.passes.first().and_then(|p| p.occlusion_samples);
@@ -376,8 +415,7 @@ fn render(a: &RenderArgs) -> Result<()> {
             rays.map(|r| r.to_string()).unwrap_or_else(|| "sampled".into())
         );
         if let Some(p) = &a.samples_out {
-            voltex::frame::save_counts_png(p, scene.width(), scene.height(), counts, scene.max_samples_per_ray())
-                .with_context(|| format!("{}: cannot write the PNG", p.display()))?;
+            voltex::frame::save_counts_png(p, scene.width(), scene.height(), counts, scene.max_samples_per_ray())?;
             out!(
                 "wrote {} (samples per ray: black none, blue few, yellow {})",
                 p.display(),
@@ -395,7 +433,7 @@ fn render(a: &RenderArgs) -> Result<()> {
             last.image.error(&reference, 2.0 / 255.0)
         );
         if let Some(p) = &a.reference_out {
-            reference.save_png(p, scene.background).with_context(|| format!("{}: cannot write", p.display()))?;
+            reference.save_png(p, scene.background)?;
             out!("wrote {}", p.display());
         }
     }

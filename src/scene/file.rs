@@ -123,6 +123,12 @@ fn set_in(t: &mut dyn toml_edit::TableLike, parts: &[&str], value: toml_edit::Va
         return Ok(());
     }
     if t.get(first).is_none() {
+        if let Ok(i) = rest[0].parse::<usize>() {
+            return Err(format!(
+                "`{key}`: the scene has no `{first}` entries to index ({i}); add one in the file, e.g. \
+                 [[{first}]] kind = \"...\", or set a whole list, e.g. --set '{first}=[{{kind = \"...\"}}]'"
+            ));
+        }
         t.insert(first, toml_edit::Item::Table(toml_edit::Table::new()));
     }
     let item = t.get_mut(first).expect("inserted above");
@@ -253,11 +259,11 @@ fn check_files(scene: &Scene, origin: &str, text: &str) -> Result<(), SceneError
 
 /// Load a scene file.
 pub fn load(path: &Path, overrides: &[String]) -> Result<Scene, SceneError> {
-    let text = std::fs::read_to_string(path).map_err(|e| SceneError {
+    let text = crate::fsio::read_text(path, "scene file").map_err(|e| SceneError {
         origin: path.display().to_string(),
         line: None,
         key: None,
-        message: format!("cannot be read: {e}"),
+        message: e.to_string().trim_start_matches(&format!("{}: ", path.display())).to_string(),
     })?;
     parse(&text, &path.display().to_string(), path.parent(), overrides)
 }
