@@ -28,7 +28,8 @@ void main() {
     if (any(lessThan(tc, vec3(0.0))) || any(greaterThan(tc, vec3(1.0)))) discard;
 #endif
     // The view vector of the ray through this fragment.
-    vec3 view = P.eye.w > 0.5 ? normalize(P.eye.xyz - v_world) : -P.forward.xyz;
+    // (Selected without a branch on the uniform: see lib/ray.glsl.)
+    vec3 view = mix(-P.forward.xyz, normalize(P.eye.xyz - v_world), step(0.5, P.eye.w));
     float dt = P.box_max.w;
 
 #if CLASSIFY_POST

@@ -1,11 +1,10 @@
 //! Resident memory stays flat over many frames (issue 19: about 0.75 MB a frame).
 //!
-//! Cause found on lavapipe (Mesa 22.3): its fragment shader has an `if` on uniforms only
-//! (`if (P.eye.w > 0.5)` in glsl/lib/ray.glsl camera_ray, likewise project.glsl), so lavapipe
-//! "inlines" those uniforms and recompiles the shader with LLVM at every submission, and never
-//! frees the old one (Mesa 23.1 caches the variants). With that branch made a compile-time
-//! define the growth is zero after warm-up (1200 frames: flat at +12.9 MB). The fix is in glsl/,
-//! which another change owns: this test is ignored until it lands.
+//! Cause found on lavapipe (Mesa 22.3): a shader with an `if` on uniforms only (`if
+//! (P.eye.w > 0.5)` in glsl/lib/ray.glsl camera_ray, likewise project.glsl) had lavapipe
+//! "inline" those uniforms and recompile the shader with LLVM at every submission, never
+//! freeing the old one (Mesa 23.1 caches the variants). The shaders now select perspective or
+//! orthographic arithmetically; this test fails with the branch back in (tried: 300 MB).
 
 mod common;
 
@@ -18,11 +17,17 @@ fn rss_kib() -> u64 {
 }
 
 #[test]
-#[ignore = "lavapipe 22.3 recompiles (and leaks) the ray caster each frame until glsl/ drops its uniform-only branch; see the module comment"]
 fn resident_memory_stays_flat_over_many_frames() {
+    for technique in ["ios", "oop", "iom"] {
+        flat_for(technique);
+    }
+}
+
+fn flat_for(technique: &str) {
     let set: Vec<String> = ["viewport.width=16", "viewport.height=16", "samples=16", "dataset.size=8"]
         .iter()
         .map(|s| s.to_string())
+        .chain([format!("technique=\"{technique}\"")])
         .collect();
     let scene = file::default_with(&set).unwrap();
     let prep = Prepared::new(&scene).unwrap();
@@ -38,6 +43,6 @@ fn resident_memory_stays_flat_over_many_frames() {
         let grown = rss_kib().saturating_sub(warm);
         r.destroy(ctx);
         // 0.75 MB a frame would be 300 MB; allow 16 MB of allocator noise.
-        assert!(grown < 16 * 1024, "resident memory grew {grown} KiB over 400 frames after warm-up");
+        assert!(grown < 16 * 1024, "{technique}: resident memory grew {grown} KiB over 400 frames after warm-up");
     })
 }

@@ -120,20 +120,23 @@ fn only_what_the_scene_calls_for_is_built() {
         let plain = Scene { effects: vec![], ..scene("ios", "iso", "") };
         let (names, spirv) = built(ctx, sh, &plain);
         assert!(!names.iter().any(|n| n.contains("effect")), "{names:?}");
-        assert!(!spirv_contains(&spirv, "noise3") && !spirv_contains(&spirv, "solid_texture"));
+        assert!(!spirv_contains(&spirv, "noise_grad3") && !spirv_contains(&spirv, "solid_texture"));
 
         let (names, spirv) = built(ctx, sh, &scene("ios", "iso", NOISES[0]));
         let tex: Vec<_> = names.iter().filter(|n| n.starts_with("effect texture")).collect();
         assert_eq!(tex.len(), 1, "{names:?}");
         assert!(tex[0].contains("TYPE_3D 64x64x64 R32G32B32A32_SFLOAT"), "{tex:?}");
         assert!(spirv_contains(&spirv, "solid_texture_albedo"));
-        assert!(!spirv_contains(&spirv, "noise3"), "pre-computed noise compiles no local noise");
+        assert!(!spirv_contains(&spirv, "noise_grad3"), "pre-computed noise compiles no local noise");
 
         let (names, spirv) = built(ctx, sh, &scene("oop", "post", NOISES[1]));
-        assert!(!names.iter().any(|n| n.starts_with("effect texture")), "local noise owns no texture: {names:?}");
-        assert!(spirv_contains(&spirv, "noise3"), "local noise is compiled in");
+        let tex: Vec<_> = names.iter().filter(|n| n.starts_with("effect texture")).collect();
+        assert_eq!(tex.len(), 1, "local noise owns only its permutation table: {names:?}");
+        assert!(tex[0].contains("solid_texture_perm TYPE_1D 256x1x1 R32_SFLOAT"), "{tex:?}");
+        assert!(spirv_contains(&spirv, "noise_grad3"), "local noise is compiled in");
 
-        let (names, _) = built(ctx, sh, &scene("iom", "pre", "noise = \"precomputed\"\nblock = \"noise\"\nblock_size = 32"));
+        let (names, _) =
+            built(ctx, sh, &scene("iom", "pre", "noise = \"precomputed\"\nblock = \"noise\"\nblock_size = 32"));
         assert!(names.iter().any(|n| n.contains("TYPE_3D 32x32x32 R32_SFLOAT")), "{names:?}");
     });
 }

@@ -5,6 +5,8 @@
 // Noise: the pre-computed block solid_texture_block (Sect. 4.1.1, mirrored repeat,
 // trilinear) or local evaluation (Sect. 4.1.2, lib/noise.glsl).
 #if SOLID_TEXTURE_NOISE_LOCAL
+// The permutation table as a 1D texture (thesis Sect. 4.1.2), see lib/noise.glsl.
+#define NOISE_PERM_SAMPLER solid_texture_perm
 #include "lib/noise.glsl"
 #endif
 

@@ -6,8 +6,10 @@
 // 1e-5 for |p| < 256.
 //
 // The thesis had to put the permutation and gradient tables into 1D textures because 2006
-// fragment shaders could not index arrays dynamically; Vulkan-era GPUs can, so the table is
-// a constant array here and the gradients are picked with integer bit tests.
+// fragment shaders could not index arrays dynamically. Vulkan-era GPUs can, so the table is
+// a constant array by default and the gradients are picked with integer bit tests; an
+// includer may define NOISE_PERM_SAMPLER to read the table from a 1D texture instead (see
+// noise_perm: on lavapipe that compiles far faster).
 //
 // Float32 hazards and how they are met:
 // - The lattice hash is integer arithmetic only (index & 255): no `mod 289` or
@@ -51,8 +53,16 @@ const float NOISE4_SCALE = 0.75;
 // Octaves past this add below 2^-64 (src/noise/turbulence.rs MAX_OCTAVES).
 const int NOISE_MAX_OCTAVES = 64;
 
+// With NOISE_PERM_SAMPLER defined (a 256-texel 1D texture of the same table, nearest
+// filtered), the table is read from it as the thesis does: lavapipe's LLVM takes minutes
+// to compile the dynamically indexed constant array of several turbulence octaves, and a
+// texture fetch compiles in a moment.
 int noise_perm(int i) {
+#ifdef NOISE_PERM_SAMPLER
+    return int(texelFetch(NOISE_PERM_SAMPLER, i & 255, 0).r);
+#else
     return NOISE_PERM[i & 255];
+#endif
 }
 
 // 6t^5 - 15t^4 + 10t^3: zero first and second derivatives at the lattice.

@@ -6,9 +6,8 @@ vec4 project(vec3 p) {
     float x = dot(rel, P.right.xyz) / P.right.w;
     float y = -dot(rel, P.up.xyz) / P.up.w;
     float z = dot(rel, P.forward.xyz);
-    if (P.eye.w > 0.5) {
-        const float NEAR = 1e-5;
-        return vec4(x, y, z - NEAR, z);
-    }
-    return vec4(x, y, 0.5, 1.0);
+    // Selected without a branch on the uniform, as in lib/ray.glsl (lavapipe recompiles).
+    const float NEAR = 1e-5;
+    float persp = step(0.5, P.eye.w);
+    return vec4(x, y, mix(0.5, z - NEAR, persp), mix(1.0, z, persp));
 }

@@ -2,15 +2,15 @@
 // src/scene/camera.rs.
 
 // Ray through the pixel centre at gl_FragCoord.xy (which already carries the +0.5).
+// Perspective or orthographic is selected arithmetically (mix with 0 or 1 is exact), not
+// by a branch on the uniform: lavapipe (Mesa 22.3) recompiled a fragment shader with such a
+// branch at every submission and kept every copy, 0.75 MB a frame (issue 19).
 void camera_ray(vec2 frag, vec2 viewport, out vec3 origin, out vec3 dir) {
     vec2 ndc = vec2(frag.x / viewport.x * 2.0 - 1.0, 1.0 - frag.y / viewport.y * 2.0);
-    if (P.eye.w > 0.5) {
-        origin = P.eye.xyz;
-        dir = normalize(P.forward.xyz + P.right.xyz * (ndc.x * P.right.w) + P.up.xyz * (ndc.y * P.up.w));
-    } else {
-        origin = P.eye.xyz + P.right.xyz * (ndc.x * P.right.w) + P.up.xyz * (ndc.y * P.up.w);
-        dir = P.forward.xyz;
-    }
+    float persp = step(0.5, P.eye.w);
+    vec3 offset = P.right.xyz * (ndc.x * P.right.w) + P.up.xyz * (ndc.y * P.up.w);
+    origin = P.eye.xyz + offset * (1.0 - persp);
+    dir = mix(P.forward.xyz, normalize(P.forward.xyz + offset), persp);
 }
 
 // Slab test. Returns (t_near, t_far); a miss has t_near >= t_far. An axis the ray runs

@@ -86,9 +86,19 @@ fn block_kind(v: &Values) -> BlockKind {
     }
 }
 
+/// The local-noise permutation table (thesis Sect. 4.1.2: a 1D texture of 256 entries).
+const PERM: &str = "solid_texture_perm";
+
 fn textures(v: &Values) -> Vec<TextureDecl> {
     if v.choice("noise") != "precomputed" {
-        return Vec::new();
+        return vec![TextureDecl {
+            name: PERM.into(),
+            dim: texture::Dim::D1,
+            extent: [256, 1, 1],
+            channels: 1,
+            filter: texture::Filter::Nearest,
+            wrap: texture::Wrap::Repeat,
+        }];
     }
     let n = v.int("block_size") as u32;
     vec![TextureDecl {
@@ -102,6 +112,9 @@ fn textures(v: &Values) -> Vec<TextureDecl> {
 }
 
 fn build_texture(d: &TextureDecl, v: &Values) -> TextureData {
+    if d.name == PERM {
+        return TextureData { decl: d.clone(), texels: noise::PERMUTATION.iter().map(|&p| p as f32).collect() };
+    }
     let b = noise::NoiseBlock::build(block_kind(v), d.extent[0] as usize, v.float("cells"));
     TextureData { decl: d.clone(), texels: b.texels }
 }
@@ -245,7 +258,7 @@ fn twin(v: &Values, textures: &[Arc<TextureData>]) -> Box<dyn Twin> {
         a: DVec3::from(v.vec3("color_a")),
         b: DVec3::from(v.vec3("color_b")),
         strength: v.float("strength"),
-        block: textures.first().cloned(),
+        block: textures.iter().find(|t| t.decl.name != PERM).cloned(),
     })
 }
 
