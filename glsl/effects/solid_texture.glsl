@@ -16,7 +16,10 @@ vec4 solid_texture_fetch(vec3 q) {
 }
 #endif
 
+// Noise and turbulence at q in the noise domain translated by `offset` (reduced on the
+// CPU by the noise's period, so float32 holds it however far it reaches).
 float solid_texture_noise(vec3 q, float w) {
+    q += E.solid_texture.offset;
 #if SOLID_TEXTURE_NOISE_LOCAL && SOLID_TEXTURE_DOMAIN_4D
     return noise4(vec4(q, w));
 #elif SOLID_TEXTURE_NOISE_LOCAL
@@ -28,6 +31,7 @@ float solid_texture_noise(vec3 q, float w) {
 
 // Turbulence, Eq 4.2, by the configured route (the lookups of thesis Table 4.1).
 float solid_texture_turbulence(vec3 q, float w) {
+    q += E.solid_texture.offset;
 #if SOLID_TEXTURE_NOISE_LOCAL && SOLID_TEXTURE_DOMAIN_4D
     return turbulence4(vec4(q, w), SOLID_TEXTURE_OCTAVES);
 #elif SOLID_TEXTURE_NOISE_LOCAL
@@ -72,7 +76,7 @@ float solid_texture_pattern(vec3 q, float w) {
 }
 
 vec4 solid_texture_albedo(vec4 c, Sample x) {
-    vec3 q = x.p * E.solid_texture.scale + E.solid_texture.offset;
+    vec3 q = x.p * E.solid_texture.scale;
     float t = solid_texture_pattern(q, P.time * E.solid_texture.speed);
     vec3 tex = mix(E.solid_texture.color_a, E.solid_texture.color_b, t);
     return vec4(mix(c.rgb, tex, E.solid_texture.strength), c.a);

@@ -279,13 +279,15 @@ fn name<T: std::fmt::Debug>(v: T) -> String {
 
 /// Time and measure one valid scene.
 /// The converged counterpart of a scene: IOS sampling at `samples`, no early termination,
-/// float32 throughout; pre-integration converges to post-classification.
+/// float32 throughout; pre-integration converges to post-classification, effects to their
+/// exact forms (pre-computed noise to local noise).
 pub fn converged_scene(scene: &Scene, samples: u32) -> Scene {
     let mut c = scene.clone();
     c.technique = crate::scene::Technique::Ios;
     c.precision = crate::scene::BlendPrecision::Rgba32f;
     c.samples = samples;
     c.accel.ert = 1.0;
+    c.effects = crate::scene::effects::converged(&c.effects);
     if c.classification == crate::scene::Classification::Pre {
         c.classification = crate::scene::Classification::Post;
     }

@@ -44,5 +44,6 @@ pub const DEF: EffectDef = EffectDef {
     build_texture: no_texture_data,
     check: no_check,
     uniforms: same_uniforms,
+    converged: &[],
     twin,
 };

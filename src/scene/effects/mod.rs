@@ -135,6 +135,9 @@ pub struct EffectDef {
     /// The values the uniform block gets (e.g. a domain offset reduced by the noise's
     /// period, so float32 holds it); the twin sees the values as written.
     pub uniforms: fn(&Values) -> Values,
+    /// Parameter values of the converged render the study measures error against: the
+    /// exact form an approximation stands for (a pre-computed noise block -> local noise).
+    pub converged: &'static [(&'static str, &'static str)],
     /// The f64 twin for these values and the textures `build_texture` made.
     pub twin: fn(&Values, &[Arc<TextureData>]) -> Box<dyn Twin>,
 }
@@ -380,6 +383,20 @@ pub fn parse_define(define: &str) -> Result<Vec<Active>, String> {
 /// 16-aligned and a multiple of 16 long, so concatenation is the block's layout).
 pub fn gpu_params(scene: &Scene) -> Vec<u8> {
     active(scene).iter().flat_map(|a| params::pack_std140(a.def.params, &(a.def.uniforms)(&a.values))).collect()
+}
+
+/// The scene's effects in their converged form (`EffectDef::converged`).
+pub fn converged(effects: &[EffectSpec]) -> Vec<EffectSpec> {
+    effects
+        .iter()
+        .map(|spec| {
+            let mut spec = spec.clone();
+            for (k, v) in find(&spec.kind).map(|d| d.converged).unwrap_or_default() {
+                spec.params.insert(k.to_string(), toml::Value::String(v.to_string()));
+            }
+            spec
+        })
+        .collect()
 }
 
 /// One effect of a frame in the reference: the twin built over its textures.

@@ -48,12 +48,12 @@ const PARAMS: &[ParamDef] = &[
     ParamDef {
         name: "scale",
         kind: ParamKind::Float { default: 4.0, min: 1e-3, max: 1e3 },
-        doc: "noise lattice cells per world unit: q = p * scale + offset",
+        doc: "noise lattice cells per world unit: q = p * scale",
     },
     ParamDef {
         name: "offset",
         kind: ParamKind::Vec3 { default: [0.0; 3], min: -1e7, max: 1e7 },
-        doc: "translation of the texture domain, lattice units",
+        doc: "translation of the noise domain, lattice units (the pattern's own s, t, r are not moved)",
     },
     ParamDef {
         name: "cells",
@@ -183,7 +183,9 @@ impl SolidTexture {
         t.sample([c.x, c.y, c.z])
     }
 
+    /// Noise at q in the noise domain translated by `offset`.
     fn noise(&self, q: DVec3, w: f64) -> f64 {
+        let q = q + self.offset;
         match (self.local, self.four_d) {
             (true, true) => noise::perlin4([q.x, q.y, q.z, w]),
             (true, false) => noise::perlin3([q.x, q.y, q.z]),
@@ -193,6 +195,7 @@ impl SolidTexture {
 
     /// Eq 4.2 by the configured route.
     fn turbulence(&self, q: DVec3, w: f64) -> f64 {
+        let q = q + self.offset;
         let n = self.octaves;
         if self.local {
             return if self.four_d {
@@ -236,7 +239,7 @@ pub fn smoothstep(e0: f64, e1: f64, x: f64) -> f64 {
 
 impl Twin for SolidTexture {
     fn albedo(&self, c: [f64; 4], x: &SampleCtx) -> [f64; 4] {
-        let q = x.p * self.scale + self.offset;
+        let q = x.p * self.scale;
         let t = self.pattern(q, x.time * self.speed);
         let tex = self.a.lerp(self.b, t);
         let rgb = DVec3::new(c[0], c[1], c[2]).lerp(tex, self.strength);
@@ -275,5 +278,6 @@ pub const DEF: EffectDef = EffectDef {
     build_texture,
     check,
     uniforms: gpu_uniforms,
+    converged: &[("noise", "local")],
     twin,
 };
