@@ -218,7 +218,18 @@ pub fn parse(text: &str, origin: &str, base_dir: Option<&Path>, overrides: &[Str
         }
     })?;
     check_files(&scene, origin, text)?;
+    canonical_effects(&mut scene);
     Ok(scene)
+}
+
+/// Every effect parameter resolved and written in its canonical form (defaults filled in,
+/// numbers as the kind holds them), so a scene and its `--print-scene` compare equal.
+fn canonical_effects(scene: &mut Scene) {
+    for spec in &mut scene.effects {
+        if let Some(values) = super::effects::find(&spec.kind).and_then(|d| super::effects::resolve(d, spec).ok()) {
+            spec.params = values.0.iter().filter_map(|(n, v)| Some((n.to_string(), v.to_toml()?))).collect();
+        }
+    }
 }
 
 /// A raw dataset's file must exist and have the right size (checked without reading it).
@@ -281,15 +292,7 @@ pub fn to_toml(scene: &Scene) -> String {
         DatasetKind::SphereMeso => s.dataset.dims = Some(s.dataset.dims()),
         _ => s.dataset.size = Some(s.dataset.dims()[0]),
     }
-    for spec in &mut s.effects {
-        if let Some(values) = super::effects::find(&spec.kind).and_then(|d| super::effects::resolve(d, spec).ok()) {
-            for (name, v) in values.0 {
-                if let Some(t) = v.to_toml() {
-                    spec.params.insert(name.into(), t);
-                }
-            }
-        }
-    }
+    canonical_effects(&mut s);
     toml::to_string(&s).expect("a scene always serialises")
 }
 

@@ -266,30 +266,29 @@ pub fn validate(scene: &Scene) -> Result<(), Invalid> {
             });
         }
         resolve(def, spec).map_err(|(p, message)| Invalid { key: format!("{key}.{p}"), message })?;
-        // An effect that moves or modulates what is sampled invalidates accelerations built
-        // from the stored volume: refuse the pair by name rather than render wrongly.
-        if let Some(stage) = def.stages.iter().find(|s| s.changes_sampling()) {
-            let accel = if scene.accel.leaping != Leaping::Off {
-                Some("accel.leaping")
-            } else if scene.accel.skipping != Skipping::Off {
-                Some("accel.skipping")
-            } else {
-                None
-            };
-            if let Some(accel) = accel {
-                return Err(Invalid {
-                    key,
-                    message: format!(
-                        "effect `{}` changes the {} of every sample, which {accel} (built from the stored \
-                         volume) does not see: turn {accel} off or drop the effect",
-                        def.kind,
-                        stage.name()
-                    ),
-                });
-            }
-        }
+        check_accelerations(def, scene).map_err(|message| Invalid { key, message })?;
     }
     Ok(())
+}
+
+/// An effect that moves or modulates what is sampled invalidates the accelerations built
+/// from the stored volume (distance-field leaping, TF skipping): the pair is refused by
+/// name rather than rendered wrongly. Colour and normal stages leave them exact.
+fn check_accelerations(def: &EffectDef, scene: &Scene) -> Result<(), String> {
+    let Some(stage) = def.stages.iter().find(|s| s.changes_sampling()) else { return Ok(()) };
+    let accel = if scene.accel.leaping != Leaping::Off {
+        "accel.leaping"
+    } else if scene.accel.skipping != Skipping::Off {
+        "accel.skipping"
+    } else {
+        return Ok(());
+    };
+    Err(format!(
+        "effect `{}` changes the {} of every sample, which {accel} (built from the stored volume) does not \
+         see: turn {accel} off or drop the effect",
+        def.kind,
+        stage.name()
+    ))
 }
 
 /// An effect of a scene, resolved.
@@ -448,6 +447,26 @@ mod tests {
         assert_eq!(back[0].textures(), orig[0].textures());
         assert_eq!(back[0].values.choice("pattern"), "wood");
         assert!(parse_define("nope").is_err());
+    }
+
+    #[test]
+    fn stages_that_change_sampling_refuse_leaping_and_skipping_by_name() {
+        const MOVER: EffectDef = EffectDef { kind: "mover", stages: &[Stage::Position], ..depth_cue::DEF };
+        const THINNER: EffectDef = EffectDef { kind: "thinner", stages: &[Stage::Density], ..depth_cue::DEF };
+        let mut scene = Scene { classification: Classification::Iso, ..Scene::default() };
+        for def in [&MOVER, &THINNER, &depth_cue::DEF, &solid_texture::DEF] {
+            assert_eq!(check_accelerations(def, &scene), Ok(()), "nothing to refuse without accelerations");
+        }
+        scene.accel.leaping = Leaping::Distance;
+        let e = check_accelerations(&MOVER, &scene).unwrap_err();
+        assert!(e.contains("`mover`") && e.contains("position") && e.contains("accel.leaping"), "{e}");
+        scene.accel.leaping = Leaping::Off;
+        scene.accel.skipping = Skipping::Tf;
+        let e = check_accelerations(&THINNER, &scene).unwrap_err();
+        assert!(e.contains("`thinner`") && e.contains("density") && e.contains("accel.skipping"), "{e}");
+        // Colour stages keep both exact (tests/solid_texture.rs shows the images identical).
+        assert_eq!(check_accelerations(&solid_texture::DEF, &scene), Ok(()));
+        assert_eq!(check_accelerations(&depth_cue::DEF, &scene), Ok(()));
     }
 
     #[test]
