@@ -181,3 +181,21 @@ fn bad_parameters_are_refused_by_name() {
     let e = bad("color_a = [1, 2, 0]");
     assert!(e.contains("effects[0].color_a") && e.contains("outside"), "{e}");
 }
+
+/// `voltex effects` is generated from the registry: every effect, stage and parameter.
+#[test]
+fn voltex_effects_lists_every_registered_parameter() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_voltex")).arg("effects").output().unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    for d in voltex::scene::effects::REGISTRY {
+        assert!(text.contains(&format!("kind = \"{}\"", d.kind)), "{text}");
+        for p in d.params {
+            assert!(
+                text.contains(&format!("  {} ", p.name)) || text.contains(&format!("  {} =", p.name)),
+                "{}",
+                p.name
+            );
+        }
+    }
+}

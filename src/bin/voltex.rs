@@ -53,6 +53,8 @@ enum Command {
     Study(StudyArgs),
     /// List the Vulkan 1.3 devices, with the index and name `--device` accepts.
     Devices,
+    /// List the effects a scene may name, with their stages and typed parameters.
+    Effects,
 }
 
 #[derive(Args)]
@@ -450,6 +452,10 @@ fn main() -> ExitCode {
         Command::Render(a) => render(a),
         Command::Check(a) => check(a),
         Command::Study(a) => study(a),
+        Command::Effects => {
+            print!("{}", effects::help_text());
+            Ok(())
+        }
         Command::Devices => voltex::vk::list_devices().map_err(Into::into).map(|devs| {
             for d in devs {
                 out!("{d}");

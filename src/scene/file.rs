@@ -331,5 +331,7 @@ Scene keys (TOML; every key is optional, defaults are those of --print-scene):
   [iom]      steps = 8 (samples per pass); query_every = 1; reuse_setup = false;
              stop = host | conditional (occlusion read on the CPU, or conditional rendering);
              order = front-to-back | back-to-front (iso, multi-iso: thesis Figs 3.37, 3.38)
-  [[effects]] kind = \"depth-cue\"; strength = 0.6
+  time = 0.0                             scene time, seconds (every effect stage reads it)
+  [[effects]] kind = \"depth-cue\" | \"solid-texture\" and the effect's parameters
+             (`voltex effects` lists each effect's stages and typed parameters)
 Override any key with --set, e.g. --set samples=512 --set camera.yaw=30 --set effects.0.strength=0.3";

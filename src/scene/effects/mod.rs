@@ -384,6 +384,29 @@ pub fn gpu_params(scene: &Scene) -> Vec<u8> {
     active(scene).iter().flat_map(|a| params::pack_std140(a.def.params, &(a.def.uniforms)(&a.values))).collect()
 }
 
+/// Every registered effect with its stages and typed parameters, as `voltex effects` prints
+/// it: generated from the registry, so it cannot drift from what scenes accept.
+pub fn help_text() -> String {
+    let mut out = String::new();
+    for d in REGISTRY {
+        let stages: Vec<&str> = d.stages.iter().map(|s| s.name()).collect();
+        out.push_str(&format!("[[effects]] kind = \"{}\": {}\n", d.kind, d.summary));
+        out.push_str(&format!("  stages: {}; GLSL: glsl/{}\n", stages.join(", "), d.glsl));
+        for p in d.params {
+            let default = p.default_value().to_toml().map(|t| format!(" = {t}")).unwrap_or_default();
+            let role = if p.compile_time() {
+                "variant"
+            } else if p.uniform() {
+                "uniform"
+            } else {
+                "file"
+            };
+            out.push_str(&format!("  {}{default}  ({}, {role}): {}\n", p.name, p.type_name(), p.doc));
+        }
+    }
+    out
+}
+
 /// The scene's effects in their converged form (`EffectDef::converged`).
 pub fn converged(effects: &[EffectSpec]) -> Vec<EffectSpec> {
     effects
