@@ -20,8 +20,9 @@ build: setup
 release: setup
 	$(CARGO) build --release
 
-# The whole suite on lavapipe with the Khronos validation layer required.
-test: setup
+# The whole suite on lavapipe with the Khronos validation layer required. The real-data
+# tests need the head CT and MRI: `data` fetches them first (a no-op once they are there).
+test: setup data
 	$(CARGO) test
 
 # The embedded default: hydrogen 64^3, IOS, lit post-classification, 512x512, 256 samples.

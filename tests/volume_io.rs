@@ -1,6 +1,7 @@
 //! NIfTI-1 and NRRD loaders: round trips, a corpus of malformed files (each a clear error
-//! naming the field, never a panic), random bytes, and the real head CT and MRI when
-//! tools/fetch-data.sh has fetched them (otherwise those tests say so and skip).
+//! naming the field, never a panic), random bytes, and the real head CT and MRI, which
+//! `make data` fetches (`make test` does it first); without them those tests fail, naming
+//! `make data`.
 
 mod common;
 use proptest::prelude::*;
@@ -159,19 +160,16 @@ proptest! {
     }
 }
 
-fn data(name: &str) -> Option<PathBuf> {
+/// A real volume under data/: absent, the test fails (it is never skipped).
+fn data(name: &str) -> PathBuf {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("data").join(name);
-    if p.is_file() {
-        Some(p)
-    } else {
-        eprintln!("SKIPPED: {} is absent; run tools/fetch-data.sh (make data) to fetch the real volumes", p.display());
-        None
-    }
+    assert!(p.is_file(), "{} is absent: run `make data` (tools/fetch-data.sh) to fetch the real volumes", p.display());
+    p
 }
 
 #[test]
 fn real_mri_loads_as_the_package_describes() {
-    let Some(p) = data("ch2.nii.gz") else { return };
+    let p = data("ch2.nii.gz");
     let t = std::time::Instant::now();
     let v = load_file(&p).unwrap();
     eprintln!("ch2.nii.gz loaded in {:.0} ms", t.elapsed().as_secs_f64() * 1e3);
@@ -182,7 +180,8 @@ fn real_mri_loads_as_the_package_describes() {
 
 #[test]
 fn real_ct_and_mri_render_like_the_reference() {
-    let (Some(_), Some(_)) = (data("cranium.raw"), data("ch2.nii.gz")) else { return };
+    data("cranium.raw");
+    data("ch2.nii.gz");
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes");
     common::with_gpu(|ctx, sh| {
         for (scene, tol) in [
@@ -201,7 +200,7 @@ fn real_ct_and_mri_render_like_the_reference() {
 /// The CTHeadDist-like field: leaping on and off give the same image.
 #[test]
 fn real_ct_distance_field_leaps_without_changing_the_image() {
-    let Some(_) = data("cranium.raw") else { return };
+    data("cranium.raw");
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/ct-dist.toml");
     let set = |leap: &str| {
         ["viewport.width=64", "viewport.height=64", "samples=128", leap]

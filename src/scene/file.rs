@@ -204,6 +204,17 @@ pub fn parse(text: &str, origin: &str, base_dir: Option<&Path>, overrides: &[Str
     Ok(scene)
 }
 
+/// What to run when a volume file of the shipped real-data scenes (under a `data/` folder) is
+/// missing: `make data` fetches them.
+fn fetch_hint(path: &Path) -> &'static str {
+    let in_data = path.parent().and_then(|d| d.file_name()).is_some_and(|d| d == "data");
+    if in_data && !path.exists() {
+        " (the real head CT and MRI: run `make data`)"
+    } else {
+        ""
+    }
+}
+
 /// A raw dataset's file must exist and have the right size (checked without reading it).
 fn check_files(scene: &Scene, origin: &str, text: &str) -> Result<(), SceneError> {
     crate::classify::TransferFunction::load(&scene.tf).map_err(|e| SceneError {
@@ -219,7 +230,7 @@ fn check_files(scene: &Scene, origin: &str, text: &str) -> Result<(), SceneError
                 origin: origin.into(),
                 line: locate(text, "dataset.path"),
                 key: Some("dataset.path".into()),
-                message: format!("{} does not exist (real data: run tools/fetch-data.sh)", path.display()),
+                message: format!("{} does not exist{}", path.display(), fetch_hint(&path)),
             });
         }
         return Ok(());
@@ -235,7 +246,8 @@ fn check_files(scene: &Scene, origin: &str, text: &str) -> Result<(), SceneError
         key: Some("dataset.path".into()),
         message,
     };
-    let meta = std::fs::metadata(&path).map_err(|e| err(format!("{}: cannot be opened: {e}", path.display())))?;
+    let meta = std::fs::metadata(&path)
+        .map_err(|e| err(format!("{}: cannot be opened: {e}{}", path.display(), fetch_hint(&path))))?;
     crate::volume::raw::check(&path, &spec, meta.len()).map_err(|e| err(e.to_string()))?;
     Ok(())
 }

@@ -95,7 +95,7 @@ fn main() {
             .expect("ct-skin-bone.toml");
         datasets.push(("CTHead 256x256x108", ct));
     } else {
-        println!("(the CT rows need the real CT: run tools/fetch-data.sh)\n");
+        println!("(the CT rows need the real CT: run `make data`)\n");
     }
     println!("| dataset | viewport | samples | class | GPU ms | submit-to-fence ms | entry+exit | main | intermediate | passes | live rays per main pass | RMSE vs f64 |");
     println!("|---|---|---|---|---|---|---|---|---|---|---|---|");

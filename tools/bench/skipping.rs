@@ -143,7 +143,7 @@ fn main() {
             ],
         );
     } else {
-        println!("(sections 1 and 2 need the real CT: run tools/fetch-data.sh)\n");
+        println!("(sections 1 and 2 need the real CT: run `make data`)\n");
     }
 
     println!("## 3. Performance bar: 256^3 float, half transparent, lit composite, 512^2, 256 samples\n");
