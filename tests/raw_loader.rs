@@ -23,6 +23,8 @@ fn size_mismatch_names_file_expected_and_actual() {
     let e = load(&p, &spec([4, 4, 4], VoxelType::U16)).unwrap_err().to_string();
     assert!(e.contains("short.raw") && e.contains("size") && e.contains("100") && e.contains("128"), "{e}");
     assert!(e.contains("50 u16 voxels"), "the hint says what the file holds: {e}");
+    // The fix names the scene keys as a scene file writes them.
+    assert!(e.contains("check dataset.dims and dataset.type") && !e.contains("--"), "{e}");
 }
 
 #[test]
@@ -30,6 +32,7 @@ fn zero_dimension_is_rejected() {
     let p = tmp("zero.raw", &[]);
     let e = load(&p, &spec([4, 0, 4], VoxelType::U8)).unwrap_err();
     assert_eq!(e.field, "dims");
+    assert!(e.message.contains("dataset.dims = [64, 64, 64]") && !e.message.contains("--"), "{e}");
 }
 
 #[test]
@@ -69,6 +72,7 @@ fn nan_voxels_are_rejected_with_their_position() {
     let e = load(&p, &spec([2, 2, 2], VoxelType::F32)).unwrap_err();
     assert_eq!(e.field, "voxels");
     assert!(e.message.contains("(1, 0, 1)"), "{e}");
+    assert!(e.message.contains("wrong dataset.type or dataset.endian?") && !e.message.contains("--"), "{e}");
 }
 
 #[test]

@@ -58,7 +58,7 @@ pub fn check(file: &Path, spec: &RawSpec, bytes: u64) -> Result<usize, LoadError
         return Err(err(
             file,
             "dims",
-            format!("{:?} has a zero axis; give three positive sizes, e.g. --dims 64,64,64", spec.dims),
+            format!("{:?} has a zero axis; give three positive sizes, e.g. dataset.dims = [64, 64, 64]", spec.dims),
         ));
     }
     if let Some(a) = spec.spacing.iter().position(|s| !(s.is_finite() && *s > 0.0)) {
@@ -84,7 +84,7 @@ pub fn check(file: &Path, spec: &RawSpec, bytes: u64) -> Result<usize, LoadError
             file,
             "size",
             format!(
-                "is {bytes} bytes but {x}x{y}x{z} {} voxels need {expected}{hint}; check --dims and --type",
+                "is {bytes} bytes but {x}x{y}x{z} {} voxels need {expected}{hint}; check dataset.dims and dataset.type",
                 spec.ty
             ),
         ));
@@ -94,6 +94,12 @@ pub fn check(file: &Path, spec: &RawSpec, bytes: u64) -> Result<usize, LoadError
 
 /// Decode raw bytes (already size-checked) into a volume.
 pub fn decode(file: &Path, spec: &RawSpec, bytes: &[u8]) -> Result<Volume, LoadError> {
+    decode_with_hint(file, spec, bytes, "")
+}
+
+/// `decode`, with `hint` appended to a non-finite-voxel error: what to check in the scene when
+/// the spec came from its keys (a header's loader passes none).
+fn decode_with_hint(file: &Path, spec: &RawSpec, bytes: &[u8], hint: &str) -> Result<Volume, LoadError> {
     check(file, spec, bytes.len() as u64)?;
     let big = spec.endian == Endian::Big;
     let voxels = match spec.ty {
@@ -128,7 +134,7 @@ pub fn decode(file: &Path, spec: &RawSpec, bytes: &[u8]) -> Result<Volume, LoadE
                     file,
                     "voxels",
                     format!(
-                        "voxel ({}, {}, {}) is {}; NaN and Inf are not volume data (wrong --type or --endian?)",
+                        "voxel ({}, {}, {}) is {}; NaN and Inf are not volume data{hint}",
                         i % nx,
                         (i / nx) % ny,
                         i / (nx * ny),
@@ -151,5 +157,5 @@ pub fn load(file: &Path, spec: &RawSpec) -> Result<Volume, LoadError> {
     }
     check(file, spec, meta.len())?;
     let bytes = std::fs::read(file).map_err(|e| err(file, "file", format!("cannot be read: {e}")))?;
-    decode(file, spec, &bytes)
+    decode_with_hint(file, spec, &bytes, " (wrong dataset.type or dataset.endian?)")
 }
