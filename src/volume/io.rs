@@ -150,6 +150,7 @@ pub fn parse_nifti(file: &Path, b: &[u8]) -> Result<Volume, LoadError> {
             ))
         }
     };
+    check_bitpix(file, datatype, ty, i16_at(72))?;
     let mut spacing = [1.0f64; 3];
     for (a, s) in spacing.iter_mut().enumerate() {
         let p = f32_at(80 + 4 * a).abs() as f64;
@@ -179,6 +180,20 @@ pub fn parse_nifti(file: &Path, b: &[u8]) -> Result<Volume, LoadError> {
     let mut v = decode(file, data, ty, endian, dims, spacing, scale)?;
     v.name = file.file_stem().map(|s| s.to_string_lossy().trim_end_matches(".nii").to_string()).unwrap_or_default();
     Ok(v)
+}
+
+/// NIfTI-1's bitpix (bits per voxel, header offset 72) must agree with its datatype: a header
+/// that disagrees is corrupt or hand-made wrong, and which of the two to believe is a guess.
+fn check_bitpix(file: &Path, datatype: i16, ty: VoxelType, bitpix: i16) -> Result<(), LoadError> {
+    let bits = 8 * ty.size() as i16;
+    if bitpix != bits {
+        return Err(err(
+            file,
+            "bitpix",
+            format!("is {bitpix} but datatype {datatype} ({ty}) has {bits} bits per voxel; the header disagrees with itself"),
+        ));
+    }
+    Ok(())
 }
 
 /// NRRD (.nrrd with attached data, or .nhdr naming a data file): type, dimension 3, sizes,
