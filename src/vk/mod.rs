@@ -10,7 +10,7 @@ pub mod swapchain;
 pub use ash::vk as raw;
 pub use context::{list_devices, Context, ContextOptions, DeviceChoice, DeviceInfo, Pending, Validation};
 pub use memory::{Buffer, Image};
-pub use query::{timestamp_ms, PassQueries, PassResult};
+pub use query::{ticks_to_ms, timestamp_ms, PassQueries, PassResult};
 pub use shader::{ShaderCompiler, Sources, Stage, Variant};
 pub use swapchain::{Presented, Presenter};
 

@@ -29,9 +29,16 @@ pub struct PassResult {
 /// `timestampValidBits` (a narrow counter wraps modulo 2^bits) and scaled by the device's
 /// `timestampPeriod`.
 pub fn timestamp_ms(ctx: &Context, t0: u64, t1: u64) -> f64 {
-    let bits = ctx.info.timestamp_valid_bits;
-    let mask = if bits >= 64 { u64::MAX } else { (1u64 << bits) - 1 };
-    ((t1 & mask).wrapping_sub(t0 & mask) & mask) as f64 * ctx.info.timestamp_period as f64 * 1e-6
+    ticks_to_ms(ctx.info.timestamp_valid_bits, ctx.info.timestamp_period, t0, t1)
+}
+
+/// Milliseconds from raw timestamp `t0` to `t1` of a counter with `valid_bits` valid bits
+/// (bits above them are ignored) that ticks every `period_ns` nanoseconds. The counter wraps
+/// modulo 2^valid_bits, so `t1` below `t0` is a wrap: the interval is taken modulo 2^bits
+/// (one wrap at most between two timestamps of one pass).
+pub fn ticks_to_ms(valid_bits: u32, period_ns: f32, t0: u64, t1: u64) -> f64 {
+    let mask = if valid_bits >= 64 { u64::MAX } else { (1u64 << valid_bits) - 1 };
+    ((t1 & mask).wrapping_sub(t0 & mask) & mask) as f64 * period_ns as f64 * 1e-6
 }
 
 /// Up to `capacity` passes: two timestamps, one statistics and one occlusion query each.
@@ -178,5 +185,49 @@ impl PassQueries {
                 ctx.device.destroy_query_pool(p, None);
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::ticks_to_ms;
+
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() <= 1e-12 * b.abs().max(1.0)
+    }
+
+    #[test]
+    fn full_width_counter_with_unit_period() {
+        assert_eq!(ticks_to_ms(64, 1.0, 1_000_000, 3_000_000), 2.0);
+        assert_eq!(ticks_to_ms(64, 1.0, 5, 5), 0.0);
+        // A 64-bit counter wraps too: 6 ticks from MAX - 5 to 0.
+        assert!(close(ticks_to_ms(64, 1.0, u64::MAX - 5, 0), 6e-6));
+    }
+
+    #[test]
+    fn narrow_counter_wraps_modulo_its_valid_bits() {
+        // 36 valid bits, 52.08 ns a tick (the period as the f32 the device reports).
+        let p = 52.08f32;
+        let top = (1u64 << 36) - 1;
+        // 100 ticks before the wrap to 50 ticks after it: 151 ticks.
+        assert!(close(ticks_to_ms(36, p, top - 100, 50), 151.0 * p as f64 * 1e-6));
+        // No wrap: the plain difference.
+        assert!(close(ticks_to_ms(36, p, 1000, 4000), 3000.0 * p as f64 * 1e-6));
+        // Bits above the valid ones are ignored, on either timestamp.
+        let junk = 0xABCu64 << 40;
+        assert!(close(ticks_to_ms(36, p, junk | (top - 100), 50), 151.0 * p as f64 * 1e-6));
+        assert!(close(ticks_to_ms(36, p, top - 100, junk | 50), 151.0 * p as f64 * 1e-6));
+        // 32 bits with a period of 83.333 ns (a 12 MHz clock): from 0xFFFF_FFF0 to 0x10 is 32
+        // ticks, not 2^32 - 2^5 backwards or a huge u64 difference.
+        let p = 83.333f32;
+        assert!(close(ticks_to_ms(32, p, 0xFFFF_FFF0, 0x10), 32.0 * p as f64 * 1e-6));
+        // The longest interval a 32-bit counter can express: 2^32 - 1 ticks.
+        assert!(close(ticks_to_ms(32, 1.0, 1, 0), (u32::MAX as f64) * 1e-6));
+    }
+
+    #[test]
+    fn period_scales_ticks_to_nanoseconds() {
+        assert!(close(ticks_to_ms(48, 40.0, 0, 25_000), 1.0));
+        assert!(close(ticks_to_ms(48, 0.5, 0, 2_000_000), 1.0));
     }
 }
