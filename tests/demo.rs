@@ -143,16 +143,20 @@ fn bad_arguments_fail_with_one_clear_message() {
             c.env_remove("DISPLAY");
         }
         let out = c.output().unwrap();
-        (out.status.success(), String::from_utf8_lossy(&out.stderr).into_owned())
+        let text = |b: &[u8]| String::from_utf8_lossy(b).into_owned();
+        (out.status.success(), text(&out.stdout), text(&out.stderr))
     };
-    let (ok, err) = run(&["--keys", "5c"], true);
+    let (ok, _, err) = run(&["--keys", "5c"], true);
     assert!(!ok && err.contains("FRAME:KEY"), "{err}");
-    let (ok, err) = run(&["--set", "samples=0"], true);
+    let (ok, _, err) = run(&["--set", "samples=0"], true);
     assert!(!ok && err.contains("samples"), "{err}");
-    let (ok, err) = run(&["--frames", "2"], false);
+    let (ok, _, err) = run(&["--frames", "2"], false);
     assert!(!ok && err.contains("DISPLAY") && !err.contains("panicked"), "{err}");
-    let (ok, err) = run(&["--help"], false);
-    assert!(ok || err.is_empty());
+    // --help needs no display: it succeeds, prints the usage and the controls, and no error.
+    let (ok, out, err) = run(&["--help"], false);
+    assert!(ok, "--help without a display failed:\n{err}");
+    assert!(err.is_empty(), "--help wrote to stderr:\n{err}");
+    assert!(out.contains("Usage") && out.contains("technique: IOS / OOP / IOM"), "--help printed:\n{out}");
 }
 
 #[test]
