@@ -11,7 +11,9 @@ pub struct RgbaImage {
     pub data: Vec<[f32; 4]>,
 }
 
-/// Error of one image against another, over all four premultiplied channels.
+/// Error of one image against another, over all four premultiplied channels: over the whole
+/// frame, and over the covered pixels only (those either image covers, alpha above 1/255),
+/// where a small object's error is not diluted by the empty background around it.
 #[derive(Clone, Copy, Debug)]
 pub struct ImageError {
     pub rmse: f64,
@@ -20,17 +22,72 @@ pub struct ImageError {
     /// Percentage of pixels whose largest channel error exceeds `threshold`.
     pub pct_over: f64,
     pub threshold: f64,
+    /// Pixels covered by either image (alpha above 1/255), of `pixels`.
+    pub covered: usize,
+    pub pixels: usize,
+    /// RMSE over the covered pixels (0 when none is covered).
+    pub rmse_covered: f64,
+    /// Percentage of the covered pixels over `threshold` (0 when none is covered).
+    pub pct_over_covered: f64,
 }
 
 impl std::fmt::Display for ImageError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "RMSE {:.5}, max {:.4}, PSNR {:.1} dB, {:.2}% of pixels over {}",
-            self.rmse, self.max_abs, self.psnr_db, self.pct_over, self.threshold
+            "RMSE {:.5} (covered {:.5}), max {:.4}, PSNR {:.1} dB, {:.2}% of pixels over {} ({:.2}% of the {} covered)",
+            self.rmse,
+            self.rmse_covered,
+            self.max_abs,
+            self.psnr_db,
+            self.pct_over,
+            self.threshold,
+            self.pct_over_covered,
+            self.covered
         )
     }
 }
+
+/// Tolerances for one comparison. RMSE and the share of pixels over the visible level bind
+/// over the whole frame and over the covered pixels alike, so "1% of pixels" means 1% of the
+/// object, however small it is in the frame.
+#[derive(Clone, Copy, Debug)]
+pub struct Tolerance {
+    pub rmse: f64,
+    pub max_abs: f64,
+    /// Largest share of pixels (percent) allowed over the visible level.
+    pub pct_over: f64,
+}
+
+impl Tolerance {
+    /// None when `e` is within every bound; else the bounds it exceeds.
+    pub fn violations(&self, e: &ImageError) -> Option<String> {
+        let mut v = Vec::new();
+        if !(e.rmse <= self.rmse) {
+            v.push(format!("RMSE {:.5} > {}", e.rmse, self.rmse));
+        }
+        if !(e.rmse_covered <= self.rmse) {
+            v.push(format!("covered RMSE {:.5} > {}", e.rmse_covered, self.rmse));
+        }
+        if !(e.max_abs <= self.max_abs) {
+            v.push(format!("max {:.4} > {}", e.max_abs, self.max_abs));
+        }
+        if !(e.pct_over <= self.pct_over) {
+            v.push(format!("{:.2}% of pixels over > {}%", e.pct_over, self.pct_over));
+        }
+        if !(e.pct_over_covered <= self.pct_over) {
+            v.push(format!("{:.2}% of covered pixels over > {}%", e.pct_over_covered, self.pct_over));
+        }
+        (!v.is_empty()).then(|| v.join(", "))
+    }
+
+    pub fn admits(&self, e: &ImageError) -> bool {
+        self.violations(e).is_none()
+    }
+}
+
+/// A pixel is covered when its alpha exceeds this (1/255: visible in an 8-bit image).
+pub const COVERED_ALPHA: f32 = 1.0 / 255.0;
 
 impl RgbaImage {
     pub fn from_f64(width: u32, height: u32, px: &[[f64; 4]]) -> Self {
@@ -47,36 +104,55 @@ impl RgbaImage {
 
     /// Fraction of pixels with alpha above 1/255.
     pub fn coverage(&self) -> f64 {
-        self.data.iter().filter(|p| p[3] > 1.0 / 255.0).count() as f64 / self.data.len().max(1) as f64
+        self.data.iter().filter(|p| p[3] > COVERED_ALPHA).count() as f64 / self.data.len().max(1) as f64
     }
 
     /// Error against `reference` (same size); `threshold` is the visible-difference level.
     pub fn error(&self, reference: &RgbaImage, threshold: f64) -> ImageError {
         assert_eq!((self.width, self.height), (reference.width, reference.height), "image sizes differ");
         let mut sum = 0.0;
+        let mut sum_covered = 0.0;
         let mut max_abs: f64 = 0.0;
         let mut over = 0usize;
+        let mut over_covered = 0usize;
+        let mut covered = 0usize;
         for (a, b) in self.data.iter().zip(&reference.data) {
+            // A NaN alpha counts as covered: it is an error to show, not background.
+            let is_covered = !(a[3] <= COVERED_ALPHA && b[3] <= COVERED_ALPHA);
+            let mut pix_sq = 0.0;
             let mut pix_max: f64 = 0.0;
             for c in 0..4 {
                 let d = (a[c] as f64 - b[c] as f64).abs();
                 let d = if d.is_nan() { f64::INFINITY } else { d };
-                sum += d * d;
+                pix_sq += d * d;
                 pix_max = pix_max.max(d);
             }
+            sum += pix_sq;
             max_abs = max_abs.max(pix_max);
             if pix_max > threshold {
                 over += 1;
             }
+            if is_covered {
+                covered += 1;
+                sum_covered += pix_sq;
+                if pix_max > threshold {
+                    over_covered += 1;
+                }
+            }
         }
         let n = self.data.len().max(1) as f64;
         let rmse = (sum / (4.0 * n)).sqrt();
+        let nc = covered.max(1) as f64;
         ImageError {
             rmse,
             max_abs,
             psnr_db: if rmse > 0.0 { 20.0 * (1.0 / rmse).log10() } else { f64::INFINITY },
             pct_over: 100.0 * over as f64 / n,
             threshold,
+            covered,
+            pixels: self.data.len(),
+            rmse_covered: (sum_covered / (4.0 * nc)).sqrt(),
+            pct_over_covered: 100.0 * over_covered as f64 / nc,
         }
     }
 
@@ -127,4 +203,50 @@ pub fn save_counts_png(
     let px: Vec<u8> =
         counts.iter().flat_map(|&c| if c == 0 { [0, 0, 0] } else { ramp(c as f64 / scale.max(1) as f64) }).collect();
     image::save_buffer(path, &px, width, height, image::ExtendedColorType::Rgb8)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn image(w: u32, h: u32, f: impl Fn(u32, u32) -> [f32; 4]) -> RgbaImage {
+        RgbaImage { width: w, height: h, data: (0..w * h).map(|i| f(i % w, i / w)).collect() }
+    }
+
+    /// A 2x2 object in a 20x20 frame with one pixel of four wrong: 0.25% of the frame but 25%
+    /// of the object. The covered metrics see the 25%, and a 1% tolerance refuses it.
+    #[test]
+    fn covered_metrics_are_not_diluted_by_the_background() {
+        let object = |x: u32, y: u32| x < 2 && y < 2;
+        let a = image(20, 20, |x, y| if object(x, y) { [0.5, 0.5, 0.5, 1.0] } else { [0.0; 4] });
+        let b = image(20, 20, |x, y| match (x, y) {
+            (0, 0) => [0.0, 0.5, 0.5, 1.0],
+            _ if object(x, y) => [0.5, 0.5, 0.5, 1.0],
+            _ => [0.0; 4],
+        });
+        let e = a.error(&b, 2.0 / 255.0);
+        assert_eq!((e.covered, e.pixels), (4, 400));
+        assert!((e.pct_over - 0.25).abs() < 1e-12, "{e}");
+        assert!((e.pct_over_covered - 25.0).abs() < 1e-12, "{e}");
+        // One channel off by 0.5: whole-frame RMSE sqrt(0.25 / 1600), covered sqrt(0.25 / 16).
+        assert!((e.rmse - (0.25f64 / 1600.0).sqrt()).abs() < 1e-12, "{e}");
+        assert!((e.rmse_covered - (0.25f64 / 16.0).sqrt()).abs() < 1e-12, "{e}");
+        let tol = Tolerance { rmse: 0.02, max_abs: 1.0, pct_over: 1.0 };
+        let v = tol.violations(&e).expect("25% of the object is over a 1% tolerance");
+        assert!(v.contains("covered RMSE") && v.contains("of covered pixels"), "{v}");
+        assert!(!v.contains("% of pixels over"), "the whole-frame share passes: {v}");
+    }
+
+    /// A pixel one image covers and the other misses counts as covered; empty frames give 0.
+    #[test]
+    fn coverage_is_the_union_and_empty_frames_are_zero() {
+        let empty = image(4, 4, |_, _| [0.0; 4]);
+        let one = image(4, 4, |x, y| if (x, y) == (1, 1) { [0.3, 0.3, 0.3, 0.3] } else { [0.0; 4] });
+        let e = empty.error(&one, 2.0 / 255.0);
+        assert_eq!(e.covered, 1);
+        assert_eq!(e.pct_over_covered, 100.0);
+        let e = empty.error(&empty, 2.0 / 255.0);
+        assert_eq!((e.covered, e.rmse_covered, e.pct_over_covered), (0, 0.0, 0.0));
+        assert!(Tolerance { rmse: 0.0, max_abs: 0.0, pct_over: 0.0 }.admits(&e));
+    }
 }

@@ -54,9 +54,11 @@ fn pre_integrated_spiky_tf_perspective_every_builder() {
             );
             // The reference is the exact integral, so Engel's colour approximation shows
             // here too; the bound is the same for all three builders.
-            // (measured RMSE 2.1e-3, 1.4% of pixels over 2/255: the spikes are narrower than
-            // the table's bilinear footprint.)
-            check_against_reference(ctx, sh, &s, Tolerance { rmse: 4e-3, max_abs: 0.15, pct_over: 2.5 }, 0.02);
+            // (measured RMSE 2.1e-3 over the frame, 6.5e-3 over the 697 covered pixels; 1.4%
+            // of the frame's pixels but 12.5% of the covered ones over 2/255: the spikes are
+            // narrower than the table's bilinear footprint. The frame-wide 2.5% bound this
+            // test had hid that an eighth of the object is visibly off.)
+            check_against_reference(ctx, sh, &s, Tolerance { rmse: 8e-3, max_abs: 0.15, pct_over: 15.0 }, 0.02);
         }
     });
 }

@@ -37,6 +37,7 @@ fn a_tiny_sweep_writes_consistent_outputs() {
     assert_eq!(lines.len(), 9);
     let header: Vec<&str> = lines[0].split(',').collect();
     let col = header.iter().position(|h| *h == "frame_ms_median").unwrap();
+    let col_cov = header.iter().position(|h| *h == "pct_over_covered").expect("the covered-pixel share is reported");
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("results.json")).unwrap()).unwrap();
     let results = json["results"].as_array().unwrap();
@@ -51,6 +52,11 @@ fn a_tiny_sweep_writes_consistent_outputs() {
                 let diff = r["diff_image"].as_str().unwrap();
                 assert!(image::open(dir.join(diff)).is_ok(), "{diff}");
                 assert!(r["rmse"].as_f64().unwrap().is_finite());
+                // Both error scopes are reported: the whole frame and the covered pixels.
+                assert!(r["rmse_covered"].as_f64().unwrap().is_finite());
+                let pc = r["pct_over_covered"].as_f64().unwrap();
+                let c: f64 = cells[col_cov].parse().unwrap_or_else(|_| panic!("{line}"));
+                assert!((c - pc).abs() < 1e-3 && pc >= r["pct_over"].as_f64().unwrap() - 1e-9, "{c} vs {pc}");
                 assert!(r["samples_per_ray_max"].as_u64().unwrap() > 0);
             }
             None => assert!(cells[col].is_empty()),

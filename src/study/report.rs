@@ -15,7 +15,7 @@ fn opt<T: std::fmt::Display>(v: Option<T>) -> String {
 
 pub fn csv(o: &Outcome) -> String {
     let mut s = String::from(
-        "index,config,technique,classification,dataset,viewport,samples,precision,frame_ms_median,frame_ms_min,frame_ms_max,frame_ms_iqr,cpu_submit_ms_median,fragment_invocations,occlusion_samples,samples_per_ray_mean,samples_per_ray_max,rmse,rmse_same_sampling,psnr_db,max_abs,pct_over,repeats,msamples_per_s,ceiling_msamples_per_s,fraction_of_ceiling,diff_image,note\n",
+        "index,config,technique,classification,dataset,viewport,samples,precision,frame_ms_median,frame_ms_min,frame_ms_max,frame_ms_iqr,cpu_submit_ms_median,fragment_invocations,occlusion_samples,samples_per_ray_mean,samples_per_ray_max,rmse,rmse_same_sampling,psnr_db,max_abs,pct_over,rmse_covered,pct_over_covered,repeats,msamples_per_s,ceiling_msamples_per_s,fraction_of_ceiling,diff_image,note\n",
     );
     for r in &o.rows {
         let f = r.frame_ms;
@@ -44,6 +44,8 @@ pub fn csv(o: &Outcome) -> String {
             opt(r.psnr_db.map(|v| format!("{v:.2}"))),
             opt(r.max_abs.map(|v| format!("{v:.5}"))),
             opt(r.pct_over.map(|v| format!("{v:.3}"))),
+            opt(r.rmse_covered.map(|v| format!("{v:.6}"))),
+            opt(r.pct_over_covered.map(|v| format!("{v:.3}"))),
             r.repeats.to_string(),
             opt(r.msamples_per_s.map(|v| format!("{v:.3}"))),
             opt(r.ceiling_msamples_per_s.map(|v| format!("{v:.3}"))),

@@ -234,6 +234,10 @@ pub struct Row {
     pub psnr_db: Option<f64>,
     pub max_abs: Option<f64>,
     pub pct_over: Option<f64>,
+    /// RMSE and the share of pixels over `visible` among the covered pixels only (either
+    /// image's alpha above 1/255): the error of a small object, undiluted by background.
+    pub rmse_covered: Option<f64>,
+    pub pct_over_covered: Option<f64>,
     pub repeats: u32,
     /// Volume samples per second: the samples per ray summed (as counted above), over the median
     /// frame time.
@@ -387,6 +391,8 @@ fn measure(
         psnr_db: Some(e.psnr_db),
         max_abs: Some(e.max_abs),
         pct_over: Some(e.pct_over),
+        rmse_covered: Some(e.rmse_covered),
+        pct_over_covered: Some(e.pct_over_covered),
         repeats,
         msamples_per_s: Some(rate * 1e-6),
         ceiling_msamples_per_s: Some(ceiling * 1e-6),
@@ -546,6 +552,8 @@ fn not_applicable(index: usize, note: String) -> Row {
         psnr_db: None,
         max_abs: None,
         pct_over: None,
+        rmse_covered: None,
+        pct_over_covered: None,
         repeats: 0,
         msamples_per_s: None,
         ceiling_msamples_per_s: None,

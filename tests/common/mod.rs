@@ -43,14 +43,9 @@ pub const VISIBLE: f64 = 2.0 / 255.0;
 /// and miss on the other, so a few silhouette pixels may differ entirely.
 pub const ISO_TOL: Tolerance = Tolerance { rmse: 0.01, max_abs: f64::INFINITY, pct_over: 1.0 };
 
-/// Tolerances for one comparison.
-#[derive(Clone, Copy, Debug)]
-pub struct Tolerance {
-    pub rmse: f64,
-    pub max_abs: f64,
-    /// Largest share of pixels (percent) allowed over VISIBLE.
-    pub pct_over: f64,
-}
+/// Tolerances for one comparison: RMSE and the share of pixels over VISIBLE bind over the
+/// whole frame and over the covered pixels alike (see `voltex::frame::Tolerance`).
+pub use voltex::frame::Tolerance;
 
 /// Render on the GPU and in the f64 reference, check finiteness, coverage and tolerance.
 pub fn check_against_reference(
@@ -69,10 +64,9 @@ pub fn check_against_reference(
     assert!(cov >= min_coverage, "reference coverage {cov:.3} below {min_coverage}: the view shows too little to test");
     let err = gpu.image.error(&r, VISIBLE);
     eprintln!("{:?} {:?}: {err}", scene.classification, scene.camera.projection);
-    assert!(
-        err.rmse <= tol.rmse && err.max_abs <= tol.max_abs && err.pct_over <= tol.pct_over,
-        "GPU vs f64 reference outside tolerance {tol:?}: {err}"
-    );
+    if let Some(v) = tol.violations(&err) {
+        panic!("GPU vs f64 reference outside tolerance {tol:?}: {v}\n{err}");
+    }
     err
 }
 
