@@ -62,20 +62,22 @@ pub struct Tolerance {
 impl Tolerance {
     /// None when `e` is within every bound; else the bounds it exceeds.
     pub fn violations(&self, e: &ImageError) -> Option<String> {
+        // False for NaN: a NaN error is outside every bound.
+        let within = |x: f64, bound: f64| x <= bound;
         let mut v = Vec::new();
-        if !(e.rmse <= self.rmse) {
+        if !within(e.rmse, self.rmse) {
             v.push(format!("RMSE {:.5} > {}", e.rmse, self.rmse));
         }
-        if !(e.rmse_covered <= self.rmse) {
+        if !within(e.rmse_covered, self.rmse) {
             v.push(format!("covered RMSE {:.5} > {}", e.rmse_covered, self.rmse));
         }
-        if !(e.max_abs <= self.max_abs) {
+        if !within(e.max_abs, self.max_abs) {
             v.push(format!("max {:.4} > {}", e.max_abs, self.max_abs));
         }
-        if !(e.pct_over <= self.pct_over) {
+        if !within(e.pct_over, self.pct_over) {
             v.push(format!("{:.2}% of pixels over > {}%", e.pct_over, self.pct_over));
         }
-        if !(e.pct_over_covered <= self.pct_over) {
+        if !within(e.pct_over_covered, self.pct_over) {
             v.push(format!("{:.2}% of covered pixels over > {}%", e.pct_over_covered, self.pct_over));
         }
         (!v.is_empty()).then(|| v.join(", "))
