@@ -154,6 +154,31 @@ fn study_runs_the_quick_sweep_end_to_end() {
     fails_with(&["study", "/nonexistent/study.toml"], "/nonexistent/study.toml");
 }
 
+/// A key with no effect is one warning on stderr (and the command still succeeds); with
+/// --strict it is an error naming the key.
+#[test]
+fn keys_with_no_effect_warn_and_strict_refuses_them() {
+    let png = out_dir().join("warn.png");
+    let small = ["--set", "viewport.width=8", "--set", "viewport.height=8", "--set", "samples=8"];
+    for cmd in ["check", "render"] {
+        let mut c = voltex();
+        c.args([cmd, "--set", "iom.steps=4"]);
+        if cmd == "render" {
+            c.args(small).args(["--validation", "on", "-o"]).arg(&png);
+        }
+        let out = c.output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{cmd}: {err}");
+        let warnings: Vec<&str> = err.lines().filter(|l| l.starts_with("warning:")).collect();
+        assert_eq!(warnings.len(), 1, "{cmd}: {err}");
+        assert!(warnings[0].contains("iom.steps has no effect") && warnings[0].contains("IOS"), "{cmd}: {err}");
+        fails_with(&[cmd, "--strict", "--set", "iom.steps=4"], "iom.steps has no effect");
+    }
+    // Without such keys --strict changes nothing.
+    let out = voltex().args(["check", "--strict", "--set", "technique=iom", "--set", "iom.steps=4"]).output().unwrap();
+    assert!(out.status.success() && out.stderr.is_empty(), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
 #[test]
 fn devices_lists_at_least_one() {
     let out = voltex().arg("devices").output().unwrap();

@@ -152,3 +152,53 @@ fn relative_raw_paths_resolve_against_the_scene_folder() {
     let e = file::load(&dir.join("bad.toml"), &[]).unwrap_err().to_string();
     assert!(e.contains("bad.toml:3") && e.contains("27"), "{e}");
 }
+
+fn warned(text: &str, overrides: &[&str]) -> Vec<String> {
+    let o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
+    let (_, w) = file::parse_with_warnings(text, "s.toml", None, &o).unwrap_or_else(|e| panic!("{e}"));
+    w.iter().map(|w| w.to_string()).collect()
+}
+
+/// A key that cannot change the frame under the scene's technique or classification gets one
+/// warning naming it, where it was written and why; keys the user did not write get none.
+#[test]
+fn keys_with_no_effect_are_warned_about_once_where_written() {
+    let w = warned("technique = \"ios\"\n[iom]\nsteps = 4\nquery_every = 2\n", &[]);
+    assert_eq!(w.len(), 2, "{w:?}");
+    assert!(w[0].starts_with("s.toml:3: iom.steps has no effect: ") && w[0].contains("IOS"), "{w:?}");
+    assert!(w[1].starts_with("s.toml:4: iom.query_every"), "{w:?}");
+    // The thesis's examples of the issue: ERT for first-hit iso, leap_rule with leaping off,
+    // lighting for iso.
+    let w = warned("classification = \"iso\"\nlighting = false\n[accel]\nert = 0.5\nleap_rule = \"threshold\"\n", &[]);
+    let keys: Vec<&str> = w.iter().map(|w| w.split(' ').nth(1).unwrap()).collect();
+    assert_eq!(keys, ["lighting", "accel.ert", "accel.leap_rule"], "{w:?}");
+    assert!(w[1].contains("first-hit") && w[2].contains("leaping is off"), "{w:?}");
+    // A --set of a key the file also writes: one warning, naming the override.
+    let w = warned("[iom]\nsteps = 4\n", &["iom.steps=8"]);
+    assert_eq!(w, ["--set iom.steps=8: iom.steps has no effect: the [iom] options are for technique = \"iom\"; this scene is IOS"]);
+    // Keys that matter, and defaults nobody wrote, give nothing.
+    assert!(warned("technique = \"iom\"\n[iom]\nsteps = 4\n", &[]).is_empty());
+    assert!(warned("classification = \"iso\"\niso = 0.3\n", &[]).is_empty());
+    assert!(warned("", &["classification=iso"]).is_empty());
+    // The embedded default writes lighting = true; switching it to iso warns about nothing the
+    // user wrote.
+    let (_, w) = file::default_with_warnings(&["classification=iso".to_string()]).unwrap();
+    assert!(w.is_empty(), "{w:?}");
+    let (_, w) =
+        file::default_with_warnings(&["classification=iso".to_string(), "lighting=false".to_string()]).unwrap();
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(w[0].to_string().starts_with("--set lighting=false: lighting has no effect"), "{w:?}");
+}
+
+/// The shipped scenes write no key that does nothing (they pass `voltex render --strict`).
+#[test]
+fn shipped_scenes_have_no_keys_without_effect() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes");
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().and_then(|x| x.to_str()) == Some("toml") {
+            let (_, w) = file::load_with_warnings(&p, &[]).unwrap_or_else(|e| panic!("{e}"));
+            assert!(w.is_empty(), "{}: {w:?}", p.display());
+        }
+    }
+}

@@ -53,10 +53,13 @@ struct Cli {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = (|| -> anyhow::Result<demo::Report> {
-        let scene = match &cli.scene {
-            Some(p) => file::load(p, &cli.set)?,
-            None => file::default_with(&cli.set)?,
+        let (scene, warnings) = match &cli.scene {
+            Some(p) => file::load_with_warnings(p, &cli.set)?,
+            None => file::default_with_warnings(&cli.set)?,
         };
+        for w in &warnings {
+            eprintln!("warning: {w}");
+        }
         let keys = controls::parse_script(cli.keys.as_deref().unwrap_or("")).map_err(anyhow::Error::msg)?;
         if !(cli.print_every.is_finite() && cli.print_every > 0.0) {
             anyhow::bail!("--print-every {}: must be a positive number of seconds", cli.print_every);

@@ -63,6 +63,11 @@ struct SceneArgs {
     /// --set camera.yaw=30 --set classification=iso. Repeatable.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
+    /// Make a scene key that has no effect on the frame (an option of a technique or
+    /// classification the scene does not use, such as iom.* under IOS) an error instead of a
+    /// warning. Only keys written in the scene file or with --set are checked.
+    #[arg(long)]
+    strict: bool,
 }
 
 #[derive(Args)]
@@ -134,11 +139,21 @@ struct RenderArgs {
     validation: ValidationArg,
 }
 
+/// The scene, with one warning on stderr for each key the user wrote that has no effect
+/// (an error with --strict).
 fn load_scene(a: &SceneArgs) -> Result<Scene> {
-    Ok(match &a.scene {
-        Some(p) => file::load(p, &a.set)?,
-        None => file::default_with(&a.set)?,
-    })
+    let (scene, warnings) = match &a.scene {
+        Some(p) => file::load_with_warnings(p, &a.set)?,
+        None => file::default_with_warnings(&a.set)?,
+    };
+    if a.strict && !warnings.is_empty() {
+        let list: Vec<String> = warnings.iter().map(|w| format!("  {w}")).collect();
+        bail!("{} scene key(s) have no effect (--strict makes that an error):\n{}", warnings.len(), list.join("\n"));
+    }
+    for w in &warnings {
+        eprintln!("warning: {w}");
+    }
+    Ok(scene)
 }
 
 fn stats(v: &mut [f64]) -> (f64, f64, f64) {

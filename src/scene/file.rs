@@ -252,6 +252,116 @@ fn check_files(scene: &Scene, origin: &str, text: &str) -> Result<(), SceneError
     Ok(())
 }
 
+/// A key the user wrote that has no effect on the scene's frame (see `super::inert`): where
+/// (file and line, or the --set override), which key, why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneWarning {
+    pub origin: String,
+    pub line: Option<usize>,
+    pub key: String,
+    pub reason: String,
+}
+
+impl fmt::Display for SceneWarning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.origin)?;
+        if let Some(l) = self.line {
+            write!(f, ":{l}")?;
+        }
+        write!(f, ": {} has no effect: {}", self.key, self.reason)
+    }
+}
+
+/// The dotted key paths a TOML table writes, leaves only: `[camera] yaw = 1` gives
+/// `camera.yaw`; an array of tables (`[[isos]]`) is reported whole, as `isos`.
+fn flatten_keys(t: &toml::Table, prefix: &str, out: &mut Vec<String>) {
+    for (k, v) in t {
+        let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+        match v {
+            toml::Value::Table(sub) => flatten_keys(sub, &key, out),
+            _ => out.push(key),
+        }
+    }
+}
+
+/// The keys a user wrote: those of the file `text` (with their lines) and of the overrides
+/// (each with its `--set` origin), in that order.
+fn written_keys(text: &str, origin: &str, overrides: &[String]) -> Vec<(String, String, Option<usize>)> {
+    let mut out = Vec::new();
+    if let Ok(t) = text.parse::<toml::Table>() {
+        let mut keys = Vec::new();
+        flatten_keys(&t, "", &mut keys);
+        out.extend(keys.into_iter().map(|k| {
+            let header = format!("[[{k}]]");
+            let line = locate(text, &k).or_else(|| text.lines().position(|l| l.trim() == header).map(|i| i + 1));
+            (k, origin.to_string(), line)
+        }));
+        // In the order the file writes them.
+        out.sort_by_key(|(_, _, line)| line.unwrap_or(usize::MAX));
+    }
+    for o in overrides {
+        let key = o.split('=').next().unwrap_or("").trim().to_string();
+        let value = o.split_once('=').map(|(_, v)| v.trim()).unwrap_or("");
+        // `--set camera={ yaw = 3 }` writes the table's keys.
+        let mut keys = Vec::new();
+        if let Ok(t) = format!("v = {value}").parse::<toml::Table>() {
+            if let Some(toml::Value::Table(sub)) = t.get("v") {
+                flatten_keys(sub, &key, &mut keys);
+            }
+        }
+        if keys.is_empty() {
+            keys.push(key);
+        }
+        out.extend(keys.into_iter().map(|k| (k, format!("--set {o}"), None)));
+    }
+    out
+}
+
+/// The warnings for the keys a user wrote (file `text` as `origin`, and `overrides`) that have
+/// no effect on `scene`: one per key (the --set one where both wrote it).
+pub fn warnings(scene: &Scene, text: &str, origin: &str, overrides: &[String]) -> Vec<SceneWarning> {
+    let inert = super::inert::inert_keys(scene);
+    let mut out: Vec<SceneWarning> = Vec::new();
+    for (key, origin, line) in written_keys(text, origin, overrides) {
+        if let Some(i) = inert.iter().find(|i| super::inert::covers(i.key, &key)) {
+            let w = SceneWarning { origin, line, key: key.clone(), reason: i.reason.clone() };
+            match out.iter_mut().find(|w| w.key == key) {
+                Some(old) => *old = w,
+                None => out.push(w),
+            }
+        }
+    }
+    out
+}
+
+/// `parse`, and the warnings for the keys written in `text` or `overrides` that have no effect.
+pub fn parse_with_warnings(
+    text: &str,
+    origin: &str,
+    base_dir: Option<&Path>,
+    overrides: &[String],
+) -> Result<(Scene, Vec<SceneWarning>), SceneError> {
+    let scene = parse(text, origin, base_dir, overrides)?;
+    let w = warnings(&scene, text, origin, overrides);
+    Ok((scene, w))
+}
+
+/// `load`, and the warnings for the keys the file or the overrides wrote that have no effect.
+pub fn load_with_warnings(path: &Path, overrides: &[String]) -> Result<(Scene, Vec<SceneWarning>), SceneError> {
+    let scene = load(path, overrides)?;
+    let text = std::fs::read_to_string(path).unwrap_or_default();
+    let w = warnings(&scene, &text, &path.display().to_string(), overrides);
+    Ok((scene, w))
+}
+
+/// `default_with`, and the warnings for the overrides that have no effect (the embedded
+/// default's own keys are not the user's, and are not reported).
+pub fn default_with_warnings(overrides: &[String]) -> Result<(Scene, Vec<SceneWarning>), SceneError> {
+    let scene = default_with(overrides)?;
+    let w = warnings(&scene, "", "<embedded default scene>", overrides);
+    Ok((scene, w))
+}
+
 /// Load a scene file.
 pub fn load(path: &Path, overrides: &[String]) -> Result<Scene, SceneError> {
     let text = std::fs::read_to_string(path).map_err(|e| SceneError {

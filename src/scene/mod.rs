@@ -6,6 +6,7 @@
 pub mod camera;
 pub mod effects;
 pub mod file;
+pub mod inert;
 
 use crate::classify::iso::{IsoSurface, IsoTables};
 use crate::classify::preint::{self, PreTable};
