@@ -76,6 +76,57 @@ fn help_documents_every_option_and_scene_key() {
     }
 }
 
+/// Key paths of a TOML document: tables and leaves, `isos[].value` inside arrays of tables.
+fn toml_keys(t: &toml::Table, prefix: &str, out: &mut Vec<String>) {
+    for (k, v) in t {
+        let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+        out.push(key.clone());
+        match v {
+            toml::Value::Table(sub) => toml_keys(sub, &key, out),
+            toml::Value::Array(a) => {
+                a.iter().filter_map(|e| e.as_table()).for_each(|e| toml_keys(e, &format!("{key}[]"), out))
+            }
+            _ => {}
+        }
+    }
+}
+
+/// Every key --print-scene prints, for scenes that between them set every optional key
+/// (dataset.distance, window, steps options, raw options, multi-iso surfaces, an effect), is
+/// listed in render --help.
+#[test]
+fn help_lists_every_key_print_scene_prints() {
+    let help = String::from_utf8_lossy(&voltex().args(["render", "--help"]).output().unwrap().stdout).into_owned();
+    let raw = out_dir().join("keys.raw");
+    std::fs::write(&raw, [0u8; 8]).unwrap();
+    let scenes = [
+        String::new(),
+        "[dataset]\nkind = \"steps\"\ndims = [8, 8, 8]\nlevels = 3\ntype = \"f32\"\noffset = 1.0\nscale = 2.0\n\
+         window = [1.0, 5.0]\ninvert = true\ndistance = { threshold = 0.5, range = 8.0 }\n"
+            .to_string(),
+        format!("[dataset]\nkind = \"raw\"\npath = {:?}\ndims = [2, 2, 2]\ntype = \"u8\"\n", raw.to_str().unwrap()),
+        "classification = \"multi-iso\"\n[[isos]]\nvalue = 0.4\nfront = [1, 0, 0]\nback = [0, 0, 1]\nopacity = 0.5\n\
+         [[effects]]\nkind = \"depth-cue\"\n"
+            .to_string(),
+    ];
+    let mut seen = Vec::new();
+    for (i, text) in scenes.iter().enumerate() {
+        let p = out_dir().join(format!("keys-{i}.toml"));
+        std::fs::write(&p, text).unwrap();
+        let out = voltex().args(["render", "--print-scene"]).arg(&p).output().unwrap();
+        assert!(out.status.success(), "{text}: {}", String::from_utf8_lossy(&out.stderr));
+        let printed: toml::Table = String::from_utf8_lossy(&out.stdout).parse().unwrap();
+        toml_keys(&printed, "", &mut seen);
+    }
+    for must in ["dataset.distance.threshold", "dataset.path", "isos[].back", "effects[].strength", "dataset.offset"] {
+        assert!(seen.iter().any(|k| k == must), "the scenes print no {must}: {seen:?}");
+    }
+    for k in &seen {
+        let listed = help.contains(&format!("  {k} ")) || help.contains(&format!("[{k}]"));
+        assert!(listed, "render --help does not list `{k}`, which --print-scene prints:\n{help}");
+    }
+}
+
 #[test]
 fn check_reports_variants_resources_and_passes() {
     let out = voltex()

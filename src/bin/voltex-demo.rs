@@ -22,7 +22,7 @@ enum ValidationArg {
 /// samples, iso-value, light and TF, and watch the GPU time of each pass (timestamp queries,
 /// rolling median of 30 frames) in the title bar and the terminal.
 #[derive(Parser)]
-#[command(name = "voltex-demo", version, after_help = controls::CONTROLS, after_long_help = format!("{}\n\n{}", controls::CONTROLS, file::KEYS_HELP))]
+#[command(name = "voltex-demo", version, after_help = controls::CONTROLS, after_long_help = format!("{}\n\n{}", controls::CONTROLS, voltex::scene::keys::help()))]
 struct Cli {
     /// Scene file (TOML). Without one, the embedded default scene.
     scene: Option<PathBuf>,

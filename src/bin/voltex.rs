@@ -42,11 +42,11 @@ enum Command {
     /// With no scene file it renders the embedded default (assets/scenes/default.toml): the
     /// synthetic hydrogen-orbital dataset (64^3), IOS ray casting, lit post-classification,
     /// 512x512, 256 samples.
-    #[command(after_long_help = file::KEYS_HELP)]
+    #[command(after_long_help = voltex::scene::keys::help())]
     Render(Box<RenderArgs>),
     /// Validate a scene without rendering; print what would be compiled and allocated.
     /// With --hard, run the hard-case corpus instead and print its matrix.
-    #[command(after_long_help = file::KEYS_HELP)]
+    #[command(after_long_help = voltex::scene::keys::help())]
     Check(CheckArgs),
     /// Run a study: a base scene swept over axes; writes results.csv, results.json,
     /// report.md, plots and difference images into --out.

@@ -7,6 +7,7 @@ pub mod camera;
 pub mod effects;
 pub mod file;
 pub mod inert;
+pub mod keys;
 
 use crate::classify::iso::{IsoSurface, IsoTables};
 use crate::classify::preint::{self, PreTable};
