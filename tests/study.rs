@@ -104,16 +104,39 @@ fn split_csv(line: &str) -> Vec<String> {
 }
 
 /// Every shipped study parses, its base is a valid scene and every configuration is either a
-/// valid scene or (for combinations the renderers refuse) refused with a reason.
+/// valid scene or refused by the scene's validation with the key at fault and a reason (the
+/// study records those as not applicable). A configuration that fails for any other reason
+/// (a missing file, a malformed value) fails here.
 #[test]
-fn shipped_studies_parse() {
+fn shipped_studies_parse_and_every_configuration_is_valid_or_refused_with_a_reason() {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/studies");
     let mut n = 0;
     for e in std::fs::read_dir(dir).unwrap() {
         let p = e.unwrap().path();
         if p.extension().is_some_and(|x| x == "toml") {
             let s = voltex::study::sweep::Study::load(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
-            assert!(!s.configurations().is_empty(), "{}", p.display());
+            let configs = s.configurations();
+            assert!(!configs.is_empty(), "{}", p.display());
+            let mut valid = 0;
+            for set in &configs {
+                match s.scene(set) {
+                    Ok(scene) => {
+                        scene.validate().unwrap_or_else(|e| panic!("{} {set:?}: {e:?}", p.display()));
+                        valid += 1;
+                    }
+                    Err(e) => {
+                        // A refusal names the key at fault and says why; the file checks
+                        // (dataset.path, tf) are failures, not combinations.
+                        let key = e.key.clone().unwrap_or_default();
+                        assert!(
+                            !key.is_empty() && !["dataset.path", "tf"].contains(&key.as_str()) && e.message.len() > 10,
+                            "{} {set:?}: not a refusal with a reason: {e}",
+                            p.display()
+                        );
+                    }
+                }
+            }
+            assert!(valid > 0, "{}: no configuration is a valid scene", p.display());
             n += 1;
         }
     }

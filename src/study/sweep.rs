@@ -133,7 +133,8 @@ impl Study {
         Ok(study)
     }
 
-    fn scene(&self, set: &[String]) -> Result<Scene, file::SceneError> {
+    /// The scene of one configuration (`set`: its overrides, as `configurations` gives them).
+    pub fn scene(&self, set: &[String]) -> Result<Scene, file::SceneError> {
         file::parse(&self.base_text, &self.base_origin, self.base_dir.as_deref(), set)
     }
 
