@@ -45,7 +45,41 @@ fn render_iso_perspective() {
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    assert!(std::fs::metadata(&png).unwrap().len() > 100);
+    // The PNG against the f64 reference of the same scene, composited the same way. An
+    // iso-surface may flip a few silhouette pixels entirely (a sample within float32 rounding
+    // of the iso-value), so: at most 1% of the covered pixels more than 2/255 off, RMSE over the
+    // covered pixels at most 0.01 (as tests/common's ISO_TOL).
+    let set = ["viewport.width=64".to_string(), "viewport.height=48".to_string()];
+    let scene = voltex::scene::file::load(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/bucky-iso.toml").as_path(),
+        &set,
+    )
+    .unwrap();
+    assert_eq!(scene.camera.projection, voltex::scene::Projection::Perspective);
+    let prep = voltex::scene::Prepared::new(&scene).unwrap();
+    let r = voltex::reference::render(&scene, &prep);
+    let reference = voltex::frame::RgbaImage::from_f64(r.width, r.height, &r.rgba).to_rgb8(scene.background);
+    let img = image::open(&png).unwrap().to_rgb8();
+    assert_eq!(img.dimensions(), (64, 48));
+    let bg = scene.background.map(|c| (c * 255.0).round() as u8);
+    let (mut covered, mut over, mut sq) = (0usize, 0usize, 0.0f64);
+    for (a, b) in img.as_raw().chunks_exact(3).zip(reference.chunks_exact(3)) {
+        if a == bg && b == bg {
+            continue;
+        }
+        covered += 1;
+        let d: Vec<f64> = (0..3).map(|c| (a[c] as f64 - b[c] as f64).abs() / 255.0).collect();
+        sq += d.iter().map(|x| x * x).sum::<f64>();
+        over += d.iter().any(|x| *x > 2.0 / 255.0) as usize;
+    }
+    let rmse = (sq / (3.0 * covered.max(1) as f64)).sqrt();
+    let pct = 100.0 * over as f64 / covered.max(1) as f64;
+    eprintln!("iso perspective PNG vs reference: {covered} covered pixels, RMSE {rmse:.5}, {pct:.2}% over 2/255");
+    assert!(covered > 64 * 48 / 20, "only {covered} pixels show the volume");
+    assert!(
+        rmse <= 0.01 && pct <= 1.0,
+        "the PNG differs from the reference: RMSE {rmse:.5}, {pct:.2}% of {covered} covered pixels over 2/255"
+    );
 }
 
 #[test]
