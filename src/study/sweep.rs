@@ -8,7 +8,8 @@
 //! Method, stated in the report: N frames after W warm-up frames; GPU time per pass and per
 //! frame from timestamps (median, min, max, interquartile range) and the CPU wall time of
 //! submit to fence; clock-free counters (fragment invocations, occlusion samples, samples
-//! per ray); error against the f64 reference at the same viewport. Lavapipe's timestamps are
+//! per ray, the latter counted by IOS in a separate untimed frame, so that no technique is
+//! timed with the counter); error against the f64 reference at the same viewport. Lavapipe's timestamps are
 //! CPU clock readings taken after flushes and shared with other processes, so the tool
 //! refuses to time on a loaded host unless forced, and repeats a configuration whose spread
 //! is too wide.
@@ -270,6 +271,18 @@ pub fn converged_scene(scene: &Scene, samples: u32) -> Scene {
     c
 }
 
+/// The scene a study times and the scene it counts samples with. Every technique is timed
+/// without the sample counter (a storage write per ray and a counter per sample would be in
+/// the timings of IOS alone); IOS counts the samples each ray takes itself (Fig 3.11, seeing
+/// leaping and skipping) in a separate frame with the counter compiled in. The other
+/// techniques have no counter: their samples per ray are the reference's model.
+pub fn timed_and_counted(scene: &Scene) -> (Scene, Option<Scene>) {
+    let timed = Scene { count_samples: false, ..scene.clone() };
+    let counted =
+        (scene.technique == crate::scene::Technique::Ios).then(|| Scene { count_samples: true, ..scene.clone() });
+    (timed, counted)
+}
+
 #[derive(Default)]
 struct Cache {
     converged: std::collections::HashMap<String, RgbaImage>,
@@ -286,16 +299,14 @@ fn measure(
     cache: &mut Cache,
 ) -> Result<(Row, ImageError), String> {
     let prep = Prepared::new(scene).map_err(|e| format!("{e:#}"))?;
-    // IOS counts the samples each ray takes itself (Fig 3.11): the study's work counter,
-    // which sees leaping and skipping; the other techniques report the reference's model.
-    let counted = Scene { count_samples: scene.technique == crate::scene::Technique::Ios, ..scene.clone() };
-    let mut r = Renderer::new(ctx, shaders, &counted, &prep).map_err(|e| e.to_string())?;
+    let (timed, counted) = timed_and_counted(scene);
+    let mut r = Renderer::new(ctx, shaders, &timed, &prep).map_err(|e| e.to_string())?;
     let mut attempt = 0;
     let result = loop {
         let mut frames = Vec::new();
         let mut err = None;
         for i in 0..(s.warmup + s.frames) {
-            match r.render(ctx, &counted) {
+            match r.render(ctx, &timed) {
                 Ok(f) if i >= s.warmup => frames.push(f),
                 Ok(_) => {}
                 Err(e) => {
@@ -339,9 +350,19 @@ fn measure(
     let e_same = last.image.error(&same, s.visible);
     let diff_name = format!("diff-{index:03}.png");
     save_difference(&last.image, &ref_img, &out_dir.join(&diff_name)).map_err(|e| e.to_string())?;
-    let (counts, rays) = match &last.sample_counts {
+    // The counting frame: rendered once, after the timed ones, and never timed.
+    let counting = match &counted {
+        Some(c) => {
+            let mut rc = Renderer::new(ctx, shaders, c, &prep).map_err(|e| format!("counting frame: {e}"))?;
+            let f = rc.render(ctx, c);
+            rc.destroy(ctx);
+            Some(f.map_err(|e| format!("counting frame: {e}"))?)
+        }
+        None => None,
+    };
+    let (counts, rays) = match counting.as_ref().and_then(|f| f.sample_counts.as_ref().map(|c| (f, c))) {
         // The GPU's counts over the rays that entered the volume (the pass's occlusion count).
-        Some(c) => (c.clone(), last.passes.first().and_then(|p| p.occlusion_samples)),
+        Some((f, c)) => (c.clone(), f.passes.first().and_then(|p| p.occlusion_samples)),
         None => (reference.samples.clone(), None),
     };
     let (spr_mean, spr_max) = crate::frame::sample_count_stats(&counts, rays);
@@ -582,6 +603,25 @@ mod tests {
         assert_eq!(c.len(), 12);
         assert!(c.iter().any(|x| x.contains(&"camera.yaw=30".to_string())));
         assert!(Study::parse("[axis]\n", "t", None).unwrap_err().contains("unknown section"));
+    }
+
+    /// Timings never include the sample counter, for any technique, even when the base scene
+    /// asks for it; only IOS gets a counting frame.
+    #[test]
+    fn every_technique_is_timed_without_the_sample_counter() {
+        use crate::scene::Technique;
+        for technique in [Technique::Ios, Technique::Oop, Technique::Iom] {
+            for count_samples in [false, true] {
+                let scene = Scene { technique, count_samples, ..Scene::default() };
+                let (timed, counted) = timed_and_counted(&scene);
+                assert!(!timed.count_samples, "{technique:?} is timed with the counter");
+                assert_eq!(timed, Scene { count_samples: false, ..scene.clone() }, "only the counter differs");
+                match technique {
+                    Technique::Ios => assert!(counted.is_some_and(|c| c.count_samples && c.technique == technique)),
+                    _ => assert!(counted.is_none(), "{technique:?} has no counter"),
+                }
+            }
+        }
         assert!(Study::parse("[axes]\nsamples = []\n", "t", None).unwrap_err().contains("empty"));
     }
 }
