@@ -6,7 +6,7 @@
 mod common;
 use common::with_gpu;
 use std::path::Path;
-use voltex::study::hard::{corpus, matrix, run_case, Status};
+use voltex::study::hard::{corpus, expected_cells, matrix, run_case, Status};
 
 #[test]
 fn every_hard_case_passes_everywhere_it_applies() {
@@ -23,6 +23,12 @@ fn every_hard_case_passes_everywhere_it_applies() {
         })
         .collect();
     assert!(failures.is_empty(), "{}", failures.join("\n"));
+    // Exactly the cells the corpus declares: every case x technique x classification, the
+    // declared ones not applicable, all others passed.
+    let (total, declared_na) = expected_cells(&cases);
     let passes = results.iter().filter(|r| matches!(r.status, Status::Pass)).count();
-    assert!(passes >= 3 * cases.len(), "too few applicable runs: {passes}");
+    let na = results.iter().filter(|r| matches!(r.status, Status::NotApplicable(_))).count();
+    assert_eq!(results.len(), total, "cells run");
+    assert_eq!(na, declared_na, "not-applicable cells");
+    assert_eq!(passes, total - declared_na, "passed cells");
 }

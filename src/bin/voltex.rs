@@ -244,6 +244,11 @@ fn check_hard(dir: &std::path::Path) -> Result<()> {
     if failed > 0 {
         bail!("{failed} hard-case run(s) failed");
     }
+    let (total, declared_na) = voltex::study::hard::expected_cells(&cases);
+    let na = results.iter().filter(|r| matches!(r.status, voltex::study::hard::Status::NotApplicable(_))).count();
+    if results.len() != total || na != declared_na {
+        bail!("{} cells ({na} n/a), but the corpus declares {total} ({declared_na} n/a)", results.len());
+    }
     Ok(())
 }
 
