@@ -45,7 +45,41 @@ fn render_iso_perspective() {
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    assert!(std::fs::metadata(&png).unwrap().len() > 100);
+    // The PNG against the f64 reference of the same scene, composited the same way. An
+    // iso-surface may flip a few silhouette pixels entirely (a sample within float32 rounding
+    // of the iso-value), so: at most 1% of the covered pixels more than 2/255 off, RMSE over the
+    // covered pixels at most 0.01 (as tests/common's ISO_TOL).
+    let set = ["viewport.width=64".to_string(), "viewport.height=48".to_string()];
+    let scene = voltex::scene::file::load(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/scenes/bucky-iso.toml").as_path(),
+        &set,
+    )
+    .unwrap();
+    assert_eq!(scene.camera.projection, voltex::scene::Projection::Perspective);
+    let prep = voltex::scene::Prepared::new(&scene).unwrap();
+    let r = voltex::reference::render(&scene, &prep);
+    let reference = voltex::frame::RgbaImage::from_f64(r.width, r.height, &r.rgba).to_rgb8(scene.background);
+    let img = image::open(&png).unwrap().to_rgb8();
+    assert_eq!(img.dimensions(), (64, 48));
+    let bg = scene.background.map(|c| (c * 255.0).round() as u8);
+    let (mut covered, mut over, mut sq) = (0usize, 0usize, 0.0f64);
+    for (a, b) in img.as_raw().chunks_exact(3).zip(reference.chunks_exact(3)) {
+        if a == bg && b == bg {
+            continue;
+        }
+        covered += 1;
+        let d: Vec<f64> = (0..3).map(|c| (a[c] as f64 - b[c] as f64).abs() / 255.0).collect();
+        sq += d.iter().map(|x| x * x).sum::<f64>();
+        over += d.iter().any(|x| *x > 2.0 / 255.0) as usize;
+    }
+    let rmse = (sq / (3.0 * covered.max(1) as f64)).sqrt();
+    let pct = 100.0 * over as f64 / covered.max(1) as f64;
+    eprintln!("iso perspective PNG vs reference: {covered} covered pixels, RMSE {rmse:.5}, {pct:.2}% over 2/255");
+    assert!(covered > 64 * 48 / 20, "only {covered} pixels show the volume");
+    assert!(
+        rmse <= 0.01 && pct <= 1.0,
+        "the PNG differs from the reference: RMSE {rmse:.5}, {pct:.2}% of {covered} covered pixels over 2/255"
+    );
 }
 
 #[test]
@@ -73,6 +107,57 @@ fn help_documents_every_option_and_scene_key() {
         "[viewport]",
     ] {
         assert!(help.contains(opt), "--help lacks {opt}:\n{help}");
+    }
+}
+
+/// Key paths of a TOML document: tables and leaves, `isos[].value` inside arrays of tables.
+fn toml_keys(t: &toml::Table, prefix: &str, out: &mut Vec<String>) {
+    for (k, v) in t {
+        let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+        out.push(key.clone());
+        match v {
+            toml::Value::Table(sub) => toml_keys(sub, &key, out),
+            toml::Value::Array(a) => {
+                a.iter().filter_map(|e| e.as_table()).for_each(|e| toml_keys(e, &format!("{key}[]"), out))
+            }
+            _ => {}
+        }
+    }
+}
+
+/// Every key --print-scene prints, for scenes that between them set every optional key
+/// (dataset.distance, window, steps options, raw options, multi-iso surfaces, an effect), is
+/// listed in render --help.
+#[test]
+fn help_lists_every_key_print_scene_prints() {
+    let help = String::from_utf8_lossy(&voltex().args(["render", "--help"]).output().unwrap().stdout).into_owned();
+    let raw = out_dir().join("keys.raw");
+    std::fs::write(&raw, [0u8; 8]).unwrap();
+    let scenes = [
+        String::new(),
+        "[dataset]\nkind = \"steps\"\ndims = [8, 8, 8]\nlevels = 3\ntype = \"f32\"\noffset = 1.0\nscale = 2.0\n\
+         window = [1.0, 5.0]\ninvert = true\ndistance = { threshold = 0.5, range = 8.0 }\n"
+            .to_string(),
+        format!("[dataset]\nkind = \"raw\"\npath = {:?}\ndims = [2, 2, 2]\ntype = \"u8\"\n", raw.to_str().unwrap()),
+        "classification = \"multi-iso\"\n[[isos]]\nvalue = 0.4\nfront = [1, 0, 0]\nback = [0, 0, 1]\nopacity = 0.5\n\
+         [[effects]]\nkind = \"depth-cue\"\n"
+            .to_string(),
+    ];
+    let mut seen = Vec::new();
+    for (i, text) in scenes.iter().enumerate() {
+        let p = out_dir().join(format!("keys-{i}.toml"));
+        std::fs::write(&p, text).unwrap();
+        let out = voltex().args(["render", "--print-scene"]).arg(&p).output().unwrap();
+        assert!(out.status.success(), "{text}: {}", String::from_utf8_lossy(&out.stderr));
+        let printed: toml::Table = String::from_utf8_lossy(&out.stdout).parse().unwrap();
+        toml_keys(&printed, "", &mut seen);
+    }
+    for must in ["dataset.distance.threshold", "dataset.path", "isos[].back", "effects[].strength", "dataset.offset"] {
+        assert!(seen.iter().any(|k| k == must), "the scenes print no {must}: {seen:?}");
+    }
+    for k in &seen {
+        let listed = help.contains(&format!("  {k} ")) || help.contains(&format!("[{k}]"));
+        assert!(listed, "render --help does not list `{k}`, which --print-scene prints:\n{help}");
     }
 }
 
@@ -152,6 +237,31 @@ fn study_runs_the_quick_sweep_end_to_end() {
         assert!(std::fs::metadata(out.join(f)).map(|m| m.len() > 0).unwrap_or(false), "{f} missing");
     }
     fails_with(&["study", "/nonexistent/study.toml"], "/nonexistent/study.toml");
+}
+
+/// A key with no effect is one warning on stderr (and the command still succeeds); with
+/// --strict it is an error naming the key.
+#[test]
+fn keys_with_no_effect_warn_and_strict_refuses_them() {
+    let png = out_dir().join("warn.png");
+    let small = ["--set", "viewport.width=8", "--set", "viewport.height=8", "--set", "samples=8"];
+    for cmd in ["check", "render"] {
+        let mut c = voltex();
+        c.args([cmd, "--set", "iom.steps=4"]);
+        if cmd == "render" {
+            c.args(small).args(["--validation", "on", "-o"]).arg(&png);
+        }
+        let out = c.output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{cmd}: {err}");
+        let warnings: Vec<&str> = err.lines().filter(|l| l.starts_with("warning:")).collect();
+        assert_eq!(warnings.len(), 1, "{cmd}: {err}");
+        assert!(warnings[0].contains("iom.steps has no effect") && warnings[0].contains("IOS"), "{cmd}: {err}");
+        fails_with(&[cmd, "--strict", "--set", "iom.steps=4"], "iom.steps has no effect");
+    }
+    // Without such keys --strict changes nothing.
+    let out = voltex().args(["check", "--strict", "--set", "technique=iom", "--set", "iom.steps=4"]).output().unwrap();
+    assert!(out.status.success() && out.stderr.is_empty(), "{}", String::from_utf8_lossy(&out.stderr));
 }
 
 #[test]

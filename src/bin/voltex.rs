@@ -42,11 +42,11 @@ enum Command {
     /// With no scene file it renders the embedded default (assets/scenes/default.toml): the
     /// synthetic hydrogen-orbital dataset (64^3), IOS ray casting, lit post-classification,
     /// 512x512, 256 samples.
-    #[command(after_long_help = file::KEYS_HELP)]
+    #[command(after_long_help = voltex::scene::keys::help())]
     Render(Box<RenderArgs>),
     /// Validate a scene without rendering; print what would be compiled and allocated.
     /// With --hard, run the hard-case corpus instead and print its matrix.
-    #[command(after_long_help = file::KEYS_HELP)]
+    #[command(after_long_help = voltex::scene::keys::help())]
     Check(CheckArgs),
     /// Run a study: a base scene swept over axes; writes results.csv, results.json,
     /// report.md, plots and difference images into --out.
@@ -65,6 +65,11 @@ struct SceneArgs {
     /// --set camera.yaw=30 --set classification=iso. Repeatable.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
+    /// Make a scene key that has no effect on the frame (an option of a technique or
+    /// classification the scene does not use, such as iom.* under IOS) an error instead of a
+    /// warning. Only keys written in the scene file or with --set are checked.
+    #[arg(long)]
+    strict: bool,
 }
 
 #[derive(Args)]
@@ -136,11 +141,21 @@ struct RenderArgs {
     validation: ValidationArg,
 }
 
+/// The scene, with one warning on stderr for each key the user wrote that has no effect
+/// (an error with --strict).
 fn load_scene(a: &SceneArgs) -> Result<Scene> {
-    Ok(match &a.scene {
-        Some(p) => file::load(p, &a.set)?,
-        None => file::default_with(&a.set)?,
-    })
+    let (scene, warnings) = match &a.scene {
+        Some(p) => file::load_with_warnings(p, &a.set)?,
+        None => file::default_with_warnings(&a.set)?,
+    };
+    if a.strict && !warnings.is_empty() {
+        let list: Vec<String> = warnings.iter().map(|w| format!("  {w}")).collect();
+        bail!("{} scene key(s) have no effect (--strict makes that an error):\n{}", warnings.len(), list.join("\n"));
+    }
+    for w in &warnings {
+        eprintln!("warning: {w}");
+    }
+    Ok(scene)
 }
 
 fn stats(v: &mut [f64]) -> (f64, f64, f64) {
@@ -238,6 +253,11 @@ fn check_hard(dir: &std::path::Path) -> Result<()> {
     let failed = broken + results.iter().filter(|r| matches!(r.status, voltex::study::hard::Status::Fail(_))).count();
     if failed > 0 {
         bail!("{failed} hard-case run(s) failed");
+    }
+    let (total, declared_na) = voltex::study::hard::expected_cells(&cases);
+    let na = results.iter().filter(|r| matches!(r.status, voltex::study::hard::Status::NotApplicable(_))).count();
+    if results.len() != total || na != declared_na {
+        bail!("{} cells ({na} n/a), but the corpus declares {total} ({declared_na} n/a)", results.len());
     }
     Ok(())
 }

@@ -232,6 +232,17 @@ fn canonical_effects(scene: &mut Scene) {
     }
 }
 
+/// What to run when a volume file of the shipped real-data scenes (under a `data/` folder) is
+/// missing: `make data` fetches them.
+fn fetch_hint(path: &Path) -> &'static str {
+    let in_data = path.parent().and_then(|d| d.file_name()).is_some_and(|d| d == "data");
+    if in_data && !path.exists() {
+        " (the real head CT and MRI: run `make data`)"
+    } else {
+        ""
+    }
+}
+
 /// A raw dataset's file must exist and have the right size (checked without reading it).
 fn check_files(scene: &Scene, origin: &str, text: &str) -> Result<(), SceneError> {
     crate::classify::TransferFunction::load(&scene.tf).map_err(|e| SceneError {
@@ -247,7 +258,7 @@ fn check_files(scene: &Scene, origin: &str, text: &str) -> Result<(), SceneError
                 origin: origin.into(),
                 line: locate(text, "dataset.path"),
                 key: Some("dataset.path".into()),
-                message: format!("{} does not exist (real data: run tools/fetch-data.sh)", path.display()),
+                message: format!("{} does not exist{}", path.display(), fetch_hint(&path)),
             });
         }
         return Ok(());
@@ -263,9 +274,120 @@ fn check_files(scene: &Scene, origin: &str, text: &str) -> Result<(), SceneError
         key: Some("dataset.path".into()),
         message,
     };
-    let meta = std::fs::metadata(&path).map_err(|e| err(format!("{}: cannot be opened: {e}", path.display())))?;
+    let meta = std::fs::metadata(&path)
+        .map_err(|e| err(format!("{}: cannot be opened: {e}{}", path.display(), fetch_hint(&path))))?;
     crate::volume::raw::check(&path, &spec, meta.len()).map_err(|e| err(e.to_string()))?;
     Ok(())
+}
+
+/// A key the user wrote that has no effect on the scene's frame (see `super::inert`): where
+/// (file and line, or the --set override), which key, why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneWarning {
+    pub origin: String,
+    pub line: Option<usize>,
+    pub key: String,
+    pub reason: String,
+}
+
+impl fmt::Display for SceneWarning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.origin)?;
+        if let Some(l) = self.line {
+            write!(f, ":{l}")?;
+        }
+        write!(f, ": {} has no effect: {}", self.key, self.reason)
+    }
+}
+
+/// The dotted key paths a TOML table writes, leaves only: `[camera] yaw = 1` gives
+/// `camera.yaw`; an array of tables (`[[isos]]`) is reported whole, as `isos`.
+fn flatten_keys(t: &toml::Table, prefix: &str, out: &mut Vec<String>) {
+    for (k, v) in t {
+        let key = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+        match v {
+            toml::Value::Table(sub) => flatten_keys(sub, &key, out),
+            _ => out.push(key),
+        }
+    }
+}
+
+/// The keys a user wrote: those of the file `text` (with their lines) and of the overrides
+/// (each with its `--set` origin), in that order.
+fn written_keys(text: &str, origin: &str, overrides: &[String]) -> Vec<(String, String, Option<usize>)> {
+    let mut out = Vec::new();
+    if let Ok(t) = text.parse::<toml::Table>() {
+        let mut keys = Vec::new();
+        flatten_keys(&t, "", &mut keys);
+        out.extend(keys.into_iter().map(|k| {
+            let header = format!("[[{k}]]");
+            let line = locate(text, &k).or_else(|| text.lines().position(|l| l.trim() == header).map(|i| i + 1));
+            (k, origin.to_string(), line)
+        }));
+        // In the order the file writes them.
+        out.sort_by_key(|(_, _, line)| line.unwrap_or(usize::MAX));
+    }
+    for o in overrides {
+        let key = o.split('=').next().unwrap_or("").trim().to_string();
+        let value = o.split_once('=').map(|(_, v)| v.trim()).unwrap_or("");
+        // `--set camera={ yaw = 3 }` writes the table's keys.
+        let mut keys = Vec::new();
+        if let Ok(t) = format!("v = {value}").parse::<toml::Table>() {
+            if let Some(toml::Value::Table(sub)) = t.get("v") {
+                flatten_keys(sub, &key, &mut keys);
+            }
+        }
+        if keys.is_empty() {
+            keys.push(key);
+        }
+        out.extend(keys.into_iter().map(|k| (k, format!("--set {o}"), None)));
+    }
+    out
+}
+
+/// The warnings for the keys a user wrote (file `text` as `origin`, and `overrides`) that have
+/// no effect on `scene`: one per key (the --set one where both wrote it).
+pub fn warnings(scene: &Scene, text: &str, origin: &str, overrides: &[String]) -> Vec<SceneWarning> {
+    let inert = super::inert::inert_keys(scene);
+    let mut out: Vec<SceneWarning> = Vec::new();
+    for (key, origin, line) in written_keys(text, origin, overrides) {
+        if let Some(i) = inert.iter().find(|i| super::inert::covers(i.key, &key)) {
+            let w = SceneWarning { origin, line, key: key.clone(), reason: i.reason.clone() };
+            match out.iter_mut().find(|w| w.key == key) {
+                Some(old) => *old = w,
+                None => out.push(w),
+            }
+        }
+    }
+    out
+}
+
+/// `parse`, and the warnings for the keys written in `text` or `overrides` that have no effect.
+pub fn parse_with_warnings(
+    text: &str,
+    origin: &str,
+    base_dir: Option<&Path>,
+    overrides: &[String],
+) -> Result<(Scene, Vec<SceneWarning>), SceneError> {
+    let scene = parse(text, origin, base_dir, overrides)?;
+    let w = warnings(&scene, text, origin, overrides);
+    Ok((scene, w))
+}
+
+/// `load`, and the warnings for the keys the file or the overrides wrote that have no effect.
+pub fn load_with_warnings(path: &Path, overrides: &[String]) -> Result<(Scene, Vec<SceneWarning>), SceneError> {
+    let scene = load(path, overrides)?;
+    let text = std::fs::read_to_string(path).unwrap_or_default();
+    let w = warnings(&scene, &text, &path.display().to_string(), overrides);
+    Ok((scene, w))
+}
+
+/// `default_with`, and the warnings for the overrides that have no effect (the embedded
+/// default's own keys are not the user's, and are not reported).
+pub fn default_with_warnings(overrides: &[String]) -> Result<(Scene, Vec<SceneWarning>), SceneError> {
+    let scene = default_with(overrides)?;
+    let w = warnings(&scene, "", "<embedded default scene>", overrides);
+    Ok((scene, w))
 }
 
 /// Load a scene file.
@@ -295,43 +417,3 @@ pub fn to_toml(scene: &Scene) -> String {
     canonical_effects(&mut s);
     toml::to_string(&s).expect("a scene always serialises")
 }
-
-/// The scene keys, for `voltex render --help`.
-pub const KEYS_HELP: &str = "\
-Scene keys (TOML; every key is optional, defaults are those of --print-scene):
-  technique = \"ios\" | \"oop\" | \"iom\"
-  classification = \"post\" | \"pre\" | \"iso\" | \"multi-iso\"
-  tf = \"hydrogen\"                        preset (bucky, hydrogen, ramp, spiky, ct-skin, ct-bone,
-                                         ct-skin-bone, mri) or .tf path
-  tf_opacity = 1.0                       opacity scale of the TF (alpha * k, clamped to 1)
-  iso = 0.5                              iso-value, normalised [0, 1]
-  iso_color = [0.9, 0.85, 0.7]
-  preintegration = \"lum\"                 pre table builder: brute | engel | lum
-  preint_size = 256                      pre-integration table size (n x n)
-  multi_iso = \"exact\"                    multi-iso crossing: exact (shader) | table (Fig 3.15)
-  [[isos]]   value = 0.5; front = [r, g, b]; back = [r, g, b]; opacity = 1  (multi-iso, up to 8)
-  lighting = true                        Blinn-Phong (thesis Eq 3.9) for post
-  samples = 256                          samples across the largest axis
-  precision = \"rgba32f\"                  OOP blend target: rgba8 | rgba16f | rgba32f (IOS: rgba32f)
-  volume_precision = \"unorm16\"           unorm8 | unorm16 | float32 volume texels
-  count_samples = false                  IOS: count samples per ray (voltex render --samples-out)
-  background = [0, 0, 0]
-  [dataset]  kind = bucky | hydrogen | sphere-dist | sphere-meso | raw | file | steps; size = N;
-             dims = [x, y, z]; path = \"f.raw\"; type = u8|u16|i16|f32; endian = little|big;
-             spacing = [1, 1, 2]; window = [lo, hi]; invert = false (1 - v: distance fields);
-             steps (hard cases): dims, levels, type, offset, scale
-  [viewport] width = 512; height = 512
-  [camera]   projection = orthographic | perspective; yaw; pitch; zoom; fov; distance;
-             pan = [x, y] (view-space eye shift)
-  [light]    direction = [x, y, z] (view space); color; ambient; diffuse; specular; shininess
-  [accel]    ert = 0.98 (1 disables); leaping = off | distance (IOS iso); leap_rule = max | threshold;
-             leap_lut = false (the thesis's precomputed 1D leap table instead of shader arithmetic);
-             skipping = off | tf (IOS: TF-driven empty-space skipping); skip_block = 8 (voxels)
-  [oop]      clip = cpu | planes | none; iso_test = discard | alpha   (OOP has no ERT)
-  [iom]      steps = 8 (samples per pass); query_every = 1; reuse_setup = false;
-             stop = host | conditional (occlusion read on the CPU, or conditional rendering);
-             order = front-to-back | back-to-front (iso, multi-iso: thesis Figs 3.37, 3.38)
-  time = 0.0                             scene time, seconds (every effect stage reads it)
-  [[effects]] kind = \"depth-cue\" | \"solid-texture\" and the effect's parameters
-             (`voltex effects` lists each effect's stages and typed parameters)
-Override any key with --set, e.g. --set samples=512 --set camera.yaw=30 --set effects.0.strength=0.3";
