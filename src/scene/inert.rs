@@ -135,6 +135,10 @@ pub fn inert_keys(scene: &Scene) -> Vec<Inert> {
     } else if d.voxel_type == Some(VoxelType::U8) {
         add("dataset.endian", "u8 voxels have no byte order".into());
     }
+    // The scene time reaches the effect stages only.
+    if scene.effects.is_empty() {
+        add("time", "the scene time is read by effects, and this scene has none".into());
+    }
     v
 }
 
@@ -176,6 +180,9 @@ mod tests {
         let oop = Scene { technique: Technique::Oop, ..Scene::default() };
         let k = keys(&oop);
         assert!(k.contains(&"accel.ert") && k.contains(&"oop.iso_test") && !k.contains(&"oop"), "{k:?}");
+        assert!(keys(&Scene::default()).contains(&"time"), "no effect reads the time");
+        let cue = crate::scene::EffectSpec { kind: "depth-cue".into(), params: Default::default() };
+        assert!(!keys(&Scene { effects: vec![cue], ..Scene::default() }).contains(&"time"));
     }
 
     #[test]
