@@ -1,0 +1,124 @@
+//! CPU preparation: everything the renderers derive from a scene before a device sees it
+//! (the normalised field, gradients, the TF, the classification's tables, the leap and skip
+//! structures, the effects' textures).
+
+use super::distance_cache::distance_field_cached;
+use super::progress::TransformProgress;
+use super::*;
+
+/// Everything the renderers derive from a scene on the CPU: the normalised field, its
+/// gradient normals (only when the scene needs them) and the transfer function.
+pub struct Prepared {
+    pub volume_name: String,
+    pub field: Field,
+    pub normals: Option<Vec<[f32; 3]>>,
+    pub tf: TransferFunction,
+    /// Pre-integration table for the scene's step ratio (pre only).
+    pub preint: Option<PreTable>,
+    /// Iso weight and colour tables (multi-iso only).
+    pub iso_tables: Option<IsoTables>,
+    /// Leaping with `accel.leap_lut`: whole samples to leap for each of LEAP_LUT_SIZE
+    /// distance bins over [0, LEAP_LUT_RANGE) world units.
+    pub leap_lut: Option<Vec<f32>>,
+    /// TF skipping: the block grid of scalar ranges (skipping only).
+    pub blocks: Option<crate::volume::blocks::BlockGrid>,
+    /// Distance-field leaping: world-space distance from each voxel centre to the nearest
+    /// voxel at or above the iso-value (leaping only).
+    pub leap_distance: Option<Vec<f32>>,
+    /// The textures each of the scene's effects owns, built on the CPU (cached), in scene
+    /// order: what the builders upload and the reference's twins sample.
+    pub effect_textures: Vec<Vec<std::sync::Arc<effects::TextureData>>>,
+}
+
+impl Prepared {
+    pub fn new(scene: &Scene) -> anyhow::Result<Self> {
+        scene.validate().map_err(|e| anyhow::anyhow!("{}: {}", e.key, e.message))?;
+        let (dims, ty) = budget::volume_shape(scene)?;
+        budget::check(scene, dims, ty)?;
+        let volume = scene.dataset.load()?;
+        let mut field = volume.to_field(scene.dataset.window());
+        if let Some(d) = &scene.dataset.distance {
+            field.values = distance_field_cached(&scene.dataset, &field, d);
+        }
+        if scene.dataset.invert {
+            field.values.iter_mut().for_each(|v| *v = 1.0 - *v);
+        }
+        Self::from_field(scene, volume.name, field)
+    }
+
+    /// Everything but the field again, for a scene over the same dataset as `self`: what the
+    /// demo does when a control changes the classification, the TF or the sample count.
+    pub fn rederive(&self, scene: &Scene) -> anyhow::Result<Self> {
+        scene.validate().map_err(|e| anyhow::anyhow!("{}: {}", e.key, e.message))?;
+        Self::from_field(scene, self.volume_name.clone(), self.field.clone())
+    }
+
+    fn from_field(scene: &Scene, volume_name: String, field: Field) -> anyhow::Result<Self> {
+        let normals = scene.needs_gradient().then(|| gradient::normals(&field));
+        let mut tf = TransferFunction::load(&scene.tf)?;
+        tf.scale_opacity(scene.tf_opacity);
+        let ratio = scene.step() / field.reference_step();
+        let preint = (scene.classification == Classification::Pre)
+            .then(|| PreTable::build(&tf, ratio, scene.preintegration, scene.preint_size as usize));
+        let iso_tables = (scene.classification == Classification::MultiIso && scene.multi_iso == MultiIsoLookup::Table)
+            .then(|| IsoTables::build(&scene.sorted_isos_f32(), crate::classify::tf::TF_SIZE));
+        let leap_distance = (scene.accel.leaping == Leaping::Distance).then(|| {
+            let iso = scene.iso as f32;
+            let mask: Vec<bool> = field.values.iter().map(|v| *v >= iso).collect();
+            let world = field.physical_extent().iter().copied().fold(0.0, f64::max);
+            let mut bar = TransformProgress::new("leap distance", mask.len());
+            crate::volume::distance::distance_to_with(&mask, field.dims, field.spacing, &mut |f| bar.set(f))
+                .into_iter()
+                .map(|d| (d as f64 / world).min(4.0) as f32)
+                .collect()
+        });
+        let leap_lut =
+            (scene.accel.leaping == Leaping::Distance && scene.accel.leap_lut).then(|| leap_table(scene, &field));
+        let blocks = (scene.accel.skipping == Skipping::Tf)
+            .then(|| crate::volume::blocks::BlockGrid::new(&field, scene.accel.skip_block as usize));
+        let effect_textures = effects::active(scene).iter().map(effects::Active::build_textures).collect();
+        Ok(Self {
+            volume_name,
+            field,
+            normals,
+            tf,
+            preint,
+            iso_tables,
+            blocks,
+            leap_distance,
+            leap_lut,
+            effect_textures,
+        })
+    }
+}
+
+/// Entries of the leap table (`accel.leap_lut`).
+pub const LEAP_LUT_SIZE: usize = 4096;
+/// The distances the leap table covers, world units (the leap distance field is clamped to
+/// 4, see `Prepared::leap_distance`).
+pub const LEAP_LUT_RANGE: f64 = 4.0;
+
+/// The thesis's precomputed leap (Sect. 3.2.4): bin j covers distances
+/// [j, j + 1) * RANGE / SIZE and holds the leap, in whole samples, of the bin's lower end
+/// (a hair below it), so that a lookup never leaps further than the in-shader arithmetic of
+/// glsl/ios.frag would for the same distance: the safety margin subtracted, rounded down to
+/// the sample grid (Fig 3.9), Eq 3.3 or Eq 3.4, at least one sample.
+fn leap_table(scene: &Scene, field: &Field) -> Vec<f32> {
+    let margin = scene.leap_margin(field);
+    let world = field.physical_extent().iter().copied().fold(0.0, f64::max);
+    let voxel = field.spacing.iter().copied().fold(f64::INFINITY, f64::min) / world;
+    let dt = scene.step();
+    (0..LEAP_LUT_SIZE)
+        .map(|j| {
+            let d = (j as f64 * LEAP_LUT_RANGE / LEAP_LUT_SIZE as f64 - 1e-6).max(0.0);
+            let free = d - margin;
+            let k = (free / dt).floor();
+            let leap = k > 1.0 && (scene.accel.leap_rule == LeapRule::Max || free > voxel);
+            if leap {
+                k as f32
+            } else {
+                1.0
+            }
+        })
+        .collect()
+}
