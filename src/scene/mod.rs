@@ -24,7 +24,7 @@ use crate::volume::{gradient, synth, Field, Volume, VoxelType, Window};
 pub use camera::{Camera, Projection};
 pub use effects::EffectSpec;
 pub use file::SceneError;
-pub use prepare::{Prepared, LEAP_LUT_RANGE, LEAP_LUT_SIZE};
+pub use prepare::{PrepareError, Prepared, LEAP_LUT_RANGE, LEAP_LUT_SIZE};
 pub use schema::*;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
@@ -115,6 +115,14 @@ pub struct Invalid {
     pub key: String,
     pub message: String,
 }
+
+impl std::fmt::Display for Invalid {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: {}", self.key, self.message)
+    }
+}
+
+impl std::error::Error for Invalid {}
 
 fn invalid(key: &str, message: String) -> Invalid {
     Invalid { key: key.into(), message }

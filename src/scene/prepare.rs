@@ -6,6 +6,20 @@ use super::distance_cache::distance_field_cached;
 use super::progress::TransformProgress;
 use super::*;
 
+/// Why a scene could not be prepared: the errors of the layers below, each already naming
+/// the file or key and the fix.
+#[derive(Debug, thiserror::Error)]
+pub enum PrepareError {
+    #[error(transparent)]
+    Invalid(#[from] Invalid),
+    #[error(transparent)]
+    Load(#[from] raw::LoadError),
+    #[error(transparent)]
+    Budget(#[from] super::budget::OverBudget),
+    #[error(transparent)]
+    Tf(#[from] crate::classify::tf::TfError),
+}
+
 /// Everything the renderers derive from a scene on the CPU: the normalised field, its
 /// gradient normals (only when the scene needs them) and the transfer function.
 pub struct Prepared {
@@ -31,8 +45,8 @@ pub struct Prepared {
 }
 
 impl Prepared {
-    pub fn new(scene: &Scene) -> anyhow::Result<Self> {
-        scene.validate().map_err(|e| anyhow::anyhow!("{}: {}", e.key, e.message))?;
+    pub fn new(scene: &Scene) -> Result<Self, PrepareError> {
+        scene.validate()?;
         let (dims, ty) = budget::volume_shape(scene)?;
         budget::check(scene, dims, ty)?;
         let volume = scene.dataset.load()?;
@@ -48,12 +62,12 @@ impl Prepared {
 
     /// Everything but the field again, for a scene over the same dataset as `self`: what the
     /// demo does when a control changes the classification, the TF or the sample count.
-    pub fn rederive(&self, scene: &Scene) -> anyhow::Result<Self> {
-        scene.validate().map_err(|e| anyhow::anyhow!("{}: {}", e.key, e.message))?;
+    pub fn rederive(&self, scene: &Scene) -> Result<Self, PrepareError> {
+        scene.validate()?;
         Self::from_field(scene, self.volume_name.clone(), self.field.clone())
     }
 
-    fn from_field(scene: &Scene, volume_name: String, field: Field) -> anyhow::Result<Self> {
+    fn from_field(scene: &Scene, volume_name: String, field: Field) -> Result<Self, PrepareError> {
         let normals = scene.needs_gradient().then(|| gradient::normals(&field));
         let mut tf = TransferFunction::load(&scene.tf)?;
         tf.scale_opacity(scene.tf_opacity);
