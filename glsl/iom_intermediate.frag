@@ -15,7 +15,7 @@ void main() {
     ivec2 px = ivec2(gl_FragCoord.xy);
     vec4 acc = texelFetch(acc_tex, px, 0);
     uint n = ray_samples(texelFetch(ray_tex, px, 0));
-    bool done = acc.a > P.material.z || (PASS.index + 1u) * PASS.steps >= n;
+    bool done = acc.a > P.ert || (PASS.index + 1u) * PASS.steps >= n;
 #if CLASSIFY_ISO
     done = done || acc.a >= 1.0;
 #endif

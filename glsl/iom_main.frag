@@ -24,17 +24,17 @@ void main() {
     vec4 entry = texelFetch(entry_tex, px, 0);
     vec4 ray = texelFetch(ray_tex, px, 0);
     vec4 acc = PASS.index == 0u ? vec4(0.0) : texelFetch(acc_tex, px, 0);
-    vec3 e = entry.w > 0.5 ? entry.xyz : P.eye.xyz;
+    vec3 e = entry.w > 0.5 ? entry.xyz : P.eye;
     uint n = ray_samples(ray);
     uint i0 = PASS.index * PASS.steps;
     uint i1 = min(i0 + PASS.steps, n);
     vec3 ext = box_extent();
-    vec3 tc0 = (e - P.box_min.xyz) / ext;
+    vec3 tc0 = (e - P.box_min) / ext;
     vec3 dtc = ray.xyz / ext;
-    vec3 view = length(ray.xyz) > 0.0 ? -normalize(ray.xyz) : -P.forward.xyz;
+    vec3 view = length(ray.xyz) > 0.0 ? -normalize(ray.xyz) : -P.forward;
 
 #if CLASSIFY_POST
-    vec3 half_vec = half_vector(P.light_dir.xyz, view);
+    vec3 half_vec = half_vector(P.light_dir, view);
     for (uint i = i0; i < i1; ++i) {
         vec3 tc = tc0 + float(i) * dtc;
         vec4 c = classify_sample(fetch(tc), tc, view, half_vec);
@@ -42,7 +42,7 @@ void main() {
         float w = (1.0 - acc.a) * c.a;
         acc.rgb += w * c.rgb;
         acc.a += w;
-        if (acc.a > P.material.z) break;
+        if (acc.a > P.ert) break;
     }
 #elif CLASSIFY_ISO && BACK_TO_FRONT
     // Thesis Fig 3.37: the pass's samples back to front with no branch out of the loop; the
@@ -114,7 +114,7 @@ void main() {
         acc.rgb += a * c.rgb;
         acc.a += a;
 #endif
-        if (acc.a > P.material.z) break;
+        if (acc.a > P.ert) break;
         vf = vb;
     }
 #else

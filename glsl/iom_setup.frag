@@ -18,12 +18,12 @@ void main() {
     out_value = vec4(v_world, 1.0);
 #elif EXIT
     vec4 entry = texelFetch(entry_tex, ivec2(gl_FragCoord.xy), 0);
-    vec3 f = entry.w > 0.5 ? entry.xyz : P.eye.xyz;
+    vec3 f = entry.w > 0.5 ? entry.xyz : P.eye;
     vec3 b = v_world;
     float len = length(b - f);
     // dir(f, b, s) = (b - f) s for a unit direction; length(f, b) = |b - f|.
-    vec3 dir = len > 0.0 ? (b - f) / len : P.forward.xyz;
-    out_value = vec4(dir * P.box_max.w, len);
+    vec3 dir = len > 0.0 ? (b - f) / len : P.forward;
+    out_value = vec4(dir * P.step, len);
 #else
 #error "iom_setup.frag needs ENTRY or EXIT"
 #endif

@@ -38,18 +38,18 @@
 layout(location = 0) out vec4 out_color;
 
 void main() {
-    vec2 viewport = vec2(P.counts.y, P.counts.z);
+    vec2 viewport = vec2(P.width, P.height);
     vec3 o, d;
     camera_ray(gl_FragCoord.xy, viewport, o, d);
-    vec2 t = intersect_box(o, d, P.box_min.xyz, P.box_max.xyz);
+    vec2 t = intersect_box(o, d, P.box_min, P.box_max);
     t.x = max(t.x, 0.0);
     out_color = vec4(0.0);
     if (t.x >= t.y) return;
 
-    float dt = P.box_max.w;
-    uint n = min(uint(floor((t.y - t.x) / dt)) + 1u, P.counts.x);
+    float dt = P.step;
+    uint n = min(uint(floor((t.y - t.x) / dt)) + 1u, P.max_samples);
     vec3 ext = box_extent();
-    vec3 tc0 = (o + d * t.x - P.box_min.xyz) / ext;
+    vec3 tc0 = (o + d * t.x - P.box_min) / ext;
     vec3 dtc = d * dt / ext;
     vec3 view = -d;
 
@@ -64,7 +64,7 @@ void main() {
 #elif CLASSIFY_POST
     vec4 acc = vec4(0.0);
     // A ray's view and light are constant: the half vector is hoisted out of the loop.
-    vec3 half_vec = half_vector(P.light_dir.xyz, view);
+    vec3 half_vec = half_vector(P.light_dir, view);
     for (uint i = 0u; i < n; ++i) {
         SKIP_SAMPLE(i)
         vec3 tc = tc0 + float(i) * dtc;
@@ -74,7 +74,7 @@ void main() {
         float w = (1.0 - acc.a) * c.a;
         acc.rgb += w * c.rgb;
         acc.a += w;
-        if (acc.a > P.material.z) break;
+        if (acc.a > P.ert) break;
     }
     out_color = acc;
 #elif CLASSIFY_ISO
@@ -101,15 +101,15 @@ void main() {
         // Distance-field leaping (thesis Sect. 3.2.4): the free distance (less the safety
         // margin) rounded down to whole samples (Fig 3.9), so the samples that are taken lie
         // on the same grid as without leaping. Eq 3.3 takes the larger of leap and step;
-        // Eq 3.4 (P.leap.z) leaps only where more than a voxel is free.
+        // Eq 3.4 (P.leap_threshold) leaps only where more than a voxel is free.
 #if LEAP_LUT
         // The same rule precomputed per distance bin, looked up at the bin below.
         float d_ = texture(leap_tex, tc).r;
-        i += uint(texelFetch(leap_lut, clamp(int(d_ * P.leap.w), 0, textureSize(leap_lut, 0) - 1), 0).r);
+        i += uint(texelFetch(leap_lut, clamp(int(d_ * P.leap_lut_bins), 0, textureSize(leap_lut, 0) - 1), 0).r);
 #else
-        float free_dist = texture(leap_tex, tc).r - P.leap.x;
+        float free_dist = texture(leap_tex, tc).r - P.leap_margin;
         float k = floor(free_dist / dt);
-        bool leap = k > 1.0 && (P.leap.z < 0.5 || free_dist > P.leap.y);
+        bool leap = k > 1.0 && (P.leap_threshold < 0.5 || free_dist > P.leap_voxel);
         i += leap ? uint(k) : 1u;
 #endif
 #else
@@ -142,7 +142,7 @@ void main() {
         acc.rgb += a * c.rgb;
         acc.a += a;
 #endif
-        if (acc.a > P.material.z) break;
+        if (acc.a > P.ert) break;
         vf = vb;
     }
     out_color = acc;

@@ -19,7 +19,7 @@ layout(location = 0) in vec3 v_world;
 layout(location = 0) out vec4 out_color;
 
 vec3 tex_coord(vec3 p) {
-    return (p - P.box_min.xyz) / box_extent();
+    return (p - P.box_min) / box_extent();
 }
 
 void main() {
@@ -29,11 +29,11 @@ void main() {
 #endif
     // The view vector of the ray through this fragment.
     // (Selected without a branch on the uniform: see lib/ray.glsl.)
-    vec3 view = mix(-P.forward.xyz, normalize(P.eye.xyz - v_world), step(0.5, P.eye.w));
-    float dt = P.box_max.w;
+    vec3 view = mix(-P.forward, normalize(P.eye - v_world), step(0.5, P.perspective));
+    float dt = P.step;
 
 #if CLASSIFY_POST
-    vec4 c = classify_sample(fetch(tc), tc, view, half_vector(P.light_dir.xyz, view));
+    vec4 c = classify_sample(fetch(tc), tc, view, half_vector(P.light_dir, view));
     if (c.a <= 0.0) discard;
     out_color = vec4(c.rgb * c.a, c.a);
 #elif CLASSIFY_ISO
@@ -41,7 +41,7 @@ void main() {
 #if ISO_ALPHA_TEST
     // Every sample is lit, the scalar carried in alpha, the test after (Fig 3.26).
     vec4 c = vec4(shade_iso(v, tc, view).rgb, SCALAR(v));
-    if (c.a < P.iso.w) discard;
+    if (c.a < P.iso) discard;
 #else
     if (!iso_hit(v)) discard;
     vec4 c = shade_iso(v, tc, view);
@@ -50,7 +50,7 @@ void main() {
 #elif CLASSIFY_PRE || CLASSIFY_MULTI_ISO
     // The slab from this slice to one step behind it along the view direction (the second
     // texture coordinate set of Figs 3.22, 3.27).
-    vec3 tcb = tex_coord(v_world + P.forward.xyz * dt);
+    vec3 tcb = tex_coord(v_world + P.forward * dt);
     vec4 vf = fetch(tc);
     vec4 vb = fetch(tcb);
 #if CLASSIFY_PRE

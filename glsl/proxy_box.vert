@@ -23,7 +23,7 @@ layout(location = 0) out vec3 v_world;
 void main() {
     int c = FACES[gl_VertexIndex];
     vec3 corner = vec3(c & 1, (c >> 1) & 1, (c >> 2) & 1);
-    vec3 p = mix(P.box_min.xyz, P.box_max.xyz, corner);
+    vec3 p = mix(P.box_min, P.box_max, corner);
 #if WORLD_OUT
     v_world = p;
 #endif

@@ -11,7 +11,7 @@ layout(set = 0, binding = B_LEAP_DISTANCE) uniform sampler3D leap_tex;  // world
 #endif
 #if LEAP_LUT
 // The thesis's precomputed leap: whole samples to leap per distance bin (src/scene/mod.rs
-// leap_table); P.leap.w bins per world unit.
+// leap_table); P.leap_lut_bins bins per world unit.
 layout(set = 0, binding = B_LEAP_LUT) uniform sampler1D leap_lut;
 #endif
 
@@ -46,7 +46,7 @@ float iso_value(int k) {
 // The first iso-surface crossed in the slab sf -> sb (src/classify/iso.rs): going up the
 // smallest value in (sf, sb], going down the largest in [sb, sf). Returns its index or -1.
 int first_crossing(float sf, float sb) {
-    int count = int(P.counts.w);
+    int count = int(P.iso_count);
     if (sb > sf) {
         for (int k = 0; k < count; ++k) {
             float v = iso_value(k);

@@ -9,5 +9,5 @@ layout(push_constant) uniform Pass {
 
 // Samples along the ray: entry + i * step for i < n, as IOS and the reference count them.
 uint ray_samples(vec4 ray) {
-    return min(uint(floor(ray.a / P.box_max.w)) + 1u, P.counts.x);
+    return min(uint(floor(ray.a / P.step)) + 1u, P.max_samples);
 }

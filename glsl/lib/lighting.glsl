@@ -11,7 +11,7 @@ vec3 half_vector(vec3 l, vec3 v) {
 vec2 blinn_phong_terms_h(vec3 n, vec3 l, vec3 h) {
     float nl = max(dot(n, l), 0.0);
     float nh = max(dot(n, h), 0.0);
-    return vec2(nl, nh > 0.0 ? P.material.y * pow(nh, P.light_dir.w) : 0.0);
+    return vec2(nl, nh > 0.0 ? P.specular * pow(nh, P.shininess) : 0.0);
 }
 
 // (N.L, specular term) for normal n, light l, view v.
@@ -23,8 +23,8 @@ vec2 blinn_phong_terms(vec3 n, vec3 l, vec3 v) {
 // casters hoist it out of the sample loop.
 vec3 blinn_phong_h(vec3 c, vec3 n, vec3 l, vec3 h) {
     vec2 t = blinn_phong_terms_h(n, l, h);
-    vec3 lc = P.light_color.rgb;
-    return clamp(c * (P.light_color.w + P.material.x * lc * t.x) + lc * t.y, 0.0, 1.0);
+    vec3 lc = P.light_color;
+    return clamp(c * (P.ambient + P.diffuse * lc * t.x) + lc * t.y, 0.0, 1.0);
 }
 
 vec3 blinn_phong(vec3 c, vec3 n, vec3 l, vec3 v) {
@@ -35,6 +35,6 @@ vec3 blinn_phong(vec3 c, vec3 n, vec3 l, vec3 v) {
 // specular term is weighted by the opacity, and the result never exceeds alpha.
 vec3 blinn_phong_associated(vec4 c, vec3 n, vec3 l, vec3 v) {
     vec2 t = blinn_phong_terms(n, l, v);
-    vec3 lc = P.light_color.rgb;
-    return clamp(c.rgb * (P.light_color.w + P.material.x * lc * t.x) + c.a * lc * t.y, 0.0, c.a);
+    vec3 lc = P.light_color;
+    return clamp(c.rgb * (P.ambient + P.diffuse * lc * t.x) + c.a * lc * t.y, 0.0, c.a);
 }

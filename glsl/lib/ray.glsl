@@ -7,10 +7,10 @@
 // branch at every submission and kept every copy, 0.75 MB a frame (issue 19).
 void camera_ray(vec2 frag, vec2 viewport, out vec3 origin, out vec3 dir) {
     vec2 ndc = vec2(frag.x / viewport.x * 2.0 - 1.0, 1.0 - frag.y / viewport.y * 2.0);
-    float persp = step(0.5, P.eye.w);
-    vec3 offset = P.right.xyz * (ndc.x * P.right.w) + P.up.xyz * (ndc.y * P.up.w);
-    origin = P.eye.xyz + offset * (1.0 - persp);
-    dir = mix(P.forward.xyz, normalize(P.forward.xyz + offset), persp);
+    float persp = step(0.5, P.perspective);
+    vec3 offset = P.right * (ndc.x * P.sx) + P.up * (ndc.y * P.sy);
+    origin = P.eye + offset * (1.0 - persp);
+    dir = mix(P.forward, normalize(P.forward + offset), persp);
 }
 
 // Slab test. Returns (t_near, t_far); a miss has t_near >= t_far. An axis the ray runs

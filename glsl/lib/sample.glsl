@@ -20,12 +20,12 @@ struct Sample {
 #define SURFACE_LIT (LIGHTING || CLASSIFY_ISO || CLASSIFY_MULTI_ISO)
 
 vec3 box_extent() {
-    return P.box_max.xyz - P.box_min.xyz;
+    return P.box_max - P.box_min;
 }
 
 // Object-space position of a volume texture coordinate.
 vec3 world_of(vec3 tc) {
-    return P.box_min.xyz + tc * box_extent();
+    return P.box_min + tc * box_extent();
 }
 
 // One volume sample at texture coordinate tc: the position stage moves where it is
@@ -33,7 +33,7 @@ vec3 world_of(vec3 tc) {
 // back into the texel's scalar channel, so SCALAR() reads it everywhere).
 vec4 fetch(vec3 tc) {
 #if HAS_STAGE_POSITION
-    vec3 at = (effect_position(world_of(tc)) - P.box_min.xyz) / box_extent();
+    vec3 at = (effect_position(world_of(tc)) - P.box_min) / box_extent();
     vec4 v = texture(volume_tex, at);
 #else
     vec4 v = texture(volume_tex, tc);
@@ -51,7 +51,7 @@ Sample make_sample(vec4 v, vec3 tc, vec3 view) {
     x.s = SCALAR(v);
     x.g = stored_gradient(v);
     x.v = view;
-    x.l = P.light_dir.xyz;
+    x.l = P.light_dir;
     return x;
 }
 
@@ -70,7 +70,7 @@ vec4 surface_color(vec4 c, vec4 v, vec3 tc, vec3 view, vec3 h, float side) {
 #if HAS_STAGE_NORMAL
     n = effect_normal(n, x);
 #endif
-    c.rgb = blinn_phong_h(c.rgb, n, P.light_dir.xyz, h);
+    c.rgb = blinn_phong_h(c.rgb, n, P.light_dir, h);
 #endif
 #if HAS_STAGE_SHADE
     c = effect_shade(c, x);
@@ -84,7 +84,7 @@ vec4 surface_color(vec4 c, vec4 v, vec3 tc, vec3 view, vec3 h, float side) {
 // is transparent.
 vec4 classify_sample(vec4 v, vec3 tc, vec3 view, vec3 h) {
     vec4 c = tf_lookup(SCALAR(v));
-    c.a = correct_opacity(c.a, P.material.w);
+    c.a = correct_opacity(c.a, P.opacity_ratio);
     if (c.a <= 0.0) return vec4(0.0);
     return surface_color(c, v, tc, view, h, 1.0);
 }
@@ -92,12 +92,12 @@ vec4 classify_sample(vec4 v, vec3 tc, vec3 view, vec3 h) {
 
 #if CLASSIFY_ISO
 bool iso_hit(vec4 v) {
-    return SCALAR(v) >= P.iso.w;
+    return SCALAR(v) >= P.iso;
 }
 
 // A first-hit iso-surface sample (Fig 3.41, deferred shading): opaque, lit.
 vec4 shade_iso(vec4 v, vec3 tc, vec3 view) {
-    return surface_color(vec4(P.iso.rgb, 1.0), v, tc, view, half_vector(P.light_dir.xyz, view), 1.0);
+    return surface_color(vec4(P.iso_color, 1.0), v, tc, view, half_vector(P.light_dir, view), 1.0);
 }
 #endif
 
@@ -110,11 +110,11 @@ vec4 classify_slab(vec4 vf, vec4 vb, vec3 tcf, vec3 tcb, vec3 view) {
     if (c.a <= 0.0) return vec4(0.0);
 #if HAS_SURFACE_STAGE
     vec4 u = surface_color(vec4(c.rgb / c.a, c.a), mix(vf, vb, 0.5), 0.5 * (tcf + tcb), view,
-                           half_vector(P.light_dir.xyz, view), 1.0);
+                           half_vector(P.light_dir, view), 1.0);
     return vec4(u.rgb * u.a, u.a);
 #else
 #if LIGHTING
-    c.rgb = blinn_phong_associated(c, surface_normal(mix(vf, vb, 0.5), view), P.light_dir.xyz, view);
+    c.rgb = blinn_phong_associated(c, surface_normal(mix(vf, vb, 0.5), view), P.light_dir, view);
 #endif
     return c;
 #endif
@@ -135,7 +135,7 @@ vec4 classify_slab_iso(vec4 vf, vec4 vb, vec3 tcf, vec3 tcb, vec3 view, out floa
     if (k < 0 || ds == 0.0) return vec4(0.0);
     w = clamp((iso_value(k) - sf) / ds, 0.0, 1.0);
     vec4 face = slab_face(k, sf, sb);
-    return surface_color(face, mix(vf, vb, w), mix(tcf, tcb, w), view, half_vector(P.light_dir.xyz, view),
+    return surface_color(face, mix(vf, vb, w), mix(tcf, tcb, w), view, half_vector(P.light_dir, view),
                          ds > 0.0 ? 1.0 : -1.0);
 }
 #endif

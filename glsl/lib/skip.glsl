@@ -16,14 +16,14 @@ layout(std430, set = 0, binding = B_SKIP_DISTANCE) readonly buffer SkipDistance 
 // block is empty, so the ray may jump to where it leaves that box, rounded to the sample grid
 // (never past it: the jump lands at or before the first sample outside).
 uint skip_to(uint i, vec3 tc0, vec3 dtc) {
-    vec3 u = (tc0 + float(i) * dtc) * P.vol_dims.xyz;
-    float edge = P.skip.w;
-    uvec3 g = uvec3(P.skip.xyz);
+    vec3 u = (tc0 + float(i) * dtc) * P.vol_dims;
+    float edge = P.skip_block;
+    uvec3 g = uvec3(P.skip_grid);
     uvec3 b = min(uvec3(max(floor(u / edge), vec3(0.0))), g - 1u);
     uint d = skip_dist[b.x + g.x * (b.y + g.y * b.z)];
     if (d == 0u) return i;
-    vec3 lo = (vec3(b) - float(d - 1u)) * edge / P.vol_dims.xyz;
-    vec3 hi = (vec3(b) + float(d)) * edge / P.vol_dims.xyz;
+    vec3 lo = (vec3(b) - float(d - 1u)) * edge / P.vol_dims;
+    vec3 hi = (vec3(b) + float(d)) * edge / P.vol_dims;
     vec3 safe = mix(dtc, vec3(1e-20), lessThan(abs(dtc), vec3(1e-20)));
     vec3 t_exit = max((lo - tc0) / safe, (hi - tc0) / safe);
     float exit_i = min(min(t_exit.x, t_exit.y), t_exit.z);
@@ -36,7 +36,7 @@ layout(std430, set = 0, binding = B_SAMPLE_COUNTS) writeonly buffer SampleCounts
 uint samples_taken = 0u;
 #define COUNT_SAMPLE() samples_taken += 1u
 #define STORE_SAMPLE_COUNT() \
-    sample_counts[uint(gl_FragCoord.y) * P.counts.y + uint(gl_FragCoord.x)] = samples_taken
+    sample_counts[uint(gl_FragCoord.y) * P.width + uint(gl_FragCoord.x)] = samples_taken
 #else
 #define COUNT_SAMPLE()
 #define STORE_SAMPLE_COUNT()

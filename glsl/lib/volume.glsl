@@ -35,7 +35,7 @@ vec3 stored_gradient(vec4 texel) {
 vec3 oriented_normal(vec4 texel, vec3 view, float side) {
     vec3 g = stored_gradient(texel);
     float len = length(g);
-    return len < P.forward.w ? view : -side * g / len;
+    return len < P.normal_epsilon ? view : -side * g / len;
 }
 
 vec3 surface_normal(vec4 texel, vec3 view) {
