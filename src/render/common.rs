@@ -19,30 +19,7 @@ pub const MAX_ISOS: usize = 8;
 /// The 256-entry transfer function: non-associated RGBA in float32.
 pub const TF_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
 
-/// std140 mirror of `Params` in glsl/lib/params.glsl.
-#[repr(C)]
-#[derive(Clone, Copy, Default)]
-pub struct Params {
-    eye: [f32; 4],
-    right: [f32; 4],
-    up: [f32; 4],
-    forward: [f32; 4],
-    box_min: [f32; 4],
-    box_max: [f32; 4],
-    light_dir: [f32; 4],
-    light_color: [f32; 4],
-    material: [f32; 4],
-    iso: [f32; 4],
-    counts: [u32; 4],
-    iso_values: [[f32; 4]; 2],
-    iso_front: [[f32; 4]; MAX_ISOS],
-    iso_back: [[f32; 4]; MAX_ISOS],
-    leap: [f32; 4],
-    vol_dims: [f32; 4],
-    skip: [f32; 4],
-    time: f32,
-    _pad: [f32; 3],
-}
+pub use super::params_block::Params;
 
 pub fn volume_format(p: Precision, gradient: bool) -> vk::Format {
     match (p, gradient) {
@@ -532,34 +509,47 @@ impl Shared {
 
     fn params(&self, scene: &Scene) -> Params {
         let f = scene.camera.frame(scene.width(), scene.height());
-        let v3 = |v: glam::DVec3, w: f64| [v.x as f32, v.y as f32, v.z as f32, w as f32];
+        let v3 = |v: glam::DVec3| [v.x as f32, v.y as f32, v.z as f32];
         let l = f.view_to_world(scene.light.direction);
         let lc = scene.light.color;
         let h = self.box_half;
         let isos = scene.sorted_isos();
         let mut p = Params {
-            eye: v3(f.eye, if f.perspective { 1.0 } else { 0.0 }),
-            right: v3(f.right, f.sx),
-            up: v3(f.up, f.sy),
-            forward: v3(f.forward, scene.normal_epsilon()),
-            box_min: [-h[0] as f32, -h[1] as f32, -h[2] as f32, 0.0],
-            box_max: [h[0] as f32, h[1] as f32, h[2] as f32, scene.step() as f32],
-            light_dir: v3(l, scene.light.shininess),
-            light_color: [lc[0] as f32, lc[1] as f32, lc[2] as f32, scene.light.ambient as f32],
-            material: [
-                scene.light.diffuse as f32,
-                scene.light.specular as f32,
-                scene.effective_ert() as f32,
-                (scene.step() / self.reference_step) as f32,
-            ],
-            iso: [scene.iso_color[0] as f32, scene.iso_color[1] as f32, scene.iso_color[2] as f32, scene.iso as f32],
-            counts: [scene.max_samples_per_ray(), scene.width(), scene.height(), isos.len().min(MAX_ISOS) as u32],
-            leap: self.leap,
-            vol_dims: self.vol_dims,
-            skip: match &self.skip {
-                Some(m) => [m.grid[0] as f32, m.grid[1] as f32, m.grid[2] as f32, m.block as f32],
-                None => [0.0; 4],
+            eye: v3(f.eye),
+            perspective: if f.perspective { 1.0 } else { 0.0 },
+            right: v3(f.right),
+            sx: f.sx as f32,
+            up: v3(f.up),
+            sy: f.sy as f32,
+            forward: v3(f.forward),
+            normal_epsilon: scene.normal_epsilon() as f32,
+            box_min: [-h[0] as f32, -h[1] as f32, -h[2] as f32],
+            box_max: [h[0] as f32, h[1] as f32, h[2] as f32],
+            step: scene.step() as f32,
+            light_dir: v3(l),
+            shininess: scene.light.shininess as f32,
+            light_color: [lc[0] as f32, lc[1] as f32, lc[2] as f32],
+            ambient: scene.light.ambient as f32,
+            diffuse: scene.light.diffuse as f32,
+            specular: scene.light.specular as f32,
+            ert: scene.effective_ert() as f32,
+            opacity_ratio: (scene.step() / self.reference_step) as f32,
+            iso_color: scene.iso_color.map(|c| c as f32),
+            iso: scene.iso as f32,
+            max_samples: scene.max_samples_per_ray(),
+            width: scene.width(),
+            height: scene.height(),
+            iso_count: isos.len().min(MAX_ISOS) as u32,
+            leap_margin: self.leap[0],
+            leap_voxel: self.leap[1],
+            leap_threshold: self.leap[2],
+            leap_lut_bins: self.leap[3],
+            vol_dims: [self.vol_dims[0], self.vol_dims[1], self.vol_dims[2]],
+            skip_grid: match &self.skip {
+                Some(m) => [m.grid[0] as f32, m.grid[1] as f32, m.grid[2] as f32],
+                None => [0.0; 3],
             },
+            skip_block: self.skip.as_ref().map_or(0.0, |m| m.block as f32),
             time: scene.time as f32,
             ..Params::default()
         };
@@ -582,10 +572,7 @@ impl Shared {
             )));
         }
         let params = self.params(scene);
-        // SAFETY: Params is plain old data (repr(C), 16-byte fields, no padding).
-        let bytes =
-            unsafe { std::slice::from_raw_parts(&params as *const Params as *const u8, std::mem::size_of::<Params>()) };
-        self.ubo.write(bytes);
+        self.ubo.write(params.bytes());
         if let Some(b) = &mut self.effect_ubo {
             let packed = effects::gpu_params(scene);
             if packed.len() as u64 != b.size {

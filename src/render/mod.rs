@@ -6,6 +6,7 @@ pub mod common;
 pub mod iom;
 pub mod ios;
 pub mod oop;
+pub mod params_block;
 pub mod skip;
 
 use crate::frame::RgbaImage;
@@ -20,6 +21,7 @@ use std::sync::Arc;
 pub fn shader_compiler(sources: Sources) -> Result<ShaderCompiler, VkError> {
     Ok(ShaderCompiler::new(sources)?.with_generator(Arc::new(|name: &str, variant: &Variant| match name {
         "generated/bindings.glsl" => Some(Ok(bindings::glsl())),
+        "generated/params.glsl" => Some(Ok(params_block::Params::glsl("Params", "B_PARAMS", "P"))),
         "generated/effects.glsl" => Some(effects::glsl::generated_glsl(
             variant.defines.get("EFFECTS").map(String::as_str).unwrap_or(""),
             bindings::EFFECT_PARAMS,

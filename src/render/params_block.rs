@@ -63,7 +63,6 @@ macro_rules! std140_block {
     };
 }
 
-pub(crate) use std140_block;
 
 /// Check a mirror's offsets against std140: each field at its type's alignment after the
 /// previous one. Returns the first mismatch.
@@ -81,4 +80,108 @@ pub fn check_layout(fields: &[(&str, &str, &str, usize)], size: usize) -> Result
         return Err(format!("the block is {size} bytes in Rust, {offset} in std140"));
     }
     Ok(())
+}
+
+std140_block! {
+    /// The frame parameters, `P` in every shader (glsl/lib/params.glsl includes the
+    /// generated block). Filled by `common::Shared` from the scene each frame; the camera
+    /// fields follow src/scene/camera.rs.
+    pub struct Params {
+        /// eye position (world)
+        pub eye: [f32; 3] => "vec3",
+        /// 1 perspective, 0 orthographic
+        pub perspective: f32 => "float",
+        /// right axis (world)
+        pub right: [f32; 3] => "vec3",
+        /// half width of the view, or tan of half the field of view times the aspect
+        pub sx: f32 => "float",
+        /// up axis (world)
+        pub up: [f32; 3] => "vec3",
+        /// half height of the view, or tan of half the field of view
+        pub sy: f32 => "float",
+        /// view direction (world)
+        pub forward: [f32; 3] => "vec3",
+        /// below this length a gradient counts as zero
+        pub normal_epsilon: f32 => "float",
+        /// the volume box, world units
+        pub box_min: [f32; 3] => "vec3",
+        /// unused (keeps box_max on its 16-byte boundary)
+        pub pad0: f32 => "float",
+        /// the volume box, world units
+        pub box_max: [f32; 3] => "vec3",
+        /// step between samples, world units
+        pub step: f32 => "float",
+        /// toward the light (world)
+        pub light_dir: [f32; 3] => "vec3",
+        /// specular power m (Eq 3.9)
+        pub shininess: f32 => "float",
+        /// light colour
+        pub light_color: [f32; 3] => "vec3",
+        /// ambient coefficient
+        pub ambient: f32 => "float",
+        /// diffuse coefficient
+        pub diffuse: f32 => "float",
+        /// specular coefficient
+        pub specular: f32 => "float",
+        /// early ray termination threshold (1 or more: off)
+        pub ert: f32 => "float",
+        /// opacity-correction ratio dt/ds (Eq 2.20)
+        pub opacity_ratio: f32 => "float",
+        /// iso-surface colour
+        pub iso_color: [f32; 3] => "vec3",
+        /// iso-value
+        pub iso: f32 => "float",
+        /// most samples a ray takes
+        pub max_samples: u32 => "uint",
+        /// viewport width
+        pub width: u32 => "uint",
+        /// viewport height
+        pub height: u32 => "uint",
+        /// multi-iso: how many iso-values
+        pub iso_count: u32 => "uint",
+        /// multi-iso: the iso-values in ascending order, four to an element (iso_value(k))
+        pub iso_values: [[f32; 4]; 2] => "vec4[2]",
+        /// multi-iso, per iso-value: front-face colour and opacity
+        pub iso_front: [[f32; 4]; 8] => "vec4[8]",
+        /// multi-iso, per iso-value: back-face colour and opacity
+        pub iso_back: [[f32; 4]; 8] => "vec4[8]",
+        /// leaping: safety margin, world units
+        pub leap_margin: f32 => "float",
+        /// leaping: one voxel of the finest axis, world units
+        pub leap_voxel: f32 => "float",
+        /// leaping: 1 for Eq 3.4 (leap only where more than a voxel is free), 0 for Eq 3.3
+        pub leap_threshold: f32 => "float",
+        /// leap table: bins per world unit
+        pub leap_lut_bins: f32 => "float",
+        /// voxels per axis
+        pub vol_dims: [f32; 3] => "vec3",
+        /// unused (keeps skip_grid on its 16-byte boundary)
+        pub pad1: f32 => "float",
+        /// TF skipping: the block grid
+        pub skip_grid: [f32; 3] => "vec3",
+        /// TF skipping: voxels per block edge
+        pub skip_block: f32 => "float",
+        /// scene time, seconds (every effect stage reads it)
+        pub time: f32 => "float",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_rust_mirror_is_laid_out_as_std140() {
+        check_layout(Params::FIELDS, std::mem::size_of::<Params>()).unwrap();
+        let g = Params::glsl("Params", "B_PARAMS", "P");
+        assert!(g.contains("    float step; // step between samples"), "{g}");
+        assert!(g.contains("    vec4 iso_front[8];"), "{g}");
+    }
+
+    #[test]
+    fn a_misplaced_field_is_caught() {
+        // A vec3 right after another vec3 is at 12 in repr(C), 16 in std140.
+        let bad = [("a", "vec3", "", 0), ("b", "vec3", "", 12)];
+        assert!(check_layout(&bad, 24).unwrap_err().contains("`b`"));
+    }
 }
