@@ -1,7 +1,9 @@
 //! Buffers and images through gpu-allocator, staging uploads and image readback.
 //!
 //! Resources are destroyed explicitly with `destroy(ctx)`: the Vulkan way, and the
-//! validation layer reports anything forgotten when the device is destroyed.
+//! validation layer reports anything forgotten when the device is destroyed. Builders hold
+//! them in a `Guard` (src/vk/guard.rs) until they have an owner, so that an error part-way
+//! through releases what was made; a failed `new` releases its own partial work.
 
 use super::{Context, VkError};
 use ash::vk;
@@ -41,8 +43,13 @@ impl Buffer {
                     return Err(VkError::Memory(format!("{name}: {e}")));
                 }
             };
-            ctx.device.bind_buffer_memory(raw, allocation.memory(), allocation.offset())?;
-            Ok(Self { raw, size, allocation: Some(allocation) })
+            let (memory, offset) = (allocation.memory(), allocation.offset());
+            let buffer = Self { raw, size, allocation: Some(allocation) };
+            if let Err(e) = ctx.device.bind_buffer_memory(raw, memory, offset) {
+                buffer.destroy(ctx);
+                return Err(e.into());
+            }
+            Ok(buffer)
         }
     }
 
@@ -138,16 +145,29 @@ impl Image {
                     return Err(VkError::Memory(format!("{name}: {e}")));
                 }
             };
-            ctx.device.bind_image_memory(raw, allocation.memory(), allocation.offset())?;
+            let (memory, offset) = (allocation.memory(), allocation.offset());
+            let bytes = extent.width as u64 * extent.height as u64 * extent.depth as u64 * texel_size(format);
+            // The view stays null until made; destroying a null view is a no-op.
+            let mut image =
+                Self { raw, view: vk::ImageView::null(), format, extent, ty, bytes, allocation: Some(allocation) };
+            if let Err(e) = ctx.device.bind_image_memory(raw, memory, offset) {
+                image.destroy(ctx);
+                return Err(e.into());
+            }
             let range = if format == vk::Format::D32_SFLOAT { depth_range() } else { color_range() };
             let view_info = vk::ImageViewCreateInfo::default()
                 .image(raw)
                 .view_type(view_type)
                 .format(format)
                 .subresource_range(range);
-            let view = ctx.device.create_image_view(&view_info, None)?;
-            let bytes = extent.width as u64 * extent.height as u64 * extent.depth as u64 * texel_size(format);
-            Ok(Self { raw, view, format, extent, ty, bytes, allocation: Some(allocation) })
+            match ctx.device.create_image_view(&view_info, None) {
+                Ok(view) => image.view = view,
+                Err(e) => {
+                    image.destroy(ctx);
+                    return Err(e.into());
+                }
+            }
+            Ok(image)
         }
     }
 

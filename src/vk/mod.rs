@@ -2,6 +2,7 @@
 //! here and in the command-buffer builders of `render/`, nowhere else.
 
 pub mod context;
+pub mod guard;
 pub mod memory;
 pub mod query;
 pub mod shader;
@@ -9,6 +10,7 @@ pub mod swapchain;
 
 pub use ash::vk as raw;
 pub use context::{list_devices, Context, ContextOptions, DeviceChoice, DeviceInfo, Pending, Validation};
+pub use guard::{Destroy, Guard};
 pub use memory::{Buffer, Image};
 pub use query::{timestamp_ms, PassQueries, PassResult};
 pub use shader::{ShaderCompiler, Sources, Stage, Variant};

@@ -56,16 +56,19 @@ impl PassQueries {
         if bits == 0 {
             return Err(VkError::Setup(format!("{} has no timestamp support on its graphics queue", ctx.info.name)));
         }
-        // SAFETY: valid device and create infos.
+        // SAFETY: valid device and create infos; each pool is guarded until Self owns it.
         unsafe {
+            let timestamps = ctx.guard(ctx.device.create_query_pool(&ts, None)?);
+            let statistics = ctx.guard(if ctx.has_pipeline_statistics {
+                Some(ctx.device.create_query_pool(&st, None)?)
+            } else {
+                None
+            });
+            let occlusion = ctx.device.create_query_pool(&oc, None)?;
             Ok(Self {
-                timestamps: ctx.device.create_query_pool(&ts, None)?,
-                statistics: if ctx.has_pipeline_statistics {
-                    Some(ctx.device.create_query_pool(&st, None)?)
-                } else {
-                    None
-                },
-                occlusion: ctx.device.create_query_pool(&oc, None)?,
+                timestamps: timestamps.into_inner(),
+                statistics: statistics.into_inner(),
+                occlusion,
                 capacity,
                 names: Vec::new(),
                 precise: ctx.has_precise_occlusion,

@@ -73,16 +73,18 @@ impl Presenter {
         // SAFETY: valid device; these are destroyed in `destroy` (or just below on failure).
         let made = unsafe {
             (|| -> Result<_, vk::Result> {
-                let acquired = ctx.device.create_semaphore(&vk::SemaphoreCreateInfo::default(), None)?;
-                let fence = ctx
-                    .device
-                    .create_fence(&vk::FenceCreateInfo::default().flags(vk::FenceCreateFlags::SIGNALED), None)?;
+                // Guarded, so that a failure part-way releases what was made.
+                let acquired = ctx.guard(ctx.device.create_semaphore(&vk::SemaphoreCreateInfo::default(), None)?);
+                let fence = ctx.guard(
+                    ctx.device
+                        .create_fence(&vk::FenceCreateInfo::default().flags(vk::FenceCreateFlags::SIGNALED), None)?,
+                );
                 let alloc = vk::CommandBufferAllocateInfo::default()
                     .command_pool(ctx.command_pool)
                     .level(vk::CommandBufferLevel::PRIMARY)
                     .command_buffer_count(1);
                 let cmd = ctx.device.allocate_command_buffers(&alloc)?[0];
-                Ok((acquired, fence, cmd))
+                Ok((acquired.into_inner(), fence.into_inner(), cmd))
             })()
         };
         let (acquired, fence, cmd) = match (supported, made) {
@@ -301,13 +303,14 @@ impl Presenter {
             let mut readback = None;
             if capture && self.can_capture {
                 barrier(ctx, cmd, image, BLITTED, COPY_SOURCE);
-                let buf = Buffer::new(
+                // Guarded: an error before the submission completes releases it.
+                let buf = ctx.guard(Buffer::new(
                     ctx,
                     "screenshot",
                     w as u64 * h as u64 * 4,
                     vk::BufferUsageFlags::TRANSFER_DST,
                     MemoryLocation::GpuToCpu,
-                )?;
+                )?);
                 let region = vk::BufferImageCopy {
                     image_subresource: layers,
                     image_extent: vk::Extent3D { width: w, height: h, depth: 1 },
@@ -348,19 +351,22 @@ impl Presenter {
                 Ok(suboptimal) => self.stale |= suboptimal,
                 Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => self.stale = true,
                 Err(e) => {
-                    if let Some(b) = readback {
+                    if readback.is_some() {
+                        // The blit may still write it: wait before its guard destroys it.
                         let _ = ctx.device.device_wait_idle();
-                        b.destroy(ctx);
                     }
                     return Err(e.into());
                 }
             }
             let capture = match readback {
                 Some(buf) => {
-                    ctx.device.wait_for_fences(&[self.fence], true, u64::MAX)?;
-                    let rgba = to_rgba8(self.format, buf.mapped());
-                    buf.destroy(ctx);
-                    Some((w, h, rgba))
+                    let waited = ctx.device.wait_for_fences(&[self.fence], true, u64::MAX);
+                    if waited.is_err() {
+                        // Device loss: make sure the GPU is done before the guard frees it.
+                        let _ = ctx.device.device_wait_idle();
+                    }
+                    waited?;
+                    Some((w, h, to_rgba8(self.format, buf.mapped())))
                 }
                 None => None,
             };
