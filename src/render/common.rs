@@ -9,7 +9,7 @@ use crate::frame::RgbaImage;
 use crate::scene::effects::{self, texture as effect_texture};
 use crate::scene::{Classification, MultiIsoLookup, Prepared, Scene};
 use crate::vk::memory::{barrier, record_readback};
-use crate::vk::{Buffer, Context, Image, VkError};
+use crate::vk::{Buffer, Context, Destroy, Guard, Image, VkError};
 use crate::volume::texture::{self, Precision};
 use ash::vk;
 use gpu_allocator::MemoryLocation;
@@ -248,6 +248,21 @@ pub fn sampler_with(ctx: &Context, filter: vk::Filter, wrap: vk::SamplerAddressM
     Ok(unsafe { ctx.device.create_sampler(&info, None) }?)
 }
 
+/// A sampled image of the shared set at its binding: a classification table or an effect
+/// texture.
+struct Table {
+    binding: u32,
+    image: Image,
+    sampler: vk::Sampler,
+}
+
+impl Destroy for Table {
+    fn destroy(self, ctx: &Context) {
+        self.sampler.destroy(ctx);
+        self.image.destroy(ctx);
+    }
+}
+
 /// The descriptor set every builder's shaders read: binding 0 params, 1 volume, 2 and 4 the
 /// classification tables, 3 the effect parameters.
 pub struct Shared {
@@ -256,7 +271,7 @@ pub struct Shared {
     descriptor_pool: vk::DescriptorPool,
     volume: Image,
     volume_sampler: vk::Sampler,
-    tables: Vec<(u32, Image, vk::Sampler)>,
+    tables: Vec<Table>,
     ubo: Buffer,
     effect_ubo: Option<Buffer>,
     /// The opacity-correction ratio the tables were built for.
@@ -291,46 +306,48 @@ impl Shared {
                 "volume {nx}x{ny}x{nz} exceeds this device's maxImageDimension3D {max_dim}"
             )));
         }
-        let volume = Image::new(
+        // Every object is guarded until `Self` owns it: an error on the way releases them.
+        let volume = ctx.guard(Image::new(
             ctx,
             "volume",
             vk::ImageType::TYPE_3D,
             volume_format(enc.precision, enc.gradient),
             vk::Extent3D { width: nx as u32, height: ny as u32, depth: nz as u32 },
             vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
-        )?;
+        )?);
         volume.upload(ctx, &texture::pack(&prep.field, prep.normals.as_deref(), enc))?;
         resources.push(Resource::image("volume", &volume));
-        let volume_sampler = sampler(ctx, vk::Filter::LINEAR)?;
+        let volume_sampler = ctx.guard(sampler(ctx, vk::Filter::LINEAR)?);
 
         // The classification's tables, and only those.
-        let mut tables = Vec::new();
+        let mut tables = ctx.guard(Vec::new());
         for spec in table_specs(scene) {
             let [w, h, d] = spec.extent;
-            let img = Image::new(
+            let img = ctx.guard(Image::new(
                 ctx,
                 spec.name,
                 spec.ty,
                 spec.format,
                 vk::Extent3D { width: w, height: h, depth: d },
                 vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
-            )?;
+            )?);
             img.upload(ctx, &table_texels(spec.name, prep))?;
             resources.push(Resource::image(spec.name, &img));
-            tables.push((spec.binding, img, sampler(ctx, spec.filter)?));
+            let sampler = sampler(ctx, spec.filter)?;
+            tables.push(Table { binding: spec.binding, image: img.into_inner(), sampler });
         }
 
-        let ubo = Buffer::new(
+        let ubo = ctx.guard(Buffer::new(
             ctx,
             "params",
             std::mem::size_of::<Params>() as u64,
             vk::BufferUsageFlags::UNIFORM_BUFFER,
             MemoryLocation::CpuToGpu,
-        )?;
+        )?);
         resources.push(Resource::buffer("params (uniform)", ubo.size));
         // Effect parameters: one block for every effect the scene names, none without.
         let effect_params = effects::gpu_params(scene);
-        let effect_ubo = if effect_params.is_empty() {
+        let effect_ubo = ctx.guard(if effect_params.is_empty() {
             None
         } else {
             let b = Buffer::new(
@@ -342,7 +359,7 @@ impl Shared {
             )?;
             resources.push(Resource::buffer("effect params (uniform)", b.size));
             Some(b)
-        };
+        });
         // The effects' own textures, at the bindings the generated GLSL declares them at.
         let prepared: Vec<_> = prep.effect_textures.iter().flatten().collect();
         let decls = effect_textures(scene);
@@ -354,14 +371,14 @@ impl Shared {
             let (ty, format) = effect_texture_type(d);
             let [w, h, depth] = d.extent;
             let name = format!("effect texture {}", d.name);
-            let img = Image::new(
+            let img = ctx.guard(Image::new(
                 ctx,
                 &name,
                 ty,
                 format,
                 vk::Extent3D { width: w, height: h, depth },
                 vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
-            )?;
+            )?);
             img.upload(ctx, &data.upload_bytes())?;
             resources.push(Resource::image(&name, &img));
             let filter = match d.filter {
@@ -373,13 +390,14 @@ impl Shared {
                 effect_texture::Wrap::Repeat => vk::SamplerAddressMode::REPEAT,
                 effect_texture::Wrap::MirroredRepeat => vk::SamplerAddressMode::MIRRORED_REPEAT,
             };
-            tables.push((bindings::FIRST_EFFECT_TEXTURE + k as u32, img, sampler_with(ctx, filter, wrap)?));
+            let sampler = sampler_with(ctx, filter, wrap)?;
+            tables.push(Table { binding: bindings::FIRST_EFFECT_TEXTURE + k as u32, image: img.into_inner(), sampler });
         }
-        let skip = match scene.accel.skipping {
+        let skip = ctx.guard(match scene.accel.skipping {
             crate::scene::Skipping::Tf => Some(super::skip::build(ctx, shaders, scene, prep, &mut resources)?),
             crate::scene::Skipping::Off => None,
-        };
-        let sample_counts = if scene.count_samples {
+        });
+        let sample_counts = ctx.guard(if scene.count_samples {
             if !ctx.has_fragment_stores {
                 return Err(VkError::Setup(format!(
                     "{} lacks fragmentStoresAndAtomics, which count_samples needs",
@@ -397,7 +415,7 @@ impl Shared {
             Some(b)
         } else {
             None
-        };
+        });
 
         let stage = |s| vk::DescriptorSetLayoutBinding::default().descriptor_count(1).stage_flags(s);
         let mut bindings = vec![
@@ -408,10 +426,10 @@ impl Shared {
                 .binding(bindings::VOLUME)
                 .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER),
         ];
-        for (binding, _, _) in &tables {
+        for t in tables.iter() {
             bindings.push(
                 stage(vk::ShaderStageFlags::FRAGMENT)
-                    .binding(*binding)
+                    .binding(t.binding)
                     .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER),
             );
         }
@@ -435,12 +453,13 @@ impl Shared {
                 stage(vk::ShaderStageFlags::FRAGMENT).binding(*b).descriptor_type(vk::DescriptorType::STORAGE_BUFFER),
             );
         }
-        // SAFETY: every create info lives across its call; the handles are owned by Shared.
+        // SAFETY: every create info lives across its call; the handles are guarded until
+        // Shared owns them (the set is freed with its pool).
         let (set_layout, descriptor_pool, set) = unsafe {
-            let set_layout = ctx.device.create_descriptor_set_layout(
+            let set_layout = ctx.guard(ctx.device.create_descriptor_set_layout(
                 &vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings),
                 None,
-            )?;
+            )?);
             let sizes = [
                 vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 2 },
                 vk::DescriptorPoolSize {
@@ -449,13 +468,13 @@ impl Shared {
                 },
                 vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 2 },
             ];
-            let pool = ctx.device.create_descriptor_pool(
+            let pool = ctx.guard(ctx.device.create_descriptor_pool(
                 &vk::DescriptorPoolCreateInfo::default().max_sets(1).pool_sizes(&sizes),
                 None,
-            )?;
-            let layouts = [set_layout];
+            )?);
+            let layouts = [*set_layout];
             let set = ctx.device.allocate_descriptor_sets(
-                &vk::DescriptorSetAllocateInfo::default().descriptor_pool(pool).set_layouts(&layouts),
+                &vk::DescriptorSetAllocateInfo::default().descriptor_pool(*pool).set_layouts(&layouts),
             )?[0];
             let ubo_info = [vk::DescriptorBufferInfo { buffer: ubo.raw, offset: 0, range: ubo.size }];
             let image_info = |sampler, view| {
@@ -465,8 +484,8 @@ impl Shared {
                     image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
                 }]
             };
-            let vol_info = image_info(volume_sampler, volume.view);
-            let table_infos: Vec<_> = tables.iter().map(|(_, img, s)| image_info(*s, img.view)).collect();
+            let vol_info = image_info(*volume_sampler, volume.view);
+            let table_infos: Vec<_> = tables.iter().map(|t| image_info(t.sampler, t.image.view)).collect();
             let effect_info =
                 effect_ubo.as_ref().map(|b| [vk::DescriptorBufferInfo { buffer: b.raw, offset: 0, range: b.size }]);
             let write =
@@ -475,8 +494,8 @@ impl Shared {
                 write(bindings::PARAMS, vk::DescriptorType::UNIFORM_BUFFER).buffer_info(&ubo_info),
                 write(bindings::VOLUME, vk::DescriptorType::COMBINED_IMAGE_SAMPLER).image_info(&vol_info),
             ];
-            for ((binding, _, _), info) in tables.iter().zip(&table_infos) {
-                writes.push(write(*binding, vk::DescriptorType::COMBINED_IMAGE_SAMPLER).image_info(info));
+            for (t, info) in tables.iter().zip(&table_infos) {
+                writes.push(write(t.binding, vk::DescriptorType::COMBINED_IMAGE_SAMPLER).image_info(info));
             }
             if let Some(info) = &effect_info {
                 writes.push(write(bindings::EFFECT_PARAMS, vk::DescriptorType::UNIFORM_BUFFER).buffer_info(info));
@@ -498,22 +517,22 @@ impl Shared {
         let [nx, ny, nz] = prep.field.dims;
         Ok(Self {
             vol_dims: [nx as f32, ny as f32, nz as f32, 0.0],
-            skip,
-            sample_counts,
+            skip: skip.into_inner(),
+            sample_counts: sample_counts.into_inner(),
             leap: [
                 scene.leap_margin(&prep.field) as f32,
                 voxel as f32,
                 (scene.accel.leap_rule == crate::scene::LeapRule::Threshold) as u32 as f32,
                 (crate::scene::LEAP_LUT_SIZE as f64 / crate::scene::LEAP_LUT_RANGE) as f32,
             ],
-            set_layout,
+            set_layout: set_layout.into_inner(),
             set,
-            descriptor_pool,
-            volume,
-            volume_sampler,
-            tables,
-            ubo,
-            effect_ubo,
+            descriptor_pool: descriptor_pool.into_inner(),
+            volume: volume.into_inner(),
+            volume_sampler: volume_sampler.into_inner(),
+            tables: tables.into_inner(),
+            ubo: ubo.into_inner(),
+            effect_ubo: effect_ubo.into_inner(),
             table_ratio: scene.step() / prep.field.reference_step(),
             box_half: e.map(|v| v * 0.5),
             reference_step: prep.field.reference_step(),
@@ -595,29 +614,20 @@ impl Shared {
         }
         Ok(())
     }
+}
 
-    pub fn destroy(self, ctx: &Context) {
-        // SAFETY: the caller waited for the GPU; nothing uses these any more.
-        unsafe {
-            ctx.device.destroy_descriptor_pool(self.descriptor_pool, None);
-            ctx.device.destroy_descriptor_set_layout(self.set_layout, None);
-            ctx.device.destroy_sampler(self.volume_sampler, None);
-            for (_, img, sampler) in self.tables {
-                ctx.device.destroy_sampler(sampler, None);
-                img.destroy(ctx);
-            }
-        }
+impl Destroy for Shared {
+    /// The caller waited for the GPU; nothing uses these any more.
+    fn destroy(self, ctx: &Context) {
+        self.descriptor_pool.destroy(ctx);
+        self.set_layout.destroy(ctx);
+        self.volume_sampler.destroy(ctx);
+        self.tables.destroy(ctx);
         self.volume.destroy(ctx);
         self.ubo.destroy(ctx);
-        if let Some(m) = self.skip {
-            m.distances.destroy(ctx);
-        }
-        if let Some(b) = self.sample_counts {
-            b.destroy(ctx);
-        }
-        if let Some(b) = self.effect_ubo {
-            b.destroy(ctx);
-        }
+        self.skip.destroy(ctx);
+        self.sample_counts.destroy(ctx);
+        self.effect_ubo.destroy(ctx);
     }
 }
 
@@ -819,16 +829,10 @@ pub fn pipeline_with(
     push_bytes: u32,
     desc: &PipelineDesc,
 ) -> Result<(vk::PipelineLayout, vk::Pipeline), VkError> {
-    let vs = shaders.module(&ctx.device, &variants.0)?;
-    let fs = match shaders.module(&ctx.device, &variants.1) {
-        Ok(m) => m,
-        Err(e) => {
-            // SAFETY: the vertex module was just created and is unused.
-            unsafe { ctx.device.destroy_shader_module(vs, None) };
-            return Err(e);
-        }
-    };
-    // SAFETY: valid handles; the modules are destroyed once the pipeline holds them.
+    // The modules are guarded and destroyed on return, once the pipeline holds them.
+    let vs = ctx.guard(shaders.module(&ctx.device, &variants.0)?);
+    let fs = ctx.guard(shaders.module(&ctx.device, &variants.1)?);
+    // SAFETY: valid handles; the layout is guarded until the pipeline is made.
     unsafe {
         let ranges =
             [vk::PushConstantRange { stage_flags: vk::ShaderStageFlags::FRAGMENT, offset: 0, size: push_bytes }];
@@ -836,11 +840,9 @@ pub fn pipeline_with(
         if push_bytes > 0 {
             info = info.push_constant_ranges(&ranges);
         }
-        let layout = ctx.device.create_pipeline_layout(&info, None);
-        let result = layout.map_err(VkError::from).and_then(|l| build_pipeline(ctx, l, vs, fs, desc).map(|p| (l, p)));
-        ctx.device.destroy_shader_module(vs, None);
-        ctx.device.destroy_shader_module(fs, None);
-        result
+        let layout = ctx.guard(ctx.device.create_pipeline_layout(&info, None)?);
+        let pipeline = build_pipeline(ctx, *layout, *vs, *fs, desc)?;
+        Ok((layout.into_inner(), pipeline))
     }
 }
 
@@ -914,20 +916,23 @@ pub struct SinglePass {
 impl SinglePass {
     /// Create the target and readback (recorded in `resources`) and the pipeline of
     /// `variants` over the shared set.
+    /// `shared` is guarded: an error here destroys it with the rest.
     #[allow(clippy::too_many_arguments)]
     pub fn new(
         ctx: &Context,
         shaders: &crate::vk::ShaderCompiler,
         scene: &Scene,
-        shared: Shared,
+        shared: Guard<'_, Shared>,
         resources: &mut Vec<Resource>,
         target_name: &str,
         variants: &(crate::vk::Variant, crate::vk::Variant),
         desc: &PipelineDesc,
     ) -> Result<Self, VkError> {
-        let (target, readback) = target_and_readback(ctx, target_name, desc.format, scene, resources)?;
-        let (layout, pipeline) = pipeline_for(ctx, shaders, variants, shared.set_layout, desc)?;
+        let target = ctx.guard(target_and_readback(ctx, target_name, desc.format, scene, resources)?);
+        let pipeline = ctx.guard(pipeline_for(ctx, shaders, variants, shared.set_layout, desc)?);
         let queries = crate::vk::PassQueries::new(ctx, 1)?;
+        let ((layout, pipeline), (target, readback)) = (pipeline.into_inner(), target.into_inner());
+        let shared = shared.into_inner();
         Ok(Self { shared, layout, pipeline, format: desc.format, target, readback, queries, pending: None })
     }
 
@@ -982,17 +987,20 @@ impl SinglePass {
     pub fn output(&self) -> (&Image, vk::ImageLayout) {
         (&self.target, vk::ImageLayout::TRANSFER_SRC_OPTIMAL)
     }
+}
 
-    pub fn destroy(mut self, ctx: &Context) {
+impl Destroy for SinglePass {
+    /// Waits for a pending frame first.
+    fn destroy(mut self, ctx: &Context) {
         if let Some(p) = self.pending.take() {
             let _ = p.wait(ctx);
         }
         // SAFETY: every submitted frame was waited for; nothing is in flight.
         unsafe {
             let _ = ctx.device.device_wait_idle();
-            ctx.device.destroy_pipeline(self.pipeline, None);
-            ctx.device.destroy_pipeline_layout(self.layout, None);
         }
+        self.pipeline.destroy(ctx);
+        self.layout.destroy(ctx);
         self.shared.destroy(ctx);
         self.target.destroy(ctx);
         self.readback.destroy(ctx);
@@ -1009,19 +1017,19 @@ pub fn target_and_readback(
     scene: &Scene,
     resources: &mut Vec<Resource>,
 ) -> Result<(Image, Buffer), VkError> {
-    let target = Image::new(
+    let target = ctx.guard(Image::new(
         ctx,
         name,
         vk::ImageType::TYPE_2D,
         format,
         vk::Extent3D { width: scene.width(), height: scene.height(), depth: 1 },
         vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::TRANSFER_SRC,
-    )?;
+    )?);
     resources.push(Resource::image("target", &target));
     let readback =
         Buffer::new(ctx, "readback", target.bytes, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?;
     resources.push(Resource::buffer("readback", readback.size));
-    Ok((target, readback))
+    Ok((target.into_inner(), readback))
 }
 
 pub use crate::vk::memory::{buffer_barrier, record_host_read};

@@ -29,7 +29,7 @@ use super::ios::classification_defines;
 use super::{FrameResult, Plan, Resource};
 use crate::scene::{BlendPrecision, Camera, IomStop, Prepared, Scene, Viewport};
 use crate::vk::memory::{barrier, barrier_range, depth_range};
-use crate::vk::{Buffer, Context, Image, PassQueries, ShaderCompiler, Stage, Variant, VkError};
+use crate::vk::{Buffer, Context, Destroy, Image, PassQueries, ShaderCompiler, Stage, Variant, VkError};
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
@@ -159,7 +159,8 @@ fn transition(
 impl IomRenderer {
     pub fn new(ctx: &Context, shaders: &ShaderCompiler, scene: &Scene, prep: &Prepared) -> Result<Self, VkError> {
         let acc_format = acc_format(scene.precision);
-        let shared = Shared::new(ctx, shaders, scene, prep)?;
+        // Every object is guarded until `Self` owns it: an error on the way releases them.
+        let shared = ctx.guard(Shared::new(ctx, shaders, scene, prep)?);
         let mut resources = shared.resources.clone();
         let (w, h) = (scene.width(), scene.height());
         let target = |name: &str, format| {
@@ -172,24 +173,31 @@ impl IomRenderer {
                     | vk::ImageUsageFlags::TRANSFER_DST
             };
             Image::new(ctx, name, vk::ImageType::TYPE_2D, format, vk::Extent3D { width: w, height: h, depth: 1 }, usage)
+                .map(|i| ctx.guard(i))
         };
         let entry = target("entry points", RAY_FORMAT)?;
         let ray = target("ray directions", RAY_FORMAT)?;
-        let acc = [target("accumulation A", acc_format)?, target("accumulation B", acc_format)?];
+        let acc_a = target("accumulation A", acc_format)?;
+        let acc = ctx.guard([acc_a.into_inner(), target("accumulation B", acc_format)?.into_inner()]);
         let depth = target("depth", DEPTH_FORMAT)?;
         for (n, i) in [
-            ("entry points", &entry),
-            ("ray directions", &ray),
+            ("entry points", &*entry),
+            ("ray directions", &*ray),
             ("accumulation A", &acc[0]),
             ("accumulation B", &acc[1]),
-            ("depth", &depth),
+            ("depth", &*depth),
         ] {
             resources.push(Resource::image(n, i));
         }
-        let readback =
-            Buffer::new(ctx, "readback", acc[0].bytes, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?;
+        let readback = ctx.guard(Buffer::new(
+            ctx,
+            "readback",
+            acc[0].bytes,
+            vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuToCpu,
+        )?);
         resources.push(Resource::buffer("readback", readback.size));
-        let predicates = if scene.iom.stop == IomStop::Conditional {
+        let predicates = ctx.guard(if scene.iom.stop == IomStop::Conditional {
             if ctx.conditional_rendering.is_none() {
                 return Err(VkError::Setup(format!(
                     "{} lacks VK_EXT_conditional_rendering, which iom.stop = \"conditional\" needs; use \"host\"",
@@ -207,10 +215,11 @@ impl IomRenderer {
             Some(b)
         } else {
             None
-        };
-        let sampler = common::sampler(ctx, vk::Filter::NEAREST)?;
+        });
+        let sampler = ctx.guard(common::sampler(ctx, vk::Filter::NEAREST)?);
 
-        // SAFETY: create infos live across their calls; handles are owned by self.
+        // SAFETY: create infos live across their calls; the handles are guarded until self
+        // owns them (the sets are freed with the pool).
         let (set_layout, pool, sets) = unsafe {
             let b = |i| {
                 vk::DescriptorSetLayoutBinding::default()
@@ -220,29 +229,30 @@ impl IomRenderer {
                     .stage_flags(vk::ShaderStageFlags::FRAGMENT)
             };
             let bindings = [b(0), b(1), b(2)];
-            let set_layout = ctx.device.create_descriptor_set_layout(
+            let set_layout = ctx.guard(ctx.device.create_descriptor_set_layout(
                 &vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings),
                 None,
-            )?;
+            )?);
             let sizes =
                 [vk::DescriptorPoolSize { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, descriptor_count: 9 }];
-            let pool = ctx.device.create_descriptor_pool(
+            let pool = ctx.guard(ctx.device.create_descriptor_pool(
                 &vk::DescriptorPoolCreateInfo::default().max_sets(3).pool_sizes(&sizes),
                 None,
-            )?;
-            let layouts = [set_layout; 3];
+            )?);
+            let layouts = [*set_layout; 3];
             let sets = ctx.device.allocate_descriptor_sets(
-                &vk::DescriptorSetAllocateInfo::default().descriptor_pool(pool).set_layouts(&layouts),
+                &vk::DescriptorSetAllocateInfo::default().descriptor_pool(*pool).set_layouts(&layouts),
             )?;
             let info = |img: &Image| {
                 [vk::DescriptorImageInfo {
-                    sampler,
+                    sampler: *sampler,
                     image_view: img.view,
                     image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
                 }]
             };
             // The exit pass reads only the entry points (bindings 1 and 2 are not used there).
-            let contents = [[&entry, &entry, &entry], [&entry, &ray, &acc[0]], [&entry, &ray, &acc[1]]];
+            let (entry, ray) = (&*entry, &*ray);
+            let contents = [[entry, entry, entry], [entry, ray, &acc[0]], [entry, ray, &acc[1]]];
             let infos: Vec<[[vk::DescriptorImageInfo; 1]; 3]> =
                 contents.iter().map(|c| [info(c[0]), info(c[1]), info(c[2])]).collect();
             let mut writes = Vec::new();
@@ -262,7 +272,7 @@ impl IomRenderer {
         };
 
         let v = variants(scene);
-        let layouts = [shared.set_layout, set_layout];
+        let layouts = [shared.set_layout, *set_layout];
         let opacity_identity = shared.opacity_identity();
         let desc = |cull, format, depth| PipelineDesc {
             cull,
@@ -282,41 +292,42 @@ impl IomRenderer {
             // Intermediate: depth tested and written (gl_FragDepth = 0 for finished rays).
             desc(vk::CullModeFlags::FRONT, acc_format, Some((vk::CompareOp::LESS, true))),
         ];
-        let mut pipelines = [vk::Pipeline::null(); 4];
-        let mut layout = vk::PipelineLayout::null();
+        let mut pipelines = ctx.guard([vk::Pipeline::null(); 4]);
+        let mut layout = ctx.guard(vk::PipelineLayout::null());
         for (k, (pair, d)) in v.iter().zip(&descs).enumerate() {
             let (l, p) = common::pipeline_with(ctx, shaders, pair, &layouts, 8, d)?;
             pipelines[k] = p;
             if k == 0 {
-                layout = l;
+                *layout = l;
             } else {
-                // SAFETY: identical layouts; keep one.
-                unsafe { ctx.device.destroy_pipeline_layout(l, None) };
+                // Identical layouts: keep one.
+                l.destroy(ctx);
             }
         }
+        let queries = PassQueries::new(ctx, 2 + 2 * max_passes(scene))?;
         let mut variants = vec![v[0].0.clone(), v[2].0.clone()];
         variants.extend(v.iter().map(|p| p.1.clone()));
         Ok(Self {
             variants,
-            shared,
-            layout,
-            pipelines,
-            set_layout,
-            pool,
+            shared: shared.into_inner(),
+            layout: layout.into_inner(),
+            pipelines: pipelines.into_inner(),
+            set_layout: set_layout.into_inner(),
+            pool: pool.into_inner(),
             set_exit: sets[0],
             set_read: [sets[1], sets[2]],
-            sampler,
-            entry,
-            ray,
-            acc,
-            depth,
-            readback,
-            queries: Some(PassQueries::new(ctx, 2 + 2 * max_passes(scene))?),
+            sampler: sampler.into_inner(),
+            entry: entry.into_inner(),
+            ray: ray.into_inner(),
+            acc: acc.into_inner(),
+            depth: depth.into_inner(),
+            readback: readback.into_inner(),
+            queries: Some(queries),
             acc_format,
             setup_view: None,
             query_every: scene.iom.query_every,
             last_out: 0,
-            predicates,
+            predicates: predicates.into_inner(),
             done: None,
             resources,
         })
@@ -621,27 +632,23 @@ impl IomRenderer {
         // SAFETY: every submission was waited for; nothing is in flight.
         unsafe {
             let _ = ctx.device.device_wait_idle();
-            for p in self.pipelines {
-                ctx.device.destroy_pipeline(p, None);
-            }
-            ctx.device.destroy_pipeline_layout(self.layout, None);
-            ctx.device.destroy_descriptor_pool(self.pool, None);
-            ctx.device.destroy_descriptor_set_layout(self.set_layout, None);
-            ctx.device.destroy_sampler(self.sampler, None);
         }
+        self.pipelines.destroy(ctx);
+        self.layout.destroy(ctx);
+        self.pool.destroy(ctx);
+        self.set_layout.destroy(ctx);
+        self.sampler.destroy(ctx);
         self.shared.destroy(ctx);
-        for i in [self.entry, self.ray, self.depth] {
-            i.destroy(ctx);
-        }
-        for a in self.acc {
-            a.destroy(ctx);
-        }
+        [self.entry, self.ray, self.depth].destroy(ctx);
+        self.acc.destroy(ctx);
         self.readback.destroy(ctx);
-        if let Some(b) = self.predicates {
-            b.destroy(ctx);
-        }
-        if let Some(q) = self.queries {
-            q.destroy(ctx);
-        }
+        self.predicates.destroy(ctx);
+        self.queries.destroy(ctx);
+    }
+}
+
+impl Destroy for IomRenderer {
+    fn destroy(self, ctx: &Context) {
+        IomRenderer::destroy(self, ctx)
     }
 }

@@ -10,7 +10,7 @@
 use super::common::{self, PipelineDesc, Shared, SinglePass};
 use super::{FrameResult, Plan, Resource};
 use crate::scene::{effects, Classification, MultiIsoLookup, Prepared, Scene};
-use crate::vk::{Context, ShaderCompiler, Stage, Variant, VkError};
+use crate::vk::{Context, Destroy, ShaderCompiler, Stage, Variant, VkError};
 use ash::vk;
 
 /// The RGBA32F target: IOS composites in the shader, so the target only stores the result.
@@ -119,7 +119,7 @@ impl IosRenderer {
         prep: &Prepared,
         fetch_ceiling: bool,
     ) -> Result<Self, VkError> {
-        let shared = Shared::new(ctx, shaders, scene, prep)?;
+        let shared = ctx.guard(Shared::new(ctx, shaders, scene, prep)?);
         let mut resources = shared.resources.clone();
         let mut variants = variants(scene);
         if fetch_ceiling {
@@ -177,5 +177,11 @@ impl IosRenderer {
 
     pub fn destroy(self, ctx: &Context) {
         self.pass.destroy(ctx);
+    }
+}
+
+impl Destroy for IosRenderer {
+    fn destroy(self, ctx: &Context) {
+        IosRenderer::destroy(self, ctx)
     }
 }

@@ -170,3 +170,9 @@ impl Renderer {
         }
     }
 }
+
+impl crate::vk::Destroy for Renderer {
+    fn destroy(self, ctx: &Context) {
+        Renderer::destroy(self, ctx)
+    }
+}

@@ -14,7 +14,7 @@ use super::ios::classification_defines;
 use super::{FrameResult, Plan, Resource};
 use crate::scene::camera::{Frame, SlicePlanes};
 use crate::scene::{BlendPrecision, Classification, OopClip, OopIsoTest, Prepared, Scene};
-use crate::vk::{Buffer, Context, ShaderCompiler, Stage, Variant, VkError};
+use crate::vk::{Buffer, Context, Destroy, ShaderCompiler, Stage, Variant, VkError};
 use ash::vk;
 use glam::DVec3;
 use gpu_allocator::MemoryLocation;
@@ -174,17 +174,17 @@ impl OopRenderer {
                 ctx.info.name
             )));
         }
-        let shared = Shared::new(ctx, shaders, scene, prep)?;
+        let shared = ctx.guard(Shared::new(ctx, shaders, scene, prep)?);
         let mut resources = shared.resources.clone();
         let half = DVec3::from(shared.box_half());
         let vertex_count = (slice_count(scene, half) * vertices_per_slice(scene.oop.clip)) as u32;
-        let vertices = Buffer::new(
+        let vertices = ctx.guard(Buffer::new(
             ctx,
             "slice vertices",
             vertex_count as u64 * 12,
             vk::BufferUsageFlags::VERTEX_BUFFER,
             MemoryLocation::CpuToGpu,
-        )?;
+        )?);
         resources.push(Resource::buffer("slice vertices", vertices.size));
         let variants = variants(scene);
         // The over operator on associated colour: dst = src + (1 - src.a) dst, for alpha too.
@@ -200,7 +200,7 @@ impl OopRenderer {
             opacity_identity: shared.opacity_identity(),
         };
         let pass = SinglePass::new(ctx, shaders, scene, shared, &mut resources, "oop target", &variants, &desc)?;
-        Ok(Self { variants, pass, vertices, vertex_count, resources })
+        Ok(Self { variants, pass, vertices: vertices.into_inner(), vertex_count, resources })
     }
 
     pub fn shared(&self) -> &Shared {
@@ -246,6 +246,12 @@ impl OopRenderer {
     pub fn destroy(self, ctx: &Context) {
         self.pass.destroy(ctx);
         self.vertices.destroy(ctx);
+    }
+}
+
+impl Destroy for OopRenderer {
+    fn destroy(self, ctx: &Context) {
+        OopRenderer::destroy(self, ctx)
     }
 }
 

@@ -7,7 +7,7 @@
 use super::Resource;
 use crate::scene::{Classification, Prepared, Scene};
 use crate::vk::memory::record_host_read;
-use crate::vk::{Buffer, Context, ShaderCompiler, Stage, Variant, VkError};
+use crate::vk::{Buffer, Context, Destroy, ShaderCompiler, Stage, Variant, VkError};
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
@@ -31,6 +31,12 @@ pub struct SkipMap {
 impl SkipMap {
     pub fn occupied(&self) -> usize {
         self.host.iter().filter(|&&d| d == 0).count()
+    }
+}
+
+impl Destroy for SkipMap {
+    fn destroy(self, ctx: &Context) {
+        self.distances.destroy(ctx);
     }
 }
 
@@ -95,16 +101,18 @@ pub fn build(
     let [gx, gy, gz] = grid.dims.map(|v| v as u32);
     let cells = grid.len() as u64;
     let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
-    let mut ranges = Buffer::new(ctx, "skip ranges", 8 * cells, storage, MemoryLocation::CpuToGpu)?;
+    // Every object is guarded: the build's temporaries are destroyed on return, and on an
+    // error so are the distances.
+    let buffer = |name, size, usage, location| Buffer::new(ctx, name, size, usage, location).map(|b| ctx.guard(b));
+    let mut ranges = buffer("skip ranges", 8 * cells, storage, MemoryLocation::CpuToGpu)?;
     ranges.write(&grid.ranges.iter().flatten().flat_map(|v| v.to_le_bytes()).collect::<Vec<u8>>());
-    let mut alpha = Buffer::new(ctx, "skip tf opacity", 4 * 256, storage, MemoryLocation::CpuToGpu)?;
+    let mut alpha = buffer("skip tf opacity", 4 * 256, storage, MemoryLocation::CpuToGpu)?;
     alpha.write(&prep.tf.entries.iter().flat_map(|e| e[3].to_le_bytes()).collect::<Vec<u8>>());
     let copy_src = storage | vk::BufferUsageFlags::TRANSFER_SRC;
-    let distances = Buffer::new(ctx, "skip distances", 4 * cells, copy_src, MemoryLocation::GpuOnly)?;
+    let distances = buffer("skip distances", 4 * cells, copy_src, MemoryLocation::GpuOnly)?;
     resources.push(Resource::buffer("skip distances (storage)", distances.size));
-    let scratch = Buffer::new(ctx, "skip scratch", 4 * cells, storage, MemoryLocation::GpuOnly)?;
-    let readback =
-        Buffer::new(ctx, "skip readback", 4 * cells, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?;
+    let scratch = buffer("skip scratch", 4 * cells, storage, MemoryLocation::GpuOnly)?;
+    let readback = buffer("skip readback", 4 * cells, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?;
 
     let (code, margin) = rule(scene);
     let isos = scene.sorted_isos();
@@ -117,11 +125,11 @@ pub fn build(
         push.isos[k / 4][k % 4] = s.value as f32;
     }
 
-    let module = shaders.module(&ctx.device, &Variant::new("skip.comp", Stage::Compute))?;
-    // SAFETY: every handle below is created, used by one waited submission, and destroyed
-    // here; the create infos outlive their calls.
-    let result = unsafe {
-        (|| -> Result<(f64, f64, Vec<u32>), VkError> {
+    let module = ctx.guard(shaders.module(&ctx.device, &Variant::new("skip.comp", Stage::Compute))?);
+    // SAFETY: every handle below is created, used by one waited submission, and destroyed by
+    // its guard on return; the create infos outlive their calls.
+    let (build_gpu_ms, build_cpu_ms, host) = unsafe {
+        {
             let binding = |b| {
                 vk::DescriptorSetLayoutBinding::default()
                     .binding(b)
@@ -130,37 +138,38 @@ pub fn build(
                     .stage_flags(vk::ShaderStageFlags::COMPUTE)
             };
             let bindings = [binding(0), binding(1), binding(2), binding(3)];
-            let set_layout = ctx.device.create_descriptor_set_layout(
+            let set_layout = ctx.guard(ctx.device.create_descriptor_set_layout(
                 &vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings),
                 None,
-            )?;
+            )?);
             let ranges_push =
                 [vk::PushConstantRange { stage_flags: vk::ShaderStageFlags::COMPUTE, offset: 0, size: 64 }];
-            let layouts = [set_layout];
-            let layout = ctx.device.create_pipeline_layout(
+            let layouts = [*set_layout];
+            let layout = ctx.guard(ctx.device.create_pipeline_layout(
                 &vk::PipelineLayoutCreateInfo::default().set_layouts(&layouts).push_constant_ranges(&ranges_push),
                 None,
-            )?;
+            )?);
             let stage = vk::PipelineShaderStageCreateInfo::default()
                 .stage(vk::ShaderStageFlags::COMPUTE)
-                .module(module)
+                .module(*module)
                 .name(c"main");
-            let pipeline = ctx
-                .device
-                .create_compute_pipelines(
-                    vk::PipelineCache::null(),
-                    &[vk::ComputePipelineCreateInfo::default().stage(stage).layout(layout)],
-                    None,
-                )
-                .map_err(|(_, e)| VkError::Api(e))?[0];
+            let pipeline = ctx.guard(
+                ctx.device
+                    .create_compute_pipelines(
+                        vk::PipelineCache::null(),
+                        &[vk::ComputePipelineCreateInfo::default().stage(stage).layout(*layout)],
+                        None,
+                    )
+                    .map_err(|(_, e)| VkError::Api(e))?[0],
+            );
             let sizes = [vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 8 }];
-            let pool = ctx.device.create_descriptor_pool(
+            let pool = ctx.guard(ctx.device.create_descriptor_pool(
                 &vk::DescriptorPoolCreateInfo::default().max_sets(2).pool_sizes(&sizes),
                 None,
-            )?;
-            let both = [set_layout, set_layout];
+            )?);
+            let both = [*set_layout, *set_layout];
             let sets = ctx.device.allocate_descriptor_sets(
-                &vk::DescriptorSetAllocateInfo::default().descriptor_pool(pool).set_layouts(&both),
+                &vk::DescriptorSetAllocateInfo::default().descriptor_pool(*pool).set_layouts(&both),
             )?;
             // Set 0 reads `distances` and writes `scratch`; set 1 the other way round. Passes
             // 0-3 alternate them, so pass 3 writes `distances`.
@@ -179,10 +188,12 @@ pub fn build(
                 }
             }
             ctx.device.update_descriptor_sets(&writes, &[]);
-            let timestamps = ctx.device.create_query_pool(
+            let timestamps = ctx.guard(ctx.device.create_query_pool(
                 &vk::QueryPoolCreateInfo::default().query_type(vk::QueryType::TIMESTAMP).query_count(2),
                 None,
-            )?;
+            )?);
+            // The raw handles; the shadowed guards live on to the end of the block.
+            let (timestamps, pipeline, layout) = (*timestamps, *pipeline, *layout);
             let cpu_ms = ctx.submit_and_wait(|cmd| {
                 let d = &ctx.device;
                 d.cmd_reset_query_pool(cmd, timestamps, 0, 2);
@@ -217,43 +228,20 @@ pub fn build(
                 );
                 record_host_read(ctx, cmd, &readback);
             });
+            let cpu_ms = cpu_ms?;
             let mut ts = [0u64; 2];
-            let got = cpu_ms.and_then(|ms| {
-                ctx.device
-                    .get_query_pool_results(
-                        timestamps,
-                        0,
-                        &mut ts,
-                        vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
-                    )
-                    .map_err(VkError::from)
-                    .map(|_| ms)
-            });
-            ctx.device.destroy_query_pool(timestamps, None);
-            ctx.device.destroy_descriptor_pool(pool, None);
-            ctx.device.destroy_pipeline(pipeline, None);
-            ctx.device.destroy_pipeline_layout(layout, None);
-            ctx.device.destroy_descriptor_set_layout(set_layout, None);
-            let cpu_ms = got?;
+            ctx.device.get_query_pool_results(
+                timestamps,
+                0,
+                &mut ts,
+                vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
+            )?;
             let gpu_ms = crate::vk::timestamp_ms(ctx, ts[0], ts[1]);
-            let host =
+            let host: Vec<u32> =
                 readback.mapped().chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
-            Ok((gpu_ms, cpu_ms, host))
-        })()
+            (gpu_ms, cpu_ms, host)
+        }
     };
-    // SAFETY: the build's submission was waited for (or never made).
-    unsafe { ctx.device.destroy_shader_module(module, None) };
-    ranges.destroy(ctx);
-    alpha.destroy(ctx);
-    scratch.destroy(ctx);
-    readback.destroy(ctx);
-    match result {
-        Ok((build_gpu_ms, build_cpu_ms, host)) => {
-            Ok(SkipMap { distances, grid: [gx, gy, gz], block: grid.block as u32, host, build_gpu_ms, build_cpu_ms })
-        }
-        Err(e) => {
-            distances.destroy(ctx);
-            Err(e)
-        }
-    }
+    let distances = distances.into_inner();
+    Ok(SkipMap { distances, grid: [gx, gy, gz], block: grid.block as u32, host, build_gpu_ms, build_cpu_ms })
 }
