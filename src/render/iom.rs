@@ -24,8 +24,10 @@
 //! ray is alive (their barriers, load and store still run: the measured trade-off). Barriers
 //! between the ping-pong targets are synchronization2 image barriers.
 
-use super::common::{self, PipelineDesc, Shared};
-use super::ios::classification_defines;
+use super::pipeline::{self, PipelineDesc};
+use super::shared::{self, Shared};
+use super::single_pass::decode_target;
+use super::variants::classification_defines;
 use super::{FrameResult, Plan, Resource};
 use crate::scene::{BlendPrecision, Camera, IomStop, Prepared, Scene, Viewport};
 use crate::vk::memory::{barrier, barrier_range, depth_range};
@@ -78,9 +80,9 @@ pub fn plan(scene: &Scene) -> Plan {
     let v = variants(scene);
     let mut variants = vec![v[0].0.clone(), v[2].0.clone()];
     variants.extend(v.iter().map(|p| p.1.clone()));
-    let mut resources = common::planned_resources(scene);
+    let mut resources = shared::planned_resources(scene);
     let (w, h) = (scene.width(), scene.height());
-    let img = |name, format| common::image_resource(name, vk::ImageType::TYPE_2D, format, [w, h, 1]);
+    let img = |name, format| shared::image_resource(name, vk::ImageType::TYPE_2D, format, [w, h, 1]);
     let acc = acc_format(scene.precision);
     resources.extend([
         img("entry points", RAY_FORMAT),
@@ -216,7 +218,7 @@ impl IomRenderer {
         } else {
             None
         });
-        let sampler = ctx.guard(common::sampler(ctx, vk::Filter::NEAREST)?);
+        let sampler = ctx.guard(shared::sampler(ctx, vk::Filter::NEAREST)?);
 
         // SAFETY: create infos live across their calls; the handles are guarded until self
         // owns them (the sets are freed with the pool).
@@ -295,7 +297,7 @@ impl IomRenderer {
         let mut pipelines = ctx.guard([vk::Pipeline::null(); 4]);
         let mut layout = ctx.guard(vk::PipelineLayout::null());
         for (k, (pair, d)) in v.iter().zip(&descs).enumerate() {
-            let (l, p) = common::pipeline_with(ctx, shaders, pair, &layouts, 8, d)?;
+            let (l, p) = pipeline::pipeline_with(ctx, shaders, pair, &layouts, 8, d)?;
             pipelines[k] = p;
             if k == 0 {
                 *layout = l;
@@ -365,7 +367,7 @@ impl IomRenderer {
     /// Dynamic rendering into `color` (LOAD or CLEAR), with the depth target when `depth` is
     /// given (CLEAR to 1 on the first main pass, LOAD after).
     fn begin(&self, ctx: &Context, cmd: vk::CommandBuffer, color: &Image, clear: bool, depth: Option<bool>) {
-        common::begin_rendering_with(ctx, cmd, color, clear, depth.map(|c| (&self.depth, c)));
+        pipeline::begin_rendering_with(ctx, cmd, color, clear, depth.map(|c| (&self.depth, c)));
     }
 
     fn end(ctx: &Context, cmd: vk::CommandBuffer) {
@@ -587,7 +589,7 @@ impl IomRenderer {
                 (vk::AccessFlags2::TRANSFER_READ, vk::ImageLayout::TRANSFER_SRC_OPTIMAL),
             );
             crate::vk::memory::record_readback(ctx, cmd, result, readback);
-            common::record_host_read(ctx, cmd, readback);
+            crate::vk::memory::record_host_read(ctx, cmd, readback);
             transition(
                 ctx,
                 cmd,
@@ -619,7 +621,7 @@ impl IomRenderer {
                 }
             }
         }
-        let image = common::decode_target(self.acc_format, scene.width(), scene.height(), self.readback.mapped());
+        let image = decode_target(self.acc_format, scene.width(), scene.height(), self.readback.mapped());
         Ok(FrameResult { image, passes, cpu_submit_ms: cpu_ms, sample_counts: None })
     }
 

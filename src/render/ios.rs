@@ -7,9 +7,12 @@
 //! dynamic rendering into an RGBA32F target: blending happens in the shader in float32
 //! (thesis Table 3.5: BP 32 for IOS).
 
-use super::common::{self, PipelineDesc, Shared, SinglePass};
+use super::pipeline::PipelineDesc;
+use super::shared::{self, Shared};
+use super::single_pass::SinglePass;
+use super::variants::classification_defines;
 use super::{FrameResult, Plan, Resource};
-use crate::scene::{effects, Classification, MultiIsoLookup, Prepared, Scene};
+use crate::scene::{Prepared, Scene};
 use crate::vk::{Context, Destroy, ShaderCompiler, Stage, Variant, VkError};
 use ash::vk;
 
@@ -25,72 +28,10 @@ pub fn variants(scene: &Scene) -> (Variant, Variant) {
     (vs, fs)
 }
 
-/// The fetch-throughput micro-benchmark (the study's ceiling): the scene's volume, view and
-/// samples, marched with no classification. Returns trilinear samples per second (median of
-/// `frames` after one warm-up) and the samples per frame.
-pub fn fetch_ceiling(
-    ctx: &Context,
-    shaders: &ShaderCompiler,
-    scene: &Scene,
-    prep: &Prepared,
-    frames: u32,
-) -> Result<(f64, u64), VkError> {
-    let ios = Scene { technique: crate::scene::Technique::Ios, ..scene.clone() };
-    let mut r = IosRenderer::build(ctx, shaders, &ios, prep, true)?;
-    let mut ms = Vec::new();
-    let mut result = Ok(());
-    for i in 0..=frames.max(1) {
-        match r.render(ctx, &ios) {
-            Ok(f) if i > 0 => ms.push(f.gpu_ms()),
-            Ok(_) => {}
-            Err(e) => {
-                result = Err(e);
-                break;
-            }
-        }
-    }
-    r.destroy(ctx);
-    result?;
-    ms.sort_by(f64::total_cmp);
-    let samples: u64 = crate::reference::full_ray_samples(&ios, prep).iter().map(|&n| n as u64).sum();
-    let median = ms[ms.len() / 2].max(1e-6);
-    Ok((samples as f64 / (median * 1e-3), samples))
-}
-
-/// The defines shared by the builders' fragment shaders: volume layout, classification,
-/// lighting, effects.
-pub fn classification_defines(fs: Variant, scene: &Scene) -> Variant {
-    let enc = scene.encoding();
-    let mut fs = fs
-        .define("VOLUME_GRADIENT", enc.gradient as u32)
-        .define("VOLUME_REMAPPED", (enc.gradient && enc.precision.remapped()) as u32);
-    fs = match scene.classification {
-        Classification::Post => fs.define("CLASSIFY_POST", 1).define("LIGHTING", scene.lighting as u32),
-        Classification::Iso => fs
-            .define("CLASSIFY_ISO", 1)
-            .define("LEAPING", (scene.accel.leaping == crate::scene::Leaping::Distance) as u32)
-            .define(
-                "LEAP_LUT",
-                (scene.accel.leaping == crate::scene::Leaping::Distance && scene.accel.leap_lut) as u32,
-            ),
-        Classification::Pre => fs
-            .define("CLASSIFY_PRE", 1)
-            .define("LIGHTING", scene.lighting as u32)
-            .define("PREINT_SIZE", format!("{}.0", scene.preint_size)),
-        Classification::MultiIso => {
-            fs.define("CLASSIFY_MULTI_ISO", 1).define("ISO_TABLES", (scene.multi_iso == MultiIsoLookup::Table) as u32)
-        }
-    };
-    if let Some(list) = effects::effects_define(scene) {
-        fs = fs.define("EFFECTS", list);
-    }
-    fs
-}
-
 pub fn plan(scene: &Scene) -> Plan {
     let (vs, fs) = variants(scene);
-    let mut resources = common::planned_resources(scene);
-    resources.push(common::image_resource(
+    let mut resources = shared::planned_resources(scene);
+    resources.push(shared::image_resource(
         "target",
         vk::ImageType::TYPE_2D,
         TARGET_FORMAT,
@@ -110,6 +51,17 @@ pub struct IosRenderer {
 impl IosRenderer {
     pub fn new(ctx: &Context, shaders: &ShaderCompiler, scene: &Scene, prep: &Prepared) -> Result<Self, VkError> {
         Self::build(ctx, shaders, scene, prep, false)
+    }
+
+    /// The fetch-throughput micro-benchmark's renderer (src/study/ceiling.rs): the scene's
+    /// volume, view and samples, marched with no classification (the `FETCH_CEILING` variant).
+    pub fn new_fetch_ceiling(
+        ctx: &Context,
+        shaders: &ShaderCompiler,
+        scene: &Scene,
+        prep: &Prepared,
+    ) -> Result<Self, VkError> {
+        Self::build(ctx, shaders, scene, prep, true)
     }
 
     fn build(

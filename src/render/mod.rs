@@ -1,12 +1,20 @@
-//! The GPU techniques, each its own command-buffer builder (thesis Chapter 3):
-//! `ios` (image-order single-pass ray casting) now; `oop` and `iom` join beside it.
+//! The GPU techniques, each its own command-buffer builder (thesis Chapter 3): `ios`
+//! (image-order single-pass ray casting), `oop` (object-order proxy slices) and `iom`
+//! (image-order multi-pass ray casting). What they share: `bindings` (the numbers of set 0),
+//! `shared` (that set's resources), `uniforms` (the frame parameters), `variants` (the
+//! shader defines), `pipeline` (pipelines and dynamic rendering), `single_pass` (the
+//! single-pass frame, targets and readback) and `skip` (TF skipping's distance map).
 
 pub mod bindings;
-pub mod common;
 pub mod iom;
 pub mod ios;
 pub mod oop;
+pub mod pipeline;
+pub mod shared;
+pub mod single_pass;
 pub mod skip;
+pub mod uniforms;
+pub mod variants;
 
 use crate::frame::RgbaImage;
 use crate::scene::effects;
@@ -138,7 +146,7 @@ impl Renderer {
     }
 
     /// The bindings every technique shares (the skip map's build report lives there).
-    pub fn shared(&self) -> &common::Shared {
+    pub fn shared(&self) -> &shared::Shared {
         match self {
             Renderer::Ios(r) => r.shared(),
             Renderer::Oop(r) => r.shared(),

@@ -9,8 +9,10 @@
 //! oversize), or not at all (fragments outside discarded), so that the study can count what
 //! clipping saves. No early ray termination: back-to-front blending cannot stop a ray.
 
-use super::common::{self, PipelineDesc, Shared, SinglePass};
-use super::ios::classification_defines;
+use super::pipeline::PipelineDesc;
+use super::shared::{self, Shared};
+use super::single_pass::SinglePass;
+use super::variants::classification_defines;
 use super::{FrameResult, Plan, Resource};
 use crate::scene::camera::{Frame, SlicePlanes};
 use crate::scene::{BlendPrecision, Classification, OopClip, OopIsoTest, Prepared, Scene};
@@ -61,11 +63,11 @@ fn box_half_of(scene: &Scene) -> DVec3 {
 
 pub fn plan(scene: &Scene) -> Plan {
     let (vs, fs) = variants(scene);
-    let mut resources = common::planned_resources(scene);
+    let mut resources = shared::planned_resources(scene);
     let verts = slice_count(scene, box_half_of(scene)) * vertices_per_slice(scene.oop.clip);
     resources.push(Resource::buffer("slice vertices", verts * 12));
     let format = target_format(scene.precision);
-    resources.push(common::image_resource(
+    resources.push(shared::image_resource(
         "target",
         vk::ImageType::TYPE_2D,
         format,

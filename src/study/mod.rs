@@ -1,6 +1,8 @@
 //! Measurement on top of the renderers: study sweeps (`sweep`) and their outputs
-//! (`report`), and the hard-case corpus runner (`hard`).
+//! (`report`), the fetch-throughput ceiling (`ceiling`), and the hard-case corpus runner
+//! (`hard`).
 
+pub mod ceiling;
 pub mod hard;
 pub mod report;
 pub mod sweep;

@@ -380,7 +380,7 @@ fn measure(
     };
     if !cache.ceiling.contains_key(&ceiling_key) {
         let (rate, _) =
-            crate::render::ios::fetch_ceiling(ctx, shaders, scene, &prep, s.frames).map_err(|e| e.to_string())?;
+            crate::study::ceiling::fetch_ceiling(ctx, shaders, scene, &prep, s.frames).map_err(|e| e.to_string())?;
         cache.ceiling.insert(ceiling_key.clone(), rate);
     }
     let ceiling = cache.ceiling[&ceiling_key];

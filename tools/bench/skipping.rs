@@ -198,7 +198,7 @@ fn main() {
         ("plain IOS post, lit", with(&bar, &["accel.ert=1"])),
     ] {
         let prep = Prepared::new(&s).unwrap();
-        let (rate, samples) = voltex::render::ios::fetch_ceiling(&ctx, &sh, &s, &prep, FRAMES as u32).unwrap();
+        let (rate, samples) = voltex::study::ceiling::fetch_ceiling(&ctx, &sh, &s, &prep, FRAMES as u32).unwrap();
         let ceiling_ms = samples as f64 / rate * 1e3;
         let r = measure(&ctx, &sh, &s, &prep);
         println!(

@@ -1,0 +1,569 @@
+//! The descriptor set every builder binds the same way (set 0, src/render/bindings.rs): the
+//! frame parameters, the volume texture, the classification's tables, the effect parameters
+//! and textures, TF skipping's distance map and the sample counters; and the resources it
+//! plans for `voltex check`. The builders own their pipelines, passes and targets.
+
+use super::uniforms::{FrameConstants, Params};
+use super::{bindings, Resource};
+use crate::classify::tf::TF_SIZE;
+use crate::scene::effects::{self, texture as effect_texture};
+use crate::scene::{Classification, MultiIsoLookup, Prepared, Scene};
+use crate::vk::{Buffer, Context, Destroy, Image, VkError};
+use crate::volume::texture::{self, Precision};
+use ash::vk;
+use gpu_allocator::MemoryLocation;
+
+/// The 256-entry transfer function: non-associated RGBA in float32.
+pub const TF_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
+
+pub fn volume_format(p: Precision, gradient: bool) -> vk::Format {
+    match (p, gradient) {
+        (Precision::Unorm8, false) => vk::Format::R8_UNORM,
+        (Precision::Unorm16, false) => vk::Format::R16_UNORM,
+        (Precision::Float32, false) => vk::Format::R32_SFLOAT,
+        (Precision::Unorm8, true) => vk::Format::R8G8B8A8_UNORM,
+        (Precision::Unorm16, true) => vk::Format::R16G16B16A16_UNORM,
+        (Precision::Float32, true) => vk::Format::R32G32B32A32_SFLOAT,
+    }
+}
+
+pub fn image_resource(name: &str, ty: vk::ImageType, format: vk::Format, extent: [u32; 3]) -> Resource {
+    Resource {
+        name: name.into(),
+        kind: format!("{ty:?} {}x{}x{} {format:?}", extent[0], extent[1], extent[2]),
+        bytes: extent.iter().map(|&e| e as u64).product::<u64>() * crate::vk::memory::texel_size(format),
+    }
+}
+
+/// A classification table the scene's variant samples.
+pub struct TableSpec {
+    pub name: &'static str,
+    pub binding: u32,
+    pub ty: vk::ImageType,
+    pub format: vk::Format,
+    pub extent: [u32; 3],
+    pub filter: vk::Filter,
+}
+
+/// The tables each classification needs (thesis Table 3.5: Pst a 1D TF, Pre a 2D
+/// pre-integration table, Int a weight table and a colour table; Iso none).
+pub fn table_specs(scene: &Scene) -> Vec<TableSpec> {
+    let n = TF_SIZE as u32;
+    let t = |name, binding, ty, format, extent, filter| TableSpec { name, binding, ty, format, extent, filter };
+    match scene.classification {
+        Classification::Post => {
+            vec![t(
+                "transfer function",
+                bindings::TABLE,
+                vk::ImageType::TYPE_1D,
+                TF_FORMAT,
+                [n, 1, 1],
+                vk::Filter::LINEAR,
+            )]
+        }
+        Classification::Pre => vec![t(
+            "pre-integration table",
+            bindings::TABLE,
+            vk::ImageType::TYPE_2D,
+            vk::Format::R32G32B32A32_SFLOAT,
+            [scene.preint_size, scene.preint_size, 1],
+            vk::Filter::LINEAR,
+        )],
+        Classification::MultiIso if scene.multi_iso == MultiIsoLookup::Exact => vec![],
+        Classification::MultiIso => vec![
+            t(
+                "iso weight table",
+                bindings::TABLE,
+                vk::ImageType::TYPE_2D,
+                vk::Format::R32G32_SFLOAT,
+                [n, n, 1],
+                vk::Filter::NEAREST,
+            ),
+            t(
+                "iso colour table",
+                bindings::ISO_COLOR,
+                vk::ImageType::TYPE_2D,
+                vk::Format::R32G32B32A32_SFLOAT,
+                [n, n, 1],
+                vk::Filter::NEAREST,
+            ),
+        ],
+        Classification::Iso if scene.accel.leaping == crate::scene::Leaping::Distance => {
+            let [x, y, z] = scene.dataset.dims();
+            let mut v = vec![t(
+                "leap distance",
+                bindings::LEAP_DISTANCE,
+                vk::ImageType::TYPE_3D,
+                vk::Format::R32_SFLOAT,
+                [x as u32, y as u32, z as u32],
+                vk::Filter::LINEAR,
+            )];
+            if scene.accel.leap_lut {
+                let n = crate::scene::LEAP_LUT_SIZE as u32;
+                v.push(t(
+                    "leap table",
+                    bindings::LEAP_LUT,
+                    vk::ImageType::TYPE_1D,
+                    vk::Format::R32_SFLOAT,
+                    [n, 1, 1],
+                    vk::Filter::NEAREST,
+                ));
+            }
+            v
+        }
+        Classification::Iso => vec![],
+    }
+}
+
+fn table_texels(name: &str, prep: &Prepared) -> Vec<u8> {
+    match name {
+        "transfer function" => prep.tf.texels(),
+        "pre-integration table" => prep.preint.as_ref().expect("Prepared builds it for pre").texels(),
+        "iso weight table" => prep.iso_tables.as_ref().expect("Prepared builds it for table multi-iso").weight_texels(),
+        "iso colour table" => prep.iso_tables.as_ref().expect("Prepared builds it for table multi-iso").color_texels(),
+        "leap table" => prep
+            .leap_lut
+            .as_ref()
+            .expect("Prepared builds it for leap_lut")
+            .iter()
+            .flat_map(|v| v.to_le_bytes())
+            .collect(),
+        "leap distance" => prep
+            .leap_distance
+            .as_ref()
+            .expect("Prepared builds it for leaping")
+            .iter()
+            .flat_map(|v| v.to_le_bytes())
+            .collect(),
+        other => unreachable!("no texels for table {other}"),
+    }
+}
+
+/// The shared resources of a scene, as `voltex check` lists them (in creation order).
+pub fn planned_resources(scene: &Scene) -> Vec<Resource> {
+    let enc = scene.encoding();
+    let [nx, ny, nz] = scene.dataset.dims();
+    let mut out = vec![image_resource(
+        "volume",
+        vk::ImageType::TYPE_3D,
+        volume_format(enc.precision, enc.gradient),
+        [nx as u32, ny as u32, nz as u32],
+    )];
+    for t in table_specs(scene) {
+        out.push(image_resource(t.name, t.ty, t.format, t.extent));
+    }
+    out.push(Resource::buffer("params (uniform)", std::mem::size_of::<Params>() as u64));
+    let effect_params = effects::gpu_params(scene);
+    if !effect_params.is_empty() {
+        out.push(Resource::buffer("effect params (uniform)", effect_params.len() as u64));
+    }
+    for d in effect_textures(scene) {
+        out.push(effect_texture_resource(&d));
+    }
+    if scene.accel.skipping == crate::scene::Skipping::Tf {
+        out.extend(super::skip::resources(scene));
+    }
+    if scene.count_samples {
+        out.push(Resource::buffer("sample counts (storage)", sample_count_bytes(scene)));
+    }
+    out
+}
+
+/// The textures the scene's effects own, in binding order from
+/// `bindings::FIRST_EFFECT_TEXTURE`: read back from the variant's EFFECTS define, as the
+/// generated GLSL declares them.
+pub fn effect_textures(scene: &Scene) -> Vec<effects::TextureDecl> {
+    effects::effects_define(scene)
+        .map(|d| effects::parse_define(&d).expect("a validated scene's define parses"))
+        .unwrap_or_default()
+        .iter()
+        .flat_map(|a| a.textures())
+        .collect()
+}
+
+fn effect_texture_type(d: &effects::TextureDecl) -> (vk::ImageType, vk::Format) {
+    let ty = match d.dim {
+        effect_texture::Dim::D1 => vk::ImageType::TYPE_1D,
+        effect_texture::Dim::D2 => vk::ImageType::TYPE_2D,
+        effect_texture::Dim::D3 => vk::ImageType::TYPE_3D,
+    };
+    let format = if d.channels == 4 { vk::Format::R32G32B32A32_SFLOAT } else { vk::Format::R32_SFLOAT };
+    (ty, format)
+}
+
+fn effect_texture_resource(d: &effects::TextureDecl) -> Resource {
+    let (ty, format) = effect_texture_type(d);
+    image_resource(&format!("effect texture {}", d.name), ty, format, d.extent)
+}
+
+fn sample_count_bytes(scene: &Scene) -> u64 {
+    4 * scene.width() as u64 * scene.height() as u64
+}
+
+/// A clamp-to-edge sampler with the given filter (LINEAR for the volume, the TF and the
+/// pre-integration table; NEAREST for the iso tables, whose entries must not blend).
+pub fn sampler(ctx: &Context, filter: vk::Filter) -> Result<vk::Sampler, VkError> {
+    sampler_with(ctx, filter, vk::SamplerAddressMode::CLAMP_TO_EDGE)
+}
+
+/// A sampler with the given filter and address mode on every axis, level 0 only.
+pub fn sampler_with(ctx: &Context, filter: vk::Filter, wrap: vk::SamplerAddressMode) -> Result<vk::Sampler, VkError> {
+    let info = vk::SamplerCreateInfo::default()
+        .mag_filter(filter)
+        .min_filter(filter)
+        .mipmap_mode(vk::SamplerMipmapMode::NEAREST)
+        .address_mode_u(wrap)
+        .address_mode_v(wrap)
+        .address_mode_w(wrap)
+        .max_lod(0.0);
+    // SAFETY: valid device and create info.
+    Ok(unsafe { ctx.device.create_sampler(&info, None) }?)
+}
+
+/// A sampled image of the shared set at its binding: a classification table or an effect
+/// texture.
+struct Table {
+    binding: u32,
+    image: Image,
+    sampler: vk::Sampler,
+}
+
+impl Destroy for Table {
+    fn destroy(self, ctx: &Context) {
+        self.sampler.destroy(ctx);
+        self.image.destroy(ctx);
+    }
+}
+
+/// The descriptor set every builder's shaders read: binding 0 params, 1 volume, 2 and 4 the
+/// classification tables, 3 the effect parameters.
+pub struct Shared {
+    pub set_layout: vk::DescriptorSetLayout,
+    pub set: vk::DescriptorSet,
+    descriptor_pool: vk::DescriptorPool,
+    volume: Image,
+    volume_sampler: vk::Sampler,
+    tables: Vec<Table>,
+    ubo: Buffer,
+    effect_ubo: Option<Buffer>,
+    /// The opacity-correction ratio the tables were built for.
+    table_ratio: f64,
+    box_half: [f64; 3],
+    reference_step: f64,
+    /// Leaping: safety margin, one voxel (world units), rule (0: Eq 3.3, 1: Eq 3.4).
+    leap: [f32; 4],
+    vol_dims: [f32; 4],
+    /// TF skipping: the distance map (binding 6) and its build times.
+    pub skip: Option<super::skip::SkipMap>,
+    /// Samples per ray (binding 7), host-visible, cleared every frame.
+    pub sample_counts: Option<Buffer>,
+    /// What was created, in order.
+    pub resources: Vec<Resource>,
+}
+
+impl Shared {
+    pub fn new(
+        ctx: &Context,
+        shaders: &crate::vk::ShaderCompiler,
+        scene: &Scene,
+        prep: &Prepared,
+    ) -> Result<Self, VkError> {
+        let enc = scene.encoding();
+        let mut resources = Vec::new();
+        // Volume texture: the thesis layout (gradient RGB + scalar A) or scalar only.
+        let [nx, ny, nz] = prep.field.dims;
+        let max_dim = ctx.limits.max_image_dimension3_d as usize;
+        if nx.max(ny).max(nz) > max_dim {
+            return Err(VkError::Memory(format!(
+                "volume {nx}x{ny}x{nz} exceeds this device's maxImageDimension3D {max_dim}"
+            )));
+        }
+        // Every object is guarded until `Self` owns it: an error on the way releases them.
+        let volume = ctx.guard(Image::new(
+            ctx,
+            "volume",
+            vk::ImageType::TYPE_3D,
+            volume_format(enc.precision, enc.gradient),
+            vk::Extent3D { width: nx as u32, height: ny as u32, depth: nz as u32 },
+            vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+        )?);
+        volume.upload(ctx, &texture::pack(&prep.field, prep.normals.as_deref(), enc))?;
+        resources.push(Resource::image("volume", &volume));
+        let volume_sampler = ctx.guard(sampler(ctx, vk::Filter::LINEAR)?);
+
+        // The classification's tables, and only those.
+        let mut tables = ctx.guard(Vec::new());
+        for spec in table_specs(scene) {
+            let [w, h, d] = spec.extent;
+            let img = ctx.guard(Image::new(
+                ctx,
+                spec.name,
+                spec.ty,
+                spec.format,
+                vk::Extent3D { width: w, height: h, depth: d },
+                vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+            )?);
+            img.upload(ctx, &table_texels(spec.name, prep))?;
+            resources.push(Resource::image(spec.name, &img));
+            let sampler = sampler(ctx, spec.filter)?;
+            tables.push(Table { binding: spec.binding, image: img.into_inner(), sampler });
+        }
+
+        let ubo = ctx.guard(Buffer::new(
+            ctx,
+            "params",
+            std::mem::size_of::<Params>() as u64,
+            vk::BufferUsageFlags::UNIFORM_BUFFER,
+            MemoryLocation::CpuToGpu,
+        )?);
+        resources.push(Resource::buffer("params (uniform)", ubo.size));
+        // Effect parameters: one block for every effect the scene names, none without.
+        let effect_params = effects::gpu_params(scene);
+        let effect_ubo = ctx.guard(if effect_params.is_empty() {
+            None
+        } else {
+            let b = Buffer::new(
+                ctx,
+                "effect params",
+                effect_params.len() as u64,
+                vk::BufferUsageFlags::UNIFORM_BUFFER,
+                MemoryLocation::CpuToGpu,
+            )?;
+            resources.push(Resource::buffer("effect params (uniform)", b.size));
+            Some(b)
+        });
+        // The effects' own textures, at the bindings the generated GLSL declares them at.
+        let prepared: Vec<_> = prep.effect_textures.iter().flatten().collect();
+        let decls = effect_textures(scene);
+        if decls.len() != prepared.len() || decls.iter().zip(&prepared).any(|(d, p)| *d != p.decl) {
+            return Err(VkError::Setup("the prepared effect textures are not this scene's: prepare it again".into()));
+        }
+        for (k, data) in prepared.into_iter().enumerate() {
+            let d = &data.decl;
+            let (ty, format) = effect_texture_type(d);
+            let [w, h, depth] = d.extent;
+            let name = format!("effect texture {}", d.name);
+            let img = ctx.guard(Image::new(
+                ctx,
+                &name,
+                ty,
+                format,
+                vk::Extent3D { width: w, height: h, depth },
+                vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+            )?);
+            img.upload(ctx, &data.upload_bytes())?;
+            resources.push(Resource::image(&name, &img));
+            let filter = match d.filter {
+                effect_texture::Filter::Linear => vk::Filter::LINEAR,
+                effect_texture::Filter::Nearest => vk::Filter::NEAREST,
+            };
+            let wrap = match d.wrap {
+                effect_texture::Wrap::ClampToEdge => vk::SamplerAddressMode::CLAMP_TO_EDGE,
+                effect_texture::Wrap::Repeat => vk::SamplerAddressMode::REPEAT,
+                effect_texture::Wrap::MirroredRepeat => vk::SamplerAddressMode::MIRRORED_REPEAT,
+            };
+            let sampler = sampler_with(ctx, filter, wrap)?;
+            tables.push(Table { binding: bindings::FIRST_EFFECT_TEXTURE + k as u32, image: img.into_inner(), sampler });
+        }
+        let skip = ctx.guard(match scene.accel.skipping {
+            crate::scene::Skipping::Tf => Some(super::skip::build(ctx, shaders, scene, prep, &mut resources)?),
+            crate::scene::Skipping::Off => None,
+        });
+        let sample_counts = ctx.guard(if scene.count_samples {
+            if !ctx.has_fragment_stores {
+                return Err(VkError::Setup(format!(
+                    "{} lacks fragmentStoresAndAtomics, which count_samples needs",
+                    ctx.info.name
+                )));
+            }
+            let b = Buffer::new(
+                ctx,
+                "sample counts",
+                sample_count_bytes(scene),
+                vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
+                MemoryLocation::GpuToCpu,
+            )?;
+            resources.push(Resource::buffer("sample counts (storage)", b.size));
+            Some(b)
+        } else {
+            None
+        });
+
+        let stage = |s| vk::DescriptorSetLayoutBinding::default().descriptor_count(1).stage_flags(s);
+        let mut bindings = vec![
+            stage(vk::ShaderStageFlags::VERTEX | vk::ShaderStageFlags::FRAGMENT)
+                .binding(bindings::PARAMS)
+                .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER),
+            stage(vk::ShaderStageFlags::FRAGMENT)
+                .binding(bindings::VOLUME)
+                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER),
+        ];
+        for t in tables.iter() {
+            bindings.push(
+                stage(vk::ShaderStageFlags::FRAGMENT)
+                    .binding(t.binding)
+                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER),
+            );
+        }
+        if effect_ubo.is_some() {
+            bindings.push(
+                stage(vk::ShaderStageFlags::FRAGMENT)
+                    .binding(bindings::EFFECT_PARAMS)
+                    .descriptor_type(vk::DescriptorType::UNIFORM_BUFFER),
+            );
+        }
+
+        let storage: Vec<(u32, &Buffer)> = [
+            (bindings::SKIP_DISTANCE, skip.as_ref().map(|s| &s.distances)),
+            (bindings::SAMPLE_COUNTS, sample_counts.as_ref()),
+        ]
+        .into_iter()
+        .filter_map(|(b, buf)| buf.map(|buf| (b, buf)))
+        .collect();
+        for (b, _) in &storage {
+            bindings.push(
+                stage(vk::ShaderStageFlags::FRAGMENT).binding(*b).descriptor_type(vk::DescriptorType::STORAGE_BUFFER),
+            );
+        }
+        // SAFETY: every create info lives across its call; the handles are guarded until
+        // Shared owns them (the set is freed with its pool).
+        let (set_layout, descriptor_pool, set) = unsafe {
+            let set_layout = ctx.guard(ctx.device.create_descriptor_set_layout(
+                &vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings),
+                None,
+            )?);
+            let sizes = [
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 2 },
+                vk::DescriptorPoolSize {
+                    ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
+                    descriptor_count: 1 + tables.len() as u32,
+                },
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 2 },
+            ];
+            let pool = ctx.guard(ctx.device.create_descriptor_pool(
+                &vk::DescriptorPoolCreateInfo::default().max_sets(1).pool_sizes(&sizes),
+                None,
+            )?);
+            let layouts = [*set_layout];
+            let set = ctx.device.allocate_descriptor_sets(
+                &vk::DescriptorSetAllocateInfo::default().descriptor_pool(*pool).set_layouts(&layouts),
+            )?[0];
+            let ubo_info = [vk::DescriptorBufferInfo { buffer: ubo.raw, offset: 0, range: ubo.size }];
+            let image_info = |sampler, view| {
+                [vk::DescriptorImageInfo {
+                    sampler,
+                    image_view: view,
+                    image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                }]
+            };
+            let vol_info = image_info(*volume_sampler, volume.view);
+            let table_infos: Vec<_> = tables.iter().map(|t| image_info(t.sampler, t.image.view)).collect();
+            let effect_info =
+                effect_ubo.as_ref().map(|b| [vk::DescriptorBufferInfo { buffer: b.raw, offset: 0, range: b.size }]);
+            let write =
+                |binding, ty| vk::WriteDescriptorSet::default().dst_set(set).dst_binding(binding).descriptor_type(ty);
+            let mut writes = vec![
+                write(bindings::PARAMS, vk::DescriptorType::UNIFORM_BUFFER).buffer_info(&ubo_info),
+                write(bindings::VOLUME, vk::DescriptorType::COMBINED_IMAGE_SAMPLER).image_info(&vol_info),
+            ];
+            for (t, info) in tables.iter().zip(&table_infos) {
+                writes.push(write(t.binding, vk::DescriptorType::COMBINED_IMAGE_SAMPLER).image_info(info));
+            }
+            if let Some(info) = &effect_info {
+                writes.push(write(bindings::EFFECT_PARAMS, vk::DescriptorType::UNIFORM_BUFFER).buffer_info(info));
+            }
+
+            let storage_infos: Vec<_> = storage
+                .iter()
+                .map(|(_, b)| [vk::DescriptorBufferInfo { buffer: b.raw, offset: 0, range: vk::WHOLE_SIZE }])
+                .collect();
+            for ((binding, _), info) in storage.iter().zip(&storage_infos) {
+                writes.push(write(*binding, vk::DescriptorType::STORAGE_BUFFER).buffer_info(info));
+            }
+            ctx.device.update_descriptor_sets(&writes, &[]);
+            (set_layout, pool, set)
+        };
+        let e = prep.field.box_extent();
+        let world = prep.field.physical_extent().iter().copied().fold(0.0, f64::max);
+        let voxel = prep.field.spacing.iter().copied().fold(f64::INFINITY, f64::min) / world;
+        let [nx, ny, nz] = prep.field.dims;
+        Ok(Self {
+            vol_dims: [nx as f32, ny as f32, nz as f32, 0.0],
+            skip: skip.into_inner(),
+            sample_counts: sample_counts.into_inner(),
+            leap: [
+                scene.leap_margin(&prep.field) as f32,
+                voxel as f32,
+                (scene.accel.leap_rule == crate::scene::LeapRule::Threshold) as u32 as f32,
+                (crate::scene::LEAP_LUT_SIZE as f64 / crate::scene::LEAP_LUT_RANGE) as f32,
+            ],
+            set_layout: set_layout.into_inner(),
+            set,
+            descriptor_pool: descriptor_pool.into_inner(),
+            volume: volume.into_inner(),
+            volume_sampler: volume_sampler.into_inner(),
+            tables: tables.into_inner(),
+            ubo: ubo.into_inner(),
+            effect_ubo: effect_ubo.into_inner(),
+            table_ratio: scene.step() / prep.field.reference_step(),
+            box_half: e.map(|v| v * 0.5),
+            reference_step: prep.field.reference_step(),
+            resources,
+        })
+    }
+
+    /// Whether the step is the reference step, so that Eq 2.20 is the identity.
+    pub fn opacity_identity(&self) -> bool {
+        (self.table_ratio - 1.0).abs() < 1e-9
+    }
+
+    pub fn box_half(&self) -> [f64; 3] {
+        self.box_half
+    }
+
+    /// Write this frame's parameters. Refuses a step ratio the tables were not built for.
+    pub fn update(&mut self, scene: &Scene) -> Result<(), VkError> {
+        let ratio = scene.step() / self.reference_step;
+        if !self.tables.is_empty() && (ratio - self.table_ratio).abs() > 1e-12 * ratio {
+            return Err(VkError::Setup(format!(
+                "samples changed from the scene the tables were built for (step ratio {} -> {ratio}): build a new renderer",
+                self.table_ratio
+            )));
+        }
+        let skip = match &self.skip {
+            Some(m) => [m.grid[0] as f32, m.grid[1] as f32, m.grid[2] as f32, m.block as f32],
+            None => [0.0; 4],
+        };
+        let constants = FrameConstants {
+            box_half: self.box_half,
+            reference_step: self.reference_step,
+            leap: self.leap,
+            vol_dims: self.vol_dims,
+            skip,
+        };
+        self.ubo.write(Params::fill(scene, &constants).as_bytes());
+        if let Some(b) = &mut self.effect_ubo {
+            let packed = effects::gpu_params(scene);
+            if packed.len() as u64 != b.size {
+                return Err(VkError::Setup("the scene's effects changed: build a new renderer".into()));
+            }
+            b.write(&packed);
+        }
+        Ok(())
+    }
+}
+
+impl Destroy for Shared {
+    /// The caller waited for the GPU; nothing uses these any more.
+    fn destroy(self, ctx: &Context) {
+        self.descriptor_pool.destroy(ctx);
+        self.set_layout.destroy(ctx);
+        self.volume_sampler.destroy(ctx);
+        self.tables.destroy(ctx);
+        self.volume.destroy(ctx);
+        self.ubo.destroy(ctx);
+        self.skip.destroy(ctx);
+        self.sample_counts.destroy(ctx);
+        self.effect_ubo.destroy(ctx);
+    }
+}

@@ -1,0 +1,35 @@
+//! The shader-variant defines every technique's fragment shader shares: the volume layout,
+//! the classification, lighting and leaping, and the effects. Each builder adds its own.
+
+use crate::scene::{effects, Classification, MultiIsoLookup, Scene};
+use crate::vk::Variant;
+
+/// The defines shared by the builders' fragment shaders: volume layout, classification,
+/// lighting, effects.
+pub fn classification_defines(fs: Variant, scene: &Scene) -> Variant {
+    let enc = scene.encoding();
+    let mut fs = fs
+        .define("VOLUME_GRADIENT", enc.gradient as u32)
+        .define("VOLUME_REMAPPED", (enc.gradient && enc.precision.remapped()) as u32);
+    fs = match scene.classification {
+        Classification::Post => fs.define("CLASSIFY_POST", 1).define("LIGHTING", scene.lighting as u32),
+        Classification::Iso => fs
+            .define("CLASSIFY_ISO", 1)
+            .define("LEAPING", (scene.accel.leaping == crate::scene::Leaping::Distance) as u32)
+            .define(
+                "LEAP_LUT",
+                (scene.accel.leaping == crate::scene::Leaping::Distance && scene.accel.leap_lut) as u32,
+            ),
+        Classification::Pre => fs
+            .define("CLASSIFY_PRE", 1)
+            .define("LIGHTING", scene.lighting as u32)
+            .define("PREINT_SIZE", format!("{}.0", scene.preint_size)),
+        Classification::MultiIso => {
+            fs.define("CLASSIFY_MULTI_ISO", 1).define("ISO_TABLES", (scene.multi_iso == MultiIsoLookup::Table) as u32)
+        }
+    };
+    if let Some(list) = effects::effects_define(scene) {
+        fs = fs.define("EFFECTS", list);
+    }
+    fs
+}
