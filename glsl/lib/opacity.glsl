@@ -14,7 +14,7 @@ float one_minus_exp(float y) {
     return 1.0 - exp(y);
 }
 
-// Specialisation constant 0, set by the builders (src/render/common.rs PipelineDesc): the
+// Specialisation constant 0, set by the builders (src/render/pipeline.rs PipelineDesc): the
 // step equals the reference step, dt/ds = 1, where Eq 2.20 is the identity; the driver then
 // compiles the correction out instead of evaluating log and exp for every sample.
 layout(constant_id = 0) const bool OPACITY_IDENTITY = false;

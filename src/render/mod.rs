@@ -1,13 +1,21 @@
-//! The GPU techniques, each its own command-buffer builder (thesis Chapter 3):
-//! `ios` (image-order single-pass ray casting) now; `oop` and `iom` join beside it.
+//! The GPU techniques, each its own command-buffer builder (thesis Chapter 3): `ios`
+//! (image-order single-pass ray casting), `oop` (object-order proxy slices) and `iom`
+//! (image-order multi-pass ray casting). What they share: `bindings` (the numbers of set 0),
+//! `shared` (that set's resources), `uniforms` (the frame parameters), `variants` (the
+//! shader defines), `pipeline` (pipelines and dynamic rendering), `single_pass` (the
+//! single-pass frame, targets and readback) and `skip` (TF skipping's distance map).
 
 pub mod bindings;
-pub mod common;
 pub mod iom;
 pub mod ios;
 pub mod oop;
 pub mod params_block;
+pub mod pipeline;
+pub mod shared;
+pub mod single_pass;
 pub mod skip;
+pub mod uniforms;
+pub mod variants;
 
 use crate::frame::RgbaImage;
 use crate::scene::effects;
@@ -21,7 +29,7 @@ use std::sync::Arc;
 pub fn shader_compiler(sources: Sources) -> Result<ShaderCompiler, VkError> {
     Ok(ShaderCompiler::new(sources)?.with_generator(Arc::new(|name: &str, variant: &Variant| match name {
         "generated/bindings.glsl" => Some(Ok(bindings::glsl())),
-        "generated/params.glsl" => Some(Ok(params_block::Params::glsl("Params", "B_PARAMS", "P"))),
+        "generated/params.glsl" => Some(Ok(uniforms::Params::glsl("Params", "B_PARAMS", "P"))),
         "generated/effects.glsl" => Some(effects::glsl::generated_glsl(
             variant.defines.get("EFFECTS").map(String::as_str).unwrap_or(""),
             bindings::EFFECT_PARAMS,
@@ -140,7 +148,7 @@ impl Renderer {
     }
 
     /// The bindings every technique shares (the skip map's build report lives there).
-    pub fn shared(&self) -> &common::Shared {
+    pub fn shared(&self) -> &shared::Shared {
         match self {
             Renderer::Ios(r) => r.shared(),
             Renderer::Oop(r) => r.shared(),
@@ -170,5 +178,11 @@ impl Renderer {
             Renderer::Oop(r) => r.destroy(ctx),
             Renderer::Iom(r) => (*r).destroy(ctx),
         }
+    }
+}
+
+impl crate::vk::Destroy for Renderer {
+    fn destroy(self, ctx: &Context) {
+        Renderer::destroy(self, ctx)
     }
 }

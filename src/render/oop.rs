@@ -9,12 +9,14 @@
 //! oversize), or not at all (fragments outside discarded), so that the study can count what
 //! clipping saves. No early ray termination: back-to-front blending cannot stop a ray.
 
-use super::common::{self, PipelineDesc, Shared, SinglePass};
-use super::ios::classification_defines;
+use super::pipeline::PipelineDesc;
+use super::shared::{self, Shared};
+use super::single_pass::SinglePass;
+use super::variants::classification_defines;
 use super::{FrameResult, Plan, Resource};
 use crate::scene::camera::{Frame, SlicePlanes};
 use crate::scene::{BlendPrecision, Classification, OopClip, OopIsoTest, Prepared, Scene};
-use crate::vk::{Buffer, Context, ShaderCompiler, Stage, Variant, VkError};
+use crate::vk::{Buffer, Context, Destroy, ShaderCompiler, Stage, Variant, VkError};
 use ash::vk;
 use glam::DVec3;
 use gpu_allocator::MemoryLocation;
@@ -61,11 +63,11 @@ fn box_half_of(scene: &Scene) -> DVec3 {
 
 pub fn plan(scene: &Scene) -> Plan {
     let (vs, fs) = variants(scene);
-    let mut resources = common::planned_resources(scene);
+    let mut resources = shared::planned_resources(scene);
     let verts = slice_count(scene, box_half_of(scene)) * vertices_per_slice(scene.oop.clip);
     resources.push(Resource::buffer("slice vertices", verts * 12));
     let format = target_format(scene.precision);
-    resources.push(common::image_resource(
+    resources.push(shared::image_resource(
         "target",
         vk::ImageType::TYPE_2D,
         format,
@@ -174,17 +176,17 @@ impl OopRenderer {
                 ctx.info.name
             )));
         }
-        let shared = Shared::new(ctx, shaders, scene, prep)?;
+        let shared = ctx.guard(Shared::new(ctx, shaders, scene, prep)?);
         let mut resources = shared.resources.clone();
         let half = DVec3::from(shared.box_half());
         let vertex_count = (slice_count(scene, half) * vertices_per_slice(scene.oop.clip)) as u32;
-        let vertices = Buffer::new(
+        let vertices = ctx.guard(Buffer::new(
             ctx,
             "slice vertices",
             vertex_count as u64 * 12,
             vk::BufferUsageFlags::VERTEX_BUFFER,
             MemoryLocation::CpuToGpu,
-        )?;
+        )?);
         resources.push(Resource::buffer("slice vertices", vertices.size));
         let variants = variants(scene);
         // The over operator on associated colour: dst = src + (1 - src.a) dst, for alpha too.
@@ -200,7 +202,7 @@ impl OopRenderer {
             opacity_identity: shared.opacity_identity(),
         };
         let pass = SinglePass::new(ctx, shaders, scene, shared, &mut resources, "oop target", &variants, &desc)?;
-        Ok(Self { variants, pass, vertices, vertex_count, resources })
+        Ok(Self { variants, pass, vertices: vertices.into_inner(), vertex_count, resources })
     }
 
     pub fn shared(&self) -> &Shared {
@@ -246,6 +248,12 @@ impl OopRenderer {
     pub fn destroy(self, ctx: &Context) {
         self.pass.destroy(ctx);
         self.vertices.destroy(ctx);
+    }
+}
+
+impl Destroy for OopRenderer {
+    fn destroy(self, ctx: &Context) {
+        OopRenderer::destroy(self, ctx)
     }
 }
 
