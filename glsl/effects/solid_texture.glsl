@@ -6,7 +6,9 @@
 // trilinear) or local evaluation (Sect. 4.1.2, lib/noise.glsl).
 #if SOLID_TEXTURE_NOISE_LOCAL
 // The permutation table as a 1D texture (thesis Sect. 4.1.2), see lib/noise.glsl.
+#ifndef NOISE_PERM_SAMPLER
 #define NOISE_PERM_SAMPLER solid_texture_perm
+#endif
 #include "lib/noise.glsl"
 #endif
 

@@ -23,6 +23,7 @@
 //! carry the object-space position, texture coordinate, scalar, stored gradient, view and
 //! light vectors; `P.time` (and `SampleCtx::time`) the scene time in seconds.
 
+pub mod bump;
 pub mod depth_cue;
 pub mod glsl;
 pub mod params;
@@ -174,7 +175,7 @@ pub fn no_check(_: &Values) -> Result<(), (&'static str, String)> {
     Ok(())
 }
 
-pub const REGISTRY: &[EffectDef] = &[depth_cue::DEF, solid_texture::DEF];
+pub const REGISTRY: &[EffectDef] = &[depth_cue::DEF, solid_texture::DEF, bump::DEF];
 
 pub fn find(kind: &str) -> Option<&'static EffectDef> {
     REGISTRY.iter().find(|d| d.kind == kind)

@@ -1,0 +1,187 @@
+//! 3D bump mapping (thesis Sect. 5.3.1, Eq 5.19, Figs 5.12-5.15): before lighting, the
+//! sample's normal N is perturbed by the gradient normal V of a solid noise texture,
+//! bump(N, V, k) = k N + V, normalised. A `normal` stage, so lighting (specular included)
+//! sees the bumped normal on every technique and lit classification. V is the outward
+//! normal of the noise field (minus its gradient), times `strength`: from a pre-computed
+//! block holding the noise gradient in RGB (built by central differences in f64 at the texel
+//! centres, mirrored repeat, trilinear) or from central differences of local noise in the
+//! shader. GLSL: glsl/effects/bump.glsl.
+
+use super::{texture, EffectDef, ParamDef, ParamKind, SampleCtx, Stage, TextureData, TextureDecl, Twin, Values};
+use crate::noise;
+use crate::scene::{Classification, Technique};
+use glam::DVec3;
+use std::sync::Arc;
+
+/// Central-difference step of the local route, lattice units (GPU and twin alike).
+pub const H: f64 = 1.0 / 64.0;
+
+const PARAMS: &[ParamDef] = &[
+    ParamDef {
+        name: "noise",
+        kind: ParamKind::Enum { default: "precomputed", options: &["precomputed", "local"] },
+        doc: "a pre-computed gradient block (Sect. 5.3.1) or central differences of local noise",
+    },
+    ParamDef {
+        name: "octaves",
+        kind: ParamKind::Int { default: 1, min: 1, max: 4 },
+        doc: "octaves of noise summed into the bump field (each at twice the frequency, half the amplitude)",
+    },
+    ParamDef {
+        name: "block_size",
+        kind: ParamKind::Int { default: 64, min: 8, max: 256 },
+        doc: "edge of the pre-computed gradient block in texels",
+    },
+    ParamDef {
+        name: "k",
+        kind: ParamKind::Float { default: 1.0, min: 0.0, max: 100.0 },
+        doc: "weight of the surface normal in k N + V (Eq 5.19): larger is smoother",
+    },
+    ParamDef {
+        name: "strength",
+        kind: ParamKind::Float { default: 0.6, min: -10.0, max: 10.0 },
+        doc: "scale of the noise normal V (negative: dents for bumps)",
+    },
+    ParamDef {
+        name: "scale",
+        kind: ParamKind::Float { default: 8.0, min: 1e-3, max: 1e3 },
+        doc: "noise lattice cells per world unit",
+    },
+    ParamDef {
+        name: "cells",
+        kind: ParamKind::Float { default: 4.0, min: 0.25, max: 64.0 },
+        doc: "lattice cells the pre-computed block covers per axis (mirrored beyond)",
+    },
+];
+
+fn precomputed(v: &Values) -> bool {
+    v.choice("noise") == "precomputed"
+}
+
+const BLOCK: &str = "bump_block";
+const PERM: &str = "bump_perm";
+
+fn textures(v: &Values) -> Vec<TextureDecl> {
+    let n = v.int("block_size") as u32;
+    vec![if precomputed(v) {
+        TextureDecl {
+            name: BLOCK.into(),
+            dim: texture::Dim::D3,
+            extent: [n; 3],
+            channels: 4,
+            filter: texture::Filter::Linear,
+            wrap: texture::Wrap::MirroredRepeat,
+        }
+    } else {
+        TextureDecl {
+            name: PERM.into(),
+            dim: texture::Dim::D1,
+            extent: [256, 1, 1],
+            channels: 1,
+            filter: texture::Filter::Nearest,
+            wrap: texture::Wrap::Repeat,
+        }
+    }]
+}
+
+/// The bump field: `octaves` of noise, each at twice the frequency and half the amplitude.
+fn field(q: DVec3, octaves: u32) -> f64 {
+    (0..octaves)
+        .map(|i| {
+            let f = (1u32 << i) as f64;
+            noise::perlin3([q.x * f, q.y * f, q.z * f]) / f
+        })
+        .sum()
+}
+
+/// Central differences of the bump field at q, step H.
+fn gradient(q: DVec3, octaves: u32) -> DVec3 {
+    let d = |e: DVec3| (field(q + e * H, octaves) - field(q - e * H, octaves)) / (2.0 * H);
+    DVec3::new(d(DVec3::X), d(DVec3::Y), d(DVec3::Z))
+}
+
+fn build_texture(d: &TextureDecl, v: &Values) -> TextureData {
+    if d.name == PERM {
+        return TextureData { decl: d.clone(), texels: noise::PERMUTATION.iter().map(|&p| p as f32).collect() };
+    }
+    let n = d.extent[0] as usize;
+    let cells = v.float("cells");
+    let octaves = v.int("octaves") as u32;
+    let mut texels = vec![0.0f32; n * n * n * 4];
+    let threads = std::thread::available_parallelism().map(|t| t.get()).unwrap_or(1);
+    std::thread::scope(|s| {
+        for (t, chunk) in texels.chunks_mut(n * n * 4 * n.div_ceil(threads)).enumerate() {
+            s.spawn(move || {
+                for (k, px) in chunk.chunks_mut(4).enumerate() {
+                    let idx = t * n * n * n.div_ceil(threads) + k;
+                    let (x, y, z) = (idx % n, idx / n % n, idx / (n * n));
+                    let q = DVec3::new(x as f64 + 0.5, y as f64 + 0.5, z as f64 + 0.5) * (cells / n as f64);
+                    let g = gradient(q, octaves);
+                    px.copy_from_slice(&[g.x as f32, g.y as f32, g.z as f32, field(q, octaves) as f32]);
+                }
+            });
+        }
+    });
+    TextureData { decl: d.clone(), texels }
+}
+
+fn check(_: &Values) -> Result<(), (&'static str, String)> {
+    Ok(())
+}
+
+struct Bump {
+    block: Option<Arc<TextureData>>,
+    octaves: u32,
+    k: f64,
+    strength: f64,
+    scale: f64,
+    cells: f64,
+}
+
+impl Twin for Bump {
+    fn normal(&self, n: DVec3, x: &SampleCtx) -> DVec3 {
+        let q = x.p * self.scale;
+        let g = match &self.block {
+            Some(b) => {
+                let t = b.sample((q / self.cells).to_array());
+                DVec3::new(t[0], t[1], t[2])
+            }
+            None => gradient(q, self.octaves),
+        };
+        // Eq 5.19 with V the outward noise normal, minus the gradient, scaled.
+        let b = self.k * n - self.strength * g;
+        if b.length() > 1e-12 {
+            b.normalize()
+        } else {
+            n
+        }
+    }
+}
+
+fn twin(v: &Values, textures: &[Arc<TextureData>]) -> Box<dyn Twin> {
+    Box::new(Bump {
+        block: textures.iter().find(|t| t.decl.name == BLOCK).cloned(),
+        octaves: v.int("octaves") as u32,
+        k: v.float("k"),
+        strength: v.float("strength"),
+        scale: v.float("scale"),
+        cells: v.float("cells"),
+    })
+}
+
+pub const DEF: EffectDef = EffectDef {
+    kind: "bump-3d",
+    summary: "3D bump mapping: the normal perturbed by a noise field's normal, k N + V (thesis Sect. 5.3.1, Eq 5.19)",
+    glsl: "effects/bump.glsl",
+    prefix: "bump",
+    stages: &[Stage::Normal],
+    params: PARAMS,
+    techniques: &[Technique::Ios, Technique::Oop, Technique::Iom],
+    classifications: &[Classification::Post, Classification::Pre, Classification::Iso, Classification::MultiIso],
+    textures,
+    build_texture,
+    check,
+    uniforms: super::same_uniforms,
+    converged: &[("noise", "local")],
+    twin,
+};
