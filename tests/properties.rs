@@ -95,3 +95,29 @@ proptest! {
         let _ = voltex::scene::file::parse("[[effects]]\nkind = \"depth-cue\"\n", "fuzz.toml", None, &[format!("{key}={value}")]);
     }
 }
+
+fn any_normal() -> impl Strategy<Value = [f64; 3]> {
+    let c = || prop_oneof![Just(0.0), Just(-0.0), Just(1.0), Just(-1.0), Just(1e-9), -1.0..1.0f64, -1e6..1e6f64];
+    (c(), c(), c()).prop_map(|(x, y, z)| [x, y, z])
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(2048))]
+
+    /// Tangent frames (thesis Eq 5.12-5.15): orthonormal and right-handed (N = T x B) for any
+    /// gradient, the poles (+-y), the seam (z = 0) and zero or huge gradients included.
+    #[test]
+    fn tangent_frames_are_orthonormal_and_right_handed(n in any_normal()) {
+        use voltex::reference::tangent::tangent_frame;
+        let g = glam::DVec3::from(n);
+        let (t, b, nn) = tangent_frame(g);
+        for v in [t, b, nn] {
+            prop_assert!(v.is_finite() && (v.length() - 1.0).abs() < 1e-9, "{v:?} for {g:?}");
+        }
+        prop_assert!(t.dot(b).abs() < 1e-9 && t.dot(nn).abs() < 1e-9 && b.dot(nn).abs() < 1e-9);
+        prop_assert!((t.cross(b) - nn).length() < 1e-9, "N = T x B fails for {g:?}");
+        if g.length() > 1e-12 {
+            prop_assert!((nn - g.normalize()).length() < 1e-9, "N keeps the gradient's direction");
+        }
+    }
+}

@@ -15,6 +15,7 @@ struct Sample {
     vec3 l;   // toward the light
 };
 
+#include "lib/tangent.glsl"
 #include "lib/effect_hook.glsl"
 
 #define SURFACE_LIT (LIGHTING || CLASSIFY_ISO || CLASSIFY_MULTI_ISO)

@@ -6,6 +6,8 @@
 //! (Eq 2.19), early ray termination and Blinn-Phong lighting (Eq 3.9), in double precision,
 //! one thread per core.
 
+pub mod tangent;
+
 use crate::classify::iso::{self, IsoSurface};
 use crate::classify::{correct_opacity, preint, TransferFunction};
 use crate::scene::camera::SlicePlanes;
