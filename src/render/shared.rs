@@ -170,15 +170,11 @@ pub fn planned_resources(scene: &Scene) -> Vec<Resource> {
 }
 
 /// The textures the scene's effects own, in binding order from
-/// `bindings::FIRST_EFFECT_TEXTURE`: read back from the variant's EFFECTS define, as the
-/// generated GLSL declares them.
+/// `bindings::FIRST_EFFECT_TEXTURE` (effect after effect, as the generated GLSL declares
+/// them from the variant's define: the same names and dimensions; the extents may follow
+/// the effect's other values, such as an image file's size).
 pub fn effect_textures(scene: &Scene) -> Vec<effects::TextureDecl> {
-    effects::effects_define(scene)
-        .map(|d| effects::parse_define(&d).expect("a validated scene's define parses"))
-        .unwrap_or_default()
-        .iter()
-        .flat_map(|a| a.textures())
-        .collect()
+    effects::active(scene).iter().flat_map(|a| a.textures()).collect()
 }
 
 fn effect_texture_type(d: &effects::TextureDecl) -> (vk::ImageType, vk::Format) {

@@ -29,6 +29,7 @@ pub mod glsl;
 pub mod params;
 pub mod solid_texture;
 pub mod texture;
+pub mod texture_2d;
 
 use super::{Classification, Invalid, Leaping, Scene, Skipping, Technique};
 use glam::DVec3;
@@ -175,7 +176,7 @@ pub fn no_check(_: &Values) -> Result<(), (&'static str, String)> {
     Ok(())
 }
 
-pub const REGISTRY: &[EffectDef] = &[depth_cue::DEF, solid_texture::DEF, bump::DEF];
+pub const REGISTRY: &[EffectDef] = &[depth_cue::DEF, solid_texture::DEF, bump::DEF, texture_2d::DEF];
 
 pub fn find(kind: &str) -> Option<&'static EffectDef> {
     REGISTRY.iter().find(|d| d.kind == kind)
@@ -231,6 +232,12 @@ pub fn resolve(def: &EffectDef, spec: &EffectSpec) -> Result<Values, (String, St
     let values = Values(out);
     (def.check)(&values).map_err(|(p, m)| (p.to_string(), m))?;
     Ok(values)
+}
+
+/// Every parameter resolved without the effect's cross-parameter check: what the shader
+/// generator needs from a variant's define, which carries the compile-time values only.
+fn resolve_unchecked(def: &EffectDef, spec: &EffectSpec) -> Result<Values, (String, String)> {
+    resolve(&EffectDef { check: no_check, ..*def }, spec)
 }
 
 pub fn validate(scene: &Scene) -> Result<(), Invalid> {
@@ -373,7 +380,7 @@ pub fn parse_define(define: &str) -> Result<Vec<Active>, String> {
             };
             spec.params.insert(k.into(), value);
         }
-        let values = resolve(def, &spec).map_err(|(p, m)| format!("{kind}.{p}: {m}"))?;
+        let values = resolve_unchecked(def, &spec).map_err(|(p, m)| format!("{kind}.{p}: {m}"))?;
         out.push(Active { def, values });
     }
     Ok(out)
