@@ -288,3 +288,88 @@ fn nrrd_skips_and_crlf_headers_are_honoured() {
     end.extend_from_slice(&voxels);
     assert_eq!(parse_nrrd(p, &end).unwrap().voxels, voltex::volume::Voxels::U8(voxels.to_vec()));
 }
+
+/// Scene values past what float32 holds (issue 19, silent nonsense): each refused by its key,
+/// with the allowed range and why, before anything renders.
+#[test]
+fn values_past_float32_are_refused_by_key() {
+    let d = dir();
+    let steps = "dataset.kind=\"steps\"";
+    for (case, sets, expect) in [
+        ("steps scale 1e308", &[steps, "dataset.scale=1e308"][..], &["dataset.scale", "1e308", "float32"][..]),
+        ("steps offset -1e39", &[steps, "dataset.offset=-1e39"][..], &["dataset.offset", "float32"][..]),
+        (
+            "steps levels merge",
+            &[steps, "dataset.offset=1e6", "dataset.scale=1e-30"][..],
+            &["dataset.scale", "same float32"][..],
+        ),
+        ("spacing 1e308", &["dataset.spacing=[1e308, 1, 1]"][..], &["dataset.spacing", "[1e-30, 1e30]"][..]),
+        ("spacing 1e-300", &["dataset.spacing=[1e-300, 1, 1]"][..], &["dataset.spacing", "[1e-30, 1e30]"][..]),
+        ("spacing ratio 1e6", &["dataset.spacing=[1e-6, 1, 1]"][..], &["dataset.spacing", "1e4", "float32"][..]),
+        ("zoom 1e8", &["camera.zoom=1e8"][..], &["camera.zoom", "(0, 1e5]", "float32"][..]),
+        (
+            "fov 1e-6",
+            &["camera.projection=\"perspective\"", "camera.fov=1e-6"][..],
+            &["camera.fov", "[1e-3, 179)", "float32"][..],
+        ),
+        (
+            "narrow fov x zoom",
+            &["camera.projection=\"perspective\"", "camera.fov=1e-3", "camera.zoom=100"][..],
+            &["camera.zoom", "at most", "float32"][..],
+        ),
+        ("window overflows", &["dataset.window=[-1e308, 1e308]"][..], &["dataset.window"][..]),
+    ] {
+        let mut args = vec!["render", "--validation", "off", "-o", "x.png"];
+        for s in sets {
+            args.extend(["--set", s]);
+        }
+        let o = run(VOLTEX, &args, &d, None);
+        refused(&o, case, expect);
+        assert!(!d.join("x.png").exists(), "{case}: rendered");
+    }
+    // The same bounds from `check`.
+    let o = run(VOLTEX, &["check", "--set", "camera.zoom=1e8"], &d, None);
+    refused(&o, "check zoom 1e8", &["camera.zoom"]);
+}
+
+/// NaN and Inf voxels of a raw or NIfTI f32 file are refused by name, with their count; a
+/// header's spacing past float32's range is refused like the scene key.
+#[test]
+fn non_finite_voxels_and_header_spacings_are_counted_and_refused() {
+    let d = dir().join("finite");
+    std::fs::create_dir_all(&d).unwrap();
+    let mut vals = [0.5f32; 8];
+    vals[1] = f32::NAN;
+    vals[5] = f32::INFINITY;
+    vals[6] = f32::NAN;
+    let raw: Vec<u8> = vals.iter().flat_map(|v| v.to_le_bytes()).collect();
+    std::fs::write(d.join("nan3.raw"), &raw).unwrap();
+    let s = d.join("nan3.toml");
+    std::fs::write(&s, "[dataset]\nkind = \"raw\"\npath = \"nan3.raw\"\ndims = [2, 2, 2]\ntype = \"f32\"\n").unwrap();
+    for cmd in ["check", "render"] {
+        let o = run(
+            VOLTEX,
+            &[cmd, s.to_str().unwrap(), "--validation", "off", "-o", "x.png"][..if cmd == "check" { 2 } else { 6 }],
+            &d,
+            None,
+        );
+        refused(&o, &format!("{cmd} raw NaN"), &["nan3.raw", "3 of 8 voxels are not finite", "2 NaN, 1 Inf"]);
+    }
+    // NIfTI float32 (datatype 16, bitpix 32) with NaN voxels.
+    let mut h = nifti([2, 2, 2], 352.0);
+    h[70..72].copy_from_slice(&16i16.to_le_bytes());
+    h[72..74].copy_from_slice(&32i16.to_le_bytes());
+    h.extend_from_slice(&raw);
+    std::fs::write(d.join("nan.nii"), &h).unwrap();
+    let s = file_scene(&d, "nan-nii.toml", "nan.nii");
+    let o = run(VOLTEX, &["check", s.to_str().unwrap()], &d, None);
+    refused(&o, "NIfTI NaN", &["nan.nii", "3 of 8 voxels are not finite"]);
+    // A NIfTI header whose pixdim anisotropy is past float32.
+    let mut h = nifti([2, 2, 2], 352.0);
+    h[80..84].copy_from_slice(&1e-7f32.to_le_bytes());
+    h.extend_from_slice(&[7u8; 8]);
+    std::fs::write(d.join("thin.nii"), &h).unwrap();
+    let s = file_scene(&d, "thin.toml", "thin.nii");
+    let o = run(VOLTEX, &["check", s.to_str().unwrap()], &d, None);
+    refused(&o, "NIfTI thin pixdim", &["thin.nii", "spacing", "dataset.spacing"]);
+}

@@ -51,8 +51,10 @@ impl Prepared {
         budget::check(scene, dims, ty)?;
         let volume = scene.dataset.load()?;
         let mut field = volume.to_field(scene.dataset.window());
+        check_finite(scene, &field, "the normalised field (volume -> [0, 1] through dataset.window)")?;
         if let Some(d) = &scene.dataset.distance {
             field.values = distance_field_cached(&scene.dataset, &field, d);
+            check_finite(scene, &field, "the distance field (dataset.distance)")?;
         }
         if scene.dataset.invert {
             field.values.iter_mut().for_each(|v| *v = 1.0 - *v);
@@ -106,6 +108,22 @@ impl Prepared {
     }
 }
 
+/// Every value of `field` finite, or an error naming the dataset, the conversion and the
+/// count: a NaN in the field renders as empty space with no word.
+fn check_finite(scene: &Scene, field: &Field, stage: &str) -> Result<(), raw::LoadError> {
+    let bad = field.values.iter().filter(|v| !v.is_finite()).count();
+    if bad == 0 {
+        return Ok(());
+    }
+    let file =
+        scene.dataset.path.clone().unwrap_or_else(|| format!("{:?} dataset", scene.dataset.kind).to_lowercase().into());
+    Err(raw::LoadError {
+        file,
+        field: "field",
+        message: format!("{bad} of {} values of {stage} are not finite", field.values.len()),
+    })
+}
+
 /// Entries of the leap table (`accel.leap_lut`).
 pub const LEAP_LUT_SIZE: usize = 4096;
 /// The distances the leap table covers, world units (the leap distance field is clamped to
@@ -135,4 +153,20 @@ fn leap_table(scene: &Scene, field: &Field) -> Vec<f32> {
             }
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_non_finite_field_is_refused_with_its_count() {
+        let scene = Scene::default();
+        let mut field = Field { dims: [2, 2, 1], spacing: [1.0; 3], values: vec![0.0, 0.5, 1.0, 0.25] };
+        assert!(check_finite(&scene, &field, "the normalised field").is_ok());
+        field.values[1] = f32::NAN;
+        field.values[3] = f32::INFINITY;
+        let e = check_finite(&scene, &field, "the normalised field").unwrap_err().to_string();
+        assert!(e.contains("2 of 4 values of the normalised field are not finite"), "{e}");
+    }
 }

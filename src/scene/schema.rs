@@ -188,6 +188,12 @@ impl DatasetDesc {
                 // A spacing given in the scene overrides the file's.
                 if self.spacing != [1.0; 3] {
                     v.spacing = self.spacing;
+                } else if let Err(why) = super::validate::check_spacing(v.spacing) {
+                    return Err(raw::LoadError {
+                        file: self.path.clone().unwrap_or_default(),
+                        field: "spacing",
+                        message: format!("the header's voxel spacing {why} (override it with dataset.spacing)"),
+                    });
                 }
                 return Ok(v);
             }

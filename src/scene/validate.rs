@@ -3,6 +3,48 @@
 
 use super::*;
 
+/// The largest `camera.zoom`. Measured with `voltex render --compare` (64x64 and 256x256,
+/// hydrogen and steps, yaw/pitch 0 and 33/21, post and iso): the GPU agrees with the f64
+/// reference on every pixel up to zoom 2e7, and at 3e7 a quarter of the pixels are holes
+/// (the view, 3e-8 world units high, is below float32's resolution of the unit box's
+/// coordinates, about 6e-8). 1e5 leaves a factor of 300.
+pub const MAX_ZOOM: f64 = 1e5;
+/// The smallest perspective `camera.fov`, degrees. Measured as above: every pixel agrees down
+/// to 1e-4 degrees; at 1e-5, 0.5% of the pixels disagree, at 1e-6, 3%. 1e-3 leaves a factor
+/// of 100.
+pub const MIN_FOV: f64 = 1e-3;
+/// The smallest half-height, in world units, a perspective camera may show at the volume's
+/// centre (fov, distance and zoom together): 100 times the measured failure at fov 1e-5
+/// (2.3e-7), and what zoom 1e5 shows orthographically (9e-6).
+pub const MIN_VIEW_HALF_HEIGHT: f64 = 1e-5;
+const FLOAT32_VIEW: &str = "the GPU computes rays in float32, and a narrower view than this makes its \
+     image disagree with the f64 reference (holes, shifted edges)";
+
+/// The largest ratio of the largest to the smallest voxel spacing. Measured with
+/// `voltex render --compare` on hydrogen 64^3 viewed along each axis: spacing [1e-4, 1, 1]
+/// agrees on every pixel, [1e-6, 1, 1] disagrees on 68% of the covered pixels, [1e-8, 1, 1]
+/// on all (the thin axis falls below float32's resolution of the unit box).
+pub const MAX_SPACING_RATIO: f64 = 1e4;
+/// Spacings are bounded so that dims x spacing neither overflows nor underflows in f64.
+const SPACING_RANGE: (f64, f64) = (1e-30, 1e30);
+
+/// The rule for voxel spacings, a scene's or a file header's: finite, positive, within
+/// `SPACING_RANGE`, and anisotropic by at most `MAX_SPACING_RATIO`. The error says why.
+pub fn check_spacing(spacing: [f64; 3]) -> Result<(), String> {
+    let (lo, hi) = SPACING_RANGE;
+    if spacing.iter().any(|s| !(s.is_finite() && *s >= lo && *s <= hi)) {
+        return Err(format!("{spacing:?}: each spacing must be in [{lo:e}, {hi:e}]"));
+    }
+    let ratio = spacing.iter().copied().fold(0.0, f64::max) / spacing.iter().copied().fold(f64::INFINITY, f64::min);
+    if ratio > MAX_SPACING_RATIO {
+        return Err(format!(
+            "{spacing:?}: the largest spacing is {ratio:.1e} times the smallest, more than {MAX_SPACING_RATIO:e}: \
+             the thin axis falls below float32's resolution and the GPU image disagrees with the f64 reference"
+        ));
+    }
+    Ok(())
+}
+
 impl Scene {
     /// Check every value a user can get wrong; each error names the key and the fix.
     pub fn validate(&self) -> Result<(), Invalid> {
@@ -33,14 +75,35 @@ impl Scene {
             return Err(invalid("accel.ert", format!("{} must be > 0 (1 or more disables ERT)", self.accel.ert)));
         }
         let c = &self.camera;
-        if !(c.zoom > 0.0 && c.zoom.is_finite()) {
-            return Err(invalid("camera.zoom", format!("{} must be positive", c.zoom)));
+        if !(c.zoom > 0.0 && c.zoom <= MAX_ZOOM) {
+            return Err(invalid("camera.zoom", format!("{:e} is outside (0, {MAX_ZOOM:e}]: {FLOAT32_VIEW}", c.zoom)));
         }
-        if !(c.fov_y > 0.0 && c.fov_y < 179.0) {
-            return Err(invalid("camera.fov", format!("{} must be in (0, 179) degrees", c.fov_y)));
+        if !(c.fov_y >= MIN_FOV && c.fov_y < 179.0) {
+            return Err(invalid(
+                "camera.fov",
+                format!("{:e} is outside [{MIN_FOV:e}, 179) degrees: {FLOAT32_VIEW}", c.fov_y),
+            ));
         }
         if !(c.distance > 0.0 && c.distance.is_finite()) {
             return Err(invalid("camera.distance", format!("{} must be positive", c.distance)));
+        }
+        if c.projection == camera::Projection::Perspective {
+            // The half-height the perspective camera shows at the volume's centre.
+            let tan = (c.fov_y.to_radians() / 2.0).tan();
+            let half = tan * c.distance / c.zoom;
+            if half < MIN_VIEW_HALF_HEIGHT {
+                return Err(invalid(
+                    "camera.zoom",
+                    format!(
+                        "{} with camera.fov = {} and camera.distance = {} shows {half:.1e} world units \
+                         (half-height) at the volume's centre; zoom must be at most {:.3e} here: {FLOAT32_VIEW}",
+                        c.zoom,
+                        c.fov_y,
+                        c.distance,
+                        tan * c.distance / MIN_VIEW_HALF_HEIGHT
+                    ),
+                ));
+            }
         }
         if !(c.yaw.is_finite() && c.pitch.is_finite()) {
             return Err(invalid("camera", "yaw and pitch must be finite".into()));
@@ -70,11 +133,11 @@ impl Scene {
 
     fn validate_dataset(&self) -> Result<(), Invalid> {
         let d = &self.dataset;
-        if d.spacing.iter().any(|s| !(s.is_finite() && *s > 0.0)) {
-            return Err(invalid("dataset.spacing", format!("{:?}: spacings must be finite and positive", d.spacing)));
+        if let Err(why) = check_spacing(d.spacing) {
+            return Err(invalid("dataset.spacing", why));
         }
         if let Some(w) = d.window {
-            if !(w[0].is_finite() && w[1].is_finite() && w[1] > w[0]) {
+            if !(w[0].is_finite() && w[1].is_finite() && w[1] > w[0] && (w[1] - w[0]).is_finite()) {
                 return Err(invalid("dataset.window", format!("{w:?}: needs lo < hi")));
             }
         }
@@ -149,8 +212,33 @@ impl Scene {
                     }
                 }
                 for (k, v) in [("dataset.offset", d.offset), ("dataset.scale", d.scale)] {
-                    if v.is_some_and(|v| !v.is_finite()) {
-                        return Err(invalid(k, "must be finite".into()));
+                    if let Some(v) = v.filter(|v| !(v.is_finite() && v.abs() <= f32::MAX as f64 / 2.0)) {
+                        return Err(invalid(
+                            k,
+                            format!(
+                                "{v:e} is outside [-{m:e}, {m:e}]: steps are stored as float32 \
+                                 (offset + scale * level, at most {:e})",
+                                f32::MAX,
+                                m = f32::MAX as f64 / 2.0
+                            ),
+                        ));
+                    }
+                }
+                if d.voxel_type.unwrap_or(VoxelType::F32) == VoxelType::F32 {
+                    let (offset, scale, levels) =
+                        (d.offset.unwrap_or(0.0), d.scale.unwrap_or(1.0), d.levels.unwrap_or(4));
+                    // The float32 values the generator stores for each level: they must stay
+                    // distinct, or the plateaus merge (a constant volume renders empty).
+                    let value = |l: u32| (offset + scale * l as f64 / (levels.max(2) - 1) as f64) as f32;
+                    if levels > 1 && (1..levels).any(|l| value(l) == value(l - 1)) {
+                        return Err(invalid(
+                            "dataset.scale",
+                            format!(
+                                "{scale:e} over {levels} levels from offset {offset:e}: neighbouring levels \
+                                 round to the same float32 (its precision is 1 part in 2^24); \
+                                 use a larger |scale| or a smaller |offset|"
+                            ),
+                        ));
                     }
                 }
             }

@@ -130,11 +130,16 @@ fn decode_with_hint(file: &Path, spec: &RawSpec, bytes: &[u8], hint: &str) -> Re
                 .collect();
             if let Some(i) = v.iter().position(|x| !x.is_finite()) {
                 let [nx, ny, _] = spec.dims;
+                let nan = v.iter().filter(|x| x.is_nan()).count();
+                let inf = v.iter().filter(|x| x.is_infinite()).count();
                 return Err(err(
                     file,
                     "voxels",
                     format!(
-                        "voxel ({}, {}, {}) is {}; NaN and Inf are not volume data{hint}",
+                        "{} of {} voxels are not finite ({nan} NaN, {inf} Inf), the first ({}, {}, {}) is {}; \
+                         NaN and Inf are not volume data{hint}",
+                        nan + inf,
+                        v.len(),
                         i % nx,
                         (i / nx) % ny,
                         i / (nx * ny),
