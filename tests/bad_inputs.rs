@@ -373,3 +373,40 @@ fn non_finite_voxels_and_header_spacings_are_counted_and_refused() {
     let o = run(VOLTEX, &["check", s.to_str().unwrap()], &d, None);
     refused(&o, "NIfTI thin pixdim", &["thin.nii", "spacing", "dataset.spacing"]);
 }
+
+/// A study that would measure nothing says so and exits non-zero: an axis that is not a scene
+/// key (with a suggestion), `converged_samples = 0`, and every configuration not applicable.
+#[test]
+fn studies_that_measure_nothing_fail() {
+    let d = dir().join("study-nothing");
+    std::fs::create_dir_all(&d).unwrap();
+    for (name, text, expect) in [
+        (
+            "typo.toml",
+            "[axes]\nsampels = [16, 32]\n",
+            &["axes.sampels", "not a scene key", "did you mean `samples`"][..],
+        ),
+        (
+            "typo-nested.toml",
+            "[axes]\ncamera = { yaww = [0, 30] }\n",
+            &["axes.camera.yaww", "did you mean `camera.yaw`"][..],
+        ),
+        ("iso-index.toml", "[axes]\n\"isos.0.valeu\" = [0.2]\n", &["isos.0.valeu", "did you mean `isos.0.value`"][..]),
+        ("converged.toml", "[study]\nconverged_samples = 0\n", &["converged_samples", "1..=65536"][..]),
+        (
+            "all-na.toml",
+            "[study]\nframes = 1\nwarmup = 0\nmax_load = 1000\n[axes]\nsamples = [0, 70000]\n",
+            &["measured nothing", "all 2 configurations", "samples"][..],
+        ),
+    ] {
+        let p = d.join(name);
+        std::fs::write(&p, text).unwrap();
+        let o = run(
+            VOLTEX,
+            &["study", p.to_str().unwrap(), "--validation", "off", "--out", d.join("o").to_str().unwrap()],
+            &d,
+            None,
+        );
+        refused(&o, name, expect);
+    }
+}

@@ -219,6 +219,14 @@ fn study(a: &StudyArgs) -> Result<()> {
     if ctx.info.device_type == "CPU" {
         out!("note: on a CPU device (lavapipe) timestamps are CPU clock readings after a flush; treat them as approximate");
     }
+    if measured == 0 {
+        let first = outcome.rows.first().map(|r| r.note.as_str()).unwrap_or("no configurations");
+        bail!(
+            "{}: the study measured nothing: all {} configurations are not applicable or failed (the first: {first})",
+            a.study.display(),
+            outcome.rows.len()
+        );
+    }
     Ok(())
 }
 

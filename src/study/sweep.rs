@@ -120,6 +120,13 @@ impl Study {
                 settings.max_spread
             ));
         }
+        if !(1..=65536).contains(&settings.converged_samples) {
+            return Err(format!(
+                "{origin}: study.converged_samples is {}; the converged reference needs 1..=65536 samples \
+                 (as `samples`), e.g. 2048",
+                settings.converged_samples
+            ));
+        }
         if settings.repeats > MAX_REPEATS {
             return Err(format!("{origin}: study.repeats is {}; at most {MAX_REPEATS}", settings.repeats));
         }
@@ -155,6 +162,16 @@ impl Study {
                 sizes.join(" x ")
             ));
         }
+        let known = scene_keys();
+        for (k, _) in &axes {
+            let path = axis_key_path(k);
+            if !known.contains(&path) {
+                let hint = crate::scene::effects::suggest(&path, known.iter().map(String::as_str))
+                    .map(|m| format!("; did you mean `{}`?", m.replace("[]", ".0")))
+                    .unwrap_or_else(|| "; `voltex render --help` lists the scene keys".into());
+                return Err(format!("{origin}: axes.{k}: `{k}` is not a scene key{hint}"));
+            }
+        }
         let study = Self { settings, base_text, base_dir, base_origin, axes };
         // The base itself must be a valid scene.
         study.scene(&[]).map_err(|e| format!("{origin}: base scene: {e}"))?;
@@ -183,6 +200,29 @@ impl Study {
         }
         out
     }
+}
+
+/// Every key path a scene has (`camera.yaw`, `isos[].value`, `effects[].strength`), from the
+/// schema's full scene.
+fn scene_keys() -> Vec<String> {
+    let full = toml::to_string(&crate::scene::keys::full_scene()).expect("a scene serialises");
+    crate::scene::keys::key_paths(&full.parse().expect("and parses back"))
+}
+
+/// An axis key as `key_paths` spells it: list indices (`isos.0.value`) become `[]`.
+fn axis_key_path(k: &str) -> String {
+    let mut out = String::new();
+    for part in k.split('.') {
+        if !part.is_empty() && part.bytes().all(|b| b.is_ascii_digit()) {
+            out.push_str("[]");
+        } else {
+            if !out.is_empty() {
+                out.push('.');
+            }
+            out.push_str(part);
+        }
+    }
+    out
 }
 
 /// `[axes] camera = { yaw = [..] }` and `"camera.yaw" = [..]` both name camera.yaw.
