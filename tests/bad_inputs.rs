@@ -410,3 +410,22 @@ fn studies_that_measure_nothing_fail() {
         refused(&o, name, expect);
     }
 }
+
+/// A brute-force pre-integration table past a minute's work is refused before it starts,
+/// with the estimate and the builders that are fast.
+#[test]
+fn slow_preintegration_is_refused_with_its_estimate() {
+    let d = dir();
+    let pre = ["--set", "classification=\"pre\"", "--set", "preintegration=\"brute\""];
+    for cmd in ["check", "render"] {
+        let mut args = vec![cmd, "--validation", "off", "--set", "preint_size=2048", "-o", "x.png"];
+        if cmd == "check" {
+            args.retain(|a| !["--validation", "off", "-o", "x.png"].contains(a));
+        }
+        args.extend(pre);
+        let start = Instant::now();
+        let o = run(VOLTEX, &args, &d, None);
+        refused(&o, cmd, &["preint_size", "2048", "brute", "s here", "at most 1024", "engel", "lum"]);
+        assert!(start.elapsed() < Duration::from_secs(30), "{cmd}: refused only after {:?}", start.elapsed());
+    }
+}

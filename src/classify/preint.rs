@@ -217,16 +217,29 @@ impl PreTable {
     pub fn build(tf: &TransferFunction, ratio: f64, builder: Builder, n: usize) -> Self {
         let n = n.max(2);
         let g = |k| grid(n, k);
+        let bar = progress_bar(builder, n);
         let entries = match builder {
             // 16 midpoint steps per smooth TF piece (each piece is 1/255 of the range wide).
-            Builder::Brute => parallel_rows(n, |i, j| slab_exact(tf, g(i), g(j), ratio, 16)),
+            Builder::Brute => parallel_rows(n, bar.as_ref(), |i, j| slab_exact(tf, g(i), g(j), ratio, 16)),
             Builder::Engel => {
                 let f = IntegralFunctions::new(tf);
-                parallel_rows(n, |i, j| engel_entry(tf, &f, g(i), g(j), ratio))
+                parallel_rows(n, bar.as_ref(), |i, j| engel_entry(tf, &f, g(i), g(j), ratio))
             }
-            Builder::Lum => lum(tf, ratio, n),
+            Builder::Lum => lum(tf, ratio, n, bar.as_ref()),
         };
+        if let Some(b) = bar {
+            b.finish_and_clear();
+        }
         Self { n, ratio, entries }
+    }
+
+    /// Seconds a brute-force table of n x n entries is expected to take, from the rate
+    /// measured on the development machine (2 shared cores, lavapipe's host, dev profile):
+    /// n = 256 in 3.2 s and n = 512 in 12.2 s, about 22,000 entries a second, quadratic in
+    /// n; scaled by the cores available here.
+    pub fn brute_seconds(n: usize) -> f64 {
+        let cores = std::thread::available_parallelism().map(|t| t.get()).unwrap_or(1) as f64;
+        (n * n) as f64 / (BRUTE_ENTRIES_PER_S_PER_CORE * cores)
     }
 
     pub fn get(&self, i: usize, j: usize) -> [f64; 4] {
@@ -250,7 +263,35 @@ impl PreTable {
     }
 }
 
-fn parallel_rows(n: usize, f: impl Fn(usize, usize) -> [f64; 4] + Sync) -> Vec<[f64; 4]> {
+/// The brute-force build rate per core (see `PreTable::brute_seconds`).
+pub const BRUTE_ENTRIES_PER_S_PER_CORE: f64 = 11_000.0;
+/// The largest brute-force table: 1024 x 1024 takes about 48 s on 2 cores, 2048 x 2048 over
+/// three minutes. Brute force is the reference; `engel` and `lum` build large tables fast.
+pub const MAX_BRUTE_SIZE: u32 = 1024;
+
+/// A progress bar on stderr for a table that takes seconds (brute force from 256, Engel's
+/// and Lum's from 1024: 2048 x 2048 took 1.7 s and 38 s here); hidden when stderr is not a terminal (indicatif's default).
+fn progress_bar(builder: Builder, n: usize) -> Option<indicatif::ProgressBar> {
+    let slow = match builder {
+        Builder::Brute => n >= 256,
+        Builder::Engel | Builder::Lum => n >= 1024,
+    };
+    slow.then(|| {
+        let bar = indicatif::ProgressBar::new(n as u64);
+        bar.set_style(
+            indicatif::ProgressStyle::with_template("{msg} {bar:30} {pos}/{len} rows, ETA {eta}")
+                .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        bar.set_message(format!("pre-integration table ({builder:?}, {n} x {n})").to_lowercase());
+        bar
+    })
+}
+
+fn parallel_rows(
+    n: usize,
+    bar: Option<&indicatif::ProgressBar>,
+    f: impl Fn(usize, usize) -> [f64; 4] + Sync,
+) -> Vec<[f64; 4]> {
     let mut out = vec![[0.0; 4]; n * n];
     let threads = std::thread::available_parallelism().map(|t| t.get()).unwrap_or(1);
     let rows_per = n.div_ceil(threads);
@@ -261,6 +302,11 @@ fn parallel_rows(n: usize, f: impl Fn(usize, usize) -> [f64; 4] + Sync) -> Vec<[
                 for (k, e) in chunk.iter_mut().enumerate() {
                     let j = c * rows_per + k / n;
                     *e = f(k % n, j);
+                    if k % n == n - 1 {
+                        if let Some(b) = bar {
+                            b.inc(1);
+                        }
+                    }
                 }
             });
         }
@@ -272,11 +318,11 @@ fn parallel_rows(n: usize, f: impl Fn(usize, usize) -> [f64; 4] + Sync) -> Vec<[
 /// are integrated once for a slab of one reference step; an entry of span m = |j - i| is the
 /// front-to-back composite of its m unit sub-ranges, each opacity-corrected to length
 /// ratio / m with alpha = 1 - (1 - alpha_s)^(ratio / m) and its colour scaled alike.
-fn lum(tf: &TransferFunction, ratio: f64, n: usize) -> Vec<[f64; 4]> {
+fn lum(tf: &TransferFunction, ratio: f64, n: usize, bar: Option<&indicatif::ProgressBar>) -> Vec<[f64; 4]> {
     let g = |k| grid(n, k);
     let up: Vec<[f64; 4]> = (0..n - 1).map(|k| slab_exact(tf, g(k), g(k + 1), 1.0, 16)).collect();
     let down: Vec<[f64; 4]> = (0..n - 1).map(|k| slab_exact(tf, g(k + 1), g(k), 1.0, 16)).collect();
-    parallel_rows(n, |i, j| {
+    parallel_rows(n, bar, |i, j| {
         if i == j {
             return slab_exact(tf, g(i), g(i), ratio, 1);
         }

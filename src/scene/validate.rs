@@ -320,6 +320,24 @@ impl Scene {
         if !(2..=2048).contains(&self.preint_size) {
             return Err(invalid("preint_size", format!("{} is outside 2..=2048", self.preint_size)));
         }
+        if self.classification == Classification::Pre
+            && self.preintegration == preint::Builder::Brute
+            && self.preint_size > preint::MAX_BRUTE_SIZE
+        {
+            let n = self.preint_size as usize;
+            return Err(invalid(
+                "preint_size",
+                format!(
+                    "{n} with preintegration = \"brute\" integrates {} entries numerically, about {:.0} s here \
+                     (the measured rate); brute force is the reference, at most {} (about {:.0} s): use \
+                     preintegration = \"engel\" or \"lum\" for a larger table",
+                    n * n,
+                    PreTable::brute_seconds(n),
+                    preint::MAX_BRUTE_SIZE,
+                    PreTable::brute_seconds(preint::MAX_BRUTE_SIZE as usize)
+                ),
+            ));
+        }
         if self.classification == Classification::MultiIso && (self.isos.is_empty() || self.isos.len() > 8) {
             return Err(invalid(
                 "isos",
