@@ -8,40 +8,19 @@ use voltex::scene::file::parse;
 use voltex::scene::{Prepared, Scene};
 
 fn scene(technique: &str, class: &str, effect: &str) -> Scene {
-    let text = format!(
-        "technique = \"{technique}\"\nclassification = \"{class}\"\nsamples = 96\niso = 0.4\ntf = \"bucky\"\n\
-         [dataset]\nkind = \"bucky\"\nsize = 32\n[viewport]\nwidth = 64\nheight = 64\n\
-         [camera]\nyaw = 30\npitch = 20\n\
-         [[isos]]\nvalue = 0.4\nfront = [0.8, 0.8, 0.8]\nopacity = 0.7\n\
-         [[effects]]\nkind = \"bump-3d\"\n{effect}\n"
-    );
-    parse(&text, "bump test", None, &[]).unwrap_or_else(|e| panic!("{e}"))
+    let effect = format!("[[effects]]\nkind = \"bump-3d\"\n{effect}");
+    parse(&effect_scene_text(technique, class, &effect), "bump test", None, &[]).unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// Iso classifications carry the whole-pixel silhouette flips of `ISO_TOL`; a bumped normal
-/// moves the specular highlight by whole pixels where float32 and f64 round apart.
 fn tolerance(class: &str) -> Tolerance {
-    match class {
-        "iso" | "multi-iso" => Tolerance { rmse: 0.02, max_abs: f64::INFINITY, pct_over: 2.5 },
-        _ => Tolerance { rmse: 4e-3, max_abs: 0.1, pct_over: 2.0 },
-    }
+    effect_tolerance(class)
 }
 
 const ROUTES: &[&str] = &["noise = \"precomputed\"", "noise = \"local\"\noctaves = 2"];
 
 #[test]
 fn every_technique_and_lit_classification_matches_the_twin() {
-    with_gpu(|ctx, sh| {
-        for technique in ["ios", "oop", "iom"] {
-            for class in ["iso", "multi-iso", "post", "pre"] {
-                for r in ROUTES {
-                    let s = scene(technique, class, r);
-                    eprintln!("{technique} {class} {}", r.replace('\n', " "));
-                    check_against_reference(ctx, sh, &s, tolerance(class), 0.05);
-                }
-            }
-        }
-    });
+    effect_everywhere(ROUTES, scene);
 }
 
 #[test]

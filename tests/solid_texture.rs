@@ -9,25 +9,17 @@ use voltex::render::Renderer;
 use voltex::scene::file::parse;
 use voltex::scene::{Prepared, Scene};
 
-/// A 64^2 scene on the BuckyBall (a surface with curvature everywhere), the effect last.
+/// The shared effect scene with a solid texture (its common parameters, then `effect`).
 fn scene(technique: &str, class: &str, effect: &str) -> Scene {
-    let text = format!(
-        "technique = \"{technique}\"\nclassification = \"{class}\"\nsamples = 96\niso = 0.4\ntf = \"bucky\"\n\
-         [dataset]\nkind = \"bucky\"\nsize = 32\n[viewport]\nwidth = 64\nheight = 64\n\
-         [camera]\nyaw = 30\npitch = 20\n\
-         [[isos]]\nvalue = 0.4\nfront = [0.8, 0.8, 0.8]\nopacity = 0.7\n\
-         [[effects]]\nkind = \"solid-texture\"\nscale = 3.0\ncolor_a = [0.95, 0.9, 0.8]\ncolor_b = [0.1, 0.2, 0.6]\n{effect}\n"
+    let effect = format!(
+        "[[effects]]\nkind = \"solid-texture\"\nscale = 3.0\ncolor_a = [0.95, 0.9, 0.8]\ncolor_b = [0.1, 0.2, 0.6]\n{effect}"
     );
-    parse(&text, "solid-texture test", None, &[]).unwrap_or_else(|e| panic!("{e}"))
+    parse(&effect_scene_text(technique, class, &effect), "solid-texture test", None, &[])
+        .unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// Tolerances: the GPU's trilinear weights and float32 noise against f64. Iso
-/// classifications carry the whole-pixel silhouette flips of `ISO_TOL`.
 fn tolerance(class: &str) -> Tolerance {
-    match class {
-        "iso" | "multi-iso" => Tolerance { rmse: 0.02, max_abs: f64::INFINITY, pct_over: 2.5 },
-        _ => Tolerance { rmse: 4e-3, max_abs: 0.1, pct_over: 2.0 },
-    }
+    effect_tolerance(class)
 }
 
 const NOISES: &[&str] = &[
@@ -37,17 +29,7 @@ const NOISES: &[&str] = &[
 
 #[test]
 fn every_technique_and_classification_matches_the_twin() {
-    with_gpu(|ctx, sh| {
-        for technique in ["ios", "oop", "iom"] {
-            for class in ["iso", "multi-iso", "post", "pre"] {
-                for noise in NOISES {
-                    let s = scene(technique, class, noise);
-                    eprintln!("{technique} {class} {}", noise.replace('\n', " "));
-                    check_against_reference(ctx, sh, &s, tolerance(class), 0.05);
-                }
-            }
-        }
-    });
+    effect_everywhere(NOISES, scene);
 }
 
 #[test]

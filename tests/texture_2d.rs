@@ -30,14 +30,10 @@ fn make_folder() -> std::path::PathBuf {
     d
 }
 
+/// The shared effect scene with a 2D texture, written next to the test image so that
+/// `path` resolves against the scene's folder.
 fn scene(technique: &str, class: &str, effect: &str) -> Scene {
-    let text = format!(
-        "technique = \"{technique}\"\nclassification = \"{class}\"\nsamples = 96\niso = 0.4\ntf = \"bucky\"\n\
-         [dataset]\nkind = \"bucky\"\nsize = 32\n[viewport]\nwidth = 64\nheight = 64\n\
-         [camera]\nyaw = 30\npitch = 20\n\
-         [[isos]]\nvalue = 0.4\nfront = [0.8, 0.8, 0.8]\nopacity = 0.7\n\
-         [[effects]]\nkind = \"texture-2d\"\n{effect}\n"
-    );
+    let text = effect_scene_text(technique, class, &format!("[[effects]]\nkind = \"texture-2d\"\n{effect}"));
     let dir = folder();
     let n = effect.len() + effect.bytes().map(|b| b as usize).sum::<usize>();
     let path = dir.join(format!("{technique}-{class}-{n}.toml"));
@@ -46,10 +42,7 @@ fn scene(technique: &str, class: &str, effect: &str) -> Scene {
 }
 
 fn tolerance(class: &str) -> Tolerance {
-    match class {
-        "iso" | "multi-iso" => Tolerance { rmse: 0.02, max_abs: f64::INFINITY, pct_over: 2.5 },
-        _ => Tolerance { rmse: 4e-3, max_abs: 0.1, pct_over: 2.0 },
-    }
+    effect_tolerance(class)
 }
 
 const ROUTES: &[&str] = &[
@@ -59,17 +52,7 @@ const ROUTES: &[&str] = &[
 
 #[test]
 fn every_technique_and_classification_matches_the_twin() {
-    with_gpu(|ctx, sh| {
-        for technique in ["ios", "oop", "iom"] {
-            for class in ["iso", "multi-iso", "post", "pre"] {
-                for r in ROUTES {
-                    let s = scene(technique, class, r);
-                    eprintln!("{technique} {class} {}", r.replace('\n', " "));
-                    check_against_reference(ctx, sh, &s, tolerance(class), 0.05);
-                }
-            }
-        }
-    });
+    effect_everywhere(ROUTES, scene);
 }
 
 #[test]

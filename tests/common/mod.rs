@@ -81,3 +81,40 @@ pub fn scene_pair(base: &str, origin: &str, set: &[&str], extra: &str) -> (Scene
     on.push(extra);
     (parse(set), parse(&on))
 }
+
+/// The 64^2 BuckyBall scene the effect tests share (a surface with curvature everywhere, an
+/// opaque-ish multi-iso surface, the bucky TF), with `effect` (TOML, `[[effects]]` tables)
+/// last.
+pub fn effect_scene_text(technique: &str, class: &str, effect: &str) -> String {
+    format!(
+        "technique = \"{technique}\"\nclassification = \"{class}\"\nsamples = 96\niso = 0.4\ntf = \"bucky\"\n\
+         [dataset]\nkind = \"bucky\"\nsize = 32\n[viewport]\nwidth = 64\nheight = 64\n\
+         [camera]\nyaw = 30\npitch = 20\n\
+         [[isos]]\nvalue = 0.4\nfront = [0.8, 0.8, 0.8]\nopacity = 0.7\n{effect}\n"
+    )
+}
+
+/// Tolerances of an effect against its f64 twin: the GPU's trilinear weights and float32
+/// evaluation against f64. Iso classifications carry the whole-pixel silhouette (and
+/// highlight) flips of `ISO_TOL`.
+pub fn effect_tolerance(class: &str) -> Tolerance {
+    match class {
+        "iso" | "multi-iso" => Tolerance { rmse: 0.02, max_abs: f64::INFINITY, pct_over: 2.5 },
+        _ => Tolerance { rmse: 4e-3, max_abs: 0.1, pct_over: 2.0 },
+    }
+}
+
+/// Every technique x classification x route of an effect against its twin.
+pub fn effect_everywhere(routes: &[&str], scene: impl Fn(&str, &str, &str) -> Scene) {
+    with_gpu(|ctx, sh| {
+        for technique in ["ios", "oop", "iom"] {
+            for class in ["iso", "multi-iso", "post", "pre"] {
+                for r in routes {
+                    let s = scene(technique, class, r);
+                    eprintln!("{technique} {class} {}", r.replace('\n', " "));
+                    check_against_reference(ctx, sh, &s, effect_tolerance(class), 0.05);
+                }
+            }
+        }
+    });
+}

@@ -9,7 +9,6 @@
 
 use super::{texture, EffectDef, ParamDef, ParamKind, SampleCtx, Stage, TextureData, TextureDecl, Twin, Values};
 use crate::noise;
-use crate::scene::{Classification, Technique};
 use glam::DVec3;
 use std::sync::Arc;
 
@@ -73,14 +72,7 @@ fn textures(v: &Values) -> Vec<TextureDecl> {
             wrap: texture::Wrap::MirroredRepeat,
         }
     } else {
-        TextureDecl {
-            name: PERM.into(),
-            dim: texture::Dim::D1,
-            extent: [256, 1, 1],
-            channels: 1,
-            filter: texture::Filter::Nearest,
-            wrap: texture::Wrap::Repeat,
-        }
+        super::noise_perm_decl(PERM)
     }]
 }
 
@@ -102,7 +94,7 @@ fn gradient(q: DVec3, octaves: u32) -> DVec3 {
 
 fn build_texture(d: &TextureDecl, v: &Values) -> TextureData {
     if d.name == PERM {
-        return TextureData { decl: d.clone(), texels: noise::PERMUTATION.iter().map(|&p| p as f32).collect() };
+        return super::noise_perm_data(d);
     }
     let n = d.extent[0] as usize;
     let cells = v.float("cells");
@@ -176,8 +168,8 @@ pub const DEF: EffectDef = EffectDef {
     prefix: "bump",
     stages: &[Stage::Normal],
     params: PARAMS,
-    techniques: &[Technique::Ios, Technique::Oop, Technique::Iom],
-    classifications: &[Classification::Post, Classification::Pre, Classification::Iso, Classification::MultiIso],
+    techniques: super::ALL_TECHNIQUES,
+    classifications: super::ALL_CLASSIFICATIONS,
     textures,
     build_texture,
     check,

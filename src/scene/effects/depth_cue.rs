@@ -6,7 +6,6 @@ use super::{
     no_check, no_texture_data, no_textures, same_uniforms, EffectDef, ParamDef, ParamKind, SampleCtx, Stage, Twin,
     Values,
 };
-use crate::scene::{Classification, Technique};
 
 struct DepthCue {
     strength: f64,
@@ -38,8 +37,8 @@ pub const DEF: EffectDef = EffectDef {
         kind: ParamKind::Float { default: 0.6, min: 0.0, max: 1.0 },
         doc: "fraction of intensity lost at the far side of the volume",
     }],
-    techniques: &[Technique::Ios, Technique::Oop, Technique::Iom],
-    classifications: &[Classification::Post, Classification::Pre, Classification::Iso, Classification::MultiIso],
+    techniques: super::ALL_TECHNIQUES,
+    classifications: super::ALL_CLASSIFICATIONS,
     textures: no_textures,
     build_texture: no_texture_data,
     check: no_check,

@@ -160,6 +160,29 @@ impl EffectDef {
     }
 }
 
+/// Every technique and every classification: what an effect that works everywhere declares.
+pub const ALL_TECHNIQUES: &[Technique] = &[Technique::Ios, Technique::Oop, Technique::Iom];
+pub const ALL_CLASSIFICATIONS: &[Classification] =
+    &[Classification::Post, Classification::Pre, Classification::Iso, Classification::MultiIso];
+
+/// The permutation table of locally evaluated noise as a 256-texel 1D texture (thesis Sect.
+/// 4.1.2; glsl/lib/noise.glsl reads it through NOISE_PERM_SAMPLER), named `name`.
+pub fn noise_perm_decl(name: &str) -> TextureDecl {
+    TextureDecl {
+        name: name.into(),
+        dim: texture::Dim::D1,
+        extent: [256, 1, 1],
+        channels: 1,
+        filter: texture::Filter::Nearest,
+        wrap: texture::Wrap::Repeat,
+    }
+}
+
+/// Its texels.
+pub fn noise_perm_data(decl: &TextureDecl) -> TextureData {
+    TextureData { decl: decl.clone(), texels: crate::noise::PERMUTATION.iter().map(|&p| p as f32).collect() }
+}
+
 pub fn no_textures(_: &Values) -> Vec<TextureDecl> {
     Vec::new()
 }

@@ -9,7 +9,6 @@
 
 use super::{texture, EffectDef, ParamDef, ParamKind, SampleCtx, Stage, TextureData, TextureDecl, Twin, Values};
 use crate::noise::{self, BlockKind};
-use crate::scene::{Classification, Technique};
 use glam::DVec3;
 use std::sync::Arc;
 
@@ -91,14 +90,7 @@ const PERM: &str = "solid_texture_perm";
 
 fn textures(v: &Values) -> Vec<TextureDecl> {
     if v.choice("noise") != "precomputed" {
-        return vec![TextureDecl {
-            name: PERM.into(),
-            dim: texture::Dim::D1,
-            extent: [256, 1, 1],
-            channels: 1,
-            filter: texture::Filter::Nearest,
-            wrap: texture::Wrap::Repeat,
-        }];
+        return vec![super::noise_perm_decl(PERM)];
     }
     let n = v.int("block_size") as u32;
     vec![TextureDecl {
@@ -113,7 +105,7 @@ fn textures(v: &Values) -> Vec<TextureDecl> {
 
 fn build_texture(d: &TextureDecl, v: &Values) -> TextureData {
     if d.name == PERM {
-        return TextureData { decl: d.clone(), texels: noise::PERMUTATION.iter().map(|&p| p as f32).collect() };
+        return super::noise_perm_data(d);
     }
     let b = noise::NoiseBlock::build(block_kind(v), d.extent[0] as usize, v.float("cells"));
     TextureData { decl: d.clone(), texels: b.texels }
@@ -272,8 +264,8 @@ pub const DEF: EffectDef = EffectDef {
     prefix: "solid_texture",
     stages: &[Stage::Albedo],
     params: PARAMS,
-    techniques: &[Technique::Ios, Technique::Oop, Technique::Iom],
-    classifications: &[Classification::Post, Classification::Pre, Classification::Iso, Classification::MultiIso],
+    techniques: super::ALL_TECHNIQUES,
+    classifications: super::ALL_CLASSIFICATIONS,
     textures,
     build_texture,
     check,

@@ -9,7 +9,6 @@
 //! line. GLSL: glsl/effects/texture_2d.glsl; the twin samples the same texels.
 
 use super::{texture, EffectDef, ParamDef, ParamKind, SampleCtx, Stage, TextureData, TextureDecl, Twin, Values};
-use crate::scene::{Classification, Technique};
 use glam::DVec3;
 use std::f64::consts::PI;
 use std::sync::Arc;
@@ -204,8 +203,8 @@ pub const DEF: EffectDef = EffectDef {
     prefix: "texture_2d",
     stages: &[Stage::Albedo],
     params: PARAMS,
-    techniques: &[Technique::Ios, Technique::Oop, Technique::Iom],
-    classifications: &[Classification::Post, Classification::Pre, Classification::Iso, Classification::MultiIso],
+    techniques: super::ALL_TECHNIQUES,
+    classifications: super::ALL_CLASSIFICATIONS,
     textures,
     build_texture,
     check,
