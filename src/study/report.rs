@@ -156,9 +156,15 @@ pub fn markdown(o: &Outcome, name: &str, plots: &[(String, Result<(), String>)])
         match o.settings.reference {
             super::sweep::ReferenceKind::Converged => format!(
                 "a converged render (f64 reference, {} samples, IOS sampling, no early termination; pre-integration \
-                 compared with its limit, post-classification), which the techniques approximate; the column \
-                 'RMSE same' is against the f64 reference in each technique's own sampling (its implementation error)",
-                o.settings.converged_samples
+                 compared with its limit, post-classification; effects {}), which the techniques approximate; the \
+                 column 'RMSE same' is against the f64 reference in each technique's own sampling (its \
+                 implementation error)",
+                o.settings.converged_samples,
+                if o.settings.converge_effects {
+                    "in their exact forms, e.g. local noise for a pre-computed block"
+                } else {
+                    "as configured"
+                }
             ),
             super::sweep::ReferenceKind::Same => "the f64 reference in each technique's own sampling".to_string(),
         },

@@ -42,6 +42,10 @@ pub struct Settings {
     /// reference in the technique's own sampling: the implementation's error only).
     pub reference: ReferenceKind,
     pub converged_samples: u32,
+    /// Whether the converged render also takes each effect's exact form (pre-computed noise
+    /// -> local noise: the error of the approximation, thesis Table 4.1), or keeps the
+    /// effects as configured (the error of sampling alone, Tables 4.2-4.4).
+    pub converge_effects: bool,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -63,6 +67,7 @@ impl Default for Settings {
             visible: 2.0 / 255.0,
             reference: ReferenceKind::Converged,
             converged_samples: 2048,
+            converge_effects: true,
         }
     }
 }
@@ -327,13 +332,15 @@ fn name<T: std::fmt::Debug>(v: T) -> String {
 /// The converged counterpart of a scene: IOS sampling at `samples`, no early termination,
 /// float32 throughout; pre-integration converges to post-classification, effects to their
 /// exact forms (pre-computed noise to local noise).
-pub fn converged_scene(scene: &Scene, samples: u32) -> Scene {
+pub fn converged_scene(scene: &Scene, samples: u32, converge_effects: bool) -> Scene {
     let mut c = scene.clone();
     c.technique = crate::scene::Technique::Ios;
     c.precision = crate::scene::BlendPrecision::Rgba32f;
     c.samples = samples;
     c.accel.ert = 1.0;
-    c.effects = crate::scene::effects::converged(&c.effects);
+    if converge_effects {
+        c.effects = crate::scene::effects::converged(&c.effects);
+    }
     if c.classification == crate::scene::Classification::Pre {
         c.classification = crate::scene::Classification::Post;
     }
@@ -405,7 +412,7 @@ fn measure(
     let ref_img = match s.reference {
         ReferenceKind::Same => same.clone(),
         ReferenceKind::Converged => {
-            let c = converged_scene(scene, s.converged_samples);
+            let c = converged_scene(scene, s.converged_samples, s.converge_effects);
             let key = crate::scene::file::to_toml(&c);
             if !cache.converged.contains_key(&key) {
                 let p = Prepared::new(&c).map_err(|e| format!("converged reference: {e:#}"))?;
@@ -656,6 +663,16 @@ fn not_applicable(index: usize, note: String) -> Row {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn the_converged_render_takes_exact_effects_only_when_asked() {
+        let text = "classification = \"iso\"\n[[effects]]\nkind = \"solid-texture\"\nnoise = \"precomputed\"\n";
+        let scene = crate::scene::file::parse(text, "t", None, &[]).unwrap();
+        let noise = |s: &Scene| s.effects[0].params["noise"].as_str().unwrap().to_string();
+        assert_eq!(noise(&converged_scene(&scene, 64, true)), "local");
+        assert_eq!(noise(&converged_scene(&scene, 64, false)), "precomputed");
+    }
+
     use super::*;
 
     #[test]
