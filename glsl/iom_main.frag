@@ -105,15 +105,7 @@ void main() {
         vec3 tcf = tc0 + float(i - 1u) * dtc;
         vec3 tcb = tc0 + float(i) * dtc;
         vec4 vb = fetch(tcb);
-#if CLASSIFY_PRE
-        acc += (1.0 - acc.a) * classify_slab(vf, vb, tcf, tcb, view);
-#else
-        float w_;
-        vec4 c = classify_slab_iso(vf, vb, tcf, tcb, view, w_);
-        float a = (1.0 - acc.a) * c.a;
-        acc.rgb += a * c.rgb;
-        acc.a += a;
-#endif
+        composite_slab(acc, vf, vb, tcf, tcb, view);
         if (acc.a > P.ert) break;
         vf = vb;
     }

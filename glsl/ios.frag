@@ -130,18 +130,7 @@ void main() {
         vec3 tcb = tc0 + float(i) * dtc;
         vec4 vb = fetch(tcb);
         COUNT_SAMPLE();
-#if CLASSIFY_PRE
-        // Associated colour of the slab.
-        vec4 c = classify_slab(vf, vb, tcf, tcb, view);
-        acc += (1.0 - acc.a) * c;
-#else
-        // The surface crossed in the slab, non-associated.
-        float w_;
-        vec4 c = classify_slab_iso(vf, vb, tcf, tcb, view, w_);
-        float a = (1.0 - acc.a) * c.a;
-        acc.rgb += a * c.rgb;
-        acc.a += a;
-#endif
+        composite_slab(acc, vf, vb, tcf, tcb, view);
         if (acc.a > P.ert) break;
         vf = vb;
     }

@@ -4,7 +4,6 @@
 
 mod common;
 use common::*;
-use voltex::render::Renderer;
 use voltex::scene::file::parse;
 use voltex::scene::{Prepared, Scene};
 
@@ -16,22 +15,10 @@ fn scene(extra: &str) -> Scene {
     parse(&text, "test", None, &[]).unwrap()
 }
 
-fn spirv_contains(words: &[u32], needle: &str) -> bool {
-    let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
-    bytes.windows(needle.len()).any(|w| w == needle.as_bytes())
-}
-
-/// Build the renderer, and return (resource names, fragment SPIR-V) as actually created.
+/// (resource names, fragment SPIR-V) as built, checked against the plan.
 fn built(ctx: &voltex::vk::Context, sh: &voltex::vk::ShaderCompiler, s: &Scene) -> (Vec<String>, Vec<u32>) {
-    let prep = Prepared::new(s).unwrap();
-    let r = Renderer::new(ctx, sh, s, &prep).unwrap();
-    let plan = voltex::render::plan(s).unwrap();
-    assert_eq!(r.resources(), &plan.resources[..], "the builder must create exactly what `voltex check` plans");
-    assert_eq!(r.variants(), plan.variants);
-    let names = r.resources().iter().map(|x| x.name.clone()).collect();
-    let fs = sh.spirv(&r.variants()[1]).unwrap();
-    r.destroy(ctx);
-    (names, fs.to_vec())
+    let (resources, spirv) = common::built(ctx, sh, s);
+    (resources.iter().map(|x| x.name.clone()).collect(), spirv)
 }
 
 #[test]

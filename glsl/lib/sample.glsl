@@ -140,3 +140,20 @@ vec4 classify_slab_iso(vec4 vf, vec4 vb, vec3 tcf, vec3 tcb, vec3 view, out floa
                          ds > 0.0 ? 1.0 : -1.0);
 }
 #endif
+
+#if CLASSIFY_PRE || CLASSIFY_MULTI_ISO
+// Front-to-back over (Eq 2.19) of the slab from texel vf at tcf to vb at tcb onto acc: a
+// pre-integrated slab's associated colour, or the crossed iso-surface's colour times its
+// opacity. What IOS and IOM composite per slab (OOP blends in hardware instead).
+void composite_slab(inout vec4 acc, vec4 vf, vec4 vb, vec3 tcf, vec3 tcb, vec3 view) {
+#if CLASSIFY_PRE
+    acc += (1.0 - acc.a) * classify_slab(vf, vb, tcf, tcb, view);
+#else
+    float w;
+    vec4 c = classify_slab_iso(vf, vb, tcf, tcb, view, w);
+    float a = (1.0 - acc.a) * c.a;
+    acc.rgb += a * c.rgb;
+    acc.a += a;
+#endif
+}
+#endif

@@ -118,3 +118,23 @@ pub fn effect_everywhere(routes: &[&str], scene: impl Fn(&str, &str, &str) -> Sc
         }
     });
 }
+
+/// Whether SPIR-V words hold a string (debug names: a function or block that was compiled in).
+pub fn spirv_contains(words: &[u32], needle: &str) -> bool {
+    let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
+    bytes.windows(needle.len()).any(|w| w == needle.as_bytes())
+}
+
+/// Build the renderer and return (resources, the last variant's SPIR-V) as actually
+/// created, checked against what `voltex check` plans.
+pub fn built(ctx: &Context, sh: &ShaderCompiler, s: &Scene) -> (Vec<voltex::render::Resource>, Vec<u32>) {
+    let prep = Prepared::new(s).unwrap();
+    let r = Renderer::new(ctx, sh, s, &prep).unwrap();
+    let plan = voltex::render::plan(s).unwrap();
+    assert_eq!(r.resources(), &plan.resources[..], "the builder must create exactly what `voltex check` plans");
+    assert_eq!(r.variants(), plan.variants);
+    let resources = r.resources().to_vec();
+    let fs = sh.spirv(r.variants().last().unwrap()).unwrap();
+    r.destroy(ctx);
+    (resources, fs.to_vec())
+}
