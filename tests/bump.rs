@@ -12,10 +12,6 @@ fn scene(technique: &str, class: &str, effect: &str) -> Scene {
     parse(&effect_scene_text(technique, class, &effect), "bump test", None, &[]).unwrap_or_else(|e| panic!("{e}"))
 }
 
-fn tolerance(class: &str) -> Tolerance {
-    effect_tolerance(class)
-}
-
 const ROUTES: &[&str] = &["noise = \"precomputed\"", "noise = \"local\"\noctaves = 2"];
 
 #[test]
@@ -32,11 +28,11 @@ fn the_bump_shows_and_its_sign_matters() {
             let gpu = gpu_render(ctx, sh, &s, &prep);
             let flat = Scene { effects: vec![], ..s.clone() };
             let e = gpu.image.error(&reference(&flat, &Prepared::new(&flat).unwrap()), VISIBLE);
-            assert!(e.rmse > tolerance("iso").rmse, "the bump must change the image ({r}): {e}");
+            assert!(e.rmse > effect_tolerance("iso").rmse, "the bump must change the image ({r}): {e}");
             let mut dents = s.clone();
             dents.effects[0].params.insert("strength".into(), toml::Value::Float(-0.8));
             let e = gpu.image.error(&reference(&dents, &Prepared::new(&dents).unwrap()), VISIBLE);
-            let tol = tolerance("iso");
+            let tol = effect_tolerance("iso");
             assert!(e.rmse > tol.rmse || e.pct_over > tol.pct_over, "a flipped bump passed ({r}): {e}");
         }
     });
@@ -55,6 +51,6 @@ fn bump_and_solid_texture_together() {
         )
         .unwrap();
         s.effects.extend(tex.effects);
-        check_against_reference(ctx, sh, &s, tolerance("multi-iso"), 0.05);
+        check_against_reference(ctx, sh, &s, effect_tolerance("multi-iso"), 0.05);
     });
 }

@@ -17,10 +17,6 @@ fn scene(technique: &str, class: &str, effect: &str) -> Scene {
         .unwrap_or_else(|e| panic!("{e}"))
 }
 
-fn tolerance(class: &str) -> Tolerance {
-    effect_tolerance(class)
-}
-
 const NOISES: &[&str] = &[
     "pattern = \"marble\"\nnoise = \"precomputed\"\nblock = \"octaves4\"",
     "pattern = \"marble\"\nnoise = \"local\"\noctaves = 4",
@@ -47,7 +43,7 @@ fn every_pattern_and_noise_route_matches_the_twin() {
             let mut s = scene("ios", "iso", r);
             s.time = 1.75;
             eprintln!("{}", r.replace('\n', " "));
-            check_against_reference(ctx, sh, &s, tolerance("iso"), 0.05);
+            check_against_reference(ctx, sh, &s, effect_tolerance("iso"), 0.05);
         }
     });
 }
@@ -66,7 +62,7 @@ fn a_shifted_noise_lattice_fails() {
             let prep_shifted = Prepared::new(&shifted).unwrap();
             let wrong = reference(&shifted, &prep_shifted);
             let err = gpu.image.error(&wrong, VISIBLE);
-            let tol = tolerance("iso");
+            let tol = effect_tolerance("iso");
             assert!(
                 err.rmse > tol.rmse || err.pct_over > tol.pct_over,
                 "a half-cell lattice shift passed the tolerance ({noise}): {err}"

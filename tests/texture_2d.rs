@@ -41,10 +41,6 @@ fn scene(technique: &str, class: &str, effect: &str) -> Scene {
     file::load(&path, &[]).unwrap_or_else(|e| panic!("{e}"))
 }
 
-fn tolerance(class: &str) -> Tolerance {
-    effect_tolerance(class)
-}
-
 const ROUTES: &[&str] = &[
     "source = \"checker\"\nmapping = \"sphere\"",
     "source = \"image\"\npath = \"stripes.png\"\nmapping = \"cylinder\"\naxis = \"z\"\nrepeat_u = 2.0",
@@ -65,7 +61,7 @@ fn the_wrong_axis_fails_and_the_image_is_planned_at_its_size() {
             let mut wrong = s.clone();
             wrong.effects[0].params.insert("axis".into(), toml::Value::String("x".into()));
             let e = gpu.image.error(&reference(&wrong, &Prepared::new(&wrong).unwrap()), VISIBLE);
-            let tol = tolerance("iso");
+            let tol = effect_tolerance("iso");
             assert!(e.rmse > tol.rmse || e.pct_over > tol.pct_over, "the wrong axis passed ({r}): {e}");
         }
     });
