@@ -37,6 +37,27 @@
 
 layout(location = 0) out vec4 out_color;
 
+#if LEAPING
+// Distance-field leaping (thesis Sect. 3.2.4): the samples to advance from tc, the free
+// distance (less the safety margin) rounded down to whole samples (Fig 3.9), so the samples
+// that are taken lie on the same grid as without leaping. Eq 3.3 takes the larger of leap
+// and step; Eq 3.4 (P.leap_threshold) leaps only where more than a voxel is free. The
+// distance is to the iso-surface, or to a hypertexture's soft region (Sect. 4.3.6: leap up
+// to r_o, never into it).
+uint leap_samples(vec3 tc, float dt) {
+#if LEAP_LUT
+    // The same rule precomputed per distance bin, looked up at the bin below.
+    float d_ = texture(leap_tex, tc).r;
+    return uint(texelFetch(leap_lut, clamp(int(d_ * P.leap_lut_bins), 0, textureSize(leap_lut, 0) - 1), 0).r);
+#else
+    float free_dist = texture(leap_tex, tc).r - P.leap_margin;
+    float k = floor(free_dist / dt);
+    bool leap = k > 1.0 && (P.leap_threshold < 0.5 || free_dist > P.leap_voxel);
+    return leap ? uint(k) : 1u;
+#endif
+}
+#endif
+
 void main() {
     vec2 viewport = vec2(P.width, P.height);
     vec3 o, d;
@@ -70,6 +91,13 @@ void main() {
         vec3 tc = tc0 + float(i) * dtc;
         vec4 c = classify_sample(fetch(tc), tc, view, half_vec);
         COUNT_SAMPLE();
+#if LEAPING
+        // A transparent sample outside the soft region: leap toward it (the loop adds one).
+        if (c.a <= 0.0) {
+            i += leap_samples(tc, dt) - 1u;
+            continue;
+        }
+#endif
         if (c.a <= 0.0) continue;
         float w = (1.0 - acc.a) * c.a;
         acc.rgb += w * c.rgb;
@@ -98,20 +126,7 @@ void main() {
             break;
         }
 #if LEAPING
-        // Distance-field leaping (thesis Sect. 3.2.4): the free distance (less the safety
-        // margin) rounded down to whole samples (Fig 3.9), so the samples that are taken lie
-        // on the same grid as without leaping. Eq 3.3 takes the larger of leap and step;
-        // Eq 3.4 (P.leap_threshold) leaps only where more than a voxel is free.
-#if LEAP_LUT
-        // The same rule precomputed per distance bin, looked up at the bin below.
-        float d_ = texture(leap_tex, tc).r;
-        i += uint(texelFetch(leap_lut, clamp(int(d_ * P.leap_lut_bins), 0, textureSize(leap_lut, 0) - 1), 0).r);
-#else
-        float free_dist = texture(leap_tex, tc).r - P.leap_margin;
-        float k = floor(free_dist / dt);
-        bool leap = k > 1.0 && (P.leap_threshold < 0.5 || free_dist > P.leap_voxel);
-        i += leap ? uint(k) : 1u;
-#endif
+        i += leap_samples(tc, dt);
 #else
         i += 1u;
 #endif

@@ -37,6 +37,7 @@ pub const PRESETS: &[(&str, &str)] = &[
     ("ct-bone", include_str!("../../assets/tf/ct-bone.tf")),
     ("ct-skin-bone", include_str!("../../assets/tf/ct-skin-bone.tf")),
     ("mri", include_str!("../../assets/tf/mri.tf")),
+    ("fire", include_str!("../../assets/tf/fire.tf")),
 ];
 
 impl TransferFunction {

@@ -123,7 +123,7 @@ impl Setup<'_> {
         let at = self.tc(q);
         let mut s = self.scalar(at);
         for e in &self.effects {
-            s = e.twin.density(s, p, self.time);
+            s = e.twin.density(s, p, self.time, &|q| self.scalar(self.tc(q)));
         }
         Fetched { p, at, s }
     }
@@ -181,6 +181,20 @@ impl Setup<'_> {
         [c[0], c[1], c[2], 1.0]
     }
 
+    /// Samples to advance from ray position p: the leaping rule of glsl/ios.frag on the same
+    /// distance values (1 without leaping).
+    fn leap_samples(&self, p: DVec3) -> usize {
+        let Some((dist, margin, voxel, threshold)) = self.leap else { return 1 };
+        let free = trilinear_lerp(self.field.dims, self.tc(p), |k| dist[k] as f64) - margin;
+        let k = (free / self.step).floor();
+        let leap = k > 1.0 && (!threshold || free > voxel);
+        if leap {
+            k as usize
+        } else {
+            1
+        }
+    }
+
     fn ray(&self, px: u32, py: u32) -> ([f64; 4], u32) {
         let s = self.scene;
         let (o, d) = self.frame.ray(px, py, s.width(), s.height());
@@ -222,12 +236,17 @@ impl Setup<'_> {
         let iso = s.iso as f32 as f64;
         match s.classification {
             Classification::Post => {
-                for &p in &points {
+                let mut i = 0usize;
+                while i < points.len() {
+                    let p = points[i];
+                    i += 1;
                     taken += 1;
                     let f = self.fetch(p);
                     let c = self.tf.lookup(f.s);
                     let a = correct_opacity(c[3], self.ratio);
                     if a <= 0.0 {
+                        // Leaping toward an effect's density region (glsl/ios.frag).
+                        i += self.leap_samples(p) - 1;
                         continue;
                     }
                     let g = if lit { self.gradient_at(&f) } else { DVec3::ZERO };
@@ -238,8 +257,6 @@ impl Setup<'_> {
                 }
             }
             Classification::Iso if self.leap.is_some() => {
-                // The same leaping rule as glsl/ios.frag, on the same distance values.
-                let (dist, margin, voxel, threshold) = self.leap.expect("checked");
                 let mut i = 0usize;
                 while i < points.len() {
                     let p = points[i];
@@ -248,10 +265,7 @@ impl Setup<'_> {
                     if f.s >= iso {
                         return (self.shade_iso(&f, v), taken);
                     }
-                    let free = trilinear_lerp(self.field.dims, self.tc(p), |k| dist[k] as f64) - margin;
-                    let k = (free / self.step).floor();
-                    let leap = k > 1.0 && (!threshold || free > voxel);
-                    i += if leap { k as usize } else { 1 };
+                    i += self.leap_samples(p);
                 }
             }
             Classification::Iso => {

@@ -50,7 +50,7 @@ pub struct TableSpec {
 pub fn table_specs(scene: &Scene) -> Vec<TableSpec> {
     let n = TF_SIZE as u32;
     let t = |name, binding, ty, format, extent, filter| TableSpec { name, binding, ty, format, extent, filter };
-    match scene.classification {
+    let mut specs = match scene.classification {
         Classification::Post => {
             vec![t(
                 "transfer function",
@@ -88,31 +88,32 @@ pub fn table_specs(scene: &Scene) -> Vec<TableSpec> {
                 vk::Filter::NEAREST,
             ),
         ],
-        Classification::Iso if scene.accel.leaping == crate::scene::Leaping::Distance => {
-            let [x, y, z] = scene.dataset.dims();
-            let mut v = vec![t(
-                "leap distance",
-                bindings::LEAP_DISTANCE,
-                vk::ImageType::TYPE_3D,
-                vk::Format::R32_SFLOAT,
-                [x as u32, y as u32, z as u32],
-                vk::Filter::LINEAR,
-            )];
-            if scene.accel.leap_lut {
-                let n = crate::scene::LEAP_LUT_SIZE as u32;
-                v.push(t(
-                    "leap table",
-                    bindings::LEAP_LUT,
-                    vk::ImageType::TYPE_1D,
-                    vk::Format::R32_SFLOAT,
-                    [n, 1, 1],
-                    vk::Filter::NEAREST,
-                ));
-            }
-            v
-        }
         Classification::Iso => vec![],
+    };
+    // Distance-field leaping (an iso-surface, or a post-classified effect density).
+    if scene.accel.leaping == crate::scene::Leaping::Distance {
+        let [x, y, z] = scene.dataset.dims();
+        specs.push(t(
+            "leap distance",
+            bindings::LEAP_DISTANCE,
+            vk::ImageType::TYPE_3D,
+            vk::Format::R32_SFLOAT,
+            [x as u32, y as u32, z as u32],
+            vk::Filter::LINEAR,
+        ));
+        if scene.accel.leap_lut {
+            let n = crate::scene::LEAP_LUT_SIZE as u32;
+            specs.push(t(
+                "leap table",
+                bindings::LEAP_LUT,
+                vk::ImageType::TYPE_1D,
+                vk::Format::R32_SFLOAT,
+                [n, 1, 1],
+                vk::Filter::NEAREST,
+            ));
+        }
     }
+    specs
 }
 
 fn table_texels(name: &str, prep: &Prepared) -> Vec<u8> {

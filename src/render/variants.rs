@@ -13,13 +13,7 @@ pub fn classification_defines(fs: Variant, scene: &Scene) -> Variant {
         .define("VOLUME_REMAPPED", (enc.gradient && enc.precision.remapped()) as u32);
     fs = match scene.classification {
         Classification::Post => fs.define("CLASSIFY_POST", 1).define("LIGHTING", scene.lighting as u32),
-        Classification::Iso => fs
-            .define("CLASSIFY_ISO", 1)
-            .define("LEAPING", (scene.accel.leaping == crate::scene::Leaping::Distance) as u32)
-            .define(
-                "LEAP_LUT",
-                (scene.accel.leaping == crate::scene::Leaping::Distance && scene.accel.leap_lut) as u32,
-            ),
+        Classification::Iso => fs.define("CLASSIFY_ISO", 1),
         Classification::Pre => fs
             .define("CLASSIFY_PRE", 1)
             .define("LIGHTING", scene.lighting as u32)
@@ -28,6 +22,11 @@ pub fn classification_defines(fs: Variant, scene: &Scene) -> Variant {
             fs.define("CLASSIFY_MULTI_ISO", 1).define("ISO_TABLES", (scene.multi_iso == MultiIsoLookup::Table) as u32)
         }
     };
+    // Distance-field leaping: an iso-surface, or a post-classified effect density (validated).
+    let leaping = scene.accel.leaping == crate::scene::Leaping::Distance;
+    if leaping {
+        fs = fs.define("LEAPING", 1).define("LEAP_LUT", scene.accel.leap_lut as u32);
+    }
     if let Some(list) = effects::effects_define(scene) {
         fs = fs.define("EFFECTS", list);
     }

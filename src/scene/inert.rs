@@ -77,8 +77,16 @@ pub fn inert_keys(scene: &Scene) -> Vec<Inert> {
     } else if c == Classification::Iso {
         add("accel.ert", format!("a first-hit iso-surface ray ({}) ends at its hit whatever the threshold", tech(t)));
     }
-    if !(t == Technique::Ios && c == Classification::Iso) {
-        add("accel.leaping", format!("distance leaping is for IOS iso-surfaces, not {} {}", tech(t), class(c)));
+    let leaps = t == Technique::Ios && scene.leap_level().is_some();
+    if !leaps {
+        add(
+            "accel.leaping",
+            format!(
+                "distance leaping is for IOS iso-surfaces or an effect's post-classified density, not {} {}",
+                tech(t),
+                class(c)
+            ),
+        );
     }
     if scene.accel.leaping == Leaping::Off {
         for key in ["accel.leap_rule", "accel.leap_lut"] {

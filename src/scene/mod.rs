@@ -179,6 +179,16 @@ impl Scene {
         }
     }
 
+    /// The scalar level distance leaping leaps toward: the iso-value, or for a post-classified
+    /// density from an effect the level below which that density is 0 (`EffectDef::leap_level`).
+    pub fn leap_level(&self) -> Option<f64> {
+        match self.classification {
+            Classification::Iso => Some(self.iso),
+            Classification::Post => effects::leap_level(self),
+            _ => None,
+        }
+    }
+
     /// The leaping safety margin in world units: 1.5 voxel diagonals, covering the gap
     /// between the voxel mask and the trilinear iso-surface and the interpolation of the
     /// distance field.

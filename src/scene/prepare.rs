@@ -78,9 +78,26 @@ impl Prepared {
             .then(|| PreTable::build(&tf, ratio, scene.preintegration, scene.preint_size as usize));
         let iso_tables = (scene.classification == Classification::MultiIso && scene.multi_iso == MultiIsoLookup::Table)
             .then(|| IsoTables::build(&scene.sorted_isos_f32(), crate::classify::tf::TF_SIZE));
+        let leap_level = scene.leap_level();
+        if scene.accel.leaping == Leaping::Distance && scene.classification == Classification::Post {
+            // Below the effect's level its density is 0: leaping skips only transparent
+            // samples if the TF is transparent there.
+            let a0 = tf.lookup(0.0)[3];
+            if a0 > 0.0 {
+                return Err(Invalid {
+                    key: "accel.leaping".into(),
+                    message: format!(
+                        "the effect's density is 0 outside its region, which the TF `{}` makes visible (alpha {a0:.3} \
+                         at 0): leaping would skip visible samples; use a TF transparent at 0 or leaping = \"off\"",
+                        scene.tf
+                    ),
+                }
+                .into());
+            }
+        }
         let leap_distance = (scene.accel.leaping == Leaping::Distance).then(|| {
-            let iso = scene.iso as f32;
-            let mask: Vec<bool> = field.values.iter().map(|v| *v >= iso).collect();
+            let level = leap_level.unwrap_or(scene.iso) as f32;
+            let mask: Vec<bool> = field.values.iter().map(|v| *v >= level).collect();
             let world = field.physical_extent().iter().copied().fold(0.0, f64::max);
             let mut bar = TransformProgress::new("leap distance", mask.len());
             crate::volume::distance::distance_to_with(&mask, field.dims, field.spacing, &mut |f| bar.set(f))

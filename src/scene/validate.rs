@@ -268,13 +268,29 @@ impl Scene {
                 }
             }
         }
+        // Leaping is exact for a first-hit iso-surface, and for a post-classified density
+        // that an effect declares zero below a level (hypertexture's soft region, Sect. 4.3.6).
+        let leap_post = self.classification == Classification::Post && effects::leap_level(self).is_some();
+        if self.accel.leaping == Leaping::Distance && self.technique == Technique::Ios && !leap_post {
+            if let Some(kind) = effects::density_effect(self) {
+                return Err(invalid(
+                    "accel.leaping",
+                    format!(
+                        "effect `{kind}` here has no level below which its density is 0 (a DMF that looks the \
+                         volume up again at a displaced point, like melt or perlin-fire, or a classification other \
+                         than post), so leaping could skip visible samples: set accel.leaping = \"off\""
+                    ),
+                ));
+            }
+        }
         if self.accel.leaping == Leaping::Distance
-            && (self.technique != Technique::Ios || self.classification != Classification::Iso)
+            && (self.technique != Technique::Ios || !(self.classification == Classification::Iso || leap_post))
         {
             return Err(invalid(
                 "accel.leaping",
                 format!(
-                    "distance leaping is for iso-surfaces ray cast by IOS, not {:?} with {:?}",
+                    "distance leaping is for iso-surfaces (or a hypertexture's soft region, post-classified) ray \
+                     cast by IOS, not {:?} with {:?}",
                     self.technique, self.classification
                 )
                 .to_lowercase(),

@@ -174,6 +174,7 @@ pub const DEF: EffectDef = EffectDef {
     build_texture,
     check,
     uniforms: super::same_uniforms,
+    leap_level: super::no_leap_level,
     converged: &[("noise", "local")],
     twin,
 };

@@ -43,6 +43,7 @@ pub const DEF: EffectDef = EffectDef {
     build_texture: no_texture_data,
     check: no_check,
     uniforms: same_uniforms,
+    leap_level: super::no_leap_level,
     converged: &[],
     twin,
 };

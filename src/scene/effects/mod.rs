@@ -26,6 +26,7 @@
 pub mod bump;
 pub mod depth_cue;
 pub mod glsl;
+pub mod hypertexture;
 pub mod params;
 pub mod solid_texture;
 pub mod texture;
@@ -102,7 +103,10 @@ pub trait Twin: Send + Sync {
     fn position(&self, p: DVec3, _time: f64) -> DVec3 {
         p
     }
-    fn density(&self, s: f64, _p: DVec3, _time: f64) -> f64 {
+    /// `field` reads the stored scalar (trilinear, before any density stage) at a world
+    /// position: what a DMF that looks the volume up again (melt, Perlin's fire, fur's
+    /// projection) samples, the twin of `texture(volume_tex, ...)` in its GLSL.
+    fn density(&self, s: f64, _p: DVec3, _time: f64, _field: &dyn Fn(DVec3) -> f64) -> f64 {
         s
     }
     fn albedo(&self, c: [f64; 4], _x: &SampleCtx) -> [f64; 4] {
@@ -134,9 +138,15 @@ pub struct EffectDef {
     pub build_texture: fn(&TextureDecl, &Values) -> TextureData,
     /// Checks across parameters beyond each one's range: Err((parameter, message)).
     pub check: fn(&Values) -> Result<(), (&'static str, String)>,
-    /// The values the uniform block gets (e.g. a domain offset reduced by the noise's
-    /// period, so float32 holds it); the twin sees the values as written.
-    pub uniforms: fn(&Values) -> Values,
+    /// The values the uniform block gets at scene time `time` (e.g. a domain offset, moved
+    /// by the time, reduced by the noise's period in f64, so float32 holds it); the twin
+    /// sees the values as written.
+    pub uniforms: fn(&Values, f64) -> Values,
+    /// For an effect with a `density` stage: the stored scalar at or below which its
+    /// density is 0 whatever the other inputs (hypertexture: the soft region's outer
+    /// boundary r_o), so distance leaping toward the region where the field reaches it
+    /// skips only transparent samples and stays exact. None: the effect refuses leaping.
+    pub leap_level: fn(&Values) -> Option<f64>,
     /// Parameter values of the converged render the study measures error against: the
     /// exact form an approximation stands for (a pre-computed noise block -> local noise).
     pub converged: &'static [(&'static str, &'static str)],
@@ -191,15 +201,19 @@ pub fn no_texture_data(d: &TextureDecl, _: &Values) -> TextureData {
     unreachable!("texture {} was never declared", d.name)
 }
 
-pub fn same_uniforms(v: &Values) -> Values {
+pub fn same_uniforms(v: &Values, _time: f64) -> Values {
     v.clone()
+}
+
+pub fn no_leap_level(_: &Values) -> Option<f64> {
+    None
 }
 
 pub fn no_check(_: &Values) -> Result<(), (&'static str, String)> {
     Ok(())
 }
 
-pub const REGISTRY: &[EffectDef] = &[depth_cue::DEF, solid_texture::DEF, bump::DEF, texture_2d::DEF];
+pub const REGISTRY: &[EffectDef] = &[depth_cue::DEF, solid_texture::DEF, bump::DEF, texture_2d::DEF, hypertexture::DEF];
 
 pub fn find(kind: &str) -> Option<&'static EffectDef> {
     REGISTRY.iter().find(|d| d.kind == kind)
@@ -305,9 +319,23 @@ pub fn validate(scene: &Scene) -> Result<(), Invalid> {
 /// An effect that moves or modulates what is sampled invalidates the accelerations built
 /// from the stored volume (distance-field leaping, TF skipping): the pair is refused by
 /// name rather than rendered wrongly. Colour and normal stages leave them exact.
+/// A density stage that declares a leap level (`EffectDef::leap_level`) keeps distance
+/// leaping exact: the leap distances are then built toward that level.
 fn check_accelerations(def: &EffectDef, scene: &Scene) -> Result<(), String> {
     let Some(stage) = def.stages.iter().find(|s| s.changes_sampling()) else { return Ok(()) };
-    let accel = if scene.accel.leaping != Leaping::Off {
+    let values = resolve(
+        def,
+        &scene
+            .effects
+            .iter()
+            .find(|e| e.kind == def.kind)
+            .cloned()
+            .unwrap_or(EffectSpec { kind: def.kind.into(), params: BTreeMap::new() }),
+    )
+    .ok();
+    let leap_exact =
+        !def.stages.contains(&Stage::Position) && values.as_ref().and_then(|v| (def.leap_level)(v)).is_some();
+    let accel = if scene.accel.leaping != Leaping::Off && !leap_exact {
         "accel.leaping"
     } else if scene.accel.skipping != Skipping::Off {
         "accel.skipping"
@@ -320,6 +348,24 @@ fn check_accelerations(def: &EffectDef, scene: &Scene) -> Result<(), String> {
         def.kind,
         stage.name()
     ))
+}
+
+/// The scalar level distance leaping leaps toward when the scene's density comes from an
+/// effect (one density stage that declares `leap_level`); None otherwise.
+pub fn leap_level(scene: &Scene) -> Option<f64> {
+    let active = active(scene);
+    let mut density = active.iter().filter(|a| a.def.stages.contains(&Stage::Density));
+    match (density.next(), density.next()) {
+        (Some(a), None) if !active.iter().any(|a| a.def.stages.contains(&Stage::Position)) => {
+            (a.def.leap_level)(&a.values)
+        }
+        _ => None,
+    }
+}
+
+/// The kind of the scene's first effect with a `density` stage.
+pub fn density_effect(scene: &Scene) -> Option<&'static str> {
+    active(scene).iter().find(|a| a.def.stages.contains(&Stage::Density)).map(|a| a.def.kind)
 }
 
 /// An effect of a scene, resolved.
@@ -412,7 +458,10 @@ pub fn parse_define(define: &str) -> Result<Vec<Active>, String> {
 /// The uniform block contents: each effect's std140 struct, in scene order (each struct is
 /// 16-aligned and a multiple of 16 long, so concatenation is the block's layout).
 pub fn gpu_params(scene: &Scene) -> Vec<u8> {
-    active(scene).iter().flat_map(|a| params::pack_std140(a.def.params, &(a.def.uniforms)(&a.values))).collect()
+    active(scene)
+        .iter()
+        .flat_map(|a| params::pack_std140(a.def.params, &(a.def.uniforms)(&a.values, scene.time)))
+        .collect()
 }
 
 /// Every registered effect with its stages and typed parameters, as `voltex effects` prints

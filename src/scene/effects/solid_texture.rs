@@ -140,7 +140,7 @@ fn check(v: &Values) -> Result<(), (&'static str, String)> {
 /// The offset the GPU gets: reduced, in f64, by the period of the noise it evaluates (256
 /// lattice units for local noise, the mirrored block's 2 * cells for a pre-computed one),
 /// so float32 coordinates stay small and exact to their rounding even for offsets of 1e6.
-fn gpu_uniforms(v: &Values) -> Values {
+fn gpu_uniforms(v: &Values, _time: f64) -> Values {
     let period = if v.choice("noise") == "local" { 256.0 } else { 2.0 * v.float("cells") };
     let mut out = v.clone();
     for (name, value) in &mut out.0 {
@@ -270,6 +270,7 @@ pub const DEF: EffectDef = EffectDef {
     build_texture,
     check,
     uniforms: gpu_uniforms,
+    leap_level: super::no_leap_level,
     converged: &[("noise", "local")],
     twin,
 };

@@ -1,0 +1,119 @@
+// Volume hypertexture on a distance field (thesis Sect. 4.3): the object density function
+// D(p) of Eq 4.6 segments the field into inside, soft region and outside; bias and gain
+// (Eq 2.28, 2.29) shape D through the soft region; a density modulation function (DMF,
+// Eq 4.7-4.13) turns it into the density the TF then colours (Figs 4.15-4.22: post- or
+// pre-classified soft region). A `density` stage; twin of Hypertexture in
+// src/scene/effects/hypertexture.rs (same formulas, same lattice).
+// Noise is evaluated locally (Sect. 4.1.2) from the permutation table hypertexture_perm.
+#ifndef NOISE_PERM_SAMPLER
+#define NOISE_PERM_SAMPLER hypertexture_perm
+#endif
+#include "lib/noise.glsl"
+
+// Central-difference step of the field gradient fur projects along, world units (the
+// twin's GRADIENT_STEP).
+const float HT_GRADIENT_STEP = 1.0 / 512.0;
+// The offset between the three noise lattices of curly fur's noise vector (Eq 4.10's sigma).
+const vec3 HT_CURL_SIGMA = vec3(31.0, 67.0, 113.0);
+
+// Eq 2.28: bias_b(x) = x^(ln b / ln 1/2), x in [0, 1].
+float ht_bias(float b, float x) {
+    return pow(clamp(x, 0.0, 1.0), log(b) / log(0.5));
+}
+
+// Eq 2.29, gain_g built from two bias curves.
+float ht_gain(float g, float x) {
+    return x < 0.5 ? 0.5 * ht_bias(1.0 - g, 2.0 * x) : 1.0 - 0.5 * ht_bias(1.0 - g, 2.0 - 2.0 * x);
+}
+
+// Eq 4.6 on the field's scalar (high inside): 1 at or above r_i, 0 at or below r_o, linear
+// between; a zero-width soft region (r_i = r_o) is the binary segmentation.
+float ht_object_density(float s) {
+    float ri = E.hypertexture.r_i;
+    float ro = E.hypertexture.r_o;
+    if (s >= ri) return 1.0;
+    if (s <= ro) return 0.0;
+    return (s - ro) / (ri - ro);
+}
+
+// D(p) shaped by the scene's bias and gain.
+float ht_shaped(float s) {
+    return ht_gain(E.hypertexture.gain, ht_bias(E.hypertexture.bias, ht_object_density(s)));
+}
+
+// The stored scalar at world position p (the DMFs that look the volume up again).
+float ht_field(vec3 p) {
+    return SCALAR(texture(volume_tex, (p - P.box_min) / (P.box_max - P.box_min)));
+}
+
+// The noise domain: p in lattice units, moved by the offset (with its motion over time,
+// Eq 4.15, reduced by the noise's period on the CPU).
+vec3 ht_domain(vec3 p) {
+    return p * E.hypertexture.frequency + E.hypertexture.offset;
+}
+
+// p projected along the field's gradient onto the inner surface r_i (one Newton step on the
+// distance field): where a hair filament through p grows from (Eq 4.9).
+vec3 ht_project(vec3 p, float s) {
+    float h = HT_GRADIENT_STEP;
+    vec3 g = vec3(ht_field(p + vec3(h, 0, 0)) - ht_field(p - vec3(h, 0, 0)),
+                  ht_field(p + vec3(0, h, 0)) - ht_field(p - vec3(0, h, 0)),
+                  ht_field(p + vec3(0, 0, h)) - ht_field(p - vec3(0, 0, h))) / (2.0 * h);
+    float m = length(g);
+    if (m < 1e-6) return p;
+    return p + g / m * clamp((E.hypertexture.r_i - s) / m, -1.0, 1.0);
+}
+
+// Fur's filament density at the surface point below q (Eq 4.9's gain_0.9(bias_0.3(noise))).
+float ht_filament(vec3 surface) {
+    float n = 0.5 + 0.5 * noise3(ht_domain(surface));
+    return ht_gain(0.9, ht_bias(0.3, n));
+}
+
+float hypertexture_density(float s, vec3 p) {
+    float d = ht_shaped(s);
+    float h;
+#if HYPERTEXTURE_DMF_NONE
+    h = d;
+#elif HYPERTEXTURE_DMF_FIREBALL
+    // Eq 4.12: D(p) (1 + turbulence(p)).
+    h = d * (1.0 + turbulence3(ht_domain(p), HYPERTEXTURE_OCTAVES));
+#elif HYPERTEXTURE_DMF_FIRE
+    // Eq 4.13: turbulence(p), in the soft region and inside.
+    h = d > 0.0 ? turbulence3(ht_domain(p), HYPERTEXTURE_OCTAVES) : 0.0;
+#elif HYPERTEXTURE_DMF_ELECTRIC_STORM
+    // Eq 4.7: sin(turbulence(f p)).
+    h = d > 0.0 ? sin(turbulence3(ht_domain(p), HYPERTEXTURE_OCTAVES)) : 0.0;
+#elif HYPERTEXTURE_DMF_MELT
+    // Eq 4.8: D at p with one component scaled by 1 +- noise(p): a second volume lookup.
+#if HYPERTEXTURE_MELT_DIRECTION_DOWN
+    float m = -noise3(ht_domain(p));
+#else
+    float m = noise3(ht_domain(p));
+#endif
+#if HYPERTEXTURE_MELT_AXIS_X
+    vec3 q = vec3(p.x * (1.0 + m), p.yz);
+#elif HYPERTEXTURE_MELT_AXIS_Y
+    vec3 q = vec3(p.x, p.y * (1.0 + m), p.z);
+#else
+    vec3 q = vec3(p.xy, p.z * (1.0 + m));
+#endif
+    h = ht_shaped(ht_field(q));
+#elif HYPERTEXTURE_DMF_PERLIN_FIRE
+    // Eq 4.11: D(p (1 + turbulence(p))): a second volume lookup.
+    h = ht_shaped(ht_field(p * (1.0 + turbulence3(ht_domain(p), HYPERTEXTURE_OCTAVES))));
+#elif HYPERTEXTURE_DMF_FUR
+    // Eq 4.9: noise at p's projection onto the surface, through the soft region.
+    h = d > 0.0 ? ht_filament(ht_project(p, s)) * d : 0.0;
+#elif HYPERTEXTURE_DMF_CURLY_FUR
+    // Eq 4.10: p offset by a noise vector, more toward the outside, before the projection.
+    h = 0.0;
+    if (d > 0.0) {
+        vec3 q = ht_domain(p);
+        vec3 nv = vec3(noise3(q - HT_CURL_SIGMA), noise3(q), noise3(q + HT_CURL_SIGMA));
+        vec3 pc = p + ht_gain(0.8, 1.0 - d) * E.hypertexture.curl * nv;
+        h = ht_filament(ht_project(pc, ht_field(pc))) * d;
+    }
+#endif
+    return clamp(h, 0.0, 1.0);
+}

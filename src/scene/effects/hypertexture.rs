@@ -1,0 +1,320 @@
+//! Volume hypertexture on distance fields (thesis Sect. 4.3, after Perlin and Hoffert and
+//! Satherley and Jones): a `density` stage that replaces the field's scalar, before the TF,
+//! the slab lookup or anything else sees it, by the modulated object density
+//! H = DMF(gain(bias(D(s))), p), Eq 2.27:
+//!   D(s)  Eq 4.6 on the stored scalar (high inside): 1 at or above `r_i` (the inner surface),
+//!         0 at or below `r_o` (the soft region's outer boundary), linear between;
+//!   bias, gain  Eq 2.28, 2.29 (0.5: the identity), shaping D through the soft region;
+//!   DMF   electric storm (4.7), melt (4.8, with its axis and direction), fur (4.9), curly
+//!         fur (4.10), Perlin's fire (4.11), fireball (4.12), fire (4.13), or none.
+//! The TF colours H in [0, 1], post-classified (the thesis's "Iso" columns) or pre-integrated
+//! (its "Int"), on OOP, IOM and IOS. Noise is Perlin's improved noise evaluated in the
+//! shader (Sect. 4.1.2, one 1D permutation texture); its domain moves with scene time
+//! (Eq 4.15's translation). Every DMF but melt and Perlin's fire is 0 outside r_o, so
+//! distance leaping toward r_o stays exact (Sect. 4.3.6); those two look the volume up
+//! again at a displaced position and refuse it. GLSL: glsl/effects/hypertexture.glsl.
+
+use super::{EffectDef, ParamDef, ParamKind, Stage, TextureData, TextureDecl, Twin, Values};
+use crate::noise;
+use crate::scene::Classification;
+use glam::DVec3;
+use std::sync::Arc;
+
+/// Central-difference step of the field gradient fur projects along, world units (GLSL
+/// HT_GRADIENT_STEP).
+pub const GRADIENT_STEP: f64 = 1.0 / 512.0;
+/// Eq 4.10's sigma: the offset between the three lattices of curly fur's noise vector.
+const CURL_SIGMA: DVec3 = DVec3::new(31.0, 67.0, 113.0);
+/// The period of the lattice noise (256 cells): the domain offset is reduced by it.
+const PERIOD: f64 = 256.0;
+
+pub const DMFS: &[&str] = &["none", "fireball", "fire", "electric-storm", "melt", "perlin-fire", "fur", "curly-fur"];
+
+const PARAMS: &[ParamDef] = &[
+    ParamDef {
+        name: "dmf",
+        kind: ParamKind::Enum { default: "fireball", options: DMFS },
+        doc: "the density modulation function: fireball (Eq 4.12), fire (4.13), electric-storm (4.7), melt (4.8), \
+              perlin-fire (4.11), fur (4.9), curly-fur (4.10), or none (D alone)",
+    },
+    ParamDef {
+        name: "r_i",
+        kind: ParamKind::Float { default: 0.59, min: 0.0, max: 1.0 },
+        doc: "the field's value at the inner surface (D = 1 at or above it; the field is high inside)",
+    },
+    ParamDef {
+        name: "r_o",
+        kind: ParamKind::Float { default: 0.53, min: 0.0, max: 1.0 },
+        doc: "the field's value at the soft region's outer boundary (D = 0 at or below it), at most r_i",
+    },
+    ParamDef {
+        name: "bias",
+        kind: ParamKind::Float { default: 0.5, min: 0.01, max: 0.99 },
+        doc: "bias b of D through the soft region, Eq 2.28 (0.5: none)",
+    },
+    ParamDef {
+        name: "gain",
+        kind: ParamKind::Float { default: 0.5, min: 0.01, max: 0.99 },
+        doc: "gain g of the biased D, Eq 2.29 (0.5: none)",
+    },
+    ParamDef {
+        name: "frequency",
+        kind: ParamKind::Float { default: 8.0, min: 1e-3, max: 1e3 },
+        doc: "noise lattice cells per world unit",
+    },
+    ParamDef {
+        name: "octaves",
+        kind: ParamKind::Int { default: 4, min: 1, max: 8 },
+        doc: "octaves of turbulence (Eq 4.2)",
+    },
+    ParamDef {
+        name: "offset",
+        kind: ParamKind::Vec3 { default: [0.0; 3], min: -1e7, max: 1e7 },
+        doc: "translation of the noise domain, lattice units",
+    },
+    ParamDef {
+        name: "velocity",
+        kind: ParamKind::Vec3 { default: [0.0; 3], min: -1e3, max: 1e3 },
+        doc: "motion of the noise domain, lattice units per second of scene time (Eq 4.15's translation)",
+    },
+    ParamDef {
+        name: "melt_axis",
+        kind: ParamKind::Enum { default: "y", options: &["x", "y", "z"] },
+        doc: "melt: the component of p that noise scales (Eq 4.8's p_x)",
+    },
+    ParamDef {
+        name: "melt_direction",
+        kind: ParamKind::Enum { default: "up", options: &["up", "down"] },
+        doc: "melt: 1 + noise(p) (up) or 1 - noise(p) (down)",
+    },
+    ParamDef {
+        name: "curl",
+        kind: ParamKind::Float { default: 0.05, min: 0.0, max: 10.0 },
+        doc: "curly fur: how far the noise vector offsets p before the projection, world units (Eq 4.10)",
+    },
+];
+
+const PERM: &str = "hypertexture_perm";
+
+fn textures(_: &Values) -> Vec<TextureDecl> {
+    vec![super::noise_perm_decl(PERM)]
+}
+
+fn build_texture(d: &TextureDecl, _: &Values) -> TextureData {
+    super::noise_perm_data(d)
+}
+
+fn check(v: &Values) -> Result<(), (&'static str, String)> {
+    let (ri, ro) = (v.float("r_i"), v.float("r_o"));
+    if ri < ro {
+        return Err((
+            "r_i",
+            format!(
+                "r_i = {ri} is below r_o = {ro}: the field is high inside, so the inner surface's value is the larger \
+                 (on a positive-outside distance field set dataset.invert = true), or swap them"
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The domain offset at scene time t, reduced in f64 by the noise's period so that float32
+/// holds it exactly to its rounding however far the domain has moved.
+fn gpu_uniforms(v: &Values, time: f64) -> Values {
+    let o = DVec3::from(v.vec3("offset")) + DVec3::from(v.vec3("velocity")) * time;
+    let mut out = v.clone();
+    for (name, value) in &mut out.0 {
+        match *name {
+            "offset" => *value = super::Value::Vec3(o.to_array().map(|x| x.rem_euclid(PERIOD))),
+            "velocity" => *value = super::Value::Vec3([0.0; 3]),
+            _ => {}
+        }
+    }
+    out
+}
+
+/// Every DMF but those that look the volume up again at a displaced position is 0 where
+/// D is, at or below r_o.
+fn leap_level(v: &Values) -> Option<f64> {
+    (!matches!(v.choice("dmf"), "melt" | "perlin-fire")).then(|| v.float("r_o"))
+}
+
+/// Eq 2.28.
+pub fn bias(b: f64, x: f64) -> f64 {
+    x.clamp(0.0, 1.0).powf(b.ln() / 0.5f64.ln())
+}
+
+/// Eq 2.29.
+pub fn gain(g: f64, x: f64) -> f64 {
+    if x < 0.5 {
+        0.5 * bias(1.0 - g, 2.0 * x)
+    } else {
+        1.0 - 0.5 * bias(1.0 - g, 2.0 - 2.0 * x)
+    }
+}
+
+/// Eq 4.6 on a field high inside.
+pub fn object_density(s: f64, ri: f64, ro: f64) -> f64 {
+    if s >= ri {
+        1.0
+    } else if s <= ro {
+        0.0
+    } else {
+        (s - ro) / (ri - ro)
+    }
+}
+
+struct Hypertexture {
+    dmf: &'static str,
+    ri: f64,
+    ro: f64,
+    bias: f64,
+    gain: f64,
+    frequency: f64,
+    octaves: u32,
+    offset: DVec3,
+    velocity: DVec3,
+    melt_axis: usize,
+    melt_sign: f64,
+    curl: f64,
+}
+
+impl Hypertexture {
+    /// The GPU's scalars are float32: its r_i and r_o are compared as float32.
+    fn shaped(&self, s: f64) -> f64 {
+        let d = object_density(s, self.ri as f32 as f64, self.ro as f32 as f64);
+        gain(self.gain, bias(self.bias, d))
+    }
+
+    fn domain(&self, p: DVec3, time: f64) -> [f64; 3] {
+        (p * self.frequency + self.offset + self.velocity * time).to_array()
+    }
+
+    fn turbulence(&self, p: DVec3, time: f64) -> f64 {
+        noise::turbulence3(self.domain(p, time), self.octaves)
+    }
+
+    /// p moved along the field's gradient onto r_i (one Newton step, GLSL ht_project).
+    fn project(&self, p: DVec3, s: f64, field: &dyn Fn(DVec3) -> f64) -> DVec3 {
+        let h = GRADIENT_STEP;
+        let d = |e: DVec3| field(p + e * h) - field(p - e * h);
+        let g = DVec3::new(d(DVec3::X), d(DVec3::Y), d(DVec3::Z)) / (2.0 * h);
+        let m = g.length();
+        if m < 1e-6 {
+            return p;
+        }
+        p + g / m * ((self.ri - s) / m).clamp(-1.0, 1.0)
+    }
+
+    fn filament(&self, surface: DVec3, time: f64) -> f64 {
+        let n = 0.5 + 0.5 * noise::perlin3(self.domain(surface, time));
+        gain(0.9, bias(0.3, n))
+    }
+}
+
+impl Twin for Hypertexture {
+    fn density(&self, s: f64, p: DVec3, time: f64, field: &dyn Fn(DVec3) -> f64) -> f64 {
+        let d = self.shaped(s);
+        let h = match self.dmf {
+            "none" => d,
+            "fireball" => d * (1.0 + self.turbulence(p, time)),
+            "fire" if d > 0.0 => self.turbulence(p, time),
+            "electric-storm" if d > 0.0 => self.turbulence(p, time).sin(),
+            "melt" => {
+                let m = self.melt_sign * noise::perlin3(self.domain(p, time));
+                let mut q = p;
+                q[self.melt_axis] *= 1.0 + m;
+                self.shaped(field(q))
+            }
+            "perlin-fire" => self.shaped(field(p * (1.0 + self.turbulence(p, time)))),
+            "fur" if d > 0.0 => self.filament(self.project(p, s, field), time) * d,
+            "curly-fur" if d > 0.0 => {
+                let q = DVec3::from(self.domain(p, time));
+                let n = |x: DVec3| noise::perlin3(x.to_array());
+                let nv = DVec3::new(n(q - CURL_SIGMA), n(q), n(q + CURL_SIGMA));
+                let pc = p + gain(0.8, 1.0 - d) * self.curl * nv;
+                self.filament(self.project(pc, field(pc), field), time) * d
+            }
+            _ => 0.0,
+        };
+        h.clamp(0.0, 1.0)
+    }
+}
+
+fn twin(v: &Values, _: &[Arc<TextureData>]) -> Box<dyn Twin> {
+    Box::new(Hypertexture {
+        dmf: v.choice("dmf"),
+        ri: v.float("r_i"),
+        ro: v.float("r_o"),
+        bias: v.float("bias"),
+        gain: v.float("gain"),
+        frequency: v.float("frequency"),
+        octaves: v.int("octaves") as u32,
+        offset: DVec3::from(v.vec3("offset")),
+        velocity: DVec3::from(v.vec3("velocity")),
+        melt_axis: ["x", "y", "z"].iter().position(|a| *a == v.choice("melt_axis")).unwrap_or(1),
+        melt_sign: if v.choice("melt_direction") == "down" { -1.0 } else { 1.0 },
+        curl: v.float("curl"),
+    })
+}
+
+pub const DEF: EffectDef = EffectDef {
+    kind: "hypertexture",
+    summary: "hypertexture on a distance field: D(p), bias, gain and a DMF before the TF (thesis Sect. 4.3)",
+    glsl: "effects/hypertexture.glsl",
+    prefix: "hypertexture",
+    stages: &[Stage::Density],
+    params: PARAMS,
+    techniques: super::ALL_TECHNIQUES,
+    classifications: &[Classification::Post, Classification::Pre],
+    textures,
+    build_texture,
+    check,
+    uniforms: gpu_uniforms,
+    leap_level,
+    converged: &[],
+    twin,
+};
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bias_and_gain_are_the_identity_at_one_half_and_keep_the_ends() {
+        for x in [0.0, 0.1, 0.37, 0.5, 0.8, 1.0] {
+            assert!((bias(0.5, x) - x).abs() < 1e-12 && (gain(0.5, x) - x).abs() < 1e-12);
+        }
+        for b in [0.1, 0.3, 0.9] {
+            assert_eq!(bias(b, 0.0), 0.0);
+            assert_eq!(bias(b, 1.0), 1.0);
+            // Eq 2.28's defining property: bias_b(1/2) = b.
+            assert!((bias(b, 0.5) - b).abs() < 1e-12);
+            assert!((gain(b, 0.5) - 0.5).abs() < 1e-12 && gain(b, 0.0) == 0.0 && gain(b, 1.0) == 1.0);
+        }
+        // gain > 1/2 steepens the middle (Fig 2.21).
+        assert!(gain(0.9, 0.4) < 0.4 && gain(0.9, 0.6) > 0.6);
+    }
+
+    #[test]
+    fn the_object_density_segments_three_regions_and_survives_zero_width() {
+        assert_eq!(object_density(0.7, 0.6, 0.5), 1.0);
+        assert_eq!(object_density(0.4, 0.6, 0.5), 0.0);
+        assert!((object_density(0.55, 0.6, 0.5) - 0.5).abs() < 1e-12);
+        // r_i = r_o: the binary segmentation, no division by zero.
+        assert_eq!(object_density(0.5, 0.5, 0.5), 1.0);
+        assert_eq!(object_density(0.49, 0.5, 0.5), 0.0);
+    }
+
+    #[test]
+    fn the_gpu_offset_is_reduced_by_the_period_and_carries_the_motion() {
+        let v = Values(vec![
+            ("offset", super::super::Value::Vec3([1e6, 0.0, -3.0])),
+            ("velocity", super::super::Value::Vec3([0.0, 2.0, 0.0])),
+        ]);
+        let u = gpu_uniforms(&v, 1.5e6);
+        let o = u.vec3("offset");
+        assert_eq!(o, [1e6f64.rem_euclid(256.0), 3e6f64.rem_euclid(256.0), 253.0]);
+        assert_eq!(u.vec3("velocity"), [0.0; 3]);
+    }
+}
