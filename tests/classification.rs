@@ -136,7 +136,7 @@ fn tables_are_created_only_for_their_classification() {
         ("multi-iso\"\nmulti_iso = \"table", vec!["iso weight table", "iso colour table"]),
     ] {
         let s = scene(&format!("classification = \"{class}\""), "[[isos]]\nvalue = 0.5\nfront = [1, 1, 1]\n");
-        let plan = voltex::render::plan(&s).unwrap();
+        let plan = voltex::render::plan(&s);
         let names: Vec<&str> = plan
             .resources
             .iter()

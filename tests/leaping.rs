@@ -113,9 +113,9 @@ fn leaping_is_validated_and_planned() {
     let e = parse(BUCKY, "s", None, &["classification=post".into(), "accel.leaping=distance".into()]).unwrap_err();
     assert!(e.to_string().contains("accel.leaping"), "{e}");
     let s = scene(BUCKY, &["accel.leaping=distance"]);
-    let plan = voltex::render::plan(&s).unwrap();
+    let plan = voltex::render::plan(&s);
     assert!(plan.resources.iter().any(|r| r.name == "leap distance"));
     assert!(plan.variants[1].defines.get("LEAPING").map(String::as_str) == Some("1"));
     let s = scene(BUCKY, &[]);
-    assert!(!voltex::render::plan(&s).unwrap().resources.iter().any(|r| r.name == "leap distance"));
+    assert!(!voltex::render::plan(&s).resources.iter().any(|r| r.name == "leap distance"));
 }

@@ -203,7 +203,7 @@ fn skipping_is_validated_and_planned() {
         assert!(e.to_string().contains(key), "{set:?}: {e}");
     }
     let s = scene(SPIKY, &["accel.skipping=tf", "count_samples=true"]);
-    let plan = voltex::render::plan(&s).unwrap();
+    let plan = voltex::render::plan(&s);
     let names: Vec<&str> = plan.resources.iter().map(|r| r.name.as_str()).collect();
     assert!(names.contains(&"skip distances (storage)") && names.contains(&"sample counts (storage)"), "{names:?}");
     with_gpu(|ctx, sh| {

@@ -66,7 +66,7 @@ fn the_wrong_axis_fails_and_the_image_is_planned_at_its_size() {
         }
     });
     let s = scene("ios", "iso", ROUTES[1]);
-    let plan = voltex::render::plan(&s).unwrap();
+    let plan = voltex::render::plan(&s);
     let tex: Vec<_> = plan.resources.iter().filter(|r| r.name.starts_with("effect texture")).collect();
     assert_eq!(tex.len(), 1);
     assert!(tex[0].kind.contains("TYPE_2D 48x32x1 R32G32B32A32_SFLOAT"), "{tex:?}");

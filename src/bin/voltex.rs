@@ -288,7 +288,7 @@ fn check(a: &CheckArgs) -> Result<()> {
     if scene.dataset.kind == voltex::scene::DatasetKind::File {
         planned.dataset.dims = Some(dims);
     }
-    let plan = voltex::render::plan(&planned).map_err(anyhow::Error::msg)?;
+    let plan = voltex::render::plan(&planned);
     let [nx, ny, nz] = dims;
     out!("scene {name}: valid");
     out!(

@@ -48,12 +48,14 @@ pub struct Plan {
     pub passes: Vec<&'static str>,
 }
 
-/// What a technique compiles, allocates and runs for a scene, without a device.
-pub fn plan(scene: &Scene) -> Result<Plan, String> {
+/// What a technique compiles, allocates and runs for a scene, without a device. It cannot
+/// fail: every technique has a builder, and what a scene may not ask for its validation has
+/// already refused.
+pub fn plan(scene: &Scene) -> Plan {
     match scene.technique {
-        Technique::Ios => Ok(ios::plan(scene)),
-        Technique::Oop => Ok(oop::plan(scene)),
-        Technique::Iom => Ok(iom::plan(scene)),
+        Technique::Ios => ios::plan(scene),
+        Technique::Oop => oop::plan(scene),
+        Technique::Iom => iom::plan(scene),
     }
 }
 

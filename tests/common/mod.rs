@@ -130,7 +130,7 @@ pub fn spirv_contains(words: &[u32], needle: &str) -> bool {
 pub fn built(ctx: &Context, sh: &ShaderCompiler, s: &Scene) -> (Vec<voltex::render::Resource>, Vec<u32>) {
     let prep = Prepared::new(s).unwrap();
     let r = Renderer::new(ctx, sh, s, &prep).unwrap();
-    let plan = voltex::render::plan(s).unwrap();
+    let plan = voltex::render::plan(s);
     assert_eq!(r.resources(), &plan.resources[..], "the builder must create exactly what `voltex check` plans");
     assert_eq!(r.variants(), plan.variants);
     let resources = r.resources().to_vec();
