@@ -63,20 +63,36 @@ macro_rules! std140_block {
     };
 }
 
+/// A Rust mirror that is not laid out as std140.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum LayoutError {
+    /// A field at another offset than std140 puts it.
+    #[error("`{field}` ({ty}) is at {rust} in Rust, {std140} in std140")]
+    Offset { field: String, ty: String, rust: usize, std140: usize },
+    /// The whole block (rounded to 16 bytes) of another size than std140's.
+    #[error("the block is {rust} bytes in Rust, {std140} in std140")]
+    Size { rust: usize, std140: usize },
+}
+
 /// Check a mirror's offsets against std140: each field at its type's alignment after the
 /// previous one. Returns the first mismatch.
-pub fn check_layout(fields: &[(&str, &str, &str, usize)], size: usize) -> Result<(), String> {
+pub fn check_layout(fields: &[(&str, &str, &str, usize)], size: usize) -> Result<(), LayoutError> {
     let mut offset = 0usize;
     for (name, ty, _, rust) in fields {
         let (sz, align) = std140(ty);
         offset = offset.next_multiple_of(align);
         if offset != *rust {
-            return Err(format!("`{name}` ({ty}) is at {rust} in Rust, {offset} in std140"));
+            return Err(LayoutError::Offset {
+                field: name.to_string(),
+                ty: ty.to_string(),
+                rust: *rust,
+                std140: offset,
+            });
         }
         offset += sz;
     }
     if size.next_multiple_of(16) != offset.next_multiple_of(16) {
-        return Err(format!("the block is {size} bytes in Rust, {offset} in std140"));
+        return Err(LayoutError::Size { rust: size, std140: offset });
     }
     Ok(())
 }

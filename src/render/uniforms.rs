@@ -167,7 +167,7 @@ impl Params {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::render::params_block::check_layout;
+    use crate::render::params_block::{check_layout, LayoutError};
 
     #[test]
     fn the_rust_mirror_is_laid_out_as_std140() {
@@ -181,6 +181,11 @@ mod tests {
     fn a_misplaced_field_is_caught() {
         // A vec3 right after another vec3 is at 12 in repr(C), 16 in std140.
         let bad = [("a", "vec3", "", 0), ("b", "vec3", "", 12)];
-        assert!(check_layout(&bad, 24).unwrap_err().contains("`b`"));
+        let e = check_layout(&bad, 24).unwrap_err();
+        assert_eq!(e, LayoutError::Offset { field: "b".into(), ty: "vec3".into(), rust: 12, std140: 16 });
+        assert_eq!(e.to_string(), "`b` (vec3) is at 12 in Rust, 16 in std140");
+        // The block's size is checked too.
+        let e = check_layout(&bad[..1], 32).unwrap_err();
+        assert_eq!(e, LayoutError::Size { rust: 32, std140: 12 });
     }
 }
