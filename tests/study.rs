@@ -78,15 +78,24 @@ fn a_tiny_sweep_writes_consistent_outputs() {
 
 #[test]
 fn malformed_studies_are_clear_errors() {
-    assert!(sweep::Study::parse("[axes]\nsamples = 3\n", "s.toml", None)
-        .unwrap_err()
-        .contains("axes.samples must be a list"));
-    assert!(sweep::Study::parse("[study]\nframes = 0\n", "s.toml", None).unwrap_err().contains("frames"));
-    assert!(sweep::Study::parse("[study]\nfrmaes = 2\n", "s.toml", None).unwrap_err().contains("frmaes"));
-    assert!(sweep::Study::parse("base = \"/nonexistent.toml\"\n", "s.toml", None)
-        .unwrap_err()
-        .contains("/nonexistent.toml"));
-    assert!(sweep::Study::parse("[base]\nsamplse = 3\n", "s.toml", None).unwrap_err().contains("samples"));
+    use voltex::study::StudyError;
+    let err = |text: &str| sweep::Study::parse(text, "s.toml", None).unwrap_err();
+    // Each failure is its own variant, naming the key as written; the message says the same.
+    let e = err("[axes]\nsamples = 3\n");
+    assert!(matches!(&e, StudyError::AxisNotList { key, .. } if key == "samples"), "{e:?}");
+    assert!(e.to_string().contains("axes.samples must be a list"), "{e}");
+    let e = err("[study]\nframes = 0\n");
+    assert!(matches!(&e, StudyError::Setting { key: "study.frames", .. }), "{e:?}");
+    assert!(e.to_string().contains("frames"), "{e}");
+    let e = err("[study]\nfrmaes = 2\n");
+    assert!(matches!(&e, StudyError::Settings { .. }), "{e:?}");
+    assert!(e.to_string().contains("frmaes"), "{e}");
+    let e = err("base = \"/nonexistent.toml\"\n");
+    assert!(matches!(&e, StudyError::BaseFile { .. }), "{e:?}");
+    assert!(e.to_string().contains("/nonexistent.toml"), "{e}");
+    let e = err("[base]\nsamplse = 3\n");
+    assert!(matches!(&e, StudyError::BaseScene { source, .. } if source.message.contains("samplse")), "{e:?}");
+    assert!(e.to_string().contains("samples"), "{e}");
 }
 
 /// Split one CSV line, honouring double-quoted fields.

@@ -180,8 +180,15 @@ fn validation(v: ValidationArg) -> Validation {
     }
 }
 
+/// A study error as `main` prints it: its message already includes its causes (the file, the
+/// key, the fix, the lower layer's error), so it goes in as one message rather than as a chain
+/// of causes, which `{:#}` would print a second time.
+fn study_error(e: voltex::study::StudyError) -> anyhow::Error {
+    anyhow::Error::msg(e)
+}
+
 fn study(a: &StudyArgs) -> Result<()> {
-    let study = voltex::study::sweep::Study::load(&a.study).map_err(anyhow::Error::msg)?;
+    let study = voltex::study::sweep::Study::load(&a.study).map_err(study_error)?;
     let ctx = Context::new(&ContextOptions {
         validation: validation(a.validation),
         device: a.device.as_deref().map(DeviceChoice::parse).unwrap_or_default(),
@@ -199,7 +206,7 @@ fn study(a: &StudyArgs) -> Result<()> {
         bar.set_position(done as u64);
         bar.set_message(current.to_string());
     })
-    .map_err(anyhow::Error::msg)?;
+    .map_err(study_error)?;
     bar.finish_and_clear();
     let plots = voltex::study::report::write_all(&outcome, &study.settings.name, &a.out)
         .with_context(|| format!("{}: cannot write the results", a.out.display()))?;

@@ -4,6 +4,7 @@
 //! per technique.
 
 use super::sweep::{Outcome, Row};
+use super::StudyError;
 use plotters::prelude::*;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -108,7 +109,7 @@ pub fn thesis_table(rows: &[&Row]) -> String {
     s
 }
 
-pub fn markdown(o: &Outcome, name: &str, plots: &[(String, Result<(), String>)]) -> String {
+pub fn markdown(o: &Outcome, name: &str, plots: &[(String, Result<(), StudyError>)]) -> String {
     let e = &o.env;
     let mut s = format!("# Study: {name}\n\n");
     let _ = writeln!(
@@ -230,30 +231,24 @@ fn colour(i: usize) -> RGBColor {
 
 /// Error (RMSE, log scale) against frame time, one point per configuration, the Pareto
 /// front (lowest error for the time) of each dataset drawn as a line.
-pub fn plot_error_vs_time(o: &Outcome, path: &Path) -> Result<(), String> {
+pub fn plot_error_vs_time(o: &Outcome, path: &Path) -> Result<(), StudyError> {
     let pts: Vec<&Row> = o.rows.iter().filter(|r| r.frame_ms.is_some() && r.rmse.is_some()).collect();
     if pts.is_empty() {
-        return Err("no measured configuration".into());
+        return Err(StudyError::NothingToPlot);
     }
     let xs: Vec<f64> = pts.iter().map(|r| r.frame_ms.unwrap().median).collect();
     let ys: Vec<f64> = pts.iter().map(|r| r.rmse.unwrap().max(1e-7)).collect();
     let (x0, x1) = (0.0, xs.iter().copied().fold(0.0, f64::max) * 1.1 + 1e-3);
     let (y0, y1) = (ys.iter().copied().fold(1.0, f64::min) / 2.0, ys.iter().copied().fold(0.0, f64::max) * 2.0);
     let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    root.fill(&WHITE)?;
     let mut chart = ChartBuilder::on(&root)
         .caption("error vs time (Pareto front per dataset)", ("sans-serif", 22))
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(70)
-        .build_cartesian_2d(x0..x1, (y0..y1).log_scale())
-        .map_err(|e| e.to_string())?;
-    chart
-        .configure_mesh()
-        .x_desc("frame GPU time, ms (median)")
-        .y_desc("RMSE vs f64 reference")
-        .draw()
-        .map_err(|e| e.to_string())?;
+        .build_cartesian_2d(x0..x1, (y0..y1).log_scale())?;
+    chart.configure_mesh().x_desc("frame GPU time, ms (median)").y_desc("RMSE vs f64 reference").draw()?;
     let mut techs: Vec<String> = pts.iter().map(|r| format!("{} {}", r.technique, r.classification)).collect();
     techs.sort();
     techs.dedup();
@@ -266,8 +261,7 @@ pub fn plot_error_vs_time(o: &Outcome, path: &Path) -> Result<(), String> {
             .map(|(_, (x, y))| (*x, *y))
             .collect();
         chart
-            .draw_series(series.iter().map(|p| Circle::new(*p, 5, c.filled())))
-            .map_err(|e| e.to_string())?
+            .draw_series(series.iter().map(|p| Circle::new(*p, 5, c.filled())))?
             .label(t.clone())
             .legend(move |(x, y)| Circle::new((x, y), 5, c.filled()));
     }
@@ -286,35 +280,29 @@ pub fn plot_error_vs_time(o: &Outcome, path: &Path) -> Result<(), String> {
             }
             keep
         });
-        chart.draw_series(LineSeries::new(front, BLACK.stroke_width(1))).map_err(|e| e.to_string())?;
+        chart.draw_series(LineSeries::new(front, BLACK.stroke_width(1)))?;
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(|e| e.to_string())?;
-    root.present().map_err(|e| e.to_string())
+    chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
+    Ok(root.present()?)
 }
 
 /// Frame time against samples, one line per technique and classification.
-pub fn plot_time_vs_samples(o: &Outcome, path: &Path) -> Result<(), String> {
+pub fn plot_time_vs_samples(o: &Outcome, path: &Path) -> Result<(), StudyError> {
     let pts: Vec<&Row> = o.rows.iter().filter(|r| r.frame_ms.is_some()).collect();
     if pts.is_empty() {
-        return Err("no measured configuration".into());
+        return Err(StudyError::NothingToPlot);
     }
     let x1 = pts.iter().map(|r| r.samples).max().unwrap_or(1) as f64 * 1.1;
     let y1 = pts.iter().map(|r| r.frame_ms.unwrap().median).fold(0.0, f64::max) * 1.1 + 1e-3;
     let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    root.fill(&WHITE)?;
     let mut chart = ChartBuilder::on(&root)
         .caption("time vs samples", ("sans-serif", 22))
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(60)
-        .build_cartesian_2d(0.0..x1, 0.0..y1)
-        .map_err(|e| e.to_string())?;
-    chart.configure_mesh().x_desc("samples").y_desc("frame GPU time, ms (median)").draw().map_err(|e| e.to_string())?;
+        .build_cartesian_2d(0.0..x1, 0.0..y1)?;
+    chart.configure_mesh().x_desc("samples").y_desc("frame GPU time, ms (median)").draw()?;
     let mut groups: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
     for r in &pts {
         groups
@@ -326,23 +314,17 @@ pub fn plot_time_vs_samples(o: &Outcome, path: &Path) -> Result<(), String> {
         v.sort_by(|a, b| a.0.total_cmp(&b.0));
         let c = colour(i);
         chart
-            .draw_series(LineSeries::new(v.clone(), c.stroke_width(2)))
-            .map_err(|e| e.to_string())?
+            .draw_series(LineSeries::new(v.clone(), c.stroke_width(2)))?
             .label(k)
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
-        chart.draw_series(v.iter().map(|p| Circle::new(*p, 4, c.filled()))).map_err(|e| e.to_string())?;
+        chart.draw_series(v.iter().map(|p| Circle::new(*p, 4, c.filled())))?;
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()
-        .map_err(|e| e.to_string())?;
-    root.present().map_err(|e| e.to_string())
+    chart.configure_series_labels().background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
+    Ok(root.present()?)
 }
 
 /// Write every output into `dir`; returns the plot results for the caller to report.
-pub fn write_all(o: &Outcome, name: &str, dir: &Path) -> std::io::Result<Vec<(String, Result<(), String>)>> {
+pub fn write_all(o: &Outcome, name: &str, dir: &Path) -> std::io::Result<Vec<(String, Result<(), StudyError>)>> {
     std::fs::write(dir.join("results.csv"), csv(o))?;
     std::fs::write(dir.join("results.json"), json(o))?;
     let plots = vec![

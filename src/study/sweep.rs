@@ -14,6 +14,7 @@
 //! refuses to time on a loaded host unless forced, and repeats a configuration whose spread
 //! is too wide.
 
+use super::StudyError;
 use crate::frame::{ImageError, RgbaImage};
 use crate::render::Renderer;
 use crate::scene::{file, Prepared, Scene};
@@ -95,91 +96,95 @@ fn toml_value_text(v: &toml::Value) -> String {
 }
 
 impl Study {
-    pub fn load(path: &Path) -> Result<Self, String> {
-        let text = crate::fsio::read_text(path, "study file").map_err(|e| e.to_string())?;
+    pub fn load(path: &Path) -> Result<Self, StudyError> {
+        let text = crate::fsio::read_text(path, "study file")?;
         let dir = path.parent().map(Path::to_path_buf);
         Self::parse(&text, &path.display().to_string(), dir)
     }
 
-    pub fn parse(text: &str, origin: &str, dir: Option<PathBuf>) -> Result<Self, String> {
-        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| format!("{origin}: {}", e.message()))?;
-        for key in table.keys() {
-            if !["study", "base", "axes"].contains(&key.as_str()) {
-                return Err(format!("{origin}: unknown section `{key}`; a study has [study], base and [axes]"));
-            }
+    pub fn parse(text: &str, origin: &str, dir: Option<PathBuf>) -> Result<Self, StudyError> {
+        let origin = origin.to_string();
+        let table: toml::Table =
+            text.parse().map_err(|source| StudyError::Syntax { origin: origin.clone(), source })?;
+        if let Some(section) = table.keys().find(|k| !["study", "base", "axes"].contains(&k.as_str())) {
+            return Err(StudyError::UnknownSection { origin, section: section.clone() });
         }
         let settings: Settings = match table.get("study") {
             Some(v) => {
-                v.clone().try_into().map_err(|e: toml::de::Error| format!("{origin}: [study]: {}", e.message()))?
+                v.clone().try_into().map_err(|source| StudyError::Settings { origin: origin.clone(), source })?
             }
             None => Settings::default(),
         };
+        let setting = |key: &'static str, problem: String| StudyError::Setting { origin: origin.clone(), key, problem };
         if settings.frames == 0 || settings.frames > MAX_FRAMES || settings.warmup > MAX_FRAMES {
-            return Err(format!(
-                "{origin}: study.frames must be in 1..={MAX_FRAMES} and study.warmup at most {MAX_FRAMES}"
+            return Err(setting(
+                "study.frames",
+                format!("must be in 1..={MAX_FRAMES} and study.warmup at most {MAX_FRAMES}"),
             ));
         }
         if !(settings.max_spread.is_finite() && settings.max_spread >= 0.0) {
-            return Err(format!(
-                "{origin}: study.max_spread is {}; give a finite spread >= 0, e.g. 0.5",
-                settings.max_spread
+            return Err(setting(
+                "study.max_spread",
+                format!("is {}; give a finite spread >= 0, e.g. 0.5", settings.max_spread),
             ));
         }
         if !(1..=65536).contains(&settings.converged_samples) {
-            return Err(format!(
-                "{origin}: study.converged_samples is {}; the converged reference needs 1..=65536 samples \
-                 (as `samples`), e.g. 2048",
-                settings.converged_samples
+            return Err(setting(
+                "study.converged_samples",
+                format!(
+                    "is {}; the converged reference needs 1..=65536 samples (as `samples`), e.g. 2048",
+                    settings.converged_samples
+                ),
             ));
         }
         if settings.repeats > MAX_REPEATS {
-            return Err(format!("{origin}: study.repeats is {}; at most {MAX_REPEATS}", settings.repeats));
+            return Err(setting("study.repeats", format!("is {}; at most {MAX_REPEATS}", settings.repeats)));
         }
         let (base_text, base_dir, base_origin) = match table.get("base") {
             None => (file::DEFAULT_SCENE.to_string(), None, "<embedded default scene>".to_string()),
             Some(toml::Value::String(p)) => {
                 let p = dir.as_ref().map(|d| d.join(p)).unwrap_or_else(|| PathBuf::from(p));
-                let t = crate::fsio::read_text(&p, "scene file").map_err(|e| format!("{origin}: base = {e}"))?;
+                let t = crate::fsio::read_text(&p, "scene file")
+                    .map_err(|e| StudyError::BaseFile { origin: origin.clone(), source: Box::new(e) })?;
                 (t, p.parent().map(Path::to_path_buf), p.display().to_string())
             }
             Some(toml::Value::Table(t)) => {
                 (toml::to_string(t).unwrap_or_default(), dir.clone(), format!("{origin} [base]"))
             }
-            Some(_) => return Err(format!("{origin}: base must be a scene file path or a [base] table")),
+            Some(_) => return Err(StudyError::BaseKind { origin }),
         };
         let mut axes: Vec<(String, Vec<String>)> = Vec::new();
         if let Some(a) = table.get("axes") {
-            let a = a.as_table().ok_or_else(|| format!("{origin}: [axes] must be a table of key = [values]"))?;
-            for (k, v) in flatten_axes(a, "") {
-                let values = v.as_array().ok_or_else(|| format!("{origin}: axes.{k} must be a list of values"))?;
+            let a = a.as_table().ok_or_else(|| StudyError::AxesNotTable { origin: origin.clone() })?;
+            for (key, v) in flatten_axes(a, "") {
+                let Some(values) = v.as_array() else {
+                    return Err(StudyError::AxisNotList { origin, key });
+                };
                 if values.is_empty() {
-                    return Err(format!("{origin}: axes.{k} is empty"));
+                    return Err(StudyError::AxisEmpty { origin, key });
                 }
-                axes.push((k, values.iter().map(toml_value_text).collect()));
+                axes.push((key, values.iter().map(toml_value_text).collect()));
             }
         }
         let count = axes.iter().try_fold(1usize, |n, (_, v)| n.checked_mul(v.len()));
         if count.is_none_or(|n| n > MAX_CONFIGURATIONS) {
-            let sizes: Vec<String> = axes.iter().map(|(k, v)| format!("{k} {}", v.len())).collect();
-            return Err(format!(
-                "{origin}: [axes] make {} configurations ({}), more than {MAX_CONFIGURATIONS}; split the study",
-                count.map(|n| n.to_string()).unwrap_or_else(|| "more than 2^64".into()),
-                sizes.join(" x ")
-            ));
+            let sizes = axes.iter().map(|(k, v)| (k.clone(), v.len())).collect();
+            return Err(StudyError::TooManyConfigurations { origin, count, sizes });
         }
         let known = scene_keys();
         for (k, _) in &axes {
             let path = axis_key_path(k);
             if !known.contains(&path) {
-                let hint = crate::scene::effects::suggest(&path, known.iter().map(String::as_str))
-                    .map(|m| format!("; did you mean `{}`?", m.replace("[]", ".0")))
-                    .unwrap_or_else(|| "; `voltex render --help` lists the scene keys".into());
-                return Err(format!("{origin}: axes.{k}: `{k}` is not a scene key{hint}"));
+                let suggestion = crate::scene::effects::suggest(&path, known.iter().map(String::as_str))
+                    .map(|m| m.replace("[]", ".0"));
+                return Err(StudyError::UnknownAxisKey { origin, key: k.clone(), suggestion });
             }
         }
         let study = Self { settings, base_text, base_dir, base_origin, axes };
         // The base itself must be a valid scene.
-        study.scene(&[]).map_err(|e| format!("{origin}: base scene: {e}"))?;
+        if let Err(source) = study.scene(&[]) {
+            return Err(StudyError::BaseScene { origin, source });
+        }
         Ok(study)
     }
 
@@ -373,10 +378,10 @@ fn measure(
     out_dir: &Path,
     index: usize,
     cache: &mut Cache,
-) -> Result<(Row, ImageError), String> {
-    let prep = Prepared::new(scene).map_err(|e| format!("{e:#}"))?;
+) -> Result<(Row, ImageError), StudyError> {
+    let prep = Prepared::new(scene)?;
     let (timed, counted) = timed_and_counted(scene);
-    let mut r = Renderer::new(ctx, shaders, &timed, &prep).map_err(|e| e.to_string())?;
+    let mut r = Renderer::new(ctx, shaders, &timed, &prep)?;
     let mut attempt = 0;
     let result = loop {
         let mut frames = Vec::new();
@@ -386,7 +391,7 @@ fn measure(
                 Ok(f) if i >= s.warmup => frames.push(f),
                 Ok(_) => {}
                 Err(e) => {
-                    err = Some(e.to_string());
+                    err = Some(e);
                     break;
                 }
             }
@@ -405,7 +410,7 @@ fn measure(
     let (frames, repeats) = result?;
     let last = frames.last().expect("frames >= 1");
     if let Some(p) = last.image.first_non_finite() {
-        return Err(format!("NaN/Inf in the output at {p:?}"));
+        return Err(StudyError::NonFinite { what: "the output", at: p });
     }
     let reference = crate::reference::render(scene, &prep);
     let same = RgbaImage::from_f64(reference.width, reference.height, &reference.rgba);
@@ -415,7 +420,8 @@ fn measure(
             let c = converged_scene(scene, s.converged_samples, s.converge_effects);
             let key = crate::scene::file::to_toml(&c);
             if !cache.converged.contains_key(&key) {
-                let p = Prepared::new(&c).map_err(|e| format!("converged reference: {e:#}"))?;
+                let p = Prepared::new(&c)
+                    .map_err(|source| StudyError::PrepareStep { step: "converged reference", source })?;
                 let r = crate::reference::render(&c, &p);
                 cache.converged.insert(key.clone(), RgbaImage::from_f64(r.width, r.height, &r.rgba));
             }
@@ -425,14 +431,17 @@ fn measure(
     let e = last.image.error(&ref_img, s.visible);
     let e_same = last.image.error(&same, s.visible);
     let diff_name = format!("diff-{index:03}.png");
-    save_difference(&last.image, &ref_img, &out_dir.join(&diff_name)).map_err(|e| e.to_string())?;
+    let diff_path = out_dir.join(&diff_name);
+    save_difference(&last.image, &ref_img, &diff_path)
+        .map_err(|source| StudyError::DifferenceImage { path: diff_path, source })?;
     // The counting frame: rendered once, after the timed ones, and never timed.
     let counting = match &counted {
         Some(c) => {
-            let mut rc = Renderer::new(ctx, shaders, c, &prep).map_err(|e| format!("counting frame: {e}"))?;
+            let counting = |source| StudyError::RenderStep { step: "counting frame", source };
+            let mut rc = Renderer::new(ctx, shaders, c, &prep).map_err(counting)?;
             let f = rc.render(ctx, c);
             rc.destroy(ctx);
-            Some(f.map_err(|e| format!("counting frame: {e}"))?)
+            Some(f.map_err(counting)?)
         }
         None => None,
     };
@@ -452,8 +461,7 @@ fn measure(
             + &format!("{:?}", c.encoding())
     };
     if !cache.ceiling.contains_key(&ceiling_key) {
-        let (rate, _) =
-            crate::study::ceiling::fetch_ceiling(ctx, shaders, scene, &prep, s.frames).map_err(|e| e.to_string())?;
+        let (rate, _) = crate::study::ceiling::fetch_ceiling(ctx, shaders, scene, &prep, s.frames)?;
         cache.ceiling.insert(ceiling_key.clone(), rate);
     }
     let ceiling = cache.ceiling[&ceiling_key];
@@ -582,15 +590,11 @@ pub fn run(
     out_dir: &Path,
     force: bool,
     mut progress: impl FnMut(usize, usize, &str),
-) -> Result<Outcome, String> {
-    std::fs::create_dir_all(out_dir).map_err(|e| format!("{}: {e}", out_dir.display()))?;
+) -> Result<Outcome, StudyError> {
+    std::fs::create_dir_all(out_dir).map_err(|source| StudyError::Io { path: out_dir.to_path_buf(), source })?;
     let load_before = host_load();
     if load_before > study.settings.max_load && !force {
-        return Err(format!(
-            "the host is loaded ({load_before:.2} per core > study.max_load {}): timings would measure the other \
-             processes; wait, raise max_load, or pass --force",
-            study.settings.max_load
-        ));
+        return Err(StudyError::HostLoaded { load: load_before, max_load: study.settings.max_load });
     }
     let configs = study.configurations();
     let mut rows = Vec::new();
@@ -688,7 +692,9 @@ mod tests {
         let c = st.configurations();
         assert_eq!(c.len(), 12);
         assert!(c.iter().any(|x| x.contains(&"camera.yaw=30".to_string())));
-        assert!(Study::parse("[axis]\n", "t", None).unwrap_err().contains("unknown section"));
+        let e = Study::parse("[axis]\n", "t", None).unwrap_err();
+        assert!(matches!(&e, StudyError::UnknownSection { section, .. } if section == "axis"), "{e:?}");
+        assert!(e.to_string().contains("unknown section `axis`"), "{e}");
     }
 
     /// Timings never include the sample counter, for any technique, even when the base scene
@@ -708,6 +714,8 @@ mod tests {
                 }
             }
         }
-        assert!(Study::parse("[axes]\nsamples = []\n", "t", None).unwrap_err().contains("empty"));
+        let e = Study::parse("[axes]\nsamples = []\n", "t", None).unwrap_err();
+        assert!(matches!(&e, StudyError::AxisEmpty { key, .. } if key == "samples"), "{e:?}");
+        assert!(e.to_string().contains("axes.samples is empty"), "{e}");
     }
 }
