@@ -1,11 +1,13 @@
-//! The study layer's error: a study file that is wrong (with the file, the key as the user
-//! writes it and the fix), a configuration that cannot be prepared, built or rendered (the
-//! lower layers' errors, with the step), a host too loaded to time on, a plot not drawn.
+//! The study layer's error: a study file or hard-case file that is wrong (with the file, the
+//! key as the user writes it and the fix), a configuration that cannot be prepared, built or
+//! rendered (the lower layers' errors, with the step), a result outside its bound, a host
+//! too loaded to time on, a plot not drawn.
 //!
 //! Every message is complete on its own: it includes its cause's text, as `FileError`'s do.
 //! Print it with `{}`; printed with its chain of causes (anyhow's `{:#}`) the causes repeat.
 
 use super::sweep::MAX_CONFIGURATIONS;
+use crate::frame::ImageError;
 use crate::fsio::FileError;
 use crate::scene::file::SceneError;
 use crate::scene::PrepareError;
@@ -19,7 +21,7 @@ pub type PlotError = DrawingAreaErrorKind<<BitMapBackend<'static> as DrawingBack
 #[derive(Debug, thiserror::Error)]
 pub enum StudyError {
     // ---- The study file (`Study::load`, `Study::parse`).
-    /// The study file cannot be read.
+    /// The study file (or a hard-case file) cannot be read.
     #[error(transparent)]
     File(#[from] FileError),
     /// Not TOML.
@@ -74,24 +76,45 @@ pub enum StudyError {
     )]
     HostLoaded { load: f64, max_load: f64 },
 
-    // ---- One configuration (a row's note).
+    // ---- One configuration or hard case (a row's note, a cell's failure).
     #[error(transparent)]
     Prepare(#[from] PrepareError),
     /// Building the renderer or rendering a frame (the Vulkan layer's error).
     #[error(transparent)]
     Render(#[from] VkError),
-    /// Preparation for one step (`converged reference`).
+    /// Preparation for one step (`converged reference`; the hard cases' `prepare`).
     #[error("{step}: {source}")]
     PrepareStep { step: &'static str, source: PrepareError },
-    /// A renderer or frame of one step (`counting frame`).
+    /// A renderer or frame of one step (`counting frame`; the hard cases' `build`, `render`).
     #[error("{step}: {source}")]
     RenderStep { step: &'static str, source: VkError },
-    /// A NaN or Inf pixel in `what` (the output).
+    /// A NaN or Inf pixel in `what` (the output, the GPU float target, the reference).
     #[error("NaN/Inf in {what} at {at:?}")]
     NonFinite { what: &'static str, at: (u32, u32) },
     /// The difference image cannot be written.
     #[error("{}: cannot be written: {source}", .path.display())]
     DifferenceImage { path: PathBuf, source: image::ImageError },
+
+    // ---- The hard-case corpus (`hard`).
+    /// A malformed `# n/a` or `# bound` declaration: the line, what is wrong, the line's text.
+    #[error("{origin}: line {line}: {problem}: `{text}`")]
+    Declaration { origin: String, line: usize, problem: &'static str, text: String },
+    #[error("two renders of the same input differ")]
+    NotDeterministic,
+    #[error("a `face` bound is for OOP's slice polygons")]
+    FaceBoundNotOop,
+    /// Over the declared max on the face pixels.
+    #[error("max {face_max:.4} on face pixels > the declared {max}: {error}")]
+    FacePixels { face_max: f64, max: f64, error: ImageError },
+    /// Away from the face pixels, outside the classification's bound.
+    #[error("away from the {faces} face pixels, outside the class bound ({violations}): {error}")]
+    AwayFromFaces { faces: usize, violations: String, error: ImageError },
+    /// Outside the (class or declared) tolerance: the bounds exceeded, then the error.
+    #[error("outside tolerance ({violations}): {error}")]
+    Tolerance { violations: String, error: ImageError },
+    /// The validation layer reported errors during the run.
+    #[error("{count} validation error(s)")]
+    Validation { count: u32 },
 
     // ---- The report's plots.
     #[error("no measured configuration")]

@@ -18,7 +18,9 @@
 //! of a box face, see `face_pixels`) and the classification's own bound holds on every other
 //! pixel, so a widened bound never hides a real miss elsewhere in the image.
 
+use super::StudyError;
 use crate::frame::{ImageError, RgbaImage, Tolerance};
+use crate::fsio::FileError;
 use crate::render::Renderer;
 use crate::scene::camera::{intersect_box, SlicePlanes};
 use crate::scene::{file, Classification, Prepared, Scene, Technique};
@@ -123,11 +125,17 @@ pub struct Declarations {
 }
 
 impl Declarations {
-    pub fn parse(text: &str) -> Result<Self, String> {
+    /// The declarations of a case file's text; `origin` names the file in errors.
+    pub fn parse(text: &str, origin: &str) -> Result<Self, StudyError> {
         let mut d = Self::default();
         for (n, line) in text.lines().enumerate() {
             let line = line.trim();
-            let bad = |what: &str| format!("line {}: {what}: `{line}`", n + 1);
+            let bad = |problem: &'static str| StudyError::Declaration {
+                origin: origin.to_string(),
+                line: n + 1,
+                problem,
+                text: line.to_string(),
+            };
             if let Some(rest) = line.strip_prefix("# n/a ") {
                 let (key, cells) = rest.split_once(':').ok_or_else(|| bad("`# n/a KEY: CELL...`"))?;
                 let cells: Vec<String> = cells.split_whitespace().map(str::to_string).collect();
@@ -253,25 +261,27 @@ fn check_one(
     shaders: &ShaderCompiler,
     scene: &Scene,
     declared: Option<&DeclaredBound>,
-) -> Result<(ImageError, Option<(usize, usize)>), String> {
+) -> Result<(ImageError, Option<(usize, usize)>), StudyError> {
     let errors_before = ctx.messages().errors();
-    let prep = Prepared::new(scene).map_err(|e| format!("prepare: {e:#}"))?;
-    let mut r = Renderer::new(ctx, shaders, scene, &prep).map_err(|e| format!("build: {e}"))?;
+    let prep = Prepared::new(scene).map_err(|source| StudyError::PrepareStep { step: "prepare", source })?;
+    let mut r =
+        Renderer::new(ctx, shaders, scene, &prep).map_err(|source| StudyError::RenderStep { step: "build", source })?;
     let a = r.render(ctx, scene);
     let b = r.render(ctx, scene);
     r.destroy(ctx);
-    let (a, b) = (a.map_err(|e| format!("render: {e}"))?, b.map_err(|e| format!("render: {e}"))?);
-    if let Some(p) = a.image.first_non_finite() {
-        return Err(format!("NaN/Inf in the GPU float target at {p:?}"));
+    let render = |source| StudyError::RenderStep { step: "render", source };
+    let (a, b) = (a.map_err(render)?, b.map_err(render)?);
+    if let Some(at) = a.image.first_non_finite() {
+        return Err(StudyError::NonFinite { what: "the GPU float target", at });
     }
     let identical = a.image.data.iter().zip(&b.image.data).all(|(x, y)| x.map(f32::to_bits) == y.map(f32::to_bits));
     if !identical {
-        return Err("two renders of the same input differ".into());
+        return Err(StudyError::NotDeterministic);
     }
     let r = crate::reference::render(scene, &prep);
     let reference = RgbaImage::from_f64(r.width, r.height, &r.rgba);
-    if let Some(p) = reference.first_non_finite() {
-        return Err(format!("NaN/Inf in the reference at {p:?}"));
+    if let Some(at) = reference.first_non_finite() {
+        return Err(StudyError::NonFinite { what: "the reference", at });
     }
     let e = a.image.error(&reference, 2.0 / 255.0);
     let (class_tol, _) = tolerance(scene.technique, scene.classification);
@@ -279,7 +289,7 @@ fn check_one(
     match declared {
         Some(d) if d.face => {
             if scene.technique != Technique::Oop {
-                return Err("a `face` bound is for OOP's slice polygons".into());
+                return Err(StudyError::FaceBoundNotOop);
             }
             // Face pixels: within the declared max. Every other pixel: the class bound (the
             // image with the face pixels taken from the reference).
@@ -298,27 +308,25 @@ fn check_one(
             faces = Some((face.iter().filter(|f| **f).count(), face_over));
             let max = d.max.unwrap_or(class_tol.max_abs);
             if face_max > max {
-                return Err(format!("max {face_max:.4} on face pixels > the declared {max}: {e}"));
+                return Err(StudyError::FacePixels { face_max, max, error: e });
             }
             let e_rest = rest.error(&reference, 2.0 / 255.0);
             let rest_tol = Tolerance { max_abs: class_tol.max_abs, ..d.over(class_tol) };
-            if let Some(v) = rest_tol.violations(&e_rest) {
-                return Err(format!(
-                    "away from the {} face pixels, outside the class bound ({v}): {e_rest}",
-                    face.iter().filter(|f| **f).count()
-                ));
+            if let Some(violations) = rest_tol.violations(&e_rest) {
+                let faces = face.iter().filter(|f| **f).count();
+                return Err(StudyError::AwayFromFaces { faces, violations, error: e_rest });
             }
         }
         _ => {
             let tol = declared.map_or(class_tol, |d| d.over(class_tol));
-            if let Some(v) = tol.violations(&e) {
-                return Err(format!("outside tolerance ({v}): {e}"));
+            if let Some(violations) = tol.violations(&e) {
+                return Err(StudyError::Tolerance { violations, error: e });
             }
         }
     }
     let new_errors = ctx.messages().errors() - errors_before;
     if new_errors > 0 {
-        return Err(format!("{new_errors} validation error(s)"));
+        return Err(StudyError::Validation { count: new_errors });
     }
     Ok((e, faces))
 }
@@ -328,8 +336,8 @@ fn check_one(
 pub fn run_case(ctx: &Context, shaders: &ShaderCompiler, path: &Path) -> Vec<CaseResult> {
     let case = path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
     let declared = std::fs::read_to_string(path)
-        .map_err(|e| format!("{}: cannot be read: {e}", path.display()))
-        .and_then(|t| Declarations::parse(&t).map_err(|e| format!("{}: {e}", path.display())));
+        .map_err(|source| StudyError::File(FileError::Read { path: path.to_path_buf(), source }))
+        .and_then(|t| Declarations::parse(&t, &path.display().to_string()));
     let mut out = Vec::new();
     for &technique in TECHNIQUES {
         for &classification in CLASSIFICATIONS {
@@ -339,7 +347,7 @@ pub fn run_case(ctx: &Context, shaders: &ShaderCompiler, path: &Path) -> Vec<Cas
             ];
             let mut declared_bound = None;
             let status = match &declared {
-                Err(e) => Status::Fail(e.clone()),
+                Err(e) => Status::Fail(e.to_string()),
                 Ok(d) => {
                     let na = d.not_applicable_key(technique, classification);
                     declared_bound = d.bound(technique, classification).cloned();
@@ -367,7 +375,7 @@ pub fn run_case(ctx: &Context, shaders: &ShaderCompiler, path: &Path) -> Vec<Cas
                                 });
                                 continue;
                             }
-                            Err(m) => Status::Fail(m),
+                            Err(e) => Status::Fail(e.to_string()),
                         },
                     }
                 }
@@ -392,8 +400,8 @@ pub fn expected_cells(cases: &[PathBuf]) -> (usize, usize) {
     let total = cases.len() * TECHNIQUES.len() * CLASSIFICATIONS.len();
     let na = cases
         .iter()
-        .filter_map(|p| std::fs::read_to_string(p).ok())
-        .filter_map(|t| Declarations::parse(&t).ok())
+        .filter_map(|p| std::fs::read_to_string(p).ok().map(|t| (p, t)))
+        .filter_map(|(p, t)| Declarations::parse(&t, &p.display().to_string()).ok())
         .map(|d| d.not_applicable_count())
         .sum();
     (total, na)
@@ -515,6 +523,7 @@ mod tests {
         let d = Declarations::parse(
             "# a comment\n# n/a accel.leaping: oop/* iom/* ios/post\n# bound oop/iso max=1.0 face: a reason long enough\n\
              # bound */pre rmse=0.04 pct=20: another reason here\nsamples = 3\n",
+            "t.toml",
         )
         .unwrap();
         assert_eq!(d.not_applicable_key(Technique::Oop, Classification::MultiIso), Some("accel.leaping"));
@@ -526,16 +535,23 @@ mod tests {
         let b = d.bound(Technique::Iom, Classification::Pre).unwrap();
         assert_eq!((b.rmse, b.pct, b.max, b.face), (Some(0.04), Some(20.0), None, false));
         assert!(d.bound(Technique::Ios, Classification::Iso).is_none());
-        // Malformed declarations are errors, never ignored.
-        for bad in [
-            "# n/a accel.leaping\n",
-            "# n/a : oop/*\n",
-            "# bound oop/iso max=x: reason long enough\n",
-            "# bound oop/iso max=1: short\n",
-            "# bound oop/iso face: a reason long enough\n",
-            "# bound oop/iso max=1 wide: a reason long enough\n",
+        // Malformed declarations are errors, never ignored: each names the file, the line, what
+        // is wrong and the line as written.
+        for (bad, problem) in [
+            ("# n/a accel.leaping\n", "`# n/a KEY: CELL...`"),
+            ("# n/a : oop/*\n", "`# n/a KEY: CELL...` needs a key and cells"),
+            ("# bound oop/iso max=x: reason long enough\n", "expected rmse=X, max=X, pct=X or face"),
+            ("# bound oop/iso max=1: short\n", "a bound needs its reason"),
+            ("# bound oop/iso face: a reason long enough\n", "`face` widens max=X"),
+            ("# bound oop/iso max=1 wide: a reason long enough\n", "expected rmse=X, max=X, pct=X or face"),
         ] {
-            assert!(Declarations::parse(bad).is_err(), "{bad}");
+            let e = Declarations::parse(&format!("samples = 3\n{bad}"), "t.toml").unwrap_err();
+            assert!(
+                matches!(&e, StudyError::Declaration { line: 2, problem: p, text, .. }
+                    if *p == problem && text == bad.trim()),
+                "{bad}: {e:?}"
+            );
+            assert_eq!(e.to_string(), format!("t.toml: line 2: {problem}: `{}`", bad.trim()));
         }
     }
 }
