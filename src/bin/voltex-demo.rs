@@ -60,6 +60,7 @@ fn main() -> ExitCode {
         for w in &warnings {
             eprintln!("warning: {w}");
         }
+        // One message: a ScriptError's text includes its cause, which `{:#}` would repeat.
         let keys = controls::parse_script(cli.keys.as_deref().unwrap_or("")).map_err(anyhow::Error::msg)?;
         if !(cli.print_every.is_finite() && cli.print_every > 0.0) {
             anyhow::bail!("--print-every {}: must be a positive number of seconds", cli.print_every);

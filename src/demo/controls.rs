@@ -249,22 +249,37 @@ pub const KEYS: &[&str] = &[
     "Escape",
 ];
 
+/// A `--keys` script that does not parse: the pair as written (`pair`) and what is wrong in it.
+/// The message includes its cause's text.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ScriptError {
+    #[error("--keys: `{pair}` is not FRAME:KEY (e.g. 10:c)")]
+    NotFrameKey { pair: String },
+    #[error("--keys: `{frame}` in `{pair}` is not a frame number ({source})")]
+    BadFrame { frame: String, pair: String, source: std::num::ParseIntError },
+    #[error("--keys: `{pair}` names no key")]
+    NoKey { pair: String },
+    #[error("--keys: `{key}` in `{pair}` is not a control; the keys are {} (see --help)", KEYS.join(" "))]
+    UnknownKey { key: String, pair: String },
+}
+
 /// Parse `--keys`: comma-separated `FRAME:KEY` pairs, e.g. "10:2,20:3,30:c".
-pub fn parse_script(text: &str) -> Result<Vec<(u64, String)>, String> {
+pub fn parse_script(text: &str) -> Result<Vec<(u64, String)>, ScriptError> {
     text.split(',')
         .filter(|p| !p.trim().is_empty())
         .map(|p| {
-            let (f, k) =
-                p.trim().split_once(':').ok_or_else(|| format!("--keys: `{p}` is not FRAME:KEY (e.g. 10:c)"))?;
-            let frame = f.parse::<u64>().map_err(|e| format!("--keys: `{f}` in `{p}` is not a frame number ({e})"))?;
+            let pair = || p.to_string();
+            let (f, k) = p.trim().split_once(':').ok_or_else(|| ScriptError::NotFrameKey { pair: pair() })?;
+            let frame = f.parse::<u64>().map_err(|source| ScriptError::BadFrame {
+                frame: f.to_string(),
+                pair: pair(),
+                source,
+            })?;
             if k.is_empty() {
-                return Err(format!("--keys: `{p}` names no key"));
+                return Err(ScriptError::NoKey { pair: pair() });
             }
             if !KEYS.contains(&k) {
-                return Err(format!(
-                    "--keys: `{k}` in `{p}` is not a control; the keys are {} (see --help)",
-                    KEYS.join(" ")
-                ));
+                return Err(ScriptError::UnknownKey { key: k.to_string(), pair: pair() });
             }
             Ok((frame, k.to_string()))
         })
@@ -382,9 +397,16 @@ mod tests {
     #[test]
     fn scripts_parse_and_bad_ones_say_why() {
         assert_eq!(parse_script("10:2, 20:c").unwrap(), vec![(10, "2".into()), (20, "c".into())]);
-        assert!(parse_script("10").unwrap_err().contains("FRAME:KEY"));
-        assert!(parse_script("x:c").unwrap_err().contains("frame number"));
-        assert!(parse_script("1:zz").unwrap_err().contains("`zz`"));
+        let e = parse_script("10").unwrap_err();
+        assert_eq!(e, ScriptError::NotFrameKey { pair: "10".into() });
+        assert!(e.to_string().contains("FRAME:KEY"), "{e}");
+        let e = parse_script("x:c").unwrap_err();
+        assert!(matches!(&e, ScriptError::BadFrame { frame, pair, .. } if frame == "x" && pair == "x:c"), "{e:?}");
+        assert!(e.to_string().contains("frame number"), "{e}");
+        assert_eq!(parse_script("1:").unwrap_err(), ScriptError::NoKey { pair: "1:".into() });
+        let e = parse_script("1:zz").unwrap_err();
+        assert_eq!(e, ScriptError::UnknownKey { key: "zz".into(), pair: "1:zz".into() });
+        assert!(e.to_string().contains("`zz`"), "{e}");
         let mut s = Scene { samples: 65536, ..Scene::default() };
         s = apply(&s, "]");
         assert_eq!(s.samples, 65536, "] at the top of the range stays there");
