@@ -62,6 +62,31 @@ fn every_technique_and_soft_region_classification_matches_the_twin() {
     effect_everywhere_of(&["dmf = \"fireball\"\nbias = 0.3\ngain = 0.7", "dmf = \"fur\"\nfrequency = 24.0"]);
 }
 
+/// The mixed mode (Sect. 4.3.5): the lit iso-surface at r_i inside the soft region, per
+/// sample when post-classified, placed in its slab by Eq 3.7 when pre-integrated.
+#[test]
+fn the_mixed_mode_matches_the_twin_everywhere() {
+    effect_everywhere_of(&[
+        "dmf = \"fireball\"\nsurface = true\nr_o = 0.52",
+        "dmf = \"fur\"\nfrequency = 24.0\nsurface = true",
+    ]);
+}
+
+/// The surface is really there: with it, the centre of the frame is the lit surface colour
+/// (opaque), without it the soft region's colour shows through.
+#[test]
+fn the_mixed_mode_draws_an_opaque_surface() {
+    with_gpu(|ctx, sh| {
+        let with = scene("ios", "pre", "dmf = \"fur\"\nfrequency = 24.0\nsurface = true");
+        let without = scene("ios", "pre", "dmf = \"fur\"\nfrequency = 24.0");
+        let (pw, po) = (Prepared::new(&with).unwrap(), Prepared::new(&without).unwrap());
+        let (a, b) = (gpu_render(ctx, sh, &with, &pw).image, gpu_render(ctx, sh, &without, &po).image);
+        let centre = |img: &voltex::frame::RgbaImage| img.data[(32 * img.width + 32) as usize];
+        assert!(centre(&a)[3] > 0.999, "the surface is opaque: {:?}", centre(&a));
+        assert!(centre(&b)[3] < 0.999, "fur alone lets light through: {:?}", centre(&b));
+    });
+}
+
 fn effect_everywhere_of(routes: &[&str]) {
     with_gpu(|ctx, sh| {
         for technique in ["ios", "oop", "iom"] {
@@ -96,6 +121,7 @@ fn leaping_up_to_the_soft_region_leaves_the_image_unchanged() {
             "dmf = \"fireball\"\nr_o = 0.57",
             "dmf = \"fur\"\nfrequency = 24.0\nr_o = 0.57",
             "dmf = \"none\"\nbias = 0.8\nr_o = 0.57",
+            "dmf = \"fireball\"\nr_o = 0.57\nsurface = true",
         ] {
             let plain = scene("ios", "post", dmf);
             let leap = parse(

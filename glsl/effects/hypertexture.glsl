@@ -70,7 +70,18 @@ float ht_filament(vec3 surface) {
     return ht_gain(0.9, ht_bias(0.3, n));
 }
 
+#if HYPERTEXTURE_SURFACE
+// The mixed mode (Sect. 4.3.5): samples at or inside r_i are the solid, which the shared
+// library lights as an opaque iso-surface (lib/sample.glsl, DENSITY_SOLID).
+#define DENSITY_SOLID 2.0
+#define SOLID_LEVEL E.hypertexture.r_i
+#define SOLID_COLOR E.hypertexture.surface_color
+#endif
+
 float hypertexture_density(float s, vec3 p) {
+#if HYPERTEXTURE_SURFACE
+    if (s >= E.hypertexture.r_i) return DENSITY_SOLID + s;
+#endif
     float d = ht_shaped(s);
     float h;
 #if HYPERTEXTURE_DMF_NONE

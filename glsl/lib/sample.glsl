@@ -56,22 +56,30 @@ Sample make_sample(vec4 v, vec3 tc, vec3 view) {
     return x;
 }
 
+#if SURFACE_LIT
+#define SURFACE_LIT_B true
+#else
+#define SURFACE_LIT_B false
+#endif
+
 // The surface stages for colour c (non-associated RGBA) of the sample texel v at tc:
 // albedo, the normal (`side` -1 on a back face) and its stage, Blinn-Phong with the half
-// vector h where the classification lights, shade.
-vec4 surface_color(vec4 c, vec4 v, vec3 tc, vec3 view, vec3 h, float side) {
+// vector h where `lit` (a compile-time constant at every call), shade.
+vec4 surface_stages(vec4 c, vec4 v, vec3 tc, vec3 view, vec3 h, float side, bool lit) {
 #if HAS_SURFACE_STAGE
     Sample x = make_sample(v, tc, view);
 #endif
 #if HAS_STAGE_ALBEDO
     c = effect_albedo(c, x);
 #endif
-#if SURFACE_LIT
-    vec3 n = oriented_normal(v, view, side);
+#if SURFACE_LIT || defined(DENSITY_SOLID)
+    if (lit) {
+        vec3 n = oriented_normal(v, view, side);
 #if HAS_STAGE_NORMAL
-    n = effect_normal(n, x);
+        n = effect_normal(n, x);
 #endif
-    c.rgb = blinn_phong_h(c.rgb, n, P.light_dir, h);
+        c.rgb = blinn_phong_h(c.rgb, n, P.light_dir, h);
+    }
 #endif
 #if HAS_STAGE_SHADE
     c = effect_shade(c, x);
@@ -79,11 +87,33 @@ vec4 surface_color(vec4 c, vec4 v, vec3 tc, vec3 view, vec3 h, float side) {
     return c;
 }
 
+// The surface stages, lit where the classification lights.
+vec4 surface_color(vec4 c, vec4 v, vec3 tc, vec3 view, vec3 h, float side) {
+    return surface_stages(c, v, tc, view, h, side, SURFACE_LIT_B);
+}
+
+#ifdef DENSITY_SOLID
+// An effect's solid interior (hypertexture's mixed mode, thesis Sect. 4.3.5, Figs 4.16,
+// 4.18, 4.20, 4.22): its density stage returns DENSITY_SOLID + the stored scalar at or inside
+// the surface SOLID_LEVEL; the library draws it as an opaque iso-surface in SOLID_COLOR,
+// lit with the stored gradient whatever the classification lights.
+bool is_solid(vec4 v) {
+    return SCALAR(v) >= DENSITY_SOLID;
+}
+
+vec4 solid_sample(vec4 v, vec3 tc, vec3 view, vec3 h) {
+    return vec4(surface_stages(vec4(SOLID_COLOR, 1.0), v, tc, view, h, 1.0, true).rgb, 1.0);
+}
+#endif
+
 #if CLASSIFY_POST
 // Post-classification of one sample (Fig 3.39): the TF, opacity correction (Eq 2.20), then
 // the surface stages. Non-associated RGB with the corrected opacity; alpha 0 where the TF
 // is transparent.
 vec4 classify_sample(vec4 v, vec3 tc, vec3 view, vec3 h) {
+#ifdef DENSITY_SOLID
+    if (is_solid(v)) return solid_sample(v, tc, view, h);
+#endif
     vec4 c = tf_lookup(SCALAR(v));
     c.a = correct_opacity(c.a, P.opacity_ratio);
     if (c.a <= 0.0) return vec4(0.0);
@@ -107,6 +137,20 @@ vec4 shade_iso(vec4 v, vec3 tc, vec3 view) {
 // Lit with the gradient blended at the slab centre; the surface stages see the slab's
 // colour divided by its opacity there, and the result is associated again.
 vec4 classify_slab(vec4 vf, vec4 vb, vec3 tcf, vec3 tcb, vec3 view) {
+#ifdef DENSITY_SOLID
+    // A slab that reaches the solid shows its surface, placed by Eq 3.7 on the stored
+    // scalars (the front's is fetched again: the density stage replaced it), and not the
+    // soft region, so that the two do not overlap (Sect. 4.3.4, the slab iso-surface method).
+    if (is_solid(vf) || is_solid(vb)) {
+        float w = 0.0;
+        if (!is_solid(vf)) {
+            float sf = SCALAR(texture(volume_tex, tcf));
+            float sb = SCALAR(vb) - DENSITY_SOLID;
+            w = sb > sf ? clamp((SOLID_LEVEL - sf) / (sb - sf), 0.0, 1.0) : 1.0;
+        }
+        return solid_sample(mix(vf, vb, w), mix(tcf, tcb, w), view, half_vector(P.light_dir, view));
+    }
+#endif
     vec4 c = texture(preint_tex, preint_uv(SCALAR(vf), SCALAR(vb)));
     if (c.a <= 0.0) return vec4(0.0);
 #if HAS_SURFACE_STAGE

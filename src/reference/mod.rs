@@ -47,6 +47,8 @@ struct Setup<'a> {
     planes: SlicePlanes,
     /// Leaping: the distance field, the margin, one voxel, and Eq 3.4's threshold rule.
     leap: Option<(&'a [f32], f64, f64, bool)>,
+    /// An effect's solid interior (`Twin::solid`): its surface's stored scalar and colour.
+    solid: Option<(f64, [f64; 3])>,
 }
 
 /// Blinn-Phong as in thesis Eq 3.9, I = Ia + Id Il (N.L) + Il (N.H)^m, with the material
@@ -195,6 +197,36 @@ impl Setup<'_> {
         }
     }
 
+    fn is_solid(&self, f: &Fetched) -> bool {
+        self.solid.is_some() && f.s >= effects::SOLID
+    }
+
+    /// The lit, opaque surface of an effect's solid interior at a fetch (twin of
+    /// `solid_sample` in glsl/lib/sample.glsl), its stored gradient g.
+    fn solid_sample(&self, p: DVec3, s: f64, g: DVec3, v: DVec3) -> [f64; 4] {
+        let (_, col) = self.solid.expect("a solid");
+        let c = self.surface([col[0], col[1], col[2], 1.0], p, s, g, v, 1.0, true);
+        [c[0], c[1], c[2], 1.0]
+    }
+
+    /// A slab that reaches the solid (twin of `classify_slab` with DENSITY_SOLID): its
+    /// surface placed by Eq 3.7 on the stored scalars.
+    fn solid_slab(&self, ff: &Fetched, fb: &Fetched, pf: DVec3, pb: DVec3, v: DVec3) -> [f64; 4] {
+        let (level, _) = self.solid.expect("a solid");
+        let w = if self.is_solid(ff) {
+            0.0
+        } else {
+            let (sf, sb) = (self.scalar(ff.at), fb.s - effects::SOLID);
+            if sb > sf {
+                ((level - sf) / (sb - sf)).clamp(0.0, 1.0)
+            } else {
+                1.0
+            }
+        };
+        let g = self.gradient_at(ff) * (1.0 - w) + self.gradient_at(fb) * w;
+        self.solid_sample(pf + (pb - pf) * w, ff.s + (fb.s - ff.s) * w, g, v)
+    }
+
     fn ray(&self, px: u32, py: u32) -> ([f64; 4], u32) {
         let s = self.scene;
         let (o, d) = self.frame.ray(px, py, s.width(), s.height());
@@ -242,6 +274,10 @@ impl Setup<'_> {
                     i += 1;
                     taken += 1;
                     let f = self.fetch(p);
+                    if self.is_solid(&f) {
+                        composite(self.solid_sample(p, f.s, self.gradient_at(&f), v));
+                        break;
+                    }
                     let c = self.tf.lookup(f.s);
                     let a = correct_opacity(c[3], self.ratio);
                     if a <= 0.0 {
@@ -285,6 +321,10 @@ impl Setup<'_> {
                 for &(pf, pb) in &slabs {
                     taken += 1;
                     let (ff, fb) = (self.fetch(pf), self.fetch(pb));
+                    if self.is_solid(&ff) || self.is_solid(&fb) {
+                        composite(self.solid_slab(&ff, &fb, pf, pb, v));
+                        break;
+                    }
                     let c = preint::slab_exact(self.tf, ff.s, fb.s, self.ratio, 16);
                     if c[3] > 0.0 {
                         let g = if lit { 0.5 * (self.gradient_at(&ff) + self.gradient_at(&fb)) } else { DVec3::ZERO };
@@ -349,7 +389,10 @@ pub fn render(scene: &Scene, prep: &Prepared) -> Image {
     let e = prep.field.box_extent();
     let half = DVec3::new(e[0], e[1], e[2]) * 0.5;
     let frame = scene.camera.frame(scene.width(), scene.height());
+    let instances = effects::instances(scene, &prep.effect_textures);
+    let solid = instances.iter().find_map(|e| e.twin.solid());
     let setup = Setup {
+        solid,
         scene,
         field: &prep.field,
         normals: prep.normals.as_deref(),
@@ -360,7 +403,7 @@ pub fn render(scene: &Scene, prep: &Prepared) -> Image {
         step: scene.step(),
         ratio: scene.step() / prep.field.reference_step(),
         light_dir: frame.view_to_world(scene.light.direction),
-        effects: effects::instances(scene, &prep.effect_textures),
+        effects: instances,
         time: scene.time,
         isos: scene.sorted_isos_f32(),
         planes: SlicePlanes::new(&frame, half.length(), scene.step()),

@@ -138,7 +138,9 @@ impl Scene {
 
     /// Whether the volume texture needs gradients: lit post-classification and iso-surfaces.
     pub fn needs_gradient(&self) -> bool {
-        self.lighting || matches!(self.classification, Classification::Iso | Classification::MultiIso)
+        self.lighting
+            || matches!(self.classification, Classification::Iso | Classification::MultiIso)
+            || effects::needs_gradient(self)
     }
 
     /// The iso-surfaces with their values rounded to float32, as the GPU and its tables

@@ -175,6 +175,7 @@ pub const DEF: EffectDef = EffectDef {
     check,
     uniforms: super::same_uniforms,
     leap_level: super::no_leap_level,
+    gradient: super::no_gradient,
     converged: &[("noise", "local")],
     twin,
 };

@@ -44,6 +44,7 @@ pub const DEF: EffectDef = EffectDef {
     check: no_check,
     uniforms: same_uniforms,
     leap_level: super::no_leap_level,
+    gradient: super::no_gradient,
     converged: &[],
     twin,
 };

@@ -12,7 +12,11 @@
 //! shader (Sect. 4.1.2, one 1D permutation texture); its domain moves with scene time
 //! (Eq 4.15's translation). Every DMF but melt and Perlin's fire is 0 outside r_o, so
 //! distance leaping toward r_o stays exact (Sect. 4.3.6); those two look the volume up
-//! again at a displaced position and refuse it. GLSL: glsl/effects/hypertexture.glsl.
+//! again at a displaced position and refuse it. With `surface` (the mixed mode, Sect. 4.3.5)
+//! samples at or inside r_i are marked solid (SOLID + the stored scalar) and the shared
+//! library draws them as a lit, opaque iso-surface: per sample when post-classified (Figs
+//! 4.16, 4.20), placed in its slab by Eq 3.7 when pre-integrated (Figs 4.18, 4.22).
+//! GLSL: glsl/effects/hypertexture.glsl.
 
 use super::{EffectDef, ParamDef, ParamKind, Stage, TextureData, TextureDecl, Twin, Values};
 use crate::noise;
@@ -86,6 +90,17 @@ const PARAMS: &[ParamDef] = &[
         name: "melt_direction",
         kind: ParamKind::Enum { default: "up", options: &["up", "down"] },
         doc: "melt: 1 + noise(p) (up) or 1 - noise(p) (down)",
+    },
+    ParamDef {
+        name: "surface",
+        kind: ParamKind::Bool { default: false },
+        doc: "the mixed mode (Sect. 4.3.5): the inner surface r_i is a lit, opaque iso-surface inside the soft \
+              region (pre-integrated: placed in its slab by Eq 3.7, so the two do not overlap)",
+    },
+    ParamDef {
+        name: "surface_color",
+        kind: ParamKind::Color { default: [0.9, 0.85, 0.75] },
+        doc: "the colour of that surface, lit by Blinn-Phong with the field's gradient",
     },
     ParamDef {
         name: "curl",
@@ -164,8 +179,14 @@ pub fn object_density(s: f64, ri: f64, ro: f64) -> f64 {
     }
 }
 
+fn gradient(v: &Values) -> bool {
+    v.boolean("surface")
+}
+
 struct Hypertexture {
     dmf: &'static str,
+    /// The mixed mode's surface colour, where `surface` is on.
+    surface: Option<[f64; 3]>,
     ri: f64,
     ro: f64,
     bias: f64,
@@ -213,7 +234,14 @@ impl Hypertexture {
 }
 
 impl Twin for Hypertexture {
+    fn solid(&self) -> Option<(f64, [f64; 3])> {
+        self.surface.map(|c| (self.ri as f32 as f64, c))
+    }
+
     fn density(&self, s: f64, p: DVec3, time: f64, field: &dyn Fn(DVec3) -> f64) -> f64 {
+        if self.surface.is_some() && s >= self.ri as f32 as f64 {
+            return super::SOLID + s;
+        }
         let d = self.shaped(s);
         let h = match self.dmf {
             "none" => d,
@@ -244,6 +272,7 @@ impl Twin for Hypertexture {
 fn twin(v: &Values, _: &[Arc<TextureData>]) -> Box<dyn Twin> {
     Box::new(Hypertexture {
         dmf: v.choice("dmf"),
+        surface: v.boolean("surface").then(|| v.vec3("surface_color")),
         ri: v.float("r_i"),
         ro: v.float("r_o"),
         bias: v.float("bias"),
@@ -272,6 +301,7 @@ pub const DEF: EffectDef = EffectDef {
     check,
     uniforms: gpu_uniforms,
     leap_level,
+    gradient,
     converged: &[],
     twin,
 };

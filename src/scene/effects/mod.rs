@@ -118,7 +118,17 @@ pub trait Twin: Send + Sync {
     fn shade(&self, c: [f64; 4], _x: &SampleCtx) -> [f64; 4] {
         c
     }
+    /// A density stage that marks a solid interior (GLSL `DENSITY_SOLID`: it returns
+    /// SOLID + the stored scalar there): the stored scalar of its surface and the colour the
+    /// library lights it in. None: no solid.
+    fn solid(&self) -> Option<(f64, [f64; 3])> {
+        None
+    }
 }
+
+/// What a density stage adds to the stored scalar where it marks its solid interior (GLSL
+/// DENSITY_SOLID): above any density the TF sees.
+pub const SOLID: f64 = 2.0;
 
 pub struct EffectDef {
     pub kind: &'static str,
@@ -147,6 +157,9 @@ pub struct EffectDef {
     /// boundary r_o), so distance leaping toward the region where the field reaches it
     /// skips only transparent samples and stays exact. None: the effect refuses leaping.
     pub leap_level: fn(&Values) -> Option<f64>,
+    /// Whether the effect needs the stored gradient even where the scene does not light (it
+    /// lights a surface of its own: hypertexture's mixed mode).
+    pub gradient: fn(&Values) -> bool,
     /// Parameter values of the converged render the study measures error against: the
     /// exact form an approximation stands for (a pre-computed noise block -> local noise).
     pub converged: &'static [(&'static str, &'static str)],
@@ -207,6 +220,15 @@ pub fn same_uniforms(v: &Values, _time: f64) -> Values {
 
 pub fn no_leap_level(_: &Values) -> Option<f64> {
     None
+}
+
+pub fn no_gradient(_: &Values) -> bool {
+    false
+}
+
+/// Whether an effect of the scene needs the stored gradient (`EffectDef::gradient`).
+pub fn needs_gradient(scene: &Scene) -> bool {
+    active(scene).iter().any(|a| (a.def.gradient)(&a.values))
 }
 
 pub fn no_check(_: &Values) -> Result<(), (&'static str, String)> {

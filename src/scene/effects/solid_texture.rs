@@ -271,6 +271,7 @@ pub const DEF: EffectDef = EffectDef {
     check,
     uniforms: gpu_uniforms,
     leap_level: super::no_leap_level,
+    gradient: super::no_gradient,
     converged: &[("noise", "local")],
     twin,
 };
