@@ -9,22 +9,13 @@
 #define NOISE_PERM_SAMPLER hypertexture_perm
 #endif
 #include "lib/noise.glsl"
+#include "lib/user_prelude.glsl"
 
 // Central-difference step of the field gradient fur projects along, world units (the
 // twin's GRADIENT_STEP).
 const float HT_GRADIENT_STEP = 1.0 / 512.0;
 // The offset between the three noise lattices of curly fur's noise vector (Eq 4.10's sigma).
 const vec3 HT_CURL_SIGMA = vec3(31.0, 67.0, 113.0);
-
-// Eq 2.28: bias_b(x) = x^(ln b / ln 1/2), x in [0, 1].
-float ht_bias(float b, float x) {
-    return pow(clamp(x, 0.0, 1.0), log(b) / log(0.5));
-}
-
-// Eq 2.29, gain_g built from two bias curves.
-float ht_gain(float g, float x) {
-    return x < 0.5 ? 0.5 * ht_bias(1.0 - g, 2.0 * x) : 1.0 - 0.5 * ht_bias(1.0 - g, 2.0 - 2.0 * x);
-}
 
 // Eq 4.6 on the field's scalar (high inside): 1 at or above r_i, 0 at or below r_o, linear
 // between; a zero-width soft region (r_i = r_o) is the binary segmentation.
@@ -38,7 +29,7 @@ float ht_object_density(float s) {
 
 // D(p) shaped by the scene's bias and gain.
 float ht_shaped(float s) {
-    return ht_gain(E.hypertexture.gain, ht_bias(E.hypertexture.bias, ht_object_density(s)));
+    return gain(E.hypertexture.gain, bias(E.hypertexture.bias, ht_object_density(s)));
 }
 
 // The stored scalar at world position p (the DMFs that look the volume up again).
@@ -52,13 +43,18 @@ vec3 ht_domain(vec3 p) {
     return p * E.hypertexture.frequency + E.hypertexture.offset;
 }
 
+// The field's gradient at p by central differences (scalar per world unit).
+vec3 ht_gradient(vec3 p) {
+    float h = HT_GRADIENT_STEP;
+    return vec3(ht_field(p + vec3(h, 0, 0)) - ht_field(p - vec3(h, 0, 0)),
+                ht_field(p + vec3(0, h, 0)) - ht_field(p - vec3(0, h, 0)),
+                ht_field(p + vec3(0, 0, h)) - ht_field(p - vec3(0, 0, h))) / (2.0 * h);
+}
+
 // p projected along the field's gradient onto the inner surface r_i (one Newton step on the
 // distance field): where a hair filament through p grows from (Eq 4.9).
 vec3 ht_project(vec3 p, float s) {
-    float h = HT_GRADIENT_STEP;
-    vec3 g = vec3(ht_field(p + vec3(h, 0, 0)) - ht_field(p - vec3(h, 0, 0)),
-                  ht_field(p + vec3(0, h, 0)) - ht_field(p - vec3(0, h, 0)),
-                  ht_field(p + vec3(0, 0, h)) - ht_field(p - vec3(0, 0, h))) / (2.0 * h);
+    vec3 g = ht_gradient(p);
     float m = length(g);
     if (m < 1e-6) return p;
     return p + g / m * clamp((E.hypertexture.r_i - s) / m, -1.0, 1.0);
@@ -67,7 +63,7 @@ vec3 ht_project(vec3 p, float s) {
 // Fur's filament density at the surface point below q (Eq 4.9's gain_0.9(bias_0.3(noise))).
 float ht_filament(vec3 surface) {
     float n = 0.5 + 0.5 * noise3(ht_domain(surface));
-    return ht_gain(0.9, ht_bias(0.3, n));
+    return gain(0.9, bias(0.3, n));
 }
 
 #if HYPERTEXTURE_SURFACE
@@ -122,8 +118,17 @@ float hypertexture_density(float s, vec3 p) {
     if (d > 0.0) {
         vec3 q = ht_domain(p);
         vec3 nv = vec3(noise3(q - HT_CURL_SIGMA), noise3(q), noise3(q + HT_CURL_SIGMA));
-        vec3 pc = p + ht_gain(0.8, 1.0 - d) * E.hypertexture.curl * nv;
+        vec3 pc = p + gain(0.8, 1.0 - d) * E.hypertexture.curl * nv;
         h = ht_filament(ht_project(pc, ht_field(pc))) * d;
+    }
+#elif HYPERTEXTURE_DMF_FILE
+    // The user's DMF (src/scene/effects/user_glsl.rs): D shaped, the position, the stored
+    // scalar, the field's unit gradient (zero where flat) and the scene time, in the soft
+    // region and inside.
+    h = 0.0;
+    if (d > 0.0) {
+        vec3 g = ht_gradient(p);
+        h = dmf(d, p, s, length(g) > 1e-6 ? normalize(g) : vec3(0.0), P.time);
     }
 #endif
     return clamp(h, 0.0, 1.0);

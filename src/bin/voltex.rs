@@ -460,7 +460,10 @@ fn render(a: &RenderArgs) -> Result<()> {
             );
         }
     }
-    if a.compare || a.reference_out.is_some() {
+    let missing_twin = voltex::reference::missing_twin(&scene, &prep);
+    if let (true, Some(why)) = (a.compare || a.reference_out.is_some(), &missing_twin) {
+        out!("reference: {why}");
+    } else if a.compare || a.reference_out.is_some() {
         let t = std::time::Instant::now();
         let r = voltex::reference::render(&scene, &prep);
         let reference = RgbaImage::from_f64(r.width, r.height, &r.rgba);

@@ -384,6 +384,12 @@ pub fn full_ray_samples(scene: &Scene, prep: &Prepared) -> Vec<u32> {
     out
 }
 
+/// Why the reference cannot stand for the GPU on `scene` (an effect without an f64 twin:
+/// user GLSL), in one line; None: it can.
+pub fn missing_twin(scene: &Scene, prep: &Prepared) -> Option<String> {
+    effects::instances(scene, &prep.effect_textures).iter().find_map(|e| e.twin.missing())
+}
+
 /// Render `scene` on the CPU in f64.
 pub fn render(scene: &Scene, prep: &Prepared) -> Image {
     let e = prep.field.box_extent();

@@ -35,6 +35,13 @@ pub fn shader_compiler(sources: Sources) -> Result<ShaderCompiler, VkError> {
             bindings::EFFECT_PARAMS,
             bindings::FIRST_EFFECT_TEXTURE,
         )),
+        "generated/user_functions.glsl" => {
+            let get = |k: &str| variant.defines.get(k).map(String::as_str).unwrap_or("");
+            Some(
+                effects::glsl::user_noise_perm(get("EFFECTS"), bindings::FIRST_EFFECT_TEXTURE)
+                    .and_then(|perm| effects::user_glsl::generated(get("USER_SOURCES"), perm)),
+            )
+        }
         _ => None,
     })))
 }

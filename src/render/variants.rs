@@ -30,5 +30,8 @@ pub fn classification_defines(fs: Variant, scene: &Scene) -> Variant {
     if let Some(list) = effects::effects_define(scene) {
         fs = fs.define("EFFECTS", list);
     }
+    if let Some(sources) = effects::user_sources_define(scene) {
+        fs = fs.define("USER_SOURCES", sources);
+    }
     fs
 }

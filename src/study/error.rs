@@ -117,6 +117,9 @@ pub enum StudyError {
     Validation { count: u32 },
 
     // ---- The report's plots.
+    /// An effect of the configuration has no f64 twin (user GLSL): no error can be measured.
+    #[error("{0}")]
+    NoTwin(String),
     #[error("no measured configuration")]
     NothingToPlot,
     #[error(transparent)]

@@ -278,6 +278,9 @@ fn check_one(
     if !identical {
         return Err(StudyError::NotDeterministic);
     }
+    if let Some(why) = crate::reference::missing_twin(scene, &prep) {
+        return Err(StudyError::NoTwin(why));
+    }
     let r = crate::reference::render(scene, &prep);
     let reference = RgbaImage::from_f64(r.width, r.height, &r.rgba);
     if let Some(at) = reference.first_non_finite() {

@@ -412,6 +412,9 @@ fn measure(
     if let Some(p) = last.image.first_non_finite() {
         return Err(StudyError::NonFinite { what: "the output", at: p });
     }
+    if let Some(why) = crate::reference::missing_twin(scene, &prep) {
+        return Err(StudyError::NoTwin(why));
+    }
     let reference = crate::reference::render(scene, &prep);
     let same = RgbaImage::from_f64(reference.width, reference.height, &reference.rgba);
     let ref_img = match s.reference {

@@ -28,6 +28,22 @@ fn stage_signature(s: Stage) -> [&'static str; 4] {
     }
 }
 
+/// The noise permutation texture of the first effect that names user GLSL, with its
+/// binding (as `generated_glsl` numbers them): what user GLSL's noise reads.
+pub fn user_noise_perm(define: &str, first_texture_binding: u32) -> Result<Option<(String, u32)>, String> {
+    let mut binding = first_texture_binding;
+    for a in parse_define(define)? {
+        let sources = a.def.params.iter().any(|p| p.is_source());
+        for t in a.textures() {
+            if sources && t.name.ends_with("_perm") {
+                return Ok(Some((t.name, binding)));
+            }
+            binding += 1;
+        }
+    }
+    Ok(None)
+}
+
 /// `params_binding`: the binding of the `EffectParams` block; effect textures take the
 /// bindings from `first_texture_binding` on, in the order `super::Active::textures` lists
 /// them, effect after effect (what the builders bind).
@@ -54,7 +70,12 @@ pub fn generated_glsl(define: &str, params_binding: u32, first_texture_binding: 
             }
         }
         for t in a.textures() {
-            out.push_str(&format!("layout(set = 0, binding = {binding}) uniform {} {};\n", t.glsl_sampler(), t.name));
+            // A texture that user GLSL's prelude declared already (src/scene/effects/user_glsl.rs).
+            out.push_str(&format!(
+                "#ifndef DECLARED_{1}\nlayout(set = 0, binding = {binding}) uniform {0} {1};\n#endif\n",
+                t.glsl_sampler(),
+                t.name
+            ));
             binding += 1;
         }
         out.push_str(&format!("#include \"{}\"\n", a.def.glsl));

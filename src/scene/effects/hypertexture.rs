@@ -32,14 +32,22 @@ const CURL_SIGMA: DVec3 = DVec3::new(31.0, 67.0, 113.0);
 /// The period of the lattice noise (256 cells): the domain offset is reduced by it.
 const PERIOD: f64 = 256.0;
 
-pub const DMFS: &[&str] = &["none", "fireball", "fire", "electric-storm", "melt", "perlin-fire", "fur", "curly-fur"];
+pub const DMFS: &[&str] =
+    &["none", "fireball", "fire", "electric-storm", "melt", "perlin-fire", "fur", "curly-fur", "file"];
 
 const PARAMS: &[ParamDef] = &[
     ParamDef {
         name: "dmf",
         kind: ParamKind::Enum { default: "fireball", options: DMFS },
         doc: "the density modulation function: fireball (Eq 4.12), fire (4.13), electric-storm (4.7), melt (4.8), \
-              perlin-fire (4.11), fur (4.9), curly-fur (4.10), or none (D alone)",
+              perlin-fire (4.11), fur (4.9), curly-fur (4.10), none (D alone), or file (yours: `path`)",
+    },
+    ParamDef {
+        name: "path",
+        kind: ParamKind::Path { extensions: &["glsl"] },
+        doc: "dmf = \"file\": a GLSL file defining `float dmf(float d, vec3 p, float s, vec3 n, float t)` (d: D \
+              after bias and gain, p: position, s: stored scalar, n: the field's unit gradient, t: scene time; \
+              noise3/4, turbulence3/4, bias, gain in scope), compiled into the variant",
     },
     ParamDef {
         name: "r_i",
@@ -111,6 +119,7 @@ const PARAMS: &[ParamDef] = &[
 
 const PERM: &str = "hypertexture_perm";
 
+/// The permutation texture of the noise (a user DMF's included: its prelude declares it).
 fn textures(_: &Values) -> Vec<TextureDecl> {
     vec![super::noise_perm_decl(PERM)]
 }
@@ -120,6 +129,27 @@ fn build_texture(d: &TextureDecl, _: &Values) -> TextureData {
 }
 
 fn check(v: &Values) -> Result<(), (&'static str, String)> {
+    match (v.choice("dmf"), v.path("path")) {
+        ("file", None) => {
+            return Err(("path", "dmf = \"file\" needs `path`, a GLSL file defining `float dmf(...)`".into()));
+        }
+        ("file", Some(p)) => {
+            let text = super::user_glsl::read(p).map_err(|e| ("path", e))?;
+            if !text.contains("dmf") {
+                return Err((
+                    "path",
+                    format!("{}: defines no `float dmf(float d, vec3 p, float s, vec3 n, float t)`", p.display()),
+                ));
+            }
+        }
+        (other, Some(_)) => {
+            return Err((
+                "path",
+                format!("`path` is for dmf = \"file\", not dmf = \"{other}\": drop it or set dmf = \"file\""),
+            ));
+        }
+        _ => {}
+    }
     let (ri, ro) = (v.float("r_i"), v.float("r_o"));
     if ri < ro {
         return Err((
@@ -185,6 +215,8 @@ fn gradient(v: &Values) -> bool {
 
 struct Hypertexture {
     dmf: &'static str,
+    /// A user DMF's file (no twin).
+    user: Option<std::path::PathBuf>,
     /// The mixed mode's surface colour, where `surface` is on.
     surface: Option<[f64; 3]>,
     ri: f64,
@@ -238,6 +270,12 @@ impl Twin for Hypertexture {
         self.surface.map(|c| (self.ri as f32 as f64, c))
     }
 
+    fn missing(&self) -> Option<String> {
+        self.user
+            .as_ref()
+            .map(|p| format!("the user DMF {} has no f64 twin: the reference is not rendered", p.display()))
+    }
+
     fn density(&self, s: f64, p: DVec3, time: f64, field: &dyn Fn(DVec3) -> f64) -> f64 {
         if self.surface.is_some() && s >= self.ri as f32 as f64 {
             return super::SOLID + s;
@@ -272,6 +310,7 @@ impl Twin for Hypertexture {
 fn twin(v: &Values, _: &[Arc<TextureData>]) -> Box<dyn Twin> {
     Box::new(Hypertexture {
         dmf: v.choice("dmf"),
+        user: (v.choice("dmf") == "file").then(|| v.path("path").cloned()).flatten(),
         surface: v.boolean("surface").then(|| v.vec3("surface_color")),
         ri: v.float("r_i"),
         ro: v.float("r_o"),

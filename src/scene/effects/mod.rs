@@ -31,6 +31,7 @@ pub mod params;
 pub mod solid_texture;
 pub mod texture;
 pub mod texture_2d;
+pub mod user_glsl;
 
 use super::{Classification, Invalid, Leaping, Scene, Skipping, Technique};
 use glam::DVec3;
@@ -122,6 +123,11 @@ pub trait Twin: Send + Sync {
     /// SOLID + the stored scalar there): the stored scalar of its surface and the colour the
     /// library lights it in. None: no solid.
     fn solid(&self) -> Option<(f64, [f64; 3])> {
+        None
+    }
+    /// Why this twin cannot stand for the GPU (user GLSL has no f64 twin): the reference
+    /// then says so instead of comparing. None: it is exact.
+    fn missing(&self) -> Option<String> {
         None
     }
 }
@@ -383,6 +389,22 @@ pub fn leap_level(scene: &Scene) -> Option<f64> {
         }
         _ => None,
     }
+}
+
+/// The `USER_SOURCES` define of a scene: every user GLSL file its effects name
+/// (`ParamDef::is_source`), with a hash of its text; None without any.
+pub fn user_sources_define(scene: &Scene) -> Option<String> {
+    let entries: Vec<String> = active(scene)
+        .iter()
+        .flat_map(|a| {
+            a.def
+                .params
+                .iter()
+                .filter(|p| p.is_source())
+                .filter_map(|p| a.values.path(p.name).map(|f| user_glsl::entry(f)))
+        })
+        .collect();
+    (!entries.is_empty()).then(|| entries.join(&user_glsl::SEPARATOR.to_string()))
 }
 
 /// The kind of the scene's first effect with a `density` stage.

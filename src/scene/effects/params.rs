@@ -55,6 +55,12 @@ impl ParamDef {
         matches!(self.kind, ParamKind::Int { .. } | ParamKind::Bool { .. } | ParamKind::Enum { .. })
     }
 
+    /// Whether the value names user GLSL compiled into the variant (a path to a `.glsl`
+    /// file, src/scene/effects/user_glsl.rs).
+    pub fn is_source(&self) -> bool {
+        matches!(self.kind, ParamKind::Path { extensions: ["glsl"] })
+    }
+
     pub fn uniform(&self) -> bool {
         matches!(self.kind, ParamKind::Float { .. } | ParamKind::Vec3 { .. } | ParamKind::Color { .. })
     }
