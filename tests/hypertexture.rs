@@ -72,6 +72,24 @@ fn the_mixed_mode_matches_the_twin_everywhere() {
     ]);
 }
 
+/// Lit soft regions with the correct gradient (Sect. 4.3.2): normals from central
+/// differences of the modulated density, against the twin; and they are not the stored
+/// field's normals (the twin lit with those must fail the comparison).
+#[test]
+fn soft_regions_lit_by_the_modulated_density_match_the_twin() {
+    effect_everywhere_of(&["dmf = \"fireball\"\nsoft_normal = \"density\"\nfrequency = 4.0"]);
+    with_gpu(|ctx, sh| {
+        let s = scene("ios", "post", "dmf = \"fireball\"\nsoft_normal = \"density\"\nfrequency = 4.0");
+        let prep = Prepared::new(&s).unwrap();
+        let gpu = gpu_render(ctx, sh, &s, &prep);
+        let mut field = s.clone();
+        field.effects[0].params.insert("soft_normal".into(), toml::Value::String("field".into()));
+        let pf = Prepared::new(&field).unwrap();
+        let err = gpu.image.error(&reference(&field, &pf), VISIBLE);
+        assert!(TOL.violations(&err).is_some(), "the field's normals passed for the density's: {err}");
+    });
+}
+
 /// The surface is really there: with it, the centre of the frame is the lit surface colour
 /// (opaque), without it the soft region's colour shows through.
 #[test]

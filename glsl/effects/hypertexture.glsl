@@ -133,3 +133,22 @@ float hypertexture_density(float s, vec3 p) {
 #endif
     return clamp(h, 0.0, 1.0);
 }
+
+// Lit soft regions (soft_normal = "density", Sect. 4.3.2: "each sample computes central
+// differences in respect of the hypertexture function"): minus the gradient of the modulated
+// density at the sample; the solid and soft_normal = "field" keep the stored gradient's n.
+vec3 hypertexture_normal(vec3 n, Sample x) {
+#if HYPERTEXTURE_SOFT_NORMAL_DENSITY
+#ifdef DENSITY_SOLID
+    if (x.s >= DENSITY_SOLID) return n;
+#endif
+    float h = HT_GRADIENT_STEP;
+    vec3 ex = vec3(h, 0.0, 0.0), ey = vec3(0.0, h, 0.0), ez = vec3(0.0, 0.0, h);
+    vec3 g = vec3(hypertexture_density(ht_field(x.p + ex), x.p + ex) - hypertexture_density(ht_field(x.p - ex), x.p - ex),
+                  hypertexture_density(ht_field(x.p + ey), x.p + ey) - hypertexture_density(ht_field(x.p - ey), x.p - ey),
+                  hypertexture_density(ht_field(x.p + ez), x.p + ez) - hypertexture_density(ht_field(x.p - ez), x.p - ez));
+    return length(g) > 1e-9 ? -normalize(g) : n;
+#else
+    return n;
+#endif
+}

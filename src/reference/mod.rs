@@ -156,7 +156,7 @@ impl Setup<'_> {
         if lit {
             let mut n = self.oriented(g, v, side);
             for e in &self.effects {
-                n = e.twin.normal(n, &x);
+                n = e.twin.normal_in_field(n, &x, &|q| self.scalar(self.tc(q)));
             }
             let rgb = blinn_phong([c[0], c[1], c[2]], n, self.light_dir, v, &self.scene.light);
             c = [rgb[0], rgb[1], rgb[2], c[3]];

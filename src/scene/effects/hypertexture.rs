@@ -18,7 +18,7 @@
 //! 4.16, 4.20), placed in its slab by Eq 3.7 when pre-integrated (Figs 4.18, 4.22).
 //! GLSL: glsl/effects/hypertexture.glsl.
 
-use super::{EffectDef, ParamDef, ParamKind, Stage, TextureData, TextureDecl, Twin, Values};
+use super::{EffectDef, ParamDef, ParamKind, SampleCtx, Stage, TextureData, TextureDecl, Twin, Values};
 use crate::noise;
 use crate::scene::Classification;
 use glam::DVec3;
@@ -109,6 +109,13 @@ const PARAMS: &[ParamDef] = &[
         name: "surface_color",
         kind: ParamKind::Color { default: [0.9, 0.85, 0.75] },
         doc: "the colour of that surface, lit by Blinn-Phong with the field's gradient",
+    },
+    ParamDef {
+        name: "soft_normal",
+        kind: ParamKind::Enum { default: "field", options: &["field", "density"] },
+        doc: "with lighting = true, the normal the soft region is lit with: the distance field's stored gradient \
+              (cheap), or central differences of the modulated density (Sect. 4.3.2: the correct gradient, six \
+              more DMF evaluations a lit sample)",
     },
     ParamDef {
         name: "curl",
@@ -215,6 +222,8 @@ fn gradient(v: &Values) -> bool {
 
 struct Hypertexture {
     dmf: &'static str,
+    /// `soft_normal = "density"`.
+    density_normal: bool,
     /// A user DMF's file (no twin).
     user: Option<std::path::PathBuf>,
     /// The mixed mode's surface colour, where `surface` is on.
@@ -265,7 +274,30 @@ impl Hypertexture {
     }
 }
 
+impl Hypertexture {
+    /// The modulated density at p (the density stage on the stored field there).
+    fn at(&self, p: DVec3, time: f64, field: &dyn Fn(DVec3) -> f64) -> f64 {
+        self.density(field(p), p, time, field)
+    }
+}
+
 impl Twin for Hypertexture {
+    /// Lit soft regions (`soft_normal = "density"`): minus the gradient of the modulated
+    /// density by central differences (GLSL hypertexture_normal); the solid keeps its normal.
+    fn normal_in_field(&self, n: DVec3, x: &SampleCtx, field: &dyn Fn(DVec3) -> f64) -> DVec3 {
+        if !self.density_normal || x.s >= super::SOLID {
+            return n;
+        }
+        let h = GRADIENT_STEP;
+        let d = |e: DVec3| self.at(x.p + e * h, x.time, field) - self.at(x.p - e * h, x.time, field);
+        let g = DVec3::new(d(DVec3::X), d(DVec3::Y), d(DVec3::Z));
+        if g.length() > 1e-9 {
+            -g.normalize()
+        } else {
+            n
+        }
+    }
+
     fn solid(&self) -> Option<(f64, [f64; 3])> {
         self.surface.map(|c| (self.ri as f32 as f64, c))
     }
@@ -310,6 +342,7 @@ impl Twin for Hypertexture {
 fn twin(v: &Values, _: &[Arc<TextureData>]) -> Box<dyn Twin> {
     Box::new(Hypertexture {
         dmf: v.choice("dmf"),
+        density_normal: v.choice("soft_normal") == "density",
         user: (v.choice("dmf") == "file").then(|| v.path("path").cloned()).flatten(),
         surface: v.boolean("surface").then(|| v.vec3("surface_color")),
         ri: v.float("r_i"),
@@ -331,7 +364,7 @@ pub const DEF: EffectDef = EffectDef {
     summary: "hypertexture on a distance field: D(p), bias, gain and a DMF before the TF (thesis Sect. 4.3)",
     glsl: "effects/hypertexture.glsl",
     prefix: "hypertexture",
-    stages: &[Stage::Density],
+    stages: &[Stage::Density, Stage::Normal],
     params: PARAMS,
     techniques: super::ALL_TECHNIQUES,
     classifications: &[Classification::Post, Classification::Pre],

@@ -116,6 +116,11 @@ pub trait Twin: Send + Sync {
     fn normal(&self, n: DVec3, _x: &SampleCtx) -> DVec3 {
         n
     }
+    /// The normal stage where it reads the stored field (`density`'s `field`): what the
+    /// reference calls; by default the normal stage, which does not.
+    fn normal_in_field(&self, n: DVec3, x: &SampleCtx, _field: &dyn Fn(DVec3) -> f64) -> DVec3 {
+        self.normal(n, x)
+    }
     fn shade(&self, c: [f64; 4], _x: &SampleCtx) -> [f64; 4] {
         c
     }
