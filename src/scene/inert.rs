@@ -78,7 +78,14 @@ pub fn inert_keys(scene: &Scene) -> Vec<Inert> {
         add("accel.ert", format!("a first-hit iso-surface ray ({}) ends at its hit whatever the threshold", tech(t)));
     }
     let leaps = t == Technique::Ios && scene.leap_level().is_some();
-    if !leaps {
+    if !leaps && t == Technique::Ios && c == Classification::Post && super::effects::density_effect(scene).is_some() {
+        add(
+            "accel.leaping",
+            "the effect's density here has no level below which it is 0 (it looks the volume up again), so \
+             distance leaping is off"
+                .into(),
+        );
+    } else if !leaps {
         add(
             "accel.leaping",
             format!(
