@@ -68,9 +68,11 @@ void main() {
     if (t.x >= t.y) return;
 
     float dt = P.step;
-    uint n = min(uint(floor((t.y - t.x) / dt)) + 1u, P.max_samples);
+    // Jittering: the ray starts a hashed fraction of a step in (0 without it).
+    float t_start = t.x + P.jitter * pixel_jitter(uvec2(gl_FragCoord.xy)) * dt;
+    uint n = t_start <= t.y ? min(uint(floor((t.y - t_start) / dt)) + 1u, P.max_samples) : 0u;
     vec3 ext = box_extent();
-    vec3 tc0 = (o + d * t.x - P.box_min) / ext;
+    vec3 tc0 = (o + d * t_start - P.box_min) / ext;
     vec3 dtc = d * dt / ext;
     vec3 view = -d;
 

@@ -31,3 +31,12 @@ vec2 intersect_box(vec3 o, vec3 d, vec3 bmin, vec3 bmax) {
     }
     return vec2(t0, t1);
 }
+
+// Jittering (accel.jitter, thesis Sect. 3.3.3's sampling artefacts): the fraction of a step,
+// in [0, 1), by which pixel (x, y) starts its ray, from a PCG hash of the pixel (24 bits, so
+// float32 holds it exactly). Twin: pixel_jitter in src/scene/camera.rs.
+float pixel_jitter(uvec2 px) {
+    uint state = (px.x + 65536u * px.y) * 747796405u + 2891336453u;
+    uint word = ((state >> ((state >> 28u) + 4u)) ^ state) * 277803737u;
+    return float(((word >> 22u) ^ word) >> 8u) / 16777216.0;
+}

@@ -242,8 +242,15 @@ impl Setup<'_> {
         let points: Vec<DVec3> = match s.technique {
             Technique::Oop => self.planes.ray_hits(&self.frame, o, d, t0, t1).into_iter().map(|t| o + d * t).collect(),
             _ => {
-                let n = (((t1 - t0) / self.step).floor() as u64 + 1).min(s.max_samples_per_ray() as u64);
-                (0..n).map(|i| o + d * (t0 + i as f64 * self.step)).collect()
+                // Jittering: the same hashed start as glsl/ios.frag, in float32 as there.
+                let j = if s.accel.jitter { crate::scene::camera::pixel_jitter(px, py) } else { 0.0 };
+                let ts = t0 + j * self.step;
+                let n = if ts <= t1 {
+                    (((t1 - ts) / self.step).floor() as u64 + 1).min(s.max_samples_per_ray() as u64)
+                } else {
+                    0
+                };
+                (0..n).map(|i| o + d * (ts + i as f64 * self.step)).collect()
             }
         };
         let slabs: Vec<(DVec3, DVec3)> = match s.technique {

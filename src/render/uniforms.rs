@@ -89,6 +89,8 @@ std140_block! {
         pub skip_block: f32 => "float",
         /// scene time, seconds (every effect stage reads it)
         pub time: f32 => "float",
+        /// jittering: 1 when each ray starts a hashed fraction of a step in, else 0
+        pub jitter: f32 => "float",
     }
 }
 
@@ -147,6 +149,7 @@ impl Params {
             skip_grid: [c.skip[0], c.skip[1], c.skip[2]],
             skip_block: c.skip[3],
             time: scene.time as f32,
+            jitter: if scene.accel.jitter { 1.0 } else { 0.0 },
             ..Params::default()
         };
         for (k, s) in isos.iter().enumerate().take(MAX_ISOS) {

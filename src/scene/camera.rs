@@ -203,3 +203,28 @@ mod tests {
         assert!(t0 >= t1);
     }
 }
+
+/// Jittering (`accel.jitter`): the fraction of a step, in [0, 1), by which pixel (px, py)
+/// starts its ray, from a PCG hash of the pixel (24 bits: exact in float32). Twin of
+/// `pixel_jitter` in glsl/lib/ray.glsl.
+pub fn pixel_jitter(px: u32, py: u32) -> f64 {
+    let state = px.wrapping_add(py.wrapping_mul(65536)).wrapping_mul(747_796_405).wrapping_add(2_891_336_453);
+    let word = ((state >> ((state >> 28) + 4)) ^ state).wrapping_mul(277_803_737);
+    (((word >> 22) ^ word) >> 8) as f64 / 16_777_216.0
+}
+
+#[cfg(test)]
+mod jitter_tests {
+    use super::pixel_jitter;
+
+    #[test]
+    fn jitter_is_in_the_unit_interval_and_spread() {
+        let v: Vec<f64> = (0..64).flat_map(|y| (0..64).map(move |x| pixel_jitter(x, y))).collect();
+        assert!(v.iter().all(|j| (0.0..1.0).contains(j)));
+        let mean = v.iter().sum::<f64>() / v.len() as f64;
+        assert!((mean - 0.5).abs() < 0.02, "mean {mean}");
+        // Neighbours differ: no banding left by the hash itself.
+        let same = (1..64).filter(|&x| pixel_jitter(x, 0) == pixel_jitter(x - 1, 0)).count();
+        assert_eq!(same, 0);
+    }
+}

@@ -392,6 +392,9 @@ pub struct Accel {
     pub skipping: Skipping,
     /// Voxels per block edge of the skipping grid.
     pub skip_block: u32,
+    /// Jittering (IOS): each pixel's ray starts a hashed fraction of a step in (the same hash
+    /// in the reference), which turns the wood-grain rings of regular sampling into noise.
+    pub jitter: bool,
 }
 
 impl Default for Accel {
@@ -403,6 +406,7 @@ impl Default for Accel {
             leap_lut: false,
             skipping: Skipping::Off,
             skip_block: 8,
+            jitter: false,
         }
     }
 }

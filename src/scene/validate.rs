@@ -308,6 +308,16 @@ impl Scene {
                 .to_lowercase(),
             ));
         }
+        if self.accel.jitter && self.technique != Technique::Ios {
+            return Err(invalid(
+                "accel.jitter",
+                format!(
+                    "jittering is built for IOS ray casting, not {:?} (OOP samples on view-aligned slices every pixel \
+                     shares; IOM's passes start each ray at the box's faces): use technique = \"ios\" or jitter = false",
+                    self.technique
+                ),
+            ));
+        }
         if self.accel.skipping == Skipping::Tf {
             if self.technique != Technique::Ios {
                 return Err(invalid(

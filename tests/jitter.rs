@@ -1,0 +1,72 @@
+//! Jittering (`accel.jitter`, IOS): each pixel's ray starts a hashed fraction of a step in.
+//! The GPU and the f64 reference use the same hash, so they still agree; jitter changes the
+//! image (it is not a no-op); against a converged render it trades structured error (the
+//! rings of regular sampling) for noise without raising the error much; OOP and IOM refuse
+//! it by name.
+
+mod common;
+use common::*;
+use voltex::scene::file::parse;
+use voltex::scene::Prepared;
+
+/// The hydrogen orbital under-sampled (32 samples).
+fn text(jitter: bool, technique: &str, class: &str) -> String {
+    spiky(jitter, technique, class).replace("tf = \"spiky\"\n", "")
+}
+
+/// The same through the spiky TF (the pre-integration table's hard case, so post only).
+fn spiky(jitter: bool, technique: &str, class: &str) -> String {
+    format!(
+        "technique = \"{technique}\"\nclassification = \"{class}\"\nsamples = 32\niso = 0.4\ntf = \"spiky\"\n\
+         [dataset]\nkind = \"hydrogen\"\nsize = 32\n[viewport]\nwidth = 64\nheight = 64\n\
+         [camera]\nyaw = 30\npitch = 20\n[accel]\njitter = {jitter}\n"
+    )
+}
+
+#[test]
+fn jittered_rays_match_the_reference_on_every_classification() {
+    with_gpu(|ctx, sh| {
+        for class in ["post", "pre", "iso", "multi-iso"] {
+            let mut t = text(true, "ios", class);
+            if class == "multi-iso" {
+                t.push_str("[[isos]]\nvalue = 0.4\nfront = [0.9, 0.8, 0.7]\nopacity = 0.6\n");
+            }
+            let s = parse(&t, "jitter", None, &[]).unwrap_or_else(|e| panic!("{e}"));
+            let tol =
+                if class.ends_with("iso") { ISO_TOL } else { Tolerance { rmse: 2e-3, max_abs: 0.05, pct_over: 1.0 } };
+            check_against_reference(ctx, sh, &s, tol, 0.05);
+        }
+    });
+}
+
+#[test]
+fn jitter_changes_the_image_and_keeps_the_error_to_a_converged_render_close() {
+    with_gpu(|ctx, sh| {
+        // Through the spiky TF, regular sampling leaves rings.
+        let plain = parse(&spiky(false, "ios", "post"), "plain", None, &[]).unwrap();
+        let jit = parse(&spiky(true, "ios", "post"), "jitter", None, &[]).unwrap();
+        let mut conv = plain.clone();
+        conv.samples = 1024;
+        let (pp, pj, pc) =
+            (Prepared::new(&plain).unwrap(), Prepared::new(&jit).unwrap(), Prepared::new(&conv).unwrap());
+        let (a, b) = (gpu_render(ctx, sh, &plain, &pp).image, gpu_render(ctx, sh, &jit, &pj).image);
+        let moved = a.error(&b, VISIBLE);
+        assert!(moved.rmse > 1e-3, "jitter must move the samples: {moved}");
+        // The reference sees the same hash: against its jittered render the GPU's is exact
+        // to float32, against its regular one it is as far as the jitter moved it.
+        let (right, wrong) = (b.error(&reference(&jit, &pj), VISIBLE), b.error(&reference(&plain, &pp), VISIBLE));
+        assert!(right.rmse * 20.0 < wrong.rmse, "the twin's jitter must be the GPU's: {right} vs {wrong}");
+        let converged = reference(&conv, &pc);
+        let (ea, eb) = (a.error(&converged, VISIBLE), b.error(&converged, VISIBLE));
+        eprintln!("against 1024 samples: regular {ea}\njittered {eb}");
+        assert!(eb.rmse < 2.0 * ea.rmse, "jitter trades structure for noise, not for much more error: {eb} vs {ea}");
+    });
+}
+
+#[test]
+fn oop_and_iom_refuse_jitter_by_name() {
+    for technique in ["oop", "iom"] {
+        let e = parse(&text(true, technique, "post"), "t", None, &[]).unwrap_err();
+        assert_eq!(e.key.as_deref(), Some("accel.jitter"), "{e}");
+    }
+}
