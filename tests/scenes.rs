@@ -202,3 +202,35 @@ fn shipped_scenes_have_no_keys_without_effect() {
         }
     }
 }
+
+const KEYED: &str = "[dataset]\nkind = \"sphere-dist\"\nsize = 16\ninvert = true\n\
+    [[effects]]\nkind = \"hypertexture\"\nr_o = 0.5\n\
+    [[effects.keys]]\ntime = 0.0\nr_o = 0.55\n\
+    [[effects.keys]]\ntime = 2\nr_o = 0.35\nbias = 0.7\ninterpolation = \"smooth\"\n";
+
+/// Keys (`[[effects.keys]]`, thesis Sect. 4.4.3) print back as the kinds hold them and parse
+/// back equal; --set reaches them; their errors name the file's line and the key path.
+#[test]
+fn effect_keys_round_trip_and_their_errors_name_line_and_key() {
+    let s = parse(KEYED, "s.toml", None, &[]).unwrap();
+    assert_eq!(s.effects[0].keys.len(), 2);
+    let printed = to_toml(&s);
+    assert!(printed.contains("[[effects.keys]]") && printed.contains("interpolation = \"smooth\""), "{printed}");
+    assert!(printed.contains("time = 2.0"), "times print as numbers of seconds: {printed}");
+    assert_eq!(parse(&printed, "printed", None, &[]).unwrap(), s);
+    let o = ["effects.0.keys.1.r_o=0.4".to_string()];
+    assert_eq!(parse(KEYED, "s.toml", None, &o).unwrap().effects[0].keys[1].params["r_o"].as_float(), Some(0.4));
+    // Line 14 is the second key's `bias`, line 8 the first key's header.
+    let e = err(&KEYED.replace("bias = 0.7", "octaves = 3"), &[]);
+    assert!(e.starts_with("s.toml:14: effects[0].keys[1].octaves:") && e.contains("selects code"), "{e}");
+    let e = err(&KEYED.replace("bias = 0.7", "bias = 1.7"), &[]);
+    assert!(e.starts_with("s.toml:14: effects[0].keys[1].bias:") && e.contains("outside"), "{e}");
+    let e = err(&KEYED.replace("time = 2", "time = -1"), &[]);
+    assert!(e.starts_with("s.toml:12: effects[0].keys[1].time:") && e.contains("strictly increasing"), "{e}");
+    let e = err(&KEYED.replace("r_o = 0.55", "r_o = 0.65"), &[]);
+    assert!(e.starts_with("s.toml:8: effects[0].keys[0]:") && e.contains("at keys[0] (time 0)"), "{e}");
+    let e = err(&KEYED.replace("interpolation = \"smooth\"", "interpolation = \"smoth\""), &[]);
+    assert!(e.contains("did you mean `smooth`"), "{e}");
+    let e = err(KEYED, &["effects.0.keys.0.gain=2"]);
+    assert!(e.starts_with("--set effects.0.keys.0.gain=2: effects[0].keys[0].gain:"), "{e}");
+}

@@ -90,10 +90,7 @@ pub fn key(scene: &Scene, initial: &Scene, key: &str) -> Outcome {
                 Some(i) if i + 1 < effects::REGISTRY.len() => Some(i + 1),
                 Some(_) => None,
             };
-            s.effects = next
-                .map(|i| EffectSpec { kind: effects::REGISTRY[i].kind.to_string(), params: Default::default() })
-                .into_iter()
-                .collect();
+            s.effects = next.map(|i| EffectSpec::new(effects::REGISTRY[i].kind)).into_iter().collect();
             match next {
                 Some(i) => format!("effect {}", effects::REGISTRY[i].kind),
                 None => "no effects".into(),

@@ -65,25 +65,42 @@ fn de_error(origin: &str, text: &str, e: toml::de::Error) -> SceneError {
     }
 }
 
-/// The line of a key path such as `samples`, `camera.zoom` or `effects[1].strength` in a
-/// scene file (tables, arrays of tables and dotted keys); the section's line as a fallback.
+/// A table header's name with the arrays of tables above it indexed: under the second
+/// `[[effects]]`, `effects.keys` is `effects[1].keys`. `arrays` maps each array of tables seen
+/// to its current entry.
+fn indexed(name: &str, arrays: &std::collections::HashMap<String, String>) -> String {
+    let parts: Vec<&str> = name.split('.').collect();
+    (1..parts.len())
+        .rev()
+        .find_map(|n| arrays.get(&parts[..n].join(".")).map(|entry| format!("{entry}.{}", parts[n..].join("."))))
+        .unwrap_or_else(|| name.to_string())
+}
+
+/// The line of a key path such as `samples`, `camera.zoom`, `effects[1].strength` or
+/// `effects[0].keys[2].r_o` in a scene file (tables, arrays of tables, nested ones and dotted
+/// keys); the section's line as a fallback.
 pub fn locate(text: &str, key: &str) -> Option<usize> {
+    // A key ending in an index (`effects[0].keys[1]`) is a section: its header's line.
     let (section, leaf) = match key.rsplit_once('.') {
+        _ if key.ends_with(']') => (key.to_string(), ""),
         Some((s, l)) => (s.to_string(), l),
         None => (String::new(), key),
     };
     let mut current = String::new();
     let mut counters: std::collections::HashMap<String, usize> = Default::default();
+    let mut arrays: std::collections::HashMap<String, String> = Default::default();
     let mut section_line = None;
     for (i, raw) in text.lines().enumerate() {
         let line = raw.split('#').next().unwrap_or("").trim();
         if let Some(name) = line.strip_prefix("[[").and_then(|l| l.strip_suffix("]]")) {
             let name = name.trim().to_string();
-            let k = counters.entry(name.clone()).or_insert(0);
-            current = format!("{name}[{k}]");
+            let path = indexed(&name, &arrays);
+            let k = counters.entry(path.clone()).or_insert(0);
+            current = format!("{path}[{k}]");
             *k += 1;
+            arrays.insert(name, current.clone());
         } else if let Some(name) = line.strip_prefix('[').and_then(|l| l.strip_suffix(']')) {
-            current = name.trim().to_string();
+            current = indexed(name.trim(), &arrays);
         } else if let Some((lhs, _)) = line.split_once('=') {
             let lhs = lhs.trim().trim_matches('"');
             let full = if current.is_empty() { lhs.to_string() } else { format!("{current}.{lhs}") };
@@ -223,11 +240,14 @@ pub fn parse(text: &str, origin: &str, base_dir: Option<&Path>, overrides: &[Str
 }
 
 /// Every effect parameter resolved and written in its canonical form (defaults filled in,
-/// numbers as the kind holds them), so a scene and its `--print-scene` compare equal.
+/// numbers as the kind holds them, keys likewise), so a scene and its `--print-scene` compare
+/// equal.
 fn canonical_effects(scene: &mut Scene) {
+    use super::effects;
     for spec in &mut scene.effects {
-        if let Some(values) = super::effects::find(&spec.kind).and_then(|d| super::effects::resolve(d, spec).ok()) {
+        if let Some((values, keys)) = effects::find(&spec.kind).and_then(|d| effects::resolve_keyed(d, spec).ok()) {
             spec.params = values.0.iter().filter_map(|(n, v)| Some((n.to_string(), v.to_toml()?))).collect();
+            spec.keys = effects::keyframes::canonical(&keys);
         }
     }
 }

@@ -189,7 +189,7 @@ mod tests {
         let k = keys(&oop);
         assert!(k.contains(&"accel.ert") && k.contains(&"oop.iso_test") && !k.contains(&"oop"), "{k:?}");
         assert!(keys(&Scene::default()).contains(&"time"), "no effect reads the time");
-        let cue = crate::scene::EffectSpec { kind: "depth-cue".into(), params: Default::default() };
+        let cue = crate::scene::EffectSpec::new("depth-cue");
         assert!(!keys(&Scene { effects: vec![cue], ..Scene::default() }).contains(&"time"));
     }
 

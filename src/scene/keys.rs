@@ -3,6 +3,7 @@
 //! `Scene::default()`, and each key's text from `KEY_DOCS`. A unit test holds the docs and
 //! the schema equal, so a key added to the scene cannot be missing from --help.
 
+use super::effects::keyframes::{Interpolation, Key};
 use super::effects::REGISTRY;
 use super::{
     Accel, Classification, DatasetDesc, DatasetKind, DistanceOptions, IomOptions, Light, MultiIsoLookup, OopOptions,
@@ -42,6 +43,15 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
     ("time", "scene time, seconds: every effect stage reads it (animation, 4D noise)"),
     ("effects", "effects applied in order, `[[effects]]` entries (`voltex effects` lists them)"),
     ("effects[].kind", "the effect (see its parameters below)"),
+    (
+        "effects[].keys",
+        "key frames of the effect's float, vec3 and colour parameters, `[[effects.keys]]` entries (thesis 4.4.3)",
+    ),
+    ("effects[].keys[].time", "scene time of the key, seconds; strictly increasing from key to key"),
+    (
+        "effects[].keys[].interpolation",
+        "linear (default) | smooth (smoothstep): how the key's values are reached from the previous key's",
+    ),
     ("dataset", "the volume"),
     ("dataset.kind", "bucky | hydrogen | sphere-dist | sphere-meso | raw | file | steps"),
     ("dataset.size", "edge length of a synthetic volume (default: the thesis size)"),
@@ -95,6 +105,9 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
     ("iom.order", "front-to-back | back-to-front within a pass (iso, multi-iso: Figs 3.37, 3.38)"),
 ];
 
+/// How --help names the parameter values a key gives (`effects[].keys[].r_o`, ...).
+pub const KEYED_PARAMETER: &str = "effects[].keys[].<parameter>";
+
 /// A scene with every key present: each optional key set, one `[[isos]]` entry with every
 /// field, one `[[effects]]` entry per registered effect. Struct literals without `..`, so a
 /// field added to the scene must be added here (and then documented).
@@ -143,6 +156,7 @@ pub fn full_scene() -> Scene {
         effects: REGISTRY
             .iter()
             .map(|e| super::EffectSpec {
+                keys: vec![Key { time: 0.0, interpolation: Interpolation::Smooth, params: Default::default() }],
                 kind: e.kind.into(),
                 params: e
                     .params
@@ -211,7 +225,8 @@ pub fn help() -> String {
     // In KEY_DOCS's order (effect parameters after `effects[].kind`); a schema key without a
     // doc comes last, with none (a unit test refuses that).
     let rank = |k: &str| {
-        let k = if k.starts_with("effects[].") && k != "effects[].kind" { "effects[].kind" } else { k };
+        let k =
+            if k.starts_with("effects[].") && !KEY_DOCS.iter().any(|(d, _)| *d == k) { "effects[].kind" } else { k };
         KEY_DOCS.iter().position(|(d, _)| *d == k).unwrap_or(usize::MAX)
     };
     let mut paths = key_paths(&full);
@@ -220,7 +235,7 @@ pub fn help() -> String {
         let is_table = matches!(lookup(&full, &path), Some(toml::Value::Table(_)));
         let is_array_of_tables =
             matches!(lookup(&full, &path), Some(toml::Value::Array(a)) if a.iter().any(toml::Value::is_table));
-        let effect_param = path.strip_prefix("effects[].").filter(|p| *p != "kind");
+        let effect_param = path.strip_prefix("effects[].").filter(|_| !KEY_DOCS.iter().any(|(d, _)| *d == path));
         let doc = match effect_param {
             Some(p) => REGISTRY
                 .iter()
@@ -251,6 +266,13 @@ pub fn help() -> String {
             None => format!("  {path}"),
         };
         s.push_str(&format!("{lhs:<40} {doc}\n"));
+        if path == "effects[].keys[].interpolation" {
+            let lhs = format!("  {KEYED_PARAMETER}");
+            s.push_str(&format!(
+                "{lhs:<40} a float, vec3 or colour parameter of the effect at this key's time (int, bool, enum \
+                 and file parameters select code and cannot be keyed)\n"
+            ));
+        }
     }
     s.push_str("Override any key with --set, e.g. --set samples=512 --set camera.yaw=30 --set effects.0.strength=0.3");
     s

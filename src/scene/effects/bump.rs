@@ -60,6 +60,10 @@ fn precomputed(v: &Values) -> bool {
 const BLOCK: &str = "bump_block";
 const PERM: &str = "bump_perm";
 
+/// The uniform parameters `build_texture` reads (`super::texture_params`): keys may not
+/// change them, the block being built once with the renderer.
+pub const TEXTURE_PARAMS: &[&str] = &["cells"];
+
 fn textures(v: &Values) -> Vec<TextureDecl> {
     let n = v.int("block_size") as u32;
     vec![if precomputed(v) {

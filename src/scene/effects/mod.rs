@@ -22,11 +22,16 @@
 //! slab centre); the library associates before compositing. `Sample` (and `SampleCtx`)
 //! carry the object-space position, texture coordinate, scalar, stored gradient, view and
 //! light vectors; `P.time` (and `SampleCtx::time`) the scene time in seconds.
+//!
+//! Animation (thesis Sect. 4.4): besides the time every stage reads, an effect's uniform
+//! parameters may be key-framed (`keyframes.rs`); `active` resolves them at the scene time,
+//! for the uniform block and the twin alike.
 
 pub mod bump;
 pub mod depth_cue;
 pub mod glsl;
 pub mod hypertexture;
+pub mod keyframes;
 pub mod params;
 pub mod solid_texture;
 pub mod texture;
@@ -41,12 +46,22 @@ use std::collections::BTreeMap;
 use std::sync::Arc;
 pub use texture::{TextureData, TextureDecl};
 
-/// `[[effects]]` in a scene: `kind` plus the effect's parameters.
+/// `[[effects]]` in a scene: `kind` plus the effect's parameters, and `[[effects.keys]]`
+/// key frames of its uniform parameters (`keyframes.rs`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EffectSpec {
     pub kind: String,
     #[serde(flatten)]
     pub params: BTreeMap<String, toml::Value>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub keys: Vec<keyframes::Key>,
+}
+
+impl EffectSpec {
+    /// The effect `kind` with every parameter at its default and no keys.
+    pub fn new(kind: &str) -> Self {
+        Self { kind: kind.into(), params: BTreeMap::new(), keys: Vec::new() }
+    }
 }
 
 /// A hook stage of the per-sample library.
@@ -243,6 +258,19 @@ pub fn no_check(_: &Values) -> Result<(), (&'static str, String)> {
 
 pub const REGISTRY: &[EffectDef] = &[depth_cue::DEF, solid_texture::DEF, bump::DEF, texture_2d::DEF, hypertexture::DEF];
 
+/// The uniform parameters an effect's texture builder reads (`EffectDef::build_texture`):
+/// textures are built once with the renderer, so keys may not change them. A unit test
+/// holds this list complete (every other uniform leaves every texture unchanged).
+pub fn texture_params(def: &EffectDef) -> &'static [&'static str] {
+    if def.kind == solid_texture::DEF.kind {
+        solid_texture::TEXTURE_PARAMS
+    } else if def.kind == bump::DEF.kind {
+        bump::TEXTURE_PARAMS
+    } else {
+        &[]
+    }
+}
+
 pub fn find(kind: &str) -> Option<&'static EffectDef> {
     REGISTRY.iter().find(|d| d.kind == kind)
 }
@@ -278,8 +306,26 @@ fn did_you_mean(word: &str, candidates: Vec<&str>) -> String {
     }
 }
 
-/// Every parameter resolved, defaults filled in; the first bad one as Err((param, why)).
+/// Every parameter resolved, defaults filled in, and the keys checked: the base values (what
+/// a parameter that no key names has at every time). The first bad one as Err((the path
+/// below the effect: `r_o`, `keys[1].octaves`; why)).
 pub fn resolve(def: &EffectDef, spec: &EffectSpec) -> Result<Values, (String, String)> {
+    resolve_keyed(def, spec).map(|(base, _)| base)
+}
+
+/// The values at scene time `t`: the keys interpolated (`keyframes::at`) over the base.
+pub fn resolve_at(def: &EffectDef, spec: &EffectSpec, t: f64) -> Result<Values, (String, String)> {
+    let (base, keys) = resolve_keyed(def, spec)?;
+    Ok(keyframes::at(&base, &keys, t))
+}
+
+/// The base values and the checked keys. The effect's cross-parameter check holds for the
+/// base without keys, and with keys at every key and between them (`keyframes::check`): a
+/// keyed parameter's base value is never used.
+pub fn resolve_keyed(
+    def: &EffectDef,
+    spec: &EffectSpec,
+) -> Result<(Values, Vec<keyframes::Resolved>), (String, String)> {
     for name in spec.params.keys() {
         if !def.params.iter().any(|p| p.name == name) {
             let hint = did_you_mean(name, def.params.iter().map(|p| p.name).collect());
@@ -295,8 +341,13 @@ pub fn resolve(def: &EffectDef, spec: &EffectSpec) -> Result<Values, (String, St
         out.push((p.name, v));
     }
     let values = Values(out);
-    (def.check)(&values).map_err(|(p, m)| (p.to_string(), m))?;
-    Ok(values)
+    let keys = keyframes::resolve(def, &spec.keys)?;
+    if keys.is_empty() {
+        (def.check)(&values).map_err(|(p, m)| (p.to_string(), m))?;
+    } else {
+        keyframes::check(def, &values, &keys)?;
+    }
+    Ok((values, keys))
 }
 
 /// Every parameter resolved without the effect's cross-parameter check: what the shader
@@ -339,6 +390,15 @@ pub fn validate(scene: &Scene) -> Result<(), Invalid> {
             });
         }
         resolve(def, spec).map_err(|(p, message)| Invalid { key: format!("{key}.{p}"), message })?;
+        if !spec.keys.is_empty() {
+            // Between keys the check is sampled; the scene's own time is checked exactly.
+            let at = resolve_at(def, spec, scene.time)
+                .map_err(|(p, message)| Invalid { key: format!("{key}.{p}"), message })?;
+            (def.check)(&at).map_err(|(_, m)| Invalid {
+                key: format!("{key}.keys"),
+                message: format!("at the scene time {}: {m}", scene.time),
+            })?;
+        }
         check_accelerations(def, scene).map_err(|message| Invalid { key, message })?;
     }
     Ok(())
@@ -353,12 +413,7 @@ fn check_accelerations(def: &EffectDef, scene: &Scene) -> Result<(), String> {
     let Some(stage) = def.stages.iter().find(|s| s.changes_sampling()) else { return Ok(()) };
     let values = resolve(
         def,
-        &scene
-            .effects
-            .iter()
-            .find(|e| e.kind == def.kind)
-            .cloned()
-            .unwrap_or(EffectSpec { kind: def.kind.into(), params: BTreeMap::new() }),
+        &scene.effects.iter().find(|e| e.kind == def.kind).cloned().unwrap_or_else(|| EffectSpec::new(def.kind)),
     )
     .ok();
     let leap_exact =
@@ -379,13 +434,24 @@ fn check_accelerations(def: &EffectDef, scene: &Scene) -> Result<(), String> {
 }
 
 /// The scalar level distance leaping leaps toward when the scene's density comes from an
-/// effect (one density stage that declares `leap_level`); None otherwise.
+/// effect (one density stage that declares `leap_level`); None otherwise. With keys, the
+/// lowest level over the animation (the level at each key: a leap level follows one keyed
+/// parameter, whose extremes lie at its keys), so that the leap distances, built once, stay
+/// exact at every scene time (a lower level only leaps less).
 pub fn leap_level(scene: &Scene) -> Option<f64> {
     let active = active(scene);
     let mut density = active.iter().filter(|a| a.def.stages.contains(&Stage::Density));
     match (density.next(), density.next()) {
         (Some(a), None) if !active.iter().any(|a| a.def.stages.contains(&Stage::Position)) => {
-            (a.def.leap_level)(&a.values)
+            let levels: Option<Vec<f64>> = if a.keys.is_empty() {
+                vec![(a.def.leap_level)(&a.base)].into_iter().collect()
+            } else {
+                keyframes::times(&a.keys)
+                    .into_iter()
+                    .map(|t| (a.def.leap_level)(&keyframes::at(&a.base, &a.keys, t)))
+                    .collect()
+            };
+            levels.map(|l| l.into_iter().fold(f64::INFINITY, f64::min))
         }
         _ => None,
     }
@@ -415,36 +481,49 @@ pub fn density_effect(scene: &Scene) -> Option<&'static str> {
 /// An effect of a scene, resolved.
 pub struct Active {
     pub def: &'static EffectDef,
+    /// The values at the scene's time: what the uniform block and the twin get.
     pub values: Values,
+    /// The values as written, without keys: what the textures are built from (no keyed
+    /// parameter reaches a texture builder, `texture_params`).
+    pub base: Values,
+    pub keys: Vec<keyframes::Resolved>,
 }
 
 impl Active {
     pub fn textures(&self) -> Vec<TextureDecl> {
-        (self.def.textures)(&self.values)
+        (self.def.textures)(&self.base)
     }
 
-    /// Built (or cached) texels of every texture this effect declares.
+    /// Built (or cached) texels of every texture this effect declares: the same at every
+    /// scene time.
     pub fn build_textures(&self) -> Vec<Arc<TextureData>> {
         self.textures()
             .into_iter()
             .map(|d| {
-                let key = format!("{}:{d:?}:{:?}", self.def.kind, self.values);
-                texture::cached(key, || (self.def.build_texture)(&d, &self.values))
+                let key = format!("{}:{d:?}:{:?}", self.def.kind, self.base);
+                texture::cached(key, || (self.def.build_texture)(&d, &self.base))
             })
             .collect()
     }
 }
 
-/// The effects of a validated scene, in scene order.
+/// The effects of a validated scene, in scene order, with their values at the scene's time.
 pub fn active(scene: &Scene) -> Vec<Active> {
     scene
         .effects
         .iter()
         .filter_map(|s| {
             let def = find(&s.kind)?;
-            resolve(def, s).ok().map(|values| Active { def, values })
+            let (base, keys) = resolve_keyed(def, s).ok()?;
+            Some(Active { def, values: keyframes::at(&base, &keys, scene.time), base, keys })
         })
         .collect()
+}
+
+/// Whether the scene changes with its time: every effect stage reads the time (and keys
+/// change parameters with it), so any scene with an effect (what the demo plays).
+pub fn animated(scene: &Scene) -> bool {
+    !scene.effects.is_empty()
 }
 
 /// The value of the `EFFECTS` define: what the effects compile into the variant, in scene
@@ -482,7 +561,7 @@ pub fn parse_define(define: &str) -> Result<Vec<Active>, String> {
             None => (item, ""),
         };
         let def = find(kind).ok_or_else(|| format!("EFFECTS names unknown effect `{kind}`"))?;
-        let mut spec = EffectSpec { kind: kind.into(), params: BTreeMap::new() };
+        let mut spec = EffectSpec::new(kind);
         for a in args.split(';').filter(|a| !a.is_empty()) {
             let (k, v) = a.split_once('=').ok_or_else(|| format!("`{a}` in `{item}` is not name=value"))?;
             let p = def.params.iter().find(|p| p.name == k).ok_or_else(|| format!("`{kind}` has no `{k}`"))?;
@@ -494,7 +573,7 @@ pub fn parse_define(define: &str) -> Result<Vec<Active>, String> {
             spec.params.insert(k.into(), value);
         }
         let values = resolve_unchecked(def, &spec).map_err(|(p, m)| format!("{kind}.{p}: {m}"))?;
-        out.push(Active { def, values });
+        out.push(Active { def, base: values.clone(), values, keys: Vec::new() });
     }
     Ok(out)
 }
@@ -582,6 +661,7 @@ mod tests {
             ]
             .into_iter()
             .collect(),
+            keys: Vec::new(),
         };
         let scene = Scene { effects: vec![spec], classification: Classification::Iso, ..Scene::default() };
         let define = effects_define(&scene).unwrap();
@@ -614,6 +694,46 @@ mod tests {
         // Colour stages keep both exact (tests/solid_texture.rs shows the images identical).
         assert_eq!(check_accelerations(&solid_texture::DEF, &scene), Ok(()));
         assert_eq!(check_accelerations(&depth_cue::DEF, &scene), Ok(()));
+    }
+
+    /// Keys may change every uniform but `texture_params`: perturbing any other leaves every
+    /// texture of every registered effect as it was, and perturbing one of those changes one.
+    #[test]
+    fn texture_params_lists_exactly_the_uniforms_texture_builders_read() {
+        for def in REGISTRY {
+            // Int parameters at their minimum: the smallest blocks, quick to build.
+            let base = Values(
+                def.params
+                    .iter()
+                    .map(|p| match p.kind {
+                        ParamKind::Int { min, .. } => (p.name, Value::Int(min)),
+                        _ => (p.name, p.default_value()),
+                    })
+                    .collect(),
+            );
+            let build = |v: &Values| -> Vec<Vec<f32>> {
+                (def.textures)(v).iter().map(|d| (def.build_texture)(d, v).texels).collect()
+            };
+            let before = build(&base);
+            for p in def.params.iter().filter(|p| p.uniform()) {
+                let moved = match (p.kind, &p.default_value()) {
+                    (ParamKind::Float { min, max, .. }, Value::Float(f)) => {
+                        Value::Float(if *f < 0.5 * (min + max) { (f + (max - f).min(1.0)).min(max) } else { min })
+                    }
+                    (_, Value::Vec3(v)) => Value::Vec3(v.map(|x| if x < 0.5 { x + 0.5 } else { x - 0.5 })),
+                    other => unreachable!("{other:?}"),
+                };
+                let mut v = base.clone();
+                v.0.iter_mut().find(|(n, _)| *n == p.name).unwrap().1 = moved;
+                let changed = build(&v) != before;
+                let listed = texture_params(def).contains(&p.name);
+                assert_eq!(
+                    changed, listed,
+                    "`{}`.{}: textures changed = {changed}, listed in texture_params = {listed}",
+                    def.kind, p.name
+                );
+            }
+        }
     }
 
     #[test]

@@ -88,6 +88,10 @@ fn block_kind(v: &Values) -> BlockKind {
 /// The local-noise permutation table (thesis Sect. 4.1.2: a 1D texture of 256 entries).
 const PERM: &str = "solid_texture_perm";
 
+/// The uniform parameters `build_texture` reads (`super::texture_params`): keys may not
+/// change them, the block being built once with the renderer.
+pub const TEXTURE_PARAMS: &[&str] = &["cells"];
+
 fn textures(v: &Values) -> Vec<TextureDecl> {
     if v.choice("noise") != "precomputed" {
         return vec![super::noise_perm_decl(PERM)];
