@@ -139,15 +139,52 @@ struct RenderArgs {
     /// Khronos validation layer.
     #[arg(long, value_enum, default_value = "auto")]
     validation: ValidationArg,
+    /// Scene time in seconds, the same as --set time=SECONDS: every effect stage and the
+    /// effects' keys (`[[effects.keys]]`) read it.
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
+    time: Option<f64>,
+    /// Render an animation (thesis Sect. 4.4): the scene at t = START + k / FPS for
+    /// k = 0 ..= floor((END - START) * FPS), into --out-dir as frame_00000.png, frame_00001.png,
+    /// ..., printing each frame's GPU time and their median, min and max. The renderer is
+    /// built once; between frames only the scene time and the effects' parameters change. An
+    /// existing frame file is never overwritten: the run is refused first.
+    #[arg(
+        long,
+        value_name = "START:END:FPS",
+        allow_hyphen_values = true,
+        requires = "out_dir",
+        conflicts_with_all = ["time", "frames", "compare", "reference_out", "samples_out", "output", "print_scene"]
+    )]
+    animate: Option<String>,
+    /// The folder --animate writes its frames into (created if missing).
+    #[arg(long, value_name = "DIR", requires = "animate")]
+    out_dir: Option<PathBuf>,
 }
 
 /// The scene, with one warning on stderr for each key the user wrote that has no effect
 /// (an error with --strict).
 fn load_scene(a: &SceneArgs) -> Result<Scene> {
-    let (scene, warnings) = match &a.scene {
-        Some(p) => file::load_with_warnings(p, &a.set)?,
-        None => file::default_with_warnings(&a.set)?,
+    load_scene_with(a, &[])
+}
+
+/// `load_scene` with `extra` overrides after the user's --set ones, each (override, the
+/// option that gave it: `--time 2`), which errors and warnings name instead of `--set`.
+fn load_scene_with(a: &SceneArgs, extra: &[(String, String)]) -> Result<Scene> {
+    let set: Vec<String> = a.set.iter().cloned().chain(extra.iter().map(|(o, _)| o.clone())).collect();
+    let origin = |o: &mut String| {
+        if let Some((_, flag)) = extra.iter().find(|(x, _)| *o == format!("--set {x}")) {
+            *o = flag.clone();
+        }
     };
+    let loaded = match &a.scene {
+        Some(p) => file::load_with_warnings(p, &set),
+        None => file::default_with_warnings(&set),
+    };
+    let (scene, mut warnings) = loaded.map_err(|mut e| {
+        origin(&mut e.origin);
+        e
+    })?;
+    warnings.iter_mut().for_each(|w| origin(&mut w.origin));
     if a.strict && !warnings.is_empty() {
         let list: Vec<String> = warnings.iter().map(|w| format!("  {w}")).collect();
         bail!("{} scene key(s) have no effect (--strict makes that an error):\n{}", warnings.len(), list.join("\n"));
@@ -333,13 +370,38 @@ fn check(a: &CheckArgs) -> Result<()> {
                 a.values.0.iter().filter_map(|(n, v)| v.to_toml().map(|t| format!("{n}={t}"))).collect();
             let stages: Vec<&str> = a.def.stages.iter().map(|s| s.name()).collect();
             out!("effect {} ({}; stages {}): {}", a.def.kind, a.def.glsl, stages.join(", "), p.join(", "));
+            if !a.keys.is_empty() {
+                let times: Vec<String> = a.keys.iter().map(|k| k.time.to_string()).collect();
+                out!(
+                    "  {} keys at t = {} s (the values above are at the scene time {} s)",
+                    a.keys.len(),
+                    times.join(", "),
+                    scene.time
+                );
+            }
         }
     }
     Ok(())
 }
 
+/// `--set time=T` for `flag` (`--time 2`): the scene time as the override that sets it, so
+/// that it is validated and warned about (a scene without effects) like any other.
+fn time_override(t: f64, flag: String) -> Result<(String, String)> {
+    if !t.is_finite() {
+        bail!("{flag}: the scene time must be a finite number of seconds");
+    }
+    Ok((format!("time={t:?}"), flag))
+}
+
 fn render(a: &RenderArgs) -> Result<()> {
-    let mut scene = load_scene(&a.scene)?;
+    if let Some(spec) = &a.animate {
+        return animate(a, spec);
+    }
+    let extra = match a.time {
+        Some(t) => vec![time_override(t, format!("--time {t}"))?],
+        None => Vec::new(),
+    };
+    let mut scene = load_scene_with(&a.scene, &extra)?;
     if a.samples_out.is_some() {
         scene.count_samples = true;
         scene.validate().map_err(|e| anyhow::anyhow!("--samples-out: {}: {}", e.key, e.message))?;
@@ -476,6 +538,108 @@ fn render(a: &RenderArgs) -> Result<()> {
             reference.save_png(p, scene.background)?;
             out!("wrote {}", p.display());
         }
+    }
+    let m = ctx.messages();
+    if m.errors() > 0 {
+        bail!("{} Vulkan validation error(s) were reported (see above)", m.errors());
+    }
+    Ok(())
+}
+
+fn context(a: &RenderArgs) -> Result<Context> {
+    Ok(Context::new(&ContextOptions {
+        validation: validation(a.validation),
+        device: a.device.as_deref().map(DeviceChoice::parse).unwrap_or_default(),
+        presentation: None,
+    })?)
+}
+
+/// `render --animate START:END:FPS --out-dir DIR` (thesis Sect. 4.4): one renderer, built for
+/// the scene at START; each frame sets the scene time, which moves the effects' keys and
+/// time-dependent uniforms, and `Renderer::render` writes only the uniform blocks before
+/// drawing (a key may not name a parameter that would need another shader variant or
+/// texture: validation refuses it).
+fn animate(a: &RenderArgs, spec: &str) -> Result<()> {
+    use voltex::scene::timeline::{frame_path, Timeline};
+    let timeline: Timeline = spec.parse()?;
+    let dir = a.out_dir.as_deref().expect("clap requires --out-dir with --animate");
+    let mut scene = load_scene_with(&a.scene, &[time_override(timeline.start, format!("--animate {spec}"))?])?;
+    // Every frame is a valid scene: the keys' cross-parameter checks hold at its time.
+    for t in timeline.times() {
+        scene.time = t;
+        scene.validate().map_err(|e| anyhow::anyhow!("--animate {spec}: at time {t}: {e}"))?;
+    }
+    scene.time = timeline.start;
+    if dir.exists() && !dir.is_dir() {
+        bail!("--out-dir {}: is not a folder; name a folder for the frames", dir.display());
+    }
+    std::fs::create_dir_all(dir).with_context(|| format!("--out-dir {}: cannot create the folder", dir.display()))?;
+    // Nothing is overwritten: an existing frame refuses the run before any work.
+    let frames = timeline.frames();
+    if let Some(k) = (0..frames).find(|&k| std::fs::symlink_metadata(frame_path(dir, k)).is_ok()) {
+        bail!(
+            "{}: exists, and --animate does not overwrite frames: remove the old frames (rm {}/frame_*.png) or \
+             choose another --out-dir",
+            frame_path(dir, k).display(),
+            dir.display()
+        );
+    }
+    voltex::fsio::check_output(&frame_path(dir, 0), "--out-dir", &["png"])?;
+    let prep = Prepared::new(&scene)?;
+    let ctx = context(a)?;
+    let shaders = voltex::render::shader_compiler(Sources::from_env())?;
+    out!("device: {}", ctx.info);
+    out!(
+        "animation: {frames} frames, t = {} .. {} s at {} fps; {:?} {:?}, {} samples, {}x{}",
+        timeline.start,
+        timeline.time(frames - 1),
+        timeline.fps,
+        scene.technique,
+        scene.classification,
+        scene.samples,
+        scene.width(),
+        scene.height()
+    );
+    let mut renderer = Renderer::new(&ctx, &shaders, &scene, &prep)?;
+    let bar = indicatif::ProgressBar::new(frames);
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:30} {pos}/{len} frames, ETA {eta} | {msg}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let mut gpu = Vec::with_capacity(frames as usize);
+    let result = (|| -> Result<()> {
+        for (k, t) in timeline.times().enumerate() {
+            scene.time = t;
+            bar.set_message(format!("t = {t} s"));
+            let f = renderer.render(&ctx, &scene)?;
+            if let Some((x, y)) = f.image.first_non_finite() {
+                bail!("frame {k} (t = {t} s) holds NaN or Inf at pixel ({x}, {y}): this is a bug, please report the scene");
+            }
+            let path = frame_path(dir, k as u64);
+            if std::fs::symlink_metadata(&path).is_ok() {
+                bail!("{}: appeared during the run; --animate does not overwrite frames", path.display());
+            }
+            f.image.save_png(&path, scene.background)?;
+            let passes: Vec<String> = f.passes.iter().map(|p| format!("{} {:.3}", p.name, p.gpu_ms)).collect();
+            bar.suspend(|| {
+                out!("frame {k:05} t = {t} s: GPU {:.3} ms ({}) -> {}", f.gpu_ms(), passes.join(", "), path.display())
+            });
+            gpu.push(f.gpu_ms());
+            bar.inc(1);
+        }
+        Ok(())
+    })();
+    bar.finish_and_clear();
+    renderer.destroy(&ctx);
+    result?;
+    let (med, lo, hi) = stats(&mut gpu);
+    out!(
+        "animation: GPU per frame {med:.3} ms (median of {frames}, min {lo:.3}, max {hi:.3}); wrote {} .. {}",
+        frame_path(dir, 0).display(),
+        frame_path(dir, frames - 1).display()
+    );
+    if ctx.info.device_type == "CPU" {
+        out!("note: on a CPU device (lavapipe) timestamps are CPU clock readings after a flush; treat them as approximate");
     }
     let m = ctx.messages();
     if m.errors() > 0 {
