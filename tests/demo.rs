@@ -134,6 +134,51 @@ fn presented_image_equals_voltex_render() {
     }
 }
 
+/// The scene `p` printed in a demo run's output.
+fn printed_scene(text: &str) -> &str {
+    let start = text.find("# the current scene").expect("`p` printed the scene");
+    &text[start..start + text[start..].find("# end of scene").expect("end marker")]
+}
+
+/// A keyed scene plays its time on the demo's clock (thesis Sect. 4.4): paused at frame 0 and
+/// stepped three frames of 1/30 s, it presents the scene at t = 0.1, which `voltex render`
+/// reproduces from the printed scene; left playing, the time moves on with the wall clock.
+#[test]
+fn the_demo_plays_pauses_and_steps_an_animated_scene() {
+    let x = Xvfb::start();
+    let explosion = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/scenes/sphere-dist-explosion.toml");
+    let small = ["--set", "viewport.width=64", "--set", "viewport.height=64", "--set", "dataset.size=32"];
+    let shot = tmp("stepped.png");
+    let mut args = vec![explosion, "--frames", "6", "--keys", "0:k,2:f,3:f,4:f,5:p", "--validation", "on"];
+    args.extend(["--screenshot", shot.to_str().unwrap()]);
+    args.extend(small);
+    let (ok, text) = demo(&x, &args);
+    assert!(ok, "voltex-demo failed:\n{text}");
+    assert!(text.contains("scene time 0 s (paused)") && text.contains("stepped 1/30 s"), "{text}");
+    let toml = printed_scene(&text);
+    let printed: voltex::scene::Scene = voltex::scene::file::parse(toml, "printed", None, &[]).unwrap();
+    assert!((printed.time - 0.1).abs() < 1e-12, "three steps of 1/30 s from 0: t = {}", printed.time);
+    assert_eq!(printed.effects[0].keys.len(), 3, "the keys print with the scene");
+    let scene = tmp("stepped.toml");
+    std::fs::write(&scene, toml).unwrap();
+    let png = tmp("stepped-render.png");
+    let out = Command::new(env!("CARGO_BIN_EXE_voltex"))
+        .args(["render", scene.to_str().unwrap(), "-o", png.to_str().unwrap(), "--validation", "on"])
+        .env("XDG_RUNTIME_DIR", "/tmp")
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_same_8bit("stepped explosion", &rgb(&shot), &rgb(&png));
+    // Playing: the printed time is past the start, and the title's line says so.
+    let mut args = vec![explosion, "--frames", "4", "--keys", "3:p", "--validation", "on"];
+    args.extend(small);
+    let (ok, text) = demo(&x, &args);
+    assert!(ok, "voltex-demo failed:\n{text}");
+    let t = voltex::scene::file::parse(printed_scene(&text), "printed", None, &[]).unwrap().time;
+    assert!(t > 0.0, "the scene time did not advance while playing: {t}\n{text}");
+    assert!(text.contains("effects hypertexture, t "), "the live line shows the scene time:\n{text}");
+}
+
 #[test]
 fn bad_arguments_fail_with_one_clear_message() {
     let run = |args: &[&str], env_display: bool| {

@@ -8,8 +8,11 @@
 //! this frame without waiting (IOS and OOP; IOM renders synchronously), blit, present. The
 //! CPU handles input and the title while the device renders. Camera and light changes
 //! update uniforms only; anything else builds a new renderer (the old one stays until the
-//! new one works).
+//! new one works). A scene with effects plays its time on the demo's clock (`clock.rs`,
+//! thesis Sect. 4.4): each frame sets the scene time, which reaches the renderer as uniforms
+//! only (the effects' keys interpolated at it), never as a rebuild.
 
+use super::clock::Clock;
 use super::controls::{self, Command, Outcome};
 use super::stats::Rolling;
 use crate::render::Renderer;
@@ -92,6 +95,9 @@ struct App {
     pending_shot: Option<PathBuf>,
     /// A submitted frame not yet collected.
     in_flight: bool,
+    /// The scene time a scene with effects plays, and when the last frame began.
+    clock: Clock,
+    last_frame: Option<Instant>,
     error: Option<anyhow::Error>,
     counter: Option<Arc<MessageCounter>>,
 }
@@ -102,6 +108,8 @@ pub fn run(opts: Options) -> Result<Report> {
         .context("no display to open a window on: set DISPLAY (an X server; Xvfb works: `Xvfb -displayfd 1 &`)")?;
     let scene = opts.scene.clone();
     let mut app = App {
+        clock: Clock::new(scene.time),
+        last_frame: None,
         initial: scene.clone(),
         scene,
         opts,
@@ -212,6 +220,12 @@ impl App {
                     println!("{what}");
                 }
             }
+            Outcome::Command(c @ (Command::PlayPause | Command::Step)) => {
+                let what = if c == Command::Step { self.clock.step() } else { self.clock.toggle() };
+                self.scene.time = self.clock.time;
+                let still = if crate::scene::effects::animated(&self.scene) { "" } else { " (no effect reads it)" };
+                println!("{what}{still}");
+            }
             Outcome::Command(Command::Screenshot) => {
                 let n = self.report.screenshots.len() + usize::from(self.pending_shot.is_some());
                 self.pending_shot = Some(PathBuf::from(format!("voltex-demo-{n}.png")));
@@ -230,8 +244,13 @@ impl App {
     fn settings(&self) -> String {
         let s = &self.scene;
         let effects: Vec<&str> = s.effects.iter().map(|e| e.kind.as_str()).collect();
+        let time = if crate::scene::effects::animated(s) {
+            format!(", t {:.3} s{}", s.time, if self.clock.playing { "" } else { " (paused)" })
+        } else {
+            String::new()
+        };
         format!(
-            "{:?} {:?}, {} samples, TF {} x{}, iso {}, ERT {}, leaping {:?}{}",
+            "{:?} {:?}, {} samples, TF {} x{}, iso {}, ERT {}, leaping {:?}{}{time}",
             s.technique,
             s.classification,
             s.samples,
@@ -245,6 +264,15 @@ impl App {
     }
 
     fn draw(&mut self, event_loop: &ActiveEventLoop) -> Result<()> {
+        // The clock first, then the keys of this frame: a scripted pause at frame n stops the
+        // time that frame n renders.
+        let now = Instant::now();
+        let elapsed = self.last_frame.map(|l| (now - l).as_secs_f64()).unwrap_or(0.0);
+        self.last_frame = Some(now);
+        if crate::scene::effects::animated(&self.scene) {
+            self.clock.advance(elapsed);
+            self.scene.time = self.clock.time;
+        }
         let due: Vec<String> =
             self.opts.keys.iter().filter(|(f, _)| *f == self.report.frames).map(|(_, k)| k.clone()).collect();
         for k in due {

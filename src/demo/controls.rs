@@ -27,6 +27,8 @@ Controls:
   l                    toggle distance-field leaping (IOS iso)
   v                    toggle orthographic / perspective
   0                    reset the view (camera and light of the scene as loaded)
+  space / k            pause / resume the scene time (a scene with effects plays it, thesis 4.4)
+  f                    pause and step the scene time one frame (1/30 s)
   s                    save a screenshot of the presented image (voltex-demo-N.png)
   p                    print the current scene as TOML (reproduce with `voltex render`)
   h                    print these controls
@@ -35,6 +37,10 @@ Controls:
 /// What a key asks for beyond a scene change.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Command {
+    /// Pause or resume the scene clock (`super::clock`).
+    PlayPause,
+    /// Pause the scene clock and step it one frame.
+    Step,
     Screenshot,
     PrintScene,
     Help,
@@ -151,6 +157,8 @@ pub fn key(scene: &Scene, initial: &Scene, key: &str) -> Outcome {
             s.light = initial.light.clone();
             "view reset".into()
         }
+        "Space" | " " | "k" => return Outcome::Command(Command::PlayPause),
+        "f" => return Outcome::Command(Command::Step),
         "s" => return Outcome::Command(Command::Screenshot),
         "p" => return Outcome::Command(Command::PrintScene),
         "h" => return Outcome::Command(Command::Help),
@@ -209,11 +217,13 @@ pub fn zoom(scene: &mut Scene, notches: f64) {
 }
 
 /// Whether going from `old` to `new` needs a new renderer (tables, shader variants or
-/// resources differ), or only new uniforms (camera and light).
+/// resources differ), or only new uniforms (camera, light and the scene time, which moves
+/// the effects' keys: keys never name what needs a new renderer).
 pub fn needs_rebuild(old: &Scene, new: &Scene) -> bool {
     let mut a = old.clone();
     a.camera = new.camera.clone();
     a.light = new.light.clone();
+    a.time = new.time;
     a != *new
 }
 
@@ -239,6 +249,9 @@ pub const KEYS: &[&str] = &[
     "l",
     "v",
     "0",
+    "Space",
+    "k",
+    "f",
     "s",
     "p",
     "h",
@@ -318,6 +331,13 @@ mod tests {
         zoom(&mut o, 2.0);
         pan(&mut o, 5.0, 5.0, 512);
         assert!(!needs_rebuild(&s, &o));
+        let later = Scene { time: 2.5, ..s.clone() };
+        assert!(!needs_rebuild(&s, &later), "the scene time is a uniform");
+        for k in ["Space", "k"] {
+            assert_eq!(key(&s, &s, k), Outcome::Command(Command::PlayPause));
+        }
+        assert_eq!(key(&s, &s, "f"), Outcome::Command(Command::Step));
+        assert_eq!(parse_script("3:k,4:f").unwrap(), vec![(3, "k".into()), (4, "f".into())]);
         for k in ["2", "c", "e", "]", ".", "t", "=", "r"] {
             let n = apply(&s, k);
             assert_ne!(n, s, "{k} changed nothing");

@@ -1,10 +1,11 @@
 //! The windowed demo (`voltex-demo`): explore a volume live with the thesis's interactive
 //! controls (Sect. 3.4, Fig 3.18), switch techniques, and watch their GPU time.
 //!
-//! `controls` and `stats` are plain logic (tested without a window); `app` is the winit
+//! `controls`, `clock` (the scene time a scene with effects plays) and `stats` are plain logic (tested without a window); `app` is the winit
 //! event loop over the same renderers as `voltex render`.
 
 pub mod app;
+pub mod clock;
 pub mod controls;
 pub mod stats;
 
