@@ -95,6 +95,12 @@ fn help_documents_every_option_and_scene_key() {
         "--reference-out",
         "--device",
         "--validation",
+        "--time",
+        "--animate",
+        "--out-dir",
+        "[[effects[].keys]]",
+        "effects[].keys[].interpolation",
+        "effects[].keys[].<parameter>",
         "technique",
         "classification",
         "samples",
@@ -142,6 +148,7 @@ fn help_lists_every_key_print_scene_prints() {
         "classification = \"multi-iso\"\n[[isos]]\nvalue = 0.4\nfront = [1, 0, 0]\nback = [0, 0, 1]\nopacity = 0.5\n\
          [[effects]]\nkind = \"depth-cue\"\n"
             .to_string(),
+        "[[effects]]\nkind = \"depth-cue\"\n[[effects.keys]]\ntime = 1\nstrength = 0.2\n".to_string(),
     ];
     let mut seen = Vec::new();
     for (i, text) in scenes.iter().enumerate() {
@@ -152,11 +159,22 @@ fn help_lists_every_key_print_scene_prints() {
         let printed: toml::Table = String::from_utf8_lossy(&out.stdout).parse().unwrap();
         toml_keys(&printed, "", &mut seen);
     }
-    for must in ["dataset.distance.threshold", "dataset.path", "isos[].back", "effects[].strength", "dataset.offset"] {
+    for must in [
+        "dataset.distance.threshold",
+        "dataset.path",
+        "isos[].back",
+        "effects[].strength",
+        "dataset.offset",
+        "effects[].keys[].strength",
+    ] {
         assert!(seen.iter().any(|k| k == must), "the scenes print no {must}: {seen:?}");
     }
     for k in &seen {
-        let listed = help.contains(&format!("  {k} ")) || help.contains(&format!("[{k}]"));
+        // A key's parameter values are one entry, `effects[].keys[].<parameter>`.
+        let keyed = k.starts_with("effects[].keys[].") && !k.ends_with("].time") && !k.ends_with("].interpolation");
+        let listed = help.contains(&format!("  {k} "))
+            || help.contains(&format!("[{k}]"))
+            || (keyed && help.contains(voltex::scene::keys::KEYED_PARAMETER));
         assert!(listed, "render --help does not list `{k}`, which --print-scene prints:\n{help}");
     }
 }

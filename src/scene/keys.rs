@@ -203,12 +203,17 @@ fn as_table(scene: &Scene) -> toml::Table {
     toml::to_string(scene).expect("a scene serialises").parse().expect("and parses back")
 }
 
-/// The value of a key path in a table (no array indexing).
+/// The value of a key path in a table (`a[].b`: b of a's first entry).
 fn lookup<'a>(t: &'a toml::Table, path: &str) -> Option<&'a toml::Value> {
+    // `effects[]` is the array's first entry that is a table.
+    let step = |t: &'a toml::Table, p: &str| match p.strip_suffix("[]") {
+        Some(a) => t.get(a)?.as_array()?.iter().find(|e| e.is_table()),
+        None => t.get(p),
+    };
     let mut parts = path.split('.');
-    let mut v = t.get(parts.next()?)?;
+    let mut v = step(t, parts.next()?)?;
     for p in parts {
-        v = v.as_table()?.get(p)?;
+        v = step(v.as_table()?, p)?;
     }
     Some(v)
 }
