@@ -429,3 +429,77 @@ fn slow_preintegration_is_refused_with_its_estimate() {
         assert!(start.elapsed() < Duration::from_secs(30), "{cmd}: refused only after {:?}", start.elapsed());
     }
 }
+
+/// Bad key frames (thesis Sect. 4.4.3) are refused by `check` and `render` with the key as
+/// the user writes it and why; bad `--animate` values with the value and the fix; an
+/// existing frame is never overwritten.
+#[test]
+fn bad_keys_and_animations_are_refused_by_key() {
+    let d = dir().join("keys");
+    std::fs::create_dir_all(&d).unwrap();
+    let base = "[dataset]\nkind = \"sphere-dist\"\nsize = 16\ninvert = true\n[viewport]\nwidth = 8\nheight = 8\n\
+        [[effects]]\nkind = \"hypertexture\"\n";
+    let key = |time: &str, body: &str| format!("[[effects.keys]]\ntime = {time}\n{body}\n");
+    for (name, keys, expect) in [
+        (
+            "order.toml",
+            key("1.0", "r_o = 0.5") + &key("0.5", "r_o = 0.4"),
+            &["order.toml:14", "effects[0].keys[1].time", "strictly increasing"][..],
+        ),
+        (
+            "octaves.toml",
+            key("0.0", "r_o = 0.5") + &key("1.0", "octaves = 3"),
+            &["effects[0].keys[1].octaves", "selects code", "not in a key"][..],
+        ),
+        ("dmf.toml", key("0.0", "dmf = \"fur\""), &["effects[0].keys[0].dmf", "selects code"][..]),
+        (
+            "range.toml",
+            key("0.0", "bias = 1.5"),
+            &["range.toml:12", "effects[0].keys[0].bias", "outside [0.01, 0.99]"][..],
+        ),
+        ("unknown.toml", key("0.0", "r_oo = 0.5"), &["effects[0].keys[0].r_oo", "did you mean `r_o`"][..]),
+        (
+            "radii.toml",
+            key("0.0", "r_o = 0.5") + &key("2.0", "r_o = 0.7"),
+            &["effects[0].keys[1]", "at keys[1] (time 2)", "r_i"][..],
+        ),
+        ("no-time.toml", "[[effects.keys]]\nr_o = 0.5\n".to_string(), &["time"][..]),
+    ] {
+        let p = d.join(name);
+        std::fs::write(&p, format!("{base}{keys}")).unwrap();
+        for cmd in ["check", "render"] {
+            let o = run(VOLTEX, &[cmd, p.to_str().unwrap()], &d, None);
+            refused(&o, &format!("{cmd} {name}"), expect);
+        }
+    }
+    let ok = d.join("ok.toml");
+    std::fs::write(&ok, format!("{base}{}", key("0.0", "r_o = 0.5"))).unwrap();
+    let ok = ok.to_str().unwrap();
+    for (spec, expect) in [
+        ("2:1:10", &["--animate 2:1:10", "END 1 is before START 2"][..]),
+        ("0:1:0", &["FPS 0", "positive"][..]),
+        ("0:1:-3", &["FPS -3", "positive"][..]),
+        ("0:1", &["START:END:FPS"][..]),
+        ("a:1:10", &["START `a` is not a number"][..]),
+        ("0:1e9:1", &["END", "1e6"][..]),
+        ("0:100000:1", &["100001 frames", "more than the 10000"][..]),
+    ] {
+        let o = run(VOLTEX, &["render", ok, "--validation", "off", "--animate", spec, "--out-dir", "frames"], &d, None);
+        refused(&o, &format!("--animate {spec}"), expect);
+    }
+    assert!(!d.join("frames").exists(), "a refused --animate created its folder");
+    // An existing frame: refused before rendering, the file left as it was.
+    let frames = d.join("old");
+    std::fs::create_dir_all(&frames).unwrap();
+    std::fs::write(frames.join("frame_00001.png"), b"precious").unwrap();
+    let o = run(VOLTEX, &["render", ok, "--validation", "off", "--animate", "0:1:2", "--out-dir", "old"], &d, None);
+    refused(&o, "existing frame", &["old/frame_00001.png: exists", "does not overwrite", "another --out-dir"]);
+    assert_eq!(std::fs::read(frames.join("frame_00001.png")).unwrap(), b"precious", "the old frame was damaged");
+    assert!(!frames.join("frame_00000.png").exists(), "frames were written before the refusal");
+    // --out-dir is a file.
+    let o = run(VOLTEX, &["render", ok, "--validation", "off", "--animate", "0:1:2", "--out-dir", ok], &d, None);
+    refused(&o, "--out-dir a file", &["is not a folder"]);
+    // --time must be a number the scene time takes.
+    let o = run(VOLTEX, &["render", ok, "--validation", "off", "--time", "2e7", "-o", "x.png"], &d, None);
+    refused(&o, "--time 2e7", &["--time 20000000", "time", "1e6"]);
+}
