@@ -90,6 +90,48 @@ fn soft_regions_lit_by_the_modulated_density_match_the_twin() {
     });
 }
 
+/// Lumpy fire (Eq 4.14) changes the TF's opacity by the fire density and k: on every
+/// technique and soft-region classification against the twin (whose TF is the same), and
+/// it is not plain fire.
+#[test]
+fn lumpy_fire_matches_the_twin_and_is_not_fire() {
+    // Eq 4.14 keeps opacity only where lut_a(f) > f + k: a TF near-opaque from low densities.
+    let dir = std::env::temp_dir().join(format!("voltex-lumpy-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let tf = dir.join("lumps.tf");
+    std::fs::write(&tf, "0.0 0 0 0 0\n0.02 0.6 0.1 0.0 0.9\n0.5 1.0 0.5 0.1 0.95\n1.0 1.0 0.9 0.6 1.0\n").unwrap();
+    let with_tf = |s: Scene| Scene { tf: tf.to_string_lossy().into_owned(), ..s };
+    with_gpu(|ctx, sh| {
+        for technique in ["ios", "oop", "iom"] {
+            for class in ["post", "pre"] {
+                let s = with_tf(scene(technique, class, "dmf = \"lumpy-fire\"\nlump = 0.3"));
+                check_against_reference(ctx, sh, &s, TOL, 0.05);
+            }
+        }
+        let lumpy = with_tf(scene("ios", "post", "dmf = \"lumpy-fire\"\nlump = 0.3"));
+        let fire = with_tf(scene("ios", "post", "dmf = \"fire\""));
+        let (pl, pf) = (Prepared::new(&lumpy).unwrap(), Prepared::new(&fire).unwrap());
+        let e = gpu_render(ctx, sh, &lumpy, &pl).image.error(&gpu_render(ctx, sh, &fire, &pf).image, VISIBLE);
+        assert!(e.rmse > 0.01, "lumpy fire must thin the fire: {e}");
+    });
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// The thesis's bias and gain tables (Fig 4.13) against the twin sampling the same texels,
+/// and close to the functions they tabulate.
+#[test]
+fn bias_and_gain_tables_match_the_twin_and_the_functions() {
+    effect_everywhere_of(&["dmf = \"fireball\"\nbias = 0.3\ngain = 0.7\nshaping = \"table\""]);
+    with_gpu(|ctx, sh| {
+        let t = scene("ios", "post", "dmf = \"fireball\"\nbias = 0.3\ngain = 0.7\nshaping = \"table\"");
+        let f = scene("ios", "post", "dmf = \"fireball\"\nbias = 0.3\ngain = 0.7");
+        let (pt, pf) = (Prepared::new(&t).unwrap(), Prepared::new(&f).unwrap());
+        let e = gpu_render(ctx, sh, &t, &pt).image.error(&gpu_render(ctx, sh, &f, &pf).image, VISIBLE);
+        eprintln!("table against function: {e}");
+        assert!(e.rmse < 0.01, "the tables tabulate the functions: {e}");
+    });
+}
+
 /// The surface is really there: with it, the centre of the frame is the lit surface colour
 /// (opaque), without it the soft region's colour shows through.
 #[test]

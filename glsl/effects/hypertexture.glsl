@@ -27,9 +27,23 @@ float ht_object_density(float s) {
     return (s - ro) / (ri - ro);
 }
 
+#if HYPERTEXTURE_SHAPING_TABLE
+// The thesis's bias and gain tables (Fig 4.13): texel (i, j) holds the curve of parameter
+// j / (M - 1) at input i / (N - 1); sampled at texel centres, bilinear.
+float ht_table(sampler2D t, float b, float x) {
+    vec2 n = vec2(textureSize(t, 0));
+    return texture(t, (vec2(clamp(x, 0.0, 1.0), b) * (n - 1.0) + 0.5) / n).r;
+}
+#endif
+
 // D(p) shaped by the scene's bias and gain.
 float ht_shaped(float s) {
+#if HYPERTEXTURE_SHAPING_TABLE
+    float b = ht_table(hypertexture_bias_lut, E.hypertexture.bias, ht_object_density(s));
+    return ht_table(hypertexture_gain_lut, E.hypertexture.gain, b);
+#else
     return gain(E.hypertexture.gain, bias(E.hypertexture.bias, ht_object_density(s)));
+#endif
 }
 
 // The stored scalar at world position p (the DMFs that look the volume up again).
@@ -85,8 +99,9 @@ float hypertexture_density(float s, vec3 p) {
 #elif HYPERTEXTURE_DMF_FIREBALL
     // Eq 4.12: D(p) (1 + turbulence(p)).
     h = d * (1.0 + turbulence3(ht_domain(p), HYPERTEXTURE_OCTAVES));
-#elif HYPERTEXTURE_DMF_FIRE
-    // Eq 4.13: turbulence(p), in the soft region and inside.
+#elif HYPERTEXTURE_DMF_FIRE || HYPERTEXTURE_DMF_LUMPY_FIRE
+    // Eq 4.13: turbulence(p), in the soft region and inside (lumpy fire, Eq 4.14, changes
+    // the TF's opacity on the CPU: EffectDef::transfer).
     h = d > 0.0 ? turbulence3(ht_domain(p), HYPERTEXTURE_OCTAVES) : 0.0;
 #elif HYPERTEXTURE_DMF_ELECTRIC_STORM
     // Eq 4.7: sin(turbulence(f p)).

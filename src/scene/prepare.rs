@@ -73,6 +73,10 @@ impl Prepared {
         let normals = scene.needs_gradient().then(|| gradient::normals(&field));
         let mut tf = TransferFunction::load(&scene.tf)?;
         tf.scale_opacity(scene.tf_opacity);
+        // Effects that change the TF (lumpy fire's post-DMF opacity, Eq 4.14).
+        for a in effects::active(scene) {
+            (a.def.transfer)(&a.base, &mut tf);
+        }
         let ratio = scene.step() / field.reference_step();
         let preint = (scene.classification == Classification::Pre)
             .then(|| PreTable::build(&tf, ratio, scene.preintegration, scene.preint_size as usize));

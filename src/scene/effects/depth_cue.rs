@@ -45,6 +45,8 @@ pub const DEF: EffectDef = EffectDef {
     uniforms: same_uniforms,
     leap_level: super::no_leap_level,
     gradient: super::no_gradient,
+    transfer: super::no_transfer,
+    prepared: &[],
     converged: &[],
     twin,
 };

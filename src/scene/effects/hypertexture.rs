@@ -33,13 +33,14 @@ const CURL_SIGMA: DVec3 = DVec3::new(31.0, 67.0, 113.0);
 const PERIOD: f64 = 256.0;
 
 pub const DMFS: &[&str] =
-    &["none", "fireball", "fire", "electric-storm", "melt", "perlin-fire", "fur", "curly-fur", "file"];
+    &["none", "fireball", "fire", "lumpy-fire", "electric-storm", "melt", "perlin-fire", "fur", "curly-fur", "file"];
 
 const PARAMS: &[ParamDef] = &[
     ParamDef {
         name: "dmf",
         kind: ParamKind::Enum { default: "fireball", options: DMFS },
-        doc: "the density modulation function: fireball (Eq 4.12), fire (4.13), electric-storm (4.7), melt (4.8), \
+        doc: "the density modulation function: fireball (Eq 4.12), fire (4.13), lumpy-fire (4.14), electric-storm \
+              (4.7), melt (4.8), \
               perlin-fire (4.11), fur (4.9), curly-fur (4.10), none (D alone), or file (yours: `path`)",
     },
     ParamDef {
@@ -111,6 +112,18 @@ const PARAMS: &[ParamDef] = &[
         doc: "the colour of that surface, lit by Blinn-Phong with the field's gradient",
     },
     ParamDef {
+        name: "lump",
+        kind: ParamKind::Float { default: 0.1, min: 0.0, max: 1.0 },
+        doc: "lumpy-fire: the control constant k of Eq 4.14, alpha = lut_a(fire) - k - fire (the TF's opacity \
+              lowered where the fire is dense: lumps)",
+    },
+    ParamDef {
+        name: "shaping",
+        kind: ParamKind::Enum { default: "function", options: &["function", "table"] },
+        doc: "bias and gain evaluated as functions (Eq 2.28, 2.29) or looked up in the thesis's tables (Fig 4.13: \
+              2D textures over the input and the parameter, bilinear)",
+    },
+    ParamDef {
         name: "soft_normal",
         kind: ParamKind::Enum { default: "field", options: &["field", "density"] },
         doc: "with lighting = true, the normal the soft region is lit with: the distance field's stored gradient \
@@ -126,13 +139,62 @@ const PARAMS: &[ParamDef] = &[
 
 const PERM: &str = "hypertexture_perm";
 
-/// The permutation texture of the noise (a user DMF's included: its prelude declares it).
-fn textures(_: &Values) -> Vec<TextureDecl> {
-    vec![super::noise_perm_decl(PERM)]
+/// The bias and gain tables (Fig 4.13): texel (i, j) holds bias_b(x) (gain_g(x)) at
+/// x = i / (N - 1), b = j / (M - 1); sampled at texel centres, bilinear.
+const BIAS_LUT: &str = "hypertexture_bias_lut";
+const GAIN_LUT: &str = "hypertexture_gain_lut";
+const LUT_SIZE: [u32; 3] = [256, 64, 1];
+
+/// The permutation texture of the noise (a user DMF's included: its prelude declares it),
+/// and the bias and gain tables where `shaping = "table"`.
+fn textures(v: &Values) -> Vec<TextureDecl> {
+    let mut out = vec![super::noise_perm_decl(PERM)];
+    if v.choice("shaping") == "table" {
+        for name in [BIAS_LUT, GAIN_LUT] {
+            out.push(TextureDecl {
+                name: name.into(),
+                dim: super::texture::Dim::D2,
+                extent: LUT_SIZE,
+                channels: 1,
+                filter: super::texture::Filter::Linear,
+                wrap: super::texture::Wrap::ClampToEdge,
+            });
+        }
+    }
+    out
 }
 
 fn build_texture(d: &TextureDecl, _: &Values) -> TextureData {
-    super::noise_perm_data(d)
+    if d.name == PERM {
+        return super::noise_perm_data(d);
+    }
+    let f = if d.name == BIAS_LUT { bias } else { gain };
+    let [n, m, _] = d.extent.map(|e| e as usize);
+    let texels = (0..m)
+        .flat_map(|j| (0..n).map(move |i| f(j as f64 / (m - 1) as f64, i as f64 / (n - 1) as f64) as f32))
+        .collect();
+    TextureData { decl: d.clone(), texels }
+}
+
+/// A table at (parameter b, input x), as the GPU samples it (texel centres, bilinear).
+fn table(t: &TextureData, b: f64, x: f64) -> f64 {
+    let [n, m, _] = t.decl.extent.map(|e| e as f64);
+    t.sample([(x.clamp(0.0, 1.0) * (n - 1.0) + 0.5) / n, (b * (m - 1.0) + 0.5) / m, 0.0])[0]
+}
+
+/// Lumpy fire's post-DMF computation (Eq 4.14) as a change of the TF: the colour of the fire
+/// density f is lut(f), its opacity lut_a(f) - k - f; post-classification and the
+/// pre-integration table then both see it.
+fn transfer(v: &Values, tf: &mut crate::classify::TransferFunction) {
+    if v.choice("dmf") != "lumpy-fire" {
+        return;
+    }
+    let k = v.float("lump");
+    let n = tf.entries.len();
+    for (i, e) in tf.entries.iter_mut().enumerate() {
+        let f = i as f64 / (n - 1).max(1) as f64;
+        e[3] = (e[3] as f64 - k - f).clamp(0.0, 1.0) as f32;
+    }
 }
 
 fn check(v: &Values) -> Result<(), (&'static str, String)> {
@@ -224,6 +286,8 @@ struct Hypertexture {
     dmf: &'static str,
     /// `soft_normal = "density"`.
     density_normal: bool,
+    /// `shaping = "table"`: the bias and gain tables.
+    tables: Option<(Arc<TextureData>, Arc<TextureData>)>,
     /// A user DMF's file (no twin).
     user: Option<std::path::PathBuf>,
     /// The mixed mode's surface colour, where `surface` is on.
@@ -245,7 +309,10 @@ impl Hypertexture {
     /// The GPU's scalars are float32: its r_i and r_o are compared as float32.
     fn shaped(&self, s: f64) -> f64 {
         let d = object_density(s, self.ri as f32 as f64, self.ro as f32 as f64);
-        gain(self.gain, bias(self.bias, d))
+        match &self.tables {
+            Some((b, g)) => table(g, self.gain, table(b, self.bias, d)),
+            None => gain(self.gain, bias(self.bias, d)),
+        }
     }
 
     fn domain(&self, p: DVec3, time: f64) -> [f64; 3] {
@@ -316,7 +383,7 @@ impl Twin for Hypertexture {
         let h = match self.dmf {
             "none" => d,
             "fireball" => d * (1.0 + self.turbulence(p, time)),
-            "fire" if d > 0.0 => self.turbulence(p, time),
+            "fire" | "lumpy-fire" if d > 0.0 => self.turbulence(p, time),
             "electric-storm" if d > 0.0 => self.turbulence(p, time).sin(),
             "melt" => {
                 let m = self.melt_sign * noise::perlin3(self.domain(p, time));
@@ -339,8 +406,10 @@ impl Twin for Hypertexture {
     }
 }
 
-fn twin(v: &Values, _: &[Arc<TextureData>]) -> Box<dyn Twin> {
+fn twin(v: &Values, textures: &[Arc<TextureData>]) -> Box<dyn Twin> {
+    let find = |name: &str| textures.iter().find(|t| t.decl.name == name).cloned();
     Box::new(Hypertexture {
+        tables: find(BIAS_LUT).zip(find(GAIN_LUT)),
         dmf: v.choice("dmf"),
         density_normal: v.choice("soft_normal") == "density",
         user: (v.choice("dmf") == "file").then(|| v.path("path").cloned()).flatten(),
@@ -374,6 +443,8 @@ pub const DEF: EffectDef = EffectDef {
     uniforms: gpu_uniforms,
     leap_level,
     gradient,
+    transfer,
+    prepared: &["lump"],
     converged: &[],
     twin,
 };

@@ -186,6 +186,12 @@ pub struct EffectDef {
     /// Whether the effect needs the stored gradient even where the scene does not light (it
     /// lights a surface of its own: hypertexture's mixed mode).
     pub gradient: fn(&Values) -> bool,
+    /// A change the effect makes to the scene's TF when the scene is prepared (lumpy fire's
+    /// post-DMF alpha, thesis Eq 4.14): pre-integration tables and the twin see it alike.
+    pub transfer: fn(&Values, &mut crate::classify::TransferFunction),
+    /// The uniform parameters read when the scene is prepared (by `build_texture` or
+    /// `transfer`): keys may not change them, since nothing prepared changes per frame.
+    pub prepared: &'static [&'static str],
     /// Parameter values of the converged render the study measures error against: the
     /// exact form an approximation stands for (a pre-computed noise block -> local noise).
     pub converged: &'static [(&'static str, &'static str)],
@@ -267,14 +273,10 @@ pub const REGISTRY: &[EffectDef] = &[depth_cue::DEF, solid_texture::DEF, bump::D
 /// textures are built once with the renderer, so keys may not change them. A unit test
 /// holds this list complete (every other uniform leaves every texture unchanged).
 pub fn texture_params(def: &EffectDef) -> &'static [&'static str] {
-    if def.kind == solid_texture::DEF.kind {
-        solid_texture::TEXTURE_PARAMS
-    } else if def.kind == bump::DEF.kind {
-        bump::TEXTURE_PARAMS
-    } else {
-        &[]
-    }
+    def.prepared
 }
+
+pub fn no_transfer(_: &Values, _: &mut crate::classify::TransferFunction) {}
 
 pub fn find(kind: &str) -> Option<&'static EffectDef> {
     REGISTRY.iter().find(|d| d.kind == kind)
@@ -702,7 +704,8 @@ mod tests {
     }
 
     /// Keys may change every uniform but `texture_params`: perturbing any other leaves every
-    /// texture of every registered effect as it was, and perturbing one of those changes one.
+    /// texture and the TF of every registered effect as they were, and perturbing one of
+    /// those changes one.
     #[test]
     fn texture_params_lists_exactly_the_uniforms_texture_builders_read() {
         for def in REGISTRY {
@@ -716,10 +719,32 @@ mod tests {
                     })
                     .collect(),
             );
+            // What is prepared from the values: the textures, and the TF the effect changes.
             let build = |v: &Values| -> Vec<Vec<f32>> {
-                (def.textures)(v).iter().map(|d| (def.build_texture)(d, v).texels).collect()
+                // Opaque everywhere, so that a change of opacity shows.
+                let mut tf = crate::classify::TransferFunction {
+                    name: "opaque".into(),
+                    entries: vec![[1.0; 4]; crate::classify::tf::TF_SIZE],
+                };
+                (def.transfer)(v, &mut tf);
+                (def.textures)(v)
+                    .iter()
+                    .map(|d| (def.build_texture)(d, v).texels)
+                    .chain(std::iter::once(tf.entries.iter().flatten().copied().collect()))
+                    .collect()
             };
-            let before = build(&base);
+            // The defaults, and each enum option on its own (a prepared parameter may matter
+            // only under one: lumpy fire's `lump`). Options that need a file path are left out.
+            let mut configs = vec![base.clone()];
+            for p in def.params {
+                if let ParamKind::Enum { options, .. } = p.kind {
+                    for o in options.iter().filter(|o| !["file", "image"].contains(o)) {
+                        let mut v = base.clone();
+                        v.0.iter_mut().find(|(n, _)| *n == p.name).unwrap().1 = Value::Enum(o);
+                        configs.push(v);
+                    }
+                }
+            }
             for p in def.params.iter().filter(|p| p.uniform()) {
                 let moved = match (p.kind, &p.default_value()) {
                     (ParamKind::Float { min, max, .. }, Value::Float(f)) => {
@@ -728,13 +753,15 @@ mod tests {
                     (_, Value::Vec3(v)) => Value::Vec3(v.map(|x| if x < 0.5 { x + 0.5 } else { x - 0.5 })),
                     other => unreachable!("{other:?}"),
                 };
-                let mut v = base.clone();
-                v.0.iter_mut().find(|(n, _)| *n == p.name).unwrap().1 = moved;
-                let changed = build(&v) != before;
+                let changed = configs.iter().any(|c| {
+                    let mut v = c.clone();
+                    v.0.iter_mut().find(|(n, _)| *n == p.name).unwrap().1 = moved.clone();
+                    build(&v) != build(c)
+                });
                 let listed = texture_params(def).contains(&p.name);
                 assert_eq!(
                     changed, listed,
-                    "`{}`.{}: textures changed = {changed}, listed in texture_params = {listed}",
+                    "`{}`.{}: what is prepared changed = {changed}, listed in `prepared` = {listed}",
                     def.kind, p.name
                 );
             }

@@ -276,6 +276,8 @@ pub const DEF: EffectDef = EffectDef {
     uniforms: gpu_uniforms,
     leap_level: super::no_leap_level,
     gradient: super::no_gradient,
+    transfer: super::no_transfer,
+    prepared: TEXTURE_PARAMS,
     converged: &[("noise", "local")],
     twin,
 };

@@ -211,6 +211,8 @@ pub const DEF: EffectDef = EffectDef {
     uniforms: super::same_uniforms,
     leap_level: super::no_leap_level,
     gradient: super::no_gradient,
+    transfer: super::no_transfer,
+    prepared: &[],
     converged: &[],
     twin,
 };
