@@ -10,10 +10,8 @@
 #endif
 #include "lib/noise.glsl"
 #include "lib/user_prelude.glsl"
+#include "lib/distance.glsl"
 
-// Central-difference step of the field gradient fur projects along, world units (the
-// twin's GRADIENT_STEP).
-const float HT_GRADIENT_STEP = 1.0 / 512.0;
 // The offset between the three noise lattices of curly fur's noise vector (Eq 4.10's sigma).
 const vec3 HT_CURL_SIGMA = vec3(31.0, 67.0, 113.0);
 
@@ -32,32 +30,16 @@ float ht_shaped(float s) {
     return gain(E.hypertexture.gain, bias(E.hypertexture.bias, ht_object_density(s)));
 }
 
-// The stored scalar at world position p (the DMFs that look the volume up again).
-float ht_field(vec3 p) {
-    return SCALAR(texture(volume_tex, (p - P.box_min) / (P.box_max - P.box_min)));
-}
-
 // The noise domain: p in lattice units, moved by the offset (with its motion over time,
 // Eq 4.15, reduced by the noise's period on the CPU).
 vec3 ht_domain(vec3 p) {
     return p * E.hypertexture.frequency + E.hypertexture.offset;
 }
 
-// The field's gradient at p by central differences (scalar per world unit).
-vec3 ht_gradient(vec3 p) {
-    float h = HT_GRADIENT_STEP;
-    return vec3(ht_field(p + vec3(h, 0, 0)) - ht_field(p - vec3(h, 0, 0)),
-                ht_field(p + vec3(0, h, 0)) - ht_field(p - vec3(0, h, 0)),
-                ht_field(p + vec3(0, 0, h)) - ht_field(p - vec3(0, 0, h))) / (2.0 * h);
-}
-
-// p projected along the field's gradient onto the inner surface r_i (one Newton step on the
-// distance field): where a hair filament through p grows from (Eq 4.9).
+// p projected along the field's gradient onto the inner surface r_i (lib/distance.glsl):
+// where a hair filament through p grows from (Eq 4.9).
 vec3 ht_project(vec3 p, float s) {
-    vec3 g = ht_gradient(p);
-    float m = length(g);
-    if (m < 1e-6) return p;
-    return p + g / m * clamp((E.hypertexture.r_i - s) / m, -1.0, 1.0);
+    return dist_project(p, s, E.hypertexture.r_i);
 }
 
 // Fur's filament density at the surface point below q (Eq 4.9's gain_0.9(bias_0.3(noise))).
@@ -105,10 +87,10 @@ float hypertexture_density(float s, vec3 p) {
 #else
     vec3 q = vec3(p.xy, p.z * (1.0 + m));
 #endif
-    h = ht_shaped(ht_field(q));
+    h = ht_shaped(dist_field(q));
 #elif HYPERTEXTURE_DMF_PERLIN_FIRE
     // Eq 4.11: D(p (1 + turbulence(p))): a second volume lookup.
-    h = ht_shaped(ht_field(p * (1.0 + turbulence3(ht_domain(p), HYPERTEXTURE_OCTAVES))));
+    h = ht_shaped(dist_field(p * (1.0 + turbulence3(ht_domain(p), HYPERTEXTURE_OCTAVES))));
 #elif HYPERTEXTURE_DMF_FUR
     // Eq 4.9: noise at p's projection onto the surface, through the soft region.
     h = d > 0.0 ? ht_filament(ht_project(p, s)) * d : 0.0;
@@ -119,7 +101,7 @@ float hypertexture_density(float s, vec3 p) {
         vec3 q = ht_domain(p);
         vec3 nv = vec3(noise3(q - HT_CURL_SIGMA), noise3(q), noise3(q + HT_CURL_SIGMA));
         vec3 pc = p + gain(0.8, 1.0 - d) * E.hypertexture.curl * nv;
-        h = ht_filament(ht_project(pc, ht_field(pc))) * d;
+        h = ht_filament(ht_project(pc, dist_field(pc))) * d;
     }
 #elif HYPERTEXTURE_DMF_FILE
     // The user's DMF (src/scene/effects/user_glsl.rs): D shaped, the position, the stored
@@ -127,7 +109,7 @@ float hypertexture_density(float s, vec3 p) {
     // region and inside.
     h = 0.0;
     if (d > 0.0) {
-        vec3 g = ht_gradient(p);
+        vec3 g = dist_gradient(p);
         h = dmf(d, p, s, length(g) > 1e-6 ? normalize(g) : vec3(0.0), P.time);
     }
 #endif

@@ -6,6 +6,7 @@
 //! (Eq 2.19), early ray termination and Blinn-Phong lighting (Eq 3.9), in double precision,
 //! one thread per core.
 
+pub mod distance;
 pub mod tangent;
 
 use crate::classify::iso::{self, IsoSurface};

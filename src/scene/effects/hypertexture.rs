@@ -24,9 +24,6 @@ use crate::scene::Classification;
 use glam::DVec3;
 use std::sync::Arc;
 
-/// Central-difference step of the field gradient fur projects along, world units (GLSL
-/// HT_GRADIENT_STEP).
-pub const GRADIENT_STEP: f64 = 1.0 / 512.0;
 /// Eq 4.10's sigma: the offset between the three lattices of curly fur's noise vector.
 const CURL_SIGMA: DVec3 = DVec3::new(31.0, 67.0, 113.0);
 /// The period of the lattice noise (256 cells): the domain offset is reduced by it.
@@ -247,16 +244,9 @@ impl Hypertexture {
         noise::turbulence3(self.domain(p, time), self.octaves)
     }
 
-    /// p moved along the field's gradient onto r_i (one Newton step, GLSL ht_project).
+    /// p moved along the field's gradient onto r_i (GLSL ht_project).
     fn project(&self, p: DVec3, s: f64, field: &dyn Fn(DVec3) -> f64) -> DVec3 {
-        let h = GRADIENT_STEP;
-        let d = |e: DVec3| field(p + e * h) - field(p - e * h);
-        let g = DVec3::new(d(DVec3::X), d(DVec3::Y), d(DVec3::Z)) / (2.0 * h);
-        let m = g.length();
-        if m < 1e-6 {
-            return p;
-        }
-        p + g / m * ((self.ri - s) / m).clamp(-1.0, 1.0)
+        crate::reference::distance::project(p, s, self.ri, field)
     }
 
     fn filament(&self, surface: DVec3, time: f64) -> f64 {

@@ -29,21 +29,9 @@ const PARAMS: &[ParamDef] = &[
         kind: ParamKind::Path { extensions: &["png", "jpg", "jpeg"] },
         doc: "the image, relative to the scene (source = \"image\")",
     },
-    ParamDef {
-        name: "mapping",
-        kind: ParamKind::Enum { default: "sphere", options: &["sphere", "cylinder"] },
-        doc: "the intermediate surface: sphere (Eq 5.8) or cylinder (Eq 5.11)",
-    },
-    ParamDef {
-        name: "axis",
-        kind: ParamKind::Enum { default: "y", options: &["x", "y", "z"] },
-        doc: "the sphere's pole axis or the cylinder's axis",
-    },
-    ParamDef {
-        name: "centre",
-        kind: ParamKind::Vec3 { default: [0.0; 3], min: -2.0, max: 2.0 },
-        doc: "centre of the intermediate surface, object space",
-    },
+    MAPPING,
+    AXIS,
+    CENTRE,
     ParamDef {
         name: "repeat_u",
         kind: ParamKind::Float { default: 1.0, min: 1e-3, max: 1e3 },
@@ -68,6 +56,24 @@ const PARAMS: &[ParamDef] = &[
     },
 ];
 
+/// The intermediate surface, its axis and centre: the parameters of `intermediate_uv`,
+/// shared with displacement mapping (Sect. 5.4).
+pub const MAPPING: ParamDef = ParamDef {
+    name: "mapping",
+    kind: ParamKind::Enum { default: "sphere", options: &["sphere", "cylinder"] },
+    doc: "the intermediate surface: sphere (Eq 5.8) or cylinder (Eq 5.11)",
+};
+pub const AXIS: ParamDef = ParamDef {
+    name: "axis",
+    kind: ParamKind::Enum { default: "y", options: &["x", "y", "z"] },
+    doc: "the sphere's pole axis or the cylinder's axis",
+};
+pub const CENTRE: ParamDef = ParamDef {
+    name: "centre",
+    kind: ParamKind::Vec3 { default: [0.0; 3], min: -2.0, max: 2.0 },
+    doc: "centre of the intermediate surface, object space",
+};
+
 const IMAGE: &str = "texture_2d_image";
 
 fn image(v: &Values) -> bool {
@@ -90,18 +96,25 @@ fn textures(v: &Values) -> Vec<TextureDecl> {
     if !image(v) {
         return Vec::new();
     }
+    vec![image_decl(IMAGE, v)]
+}
+
+/// The RGBA32F, linear, repeating 2D texture named `name` of the image at `path`, at its
+/// size (shared with displacement mapping's height map).
+pub fn image_decl(name: &str, v: &Values) -> TextureDecl {
     let [w, h] = image_size(v).unwrap_or([1, 1]);
-    vec![TextureDecl {
-        name: IMAGE.into(),
+    TextureDecl {
+        name: name.into(),
         dim: texture::Dim::D2,
         extent: [w, h, 1],
         channels: 4,
         filter: texture::Filter::Linear,
         wrap: texture::Wrap::Repeat,
-    }]
+    }
 }
 
-fn build_texture(d: &TextureDecl, v: &Values) -> TextureData {
+/// The texels of `image_decl`'s texture: the image at `path`, decoded to RGBA32F.
+pub fn build_texture(d: &TextureDecl, v: &Values) -> TextureData {
     let path = v.path("path").expect("validated: an image has a path");
     // Validated before (check): the file is a bounded regular file with a readable header.
     let img = image::open(path).map(|i| i.to_rgba32f()).unwrap_or_else(|_| image::Rgba32FImage::new(1, 1));
@@ -111,7 +124,12 @@ fn build_texture(d: &TextureDecl, v: &Values) -> TextureData {
 }
 
 fn check(v: &Values) -> Result<(), (&'static str, String)> {
-    if image(v) {
+    check_image(v, image(v))
+}
+
+/// `path` present, readable and of a bounded size exactly where `image` is chosen.
+pub fn check_image(v: &Values, image: bool) -> Result<(), (&'static str, String)> {
+    if image {
         if v.path("path").is_none() {
             return Err(("path", "source = \"image\" needs `path`, an image file relative to the scene".into()));
         }
@@ -143,22 +161,28 @@ fn reorder(d: DVec3, axis: &str) -> (f64, f64, f64) {
     }
 }
 
-impl Texture2d {
-    /// Backward mapping onto the intermediate surface: Eq 5.8 (sphere) or 5.11 (cylinder).
-    fn uv(&self, p: DVec3) -> [f64; 2] {
-        let (a, h, b) = reorder(p - self.centre, self.axis);
-        let u = a.atan2(b) / (2.0 * PI) + 0.5;
-        let v = if self.cylinder {
-            0.5 - h
+/// Backward mapping of d (relative to the surface's centre) onto the intermediate surface:
+/// Eq 5.8 (sphere) or 5.11 (cylinder), twin of glsl/lib/intermediate.glsl; shared with
+/// displacement mapping (Sect. 5.4).
+pub fn intermediate_uv(d: DVec3, axis: &str, cylinder: bool) -> [f64; 2] {
+    let (a, h, b) = reorder(d, axis);
+    let u = a.atan2(b) / (2.0 * PI) + 0.5;
+    let v = if cylinder {
+        0.5 - h
+    } else {
+        let r = (a * a + h * h + b * b).sqrt();
+        if r > 1e-12 {
+            (h / r).clamp(-1.0, 1.0).acos() / PI
         } else {
-            let r = (a * a + h * h + b * b).sqrt();
-            if r > 1e-12 {
-                (h / r).clamp(-1.0, 1.0).acos() / PI
-            } else {
-                0.5
-            }
-        };
-        [u, v]
+            0.5
+        }
+    };
+    [u, v]
+}
+
+impl Texture2d {
+    fn uv(&self, p: DVec3) -> [f64; 2] {
+        intermediate_uv(p - self.centre, self.axis, self.cylinder)
     }
 }
 
