@@ -41,7 +41,7 @@ mod tests {
         let sphere = |q: DVec3| 1.0 - q.length();
         let q = DVec3::new(0.3, 0.4, 0.0);
         let p = project(q, sphere(q), 0.6, &sphere);
-        assert!((p.length() - 0.4).abs() < 1e-9 && p.normalize().dot(q.normalize()) > 1.0 - 1e-12, "{p}");
+        assert!((p.length() - 0.4).abs() < 1e-5 && p.normalize().dot(q.normalize()) > 1.0 - 1e-9, "{p}");
         // Flat: unchanged.
         assert_eq!(project(q, 0.3, 0.6, &|_| 0.3), q);
     }

@@ -393,10 +393,15 @@ pub fn missing_twin(scene: &Scene, prep: &Prepared) -> Option<String> {
 
 /// Render `scene` on the CPU in f64.
 pub fn render(scene: &Scene, prep: &Prepared) -> Image {
+    render_with(scene, prep, effects::instances(scene, &prep.effect_textures))
+}
+
+/// Render `scene` with these effect twins in place of the scene's own (a test's deliberately
+/// broken twin must fail the comparison the right one passes).
+pub fn render_with(scene: &Scene, prep: &Prepared, instances: Vec<effects::Instance>) -> Image {
     let e = prep.field.box_extent();
     let half = DVec3::new(e[0], e[1], e[2]) * 0.5;
     let frame = scene.camera.frame(scene.width(), scene.height());
-    let instances = effects::instances(scene, &prep.effect_textures);
     let solid = instances.iter().find_map(|e| e.twin.solid());
     let setup = Setup {
         solid,

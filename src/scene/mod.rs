@@ -181,10 +181,13 @@ impl Scene {
         }
     }
 
-    /// The scalar level distance leaping leaps toward: the iso-value, or for a post-classified
-    /// density from an effect the level below which that density is 0 (`EffectDef::leap_level`).
+    /// The scalar level distance leaping leaps toward: the iso-value, or for a density from
+    /// an effect (post-classified, or an iso-surface of it: displacement mapping, Sect. 5.4)
+    /// the stored scalar at or below which that density is 0 (`EffectDef::leap_level`); None
+    /// where an effect's density has no such level.
     pub fn leap_level(&self) -> Option<f64> {
         match self.classification {
+            Classification::Iso if effects::density_effect(self).is_some() => effects::leap_level(self),
             Classification::Iso => Some(self.iso),
             Classification::Post => effects::leap_level(self),
             _ => None,

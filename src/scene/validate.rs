@@ -268,9 +268,11 @@ impl Scene {
                 }
             }
         }
-        // Leaping is exact for a first-hit iso-surface, and for a post-classified density
-        // that an effect declares zero below a level (hypertexture's soft region, Sect. 4.3.6).
-        let leap_post = self.classification == Classification::Post && effects::leap_level(self).is_some();
+        // Leaping is exact for a first-hit iso-surface, and for a post-classified density or
+        // an iso-surface of a density that an effect declares zero below a level
+        // (hypertexture's soft region, Sect. 4.3.6; displacement's region, Sect. 5.4).
+        let leap_post = matches!(self.classification, Classification::Post | Classification::Iso)
+            && effects::leap_level(self).is_some();
         if self.accel.leaping == Leaping::Distance && self.technique == Technique::Ios && !leap_post {
             if let Some(kind) = effects::density_effect(self) {
                 return Err(invalid(
@@ -278,7 +280,7 @@ impl Scene {
                     format!(
                         "effect `{kind}` here has no level below which its density is 0 (a DMF that looks the \
                          volume up again at a displaced point, like melt or perlin-fire, or a classification other \
-                         than post), so leaping could skip visible samples: set accel.leaping = \"off\""
+                         than post or iso), so leaping could skip visible samples: set accel.leaping = \"off\""
                     ),
                 ));
             }
@@ -289,8 +291,8 @@ impl Scene {
             return Err(invalid(
                 "accel.leaping",
                 format!(
-                    "distance leaping is for iso-surfaces (or a hypertexture's soft region, post-classified) ray \
-                     cast by IOS, not {:?} with {:?}",
+                    "distance leaping is for iso-surfaces (or an effect's density region, post-classified or \
+                     iso) ray cast by IOS, not {:?} with {:?}",
                     self.technique, self.classification
                 )
                 .to_lowercase(),

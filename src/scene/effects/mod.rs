@@ -25,6 +25,7 @@
 
 pub mod bump;
 pub mod depth_cue;
+pub mod displacement;
 pub mod glsl;
 pub mod hypertexture;
 pub mod params;
@@ -241,7 +242,8 @@ pub fn no_check(_: &Values) -> Result<(), (&'static str, String)> {
     Ok(())
 }
 
-pub const REGISTRY: &[EffectDef] = &[depth_cue::DEF, solid_texture::DEF, bump::DEF, texture_2d::DEF, hypertexture::DEF];
+pub const REGISTRY: &[EffectDef] =
+    &[depth_cue::DEF, solid_texture::DEF, bump::DEF, texture_2d::DEF, hypertexture::DEF, displacement::DEF];
 
 pub fn find(kind: &str) -> Option<&'static EffectDef> {
     REGISTRY.iter().find(|d| d.kind == kind)

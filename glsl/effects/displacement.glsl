@@ -1,0 +1,82 @@
+// Displacement mapping of a distance field (thesis Sect. 5.4, Figs 5.25-5.32): Eq 5.20
+// segments the field (high inside) into the object (at or above r_i), the outside (at or
+// below r_o) and the displacement region between, where h = (r_i - s) / (r_i - r_o). 2D
+// displacement (Eq 5.21): the height map T at uv(p'), p' the sample's projection onto r_i
+// along the field's gradient (lib/distance.glsl), uv through the sphere or cylinder
+// intermediate surface (lib/intermediate.glsl); the density 0.5 + 0.5 clamp(k (T - h), -1, 1)
+// crosses the iso-value 0.5 where T = h. Volume displacement (Eq 5.22, map = meso): the
+// mesostructure's density T(uv(p'), h). A `density` and a `normal` stage; twin of
+// Displacement in src/scene/effects/displacement.rs.
+#include "lib/distance.glsl"
+#include "lib/intermediate.glsl"
+
+#if DISPLACEMENT_MAPPING_CYLINDER
+#define DISPLACEMENT_CYLINDER true
+#else
+#define DISPLACEMENT_CYLINDER false
+#endif
+#if DISPLACEMENT_AXIS_X
+const int DISPLACEMENT_AXIS = 0;
+#elif DISPLACEMENT_AXIS_Z
+const int DISPLACEMENT_AXIS = 2;
+#else
+const int DISPLACEMENT_AXIS = 1;
+#endif
+
+// Central-difference step of the normal stage's height derivatives, world units (the
+// twin's NORMAL_STEP).
+const float DISP_NORMAL_STEP = 1.0 / 256.0;
+
+vec2 disp_uv(vec3 p) {
+    return intermediate_uv(p - E.displacement.centre, DISPLACEMENT_AXIS, DISPLACEMENT_CYLINDER);
+}
+
+vec2 disp_tiles() {
+    return vec2(E.displacement.tiles_u, E.displacement.tiles_v);
+}
+
+// T(uv): `height` times the 2D map (Eq 5.21's T).
+float disp_height(vec2 uv) {
+#if DISPLACEMENT_MAP_IMAGE
+    float m = textureLod(displacement_height, uv * disp_tiles(), 0.0).r;
+#elif DISPLACEMENT_MAP_CHECKER
+    float m = intermediate_checker(uv, E.displacement.tiles_u);
+#else
+    // Smooth bumps: sin^2 in u times sin^2 in v, one a tile (the twin's `bumps`).
+    vec2 t = uv * disp_tiles();
+    float b = sin(INTERMEDIATE_PI * t.x) * sin(INTERMEDIATE_PI * t.y);
+    float m = b * b;
+#endif
+    return E.displacement.height * m;
+}
+
+float displacement_density(float s, vec3 p) {
+    float ri = E.displacement.r_i;
+    float ro = E.displacement.r_o;
+    if (s >= ri) return 1.0;
+    if (s <= ro) return 0.0;
+    // Eq 5.20's normalised height in the region, Eq 5.21's p' and uv(p').
+    float h = (ri - s) / (ri - ro);
+    vec2 uv = disp_uv(dist_project(p, s, ri));
+#if DISPLACEMENT_MAP_MESO
+    // Eq 5.22: the mesostructure's density at (uv, h), no binary test.
+    return textureLod(displacement_meso, vec3(uv * disp_tiles(), h), 0.0).r;
+#else
+    return 0.5 + 0.5 * clamp(E.displacement.sharpness * (disp_height(uv) - h), -1.0, 1.0);
+#endif
+}
+
+// The tangent-space normal map of Figs 5.26, 5.27, by central differences: N perturbed in its
+// frame (T, B, N) (Eq 5.12-5.15) by the height's derivatives along T and B at the lit point.
+vec3 displacement_normal(vec3 n, Sample x) {
+#if DISPLACEMENT_MAP_MESO
+    return n;
+#else
+    mat3 f = tangent_frame(n);
+    float e = DISP_NORMAL_STEP;
+    float dt = (disp_height(disp_uv(x.p + f[0] * e)) - disp_height(disp_uv(x.p - f[0] * e))) / (2.0 * e);
+    float db = (disp_height(disp_uv(x.p + f[1] * e)) - disp_height(disp_uv(x.p - f[1] * e))) / (2.0 * e);
+    vec3 m = f[2] - E.displacement.bump * (dt * f[0] + db * f[1]);
+    return dot(m, m) > 1e-24 ? normalize(m) : n;
+#endif
+}
