@@ -39,7 +39,7 @@ fn text(technique: &str, class: &str, effect: &str, extra: &str) -> String {
         }
     }
     format!(
-        "technique = \"{technique}\"\nclassification = \"{class}\"\nsamples = 96\niso = 0.5\n{extra}\n\
+        "technique = \"{technique}\"\nclassification = \"{class}\"\nsamples = 96\niso = 0.5\ntf = \"fire\"\n{extra}\n\
          [dataset]\nkind = \"sphere-dist\"\nsize = 40\ninvert = true\n\
          [viewport]\nwidth = 64\nheight = 64\n[camera]\nyaw = 30\npitch = 20\n\
          [[isos]]\nvalue = 0.5\nfront = [0.85, 0.8, 0.7]\nopacity = 1.0\n\
@@ -63,10 +63,17 @@ fn scene(technique: &str, class: &str, effect: &str) -> Scene {
 /// float32 rounding of the displaced surface (the density is steep there) or of a highlight,
 /// so no bound on the largest pixel error; RMSE and the share of visibly different pixels bind
 /// over the frame and the covered pixels. Measured worst over every technique x
-/// classification x route below (lavapipe, Mesa 22.3.6): RMSE 3.2e-4 (covered 7.7e-4), max
+/// iso classification x route below (lavapipe, Mesa 22.3.6): RMSE 3.2e-4 (covered 7.7e-4), max
 /// 0.026, 0.02% of the pixels over 2/255 (0.14% of the covered); the bounds leave room for
 /// other drivers and still fail the broken twins by an order of magnitude (RMSE >= 0.045).
 const TOL: Tolerance = Tolerance { rmse: 3e-3, max_abs: f64::INFINITY, pct_over: 1.0 };
+
+/// Post-classified and pre-integrated, the TF colours the region's density (its soft edge
+/// around the displaced surface): float32 against f64 of the same samples and the 2D
+/// pre-integration table read bilinearly. Measured worst over every technique x route
+/// (lavapipe, Mesa 22.3.6): RMSE 1.4e-4 (covered 3.3e-4), max 0.0123, 0.02% of the pixels over
+/// 2/255 (0.14% of the covered).
+const SOFT_TOL: Tolerance = Tolerance { rmse: 2e-3, max_abs: 0.05, pct_over: 1.0 };
 
 /// Every route: the sphere and the cylinder mapping, procedural and image height maps, and the
 /// mesostructure (Eq 5.22).
@@ -82,10 +89,11 @@ fn every_technique_classification_and_route_matches_the_twin() {
     with_gpu(|ctx, sh| {
         let mut worst = (0.0f64, 0.0f64, 0.0f64);
         for technique in ["ios", "oop", "iom"] {
-            for class in ["iso", "multi-iso"] {
+            for class in ["iso", "multi-iso", "post", "pre"] {
                 for r in ROUTES {
                     eprintln!("{technique} {class} {}", r.replace('\n', " "));
-                    let e = check_against_reference(ctx, sh, &scene(technique, class, r), TOL, 0.05);
+                    let tol = if class.contains("iso") { TOL } else { SOFT_TOL };
+                    let e = check_against_reference(ctx, sh, &scene(technique, class, r), tol, 0.05);
                     worst = (worst.0.max(e.rmse), worst.1.max(e.rmse_covered), worst.2.max(e.pct_over));
                 }
             }
@@ -157,21 +165,21 @@ fn a_swapped_tangent_frame_fails() {
 }
 
 /// Distance leaping toward r_o never leaps into the region: images with and without leaping
-/// identical (GPU and twin), with fewer samples.
+/// identical (GPU and twin), with fewer samples, iso and post-classified.
 #[test]
 fn leaping_toward_the_region_leaves_the_image_unchanged() {
     with_gpu(|ctx, sh| {
-        for r in [ROUTES[0], ROUTES[3]] {
+        for (class, r) in [("iso", ROUTES[0]), ("iso", ROUTES[3]), ("post", ROUTES[0])] {
             let effect = format!("{r}\nr_o = 0.55");
-            let plain = scene("ios", "iso", &effect);
-            let leap = parse_in_folder(&text("ios", "iso", &effect, "[accel]\nleaping = \"distance\""), "leap")
+            let plain = scene("ios", class, &effect);
+            let leap = parse_in_folder(&text("ios", class, &effect, "[accel]\nleaping = \"distance\""), "leap")
                 .unwrap_or_else(|e| panic!("{e}"));
             let (a, b) = (Prepared::new(&plain).unwrap(), Prepared::new(&leap).unwrap());
             let (ga, gb) = (gpu_render(ctx, sh, &plain, &a), gpu_render(ctx, sh, &leap, &b));
             let err = ga.image.error(&gb.image, VISIBLE);
             assert_eq!(err.max_abs, 0.0, "{r}: leaping changed the image: {err}");
             assert_eq!(reference(&plain, &a).error(&reference(&leap, &b), VISIBLE).max_abs, 0.0, "{r}: reference");
-            check_against_reference(ctx, sh, &leap, TOL, 0.05);
+            check_against_reference(ctx, sh, &leap, if class == "iso" { TOL } else { SOFT_TOL }, 0.05);
             let count = |s: &Scene, p: &Prepared| -> u64 {
                 let mut s = s.clone();
                 s.count_samples = true;
@@ -219,11 +227,9 @@ fn what_the_effect_refuses_is_refused_by_name() {
     // Swapped radii.
     let e = refuse(&text("ios", "iso", "r_i = 0.4", ""));
     assert!(e.contains("effects[0].r_i") && e.contains("invert"), "{e}");
-    // Post- and pre-classification are not declared.
-    for class in ["post", "pre"] {
-        let e = refuse(&text("ios", class, "", ""));
-        assert!(e.contains("effects[0]") && e.contains("displacement") && e.contains("classification"), "{e}");
-    }
+    // Leaping over pre-integrated slabs is not exact.
+    let e = refuse(&text("ios", "pre", "", "[accel]\nleaping = \"distance\""));
+    assert!(e.contains("accel.leaping"), "{e}");
     // TF skipping does not see the density stage.
     let e = refuse(&text("ios", "iso", "", "[accel]\nskipping = \"tf\""));
     assert!(e.contains("accel.skipping") && e.contains("`displacement`"), "{e}");

@@ -23,15 +23,16 @@
 //! reads the map at uv of the lit point itself: the same as uv(p') for the sphere mapping
 //! on a field whose gradient lines meet at its centre (SphereDist), close to it elsewhere.
 //! The meso route is lit by the stored gradient (its normal stage is the identity).
-//! The density is 0 at or below r_o, so distance leaping toward r_o stays exact with iso
-//! classification. The proxy is the volume's box and the region lies inside the field, so
+//! The density also reaches the TF (post-classified or pre-integrated: the region's soft
+//! edge around the displaced surface, lit by the same normal). It is 0 at or below r_o, so
+//! distance leaping toward r_o stays exact with iso and post classification. The proxy is the volume's box and the region lies inside the field, so
 //! nothing displaced outward is clipped (tests/displacement.rs). GLSL:
 //! glsl/effects/displacement.glsl.
 
 use super::texture_2d::{self, intermediate_uv, smooth_checker};
 use super::{texture, EffectDef, ParamDef, ParamKind, SampleCtx, Stage, TextureData, TextureDecl, Twin, Values};
 use crate::reference::{distance, tangent::tangent_frame};
-use crate::scene::{Classification, Technique};
+use crate::scene::Technique;
 use glam::DVec3;
 use std::f64::consts::PI;
 use std::sync::Arc;
@@ -253,7 +254,7 @@ pub const DEF: EffectDef = EffectDef {
     stages: &[Stage::Density, Stage::Normal],
     params: PARAMS,
     techniques: &[Technique::Ios, Technique::Oop, Technique::Iom],
-    classifications: &[Classification::Iso, Classification::MultiIso],
+    classifications: super::ALL_CLASSIFICATIONS,
     textures,
     build_texture,
     check,
