@@ -24,6 +24,8 @@ use crate::scene::Classification;
 use glam::DVec3;
 use std::sync::Arc;
 
+/// Central-difference step of the field gradient fur projects along (src/reference/distance.rs).
+pub use crate::reference::distance::GRADIENT_STEP;
 /// Eq 4.10's sigma: the offset between the three lattices of curly fur's noise vector.
 const CURL_SIGMA: DVec3 = DVec3::new(31.0, 67.0, 113.0);
 /// The period of the lattice noise (256 cells): the domain offset is reduced by it.
