@@ -29,6 +29,7 @@
 
 pub mod bump;
 pub mod depth_cue;
+pub mod displacement;
 pub mod glsl;
 pub mod hypertexture;
 pub mod keyframes;
@@ -267,7 +268,8 @@ pub fn no_check(_: &Values) -> Result<(), (&'static str, String)> {
     Ok(())
 }
 
-pub const REGISTRY: &[EffectDef] = &[depth_cue::DEF, solid_texture::DEF, bump::DEF, texture_2d::DEF, hypertexture::DEF];
+pub const REGISTRY: &[EffectDef] =
+    &[depth_cue::DEF, solid_texture::DEF, bump::DEF, texture_2d::DEF, hypertexture::DEF, displacement::DEF];
 
 /// The uniform parameters an effect's texture builder reads (`EffectDef::build_texture`):
 /// textures are built once with the renderer, so keys may not change them. A unit test
