@@ -171,6 +171,46 @@ fn time_far_from_zero_moves_the_domain_as_the_twin_does() {
     });
 }
 
+/// Eq 4.15's rotation (a keyable angle and a spin over time) and 4D noise with time as the
+/// fourth axis (Sect. 4.4.2), near t = 0 and far from it, against the twin; and a quarter
+/// turn of the domain must fail the comparison with the unturned twin.
+#[test]
+fn the_domain_turns_and_4d_noise_moves_with_time_as_the_twin_does() {
+    with_gpu(|ctx, sh| {
+        for (t, dmf) in [
+            (1.25, "dmf = \"fireball\"\nrotation_axis = [0.3, 1.0, 0.2]\nrotation = 30.0\nspin = 45.0"),
+            (1.25, "dmf = \"fireball\"\ndomain = \"4d\"\nspeed = 0.7"),
+            (999_999.37, "dmf = \"fur\"\nfrequency = 24.0\ndomain = \"4d\"\nspin = 12.5\nphase = 3.0"),
+            // Eq 4.16: stacked 3D blocks of 4D noise, frame floor(phase + speed t) = 13 of 6
+            // blocks (mirrored), and far from 0 (the phase reduced by the stack's period).
+            (4.2, "dmf = \"fireball\"\ndomain = \"4d\"\nnoise = \"stacked\"\nblocks = 6\nphase = 10.0\nspeed = 0.8"),
+            (999_999.37, "dmf = \"fireball\"\ndomain = \"4d\"\nnoise = \"stacked\"\nblocks = 5\nspeed = 1.3"),
+        ] {
+            let mut s = scene("ios", "post", dmf);
+            s.time = t;
+            eprintln!("t = {t}: {}", dmf.replace('\n', " "));
+            check_against_reference(ctx, sh, &s, TOL, 0.05);
+        }
+        // Another frame of the stack must fail the comparison with this one.
+        let mut a = scene("ios", "post", "dmf = \"fireball\"\ndomain = \"4d\"\nnoise = \"stacked\"\nphase = 2.0");
+        a.time = 0.0;
+        let pa = Prepared::new(&a).unwrap();
+        let ga = gpu_render(ctx, sh, &a, &pa);
+        let mut b = a.clone();
+        b.effects[0].params.insert("phase".into(), toml::Value::Float(3.0));
+        let pb = Prepared::new(&b).unwrap();
+        let err = ga.image.error(&reference(&b, &pb), VISIBLE);
+        assert!(TOL.violations(&err).is_some(), "the next frame of the stack passed as this one: {err}");
+        let turned = scene("ios", "post", "dmf = \"fireball\"\nrotation = 90.0");
+        let prep = Prepared::new(&turned).unwrap();
+        let gpu = gpu_render(ctx, sh, &turned, &prep);
+        let plain = scene("ios", "post", "dmf = \"fireball\"");
+        let pp = Prepared::new(&plain).unwrap();
+        let err = gpu.image.error(&reference(&plain, &pp), VISIBLE);
+        assert!(TOL.violations(&err).is_some(), "a quarter turn of the domain passed as none: {err}");
+    });
+}
+
 /// Sect. 4.3.6: leaping over the distance to the soft region's outer boundary r_o never
 /// leaps into it: the images with and without leaping are identical, with fewer samples.
 #[test]

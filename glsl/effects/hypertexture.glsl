@@ -44,10 +44,65 @@ float ht_shaped(float s) {
 #endif
 }
 
-// The noise domain: p in lattice units, moved by the offset (with its motion over time,
-// Eq 4.15, reduced by the noise's period on the CPU).
+// Rodrigues' rotation of v about rotation_axis by `rotation` degrees (the angle at the scene
+// time, reduced on the CPU); none about a zero axis.
+vec3 ht_rotate(vec3 v) {
+    float a = radians(E.hypertexture.rotation);
+    vec3 k = E.hypertexture.rotation_axis;
+    float len = length(k);
+    if (len < 1e-12 || a == 0.0) return v;
+    k /= len;
+    return v * cos(a) + cross(k, v) * sin(a) + k * dot(k, v) * (1.0 - cos(a));
+}
+
+// The noise domain (Eq 4.15): p turned, scaled to lattice units and moved by the offset
+// (with its motion over time, reduced by the noise's period on the CPU).
 vec3 ht_domain(vec3 p) {
-    return p * E.hypertexture.frequency + E.hypertexture.offset;
+    return ht_rotate(p * E.hypertexture.frequency) + E.hypertexture.offset;
+}
+
+#if HYPERTEXTURE_NOISE_STACKED
+// Eq 4.16: 4D noise from the stack of 3D blocks hypertexture_stack (block k: noise4 at w = k).
+// The block is the frame floor(w), mirrored over the stack's length; within it x and y
+// mirror through the sampler, z mirrors here and stays a half texel inside the block so that
+// filtering never blends two frames. Twin: stack_sample.
+float ht_stack(vec3 q) {
+    vec3 size = vec3(textureSize(hypertexture_stack, 0));
+    float blocks = size.z / size.x;
+    float k = mod(floor(E.hypertexture.phase), 2.0 * blocks);
+    k = k >= blocks ? 2.0 * blocks - 1.0 - k : k;
+    float z = 1.0 - abs(mod(q.z / E.hypertexture.cells, 2.0) - 1.0);
+    z = clamp(z, 0.5 / size.x, 1.0 - 0.5 / size.x);
+    return texture(hypertexture_stack, vec3(q.xy / E.hypertexture.cells, (k + z) / blocks)).r;
+}
+#endif
+
+// Noise and turbulence at a domain point: 3D, 4D with the time axis (Sect. 4.4.2; the
+// fourth coordinate phase + speed * time, reduced on the CPU), or the stacked blocks.
+float ht_noise(vec3 q) {
+#if HYPERTEXTURE_NOISE_STACKED
+    return ht_stack(q);
+#elif HYPERTEXTURE_DOMAIN_4D
+    return noise4(vec4(q, E.hypertexture.phase));
+#else
+    return noise3(q);
+#endif
+}
+
+float ht_turbulence(vec3 q) {
+#if HYPERTEXTURE_NOISE_STACKED
+    float sum = 0.0;
+    float scale = 1.0;
+    for (int i = 0; i < HYPERTEXTURE_OCTAVES; ++i) {
+        sum += abs(ht_stack(q * scale)) / scale;
+        scale *= 2.0;
+    }
+    return sum;
+#elif HYPERTEXTURE_DOMAIN_4D
+    return turbulence4(vec4(q, E.hypertexture.phase), HYPERTEXTURE_OCTAVES);
+#else
+    return turbulence3(q, HYPERTEXTURE_OCTAVES);
+#endif
 }
 
 // p projected along the field's gradient onto the inner surface r_i (lib/distance.glsl):
@@ -58,7 +113,7 @@ vec3 ht_project(vec3 p, float s) {
 
 // Fur's filament density at the surface point below q (Eq 4.9's gain_0.9(bias_0.3(noise))).
 float ht_filament(vec3 surface) {
-    float n = 0.5 + 0.5 * noise3(ht_domain(surface));
+    float n = 0.5 + 0.5 * ht_noise(ht_domain(surface));
     return gain(0.9, bias(0.3, n));
 }
 
@@ -80,20 +135,20 @@ float hypertexture_density(float s, vec3 p) {
     h = d;
 #elif HYPERTEXTURE_DMF_FIREBALL
     // Eq 4.12: D(p) (1 + turbulence(p)).
-    h = d * (1.0 + turbulence3(ht_domain(p), HYPERTEXTURE_OCTAVES));
+    h = d * (1.0 + ht_turbulence(ht_domain(p)));
 #elif HYPERTEXTURE_DMF_FIRE || HYPERTEXTURE_DMF_LUMPY_FIRE
     // Eq 4.13: turbulence(p), in the soft region and inside (lumpy fire, Eq 4.14, changes
     // the TF's opacity on the CPU: EffectDef::transfer).
-    h = d > 0.0 ? turbulence3(ht_domain(p), HYPERTEXTURE_OCTAVES) : 0.0;
+    h = d > 0.0 ? ht_turbulence(ht_domain(p)) : 0.0;
 #elif HYPERTEXTURE_DMF_ELECTRIC_STORM
     // Eq 4.7: sin(turbulence(f p)).
-    h = d > 0.0 ? sin(turbulence3(ht_domain(p), HYPERTEXTURE_OCTAVES)) : 0.0;
+    h = d > 0.0 ? sin(ht_turbulence(ht_domain(p))) : 0.0;
 #elif HYPERTEXTURE_DMF_MELT
     // Eq 4.8: D at p with one component scaled by 1 +- noise(p): a second volume lookup.
 #if HYPERTEXTURE_MELT_DIRECTION_DOWN
-    float m = -noise3(ht_domain(p));
+    float m = -ht_noise(ht_domain(p));
 #else
-    float m = noise3(ht_domain(p));
+    float m = ht_noise(ht_domain(p));
 #endif
 #if HYPERTEXTURE_MELT_AXIS_X
     vec3 q = vec3(p.x * (1.0 + m), p.yz);
@@ -105,7 +160,7 @@ float hypertexture_density(float s, vec3 p) {
     h = ht_shaped(dist_field(q));
 #elif HYPERTEXTURE_DMF_PERLIN_FIRE
     // Eq 4.11: D(p (1 + turbulence(p))): a second volume lookup.
-    h = ht_shaped(dist_field(p * (1.0 + turbulence3(ht_domain(p), HYPERTEXTURE_OCTAVES))));
+    h = ht_shaped(dist_field(p * (1.0 + ht_turbulence(ht_domain(p)))));
 #elif HYPERTEXTURE_DMF_FUR
     // Eq 4.9: noise at p's projection onto the surface, through the soft region.
     h = d > 0.0 ? ht_filament(ht_project(p, s)) * d : 0.0;
@@ -114,7 +169,7 @@ float hypertexture_density(float s, vec3 p) {
     h = 0.0;
     if (d > 0.0) {
         vec3 q = ht_domain(p);
-        vec3 nv = vec3(noise3(q - HT_CURL_SIGMA), noise3(q), noise3(q + HT_CURL_SIGMA));
+        vec3 nv = vec3(ht_noise(q - HT_CURL_SIGMA), ht_noise(q), ht_noise(q + HT_CURL_SIGMA));
         vec3 pc = p + gain(0.8, 1.0 - d) * E.hypertexture.curl * nv;
         h = ht_filament(ht_project(pc, dist_field(pc))) * d;
     }

@@ -103,6 +103,25 @@ impl NoiseBlock {
     }
 }
 
+/// Thesis Eq 4.16: 4D noise as `blocks` 3D blocks stacked along z in one 3D texture, block k
+/// holding noise4(x, y, z, k) at its texel centres over `cells` lattice units a side (one
+/// lattice unit of the fourth axis per block): `size` x `size` x (`size` * `blocks`) texels,
+/// x fastest, one channel.
+pub fn stacked4(size: usize, blocks: usize, cells: f64) -> Vec<f32> {
+    let c = |i: usize| (i as f64 + 0.5) / size as f64 * cells;
+    let mut out = Vec::with_capacity(size * size * size * blocks);
+    for k in 0..blocks {
+        for l in 0..size {
+            for j in 0..size {
+                for i in 0..size {
+                    out.push(crate::noise::perlin4([c(i), c(j), c(l), k as f64]) as f32);
+                }
+            }
+        }
+    }
+    out
+}
+
 /// Four-octave turbulence (thesis Eq 4.2) from one fetch of an [`BlockKind::Octaves4`] block,
 /// whose channel c holds noise(2^c p): `sum_c |t_c| / 2^c`. The GLSL twin is
 /// `octaves4_turbulence` in glsl/lib/noise.glsl.

@@ -28,7 +28,7 @@ pub mod perlin;
 pub mod sample;
 pub mod turbulence;
 
-pub use block::{octaves4_turbulence, BlockKind, NoiseBlock};
+pub use block::{octaves4_turbulence, stacked4, BlockKind, NoiseBlock};
 pub use lattice::{reduce_offset, PERIOD, PERMUTATION};
 pub use perlin::{perlin3, perlin4, NOISE4_SCALE};
 pub use sample::sample_block;

@@ -6,8 +6,9 @@
 //! (Eq 2.19), early ray termination and Blinn-Phong lighting (Eq 3.9), in double precision,
 //! one thread per core.
 
-pub mod distance;
-pub mod tangent;
+/// The twins' geometry (distance-field projection, tangent frames) lives with the effects,
+/// below this layer; re-exported for the reference's users.
+pub use crate::scene::effects::{distance, tangent};
 
 use crate::classify::iso::{self, IsoSurface};
 use crate::classify::{correct_opacity, preint, TransferFunction};

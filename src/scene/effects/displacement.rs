@@ -30,8 +30,8 @@
 //! glsl/effects/displacement.glsl.
 
 use super::texture_2d::{self, intermediate_uv, smooth_checker};
+use super::{distance, tangent::tangent_frame};
 use super::{texture, EffectDef, ParamDef, ParamKind, SampleCtx, Stage, TextureData, TextureDecl, Twin, Values};
-use crate::reference::{distance, tangent::tangent_frame};
 use crate::scene::Technique;
 use glam::DVec3;
 use std::f64::consts::PI;

@@ -25,7 +25,7 @@ use glam::DVec3;
 use std::sync::Arc;
 
 /// Central-difference step of the field gradient fur projects along (src/reference/distance.rs).
-pub use crate::reference::distance::GRADIENT_STEP;
+pub use super::distance::GRADIENT_STEP;
 /// Eq 4.10's sigma: the offset between the three lattices of curly fur's noise vector.
 const CURL_SIGMA: DVec3 = DVec3::new(31.0, 67.0, 113.0);
 /// The period of the lattice noise (256 cells): the domain offset is reduced by it.
@@ -90,6 +90,59 @@ const PARAMS: &[ParamDef] = &[
         doc: "motion of the noise domain, lattice units per second of scene time (Eq 4.15's translation)",
     },
     ParamDef {
+        name: "rotation_axis",
+        kind: ParamKind::Vec3 { default: [0.0, 0.0, 1.0], min: -1.0, max: 1.0 },
+        doc: "the axis (through the origin) the noise domain turns about (Eq 4.15's rotation)",
+    },
+    ParamDef {
+        name: "rotation",
+        kind: ParamKind::Float { default: 0.0, min: -1e6, max: 1e6 },
+        doc: "the noise domain's turn about rotation_axis, degrees (key it, or use spin)",
+    },
+    ParamDef {
+        name: "spin",
+        kind: ParamKind::Float { default: 0.0, min: -1e4, max: 1e4 },
+        doc: "the noise domain's turn per second of scene time, degrees (Eq 4.15 over time)",
+    },
+    ParamDef {
+        name: "domain",
+        kind: ParamKind::Enum { default: "3d", options: &["3d", "4d"] },
+        doc: "3d noise, or 4d with phase + speed * time as the fourth axis (Sect. 4.4.2: the domain changes \
+              as it moves, not only its place)",
+    },
+    ParamDef {
+        name: "noise",
+        kind: ParamKind::Enum { default: "local", options: &["local", "stacked"] },
+        doc: "noise evaluated in the shader (Sect. 4.1.2), or, with domain = \"4d\", pre-computed 4D noise as 3D \
+              blocks stacked in one texture (Eq 4.16: one block a lattice unit of the fourth axis, the frame \
+              floor(phase + speed * time), mirrored in time and space)",
+    },
+    ParamDef {
+        name: "block_size",
+        kind: ParamKind::Int { default: 32, min: 8, max: 128 },
+        doc: "stacked: texels a side of each 3D block",
+    },
+    ParamDef {
+        name: "blocks",
+        kind: ParamKind::Int { default: 8, min: 2, max: 64 },
+        doc: "stacked: 3D blocks in the stack (frames of the fourth axis before it mirrors)",
+    },
+    ParamDef {
+        name: "cells",
+        kind: ParamKind::Float { default: 4.0, min: 0.25, max: 64.0 },
+        doc: "stacked: lattice cells a block covers per axis (mirrored beyond)",
+    },
+    ParamDef {
+        name: "phase",
+        kind: ParamKind::Float { default: 0.0, min: -1e7, max: 1e7 },
+        doc: "4d: the fourth noise coordinate at time 0, lattice units",
+    },
+    ParamDef {
+        name: "speed",
+        kind: ParamKind::Float { default: 0.5, min: -1e3, max: 1e3 },
+        doc: "4d: lattice units of the fourth axis per second of scene time",
+    },
+    ParamDef {
         name: "melt_axis",
         kind: ParamKind::Enum { default: "y", options: &["x", "y", "z"] },
         doc: "melt: the component of p that noise scales (Eq 4.8's p_x)",
@@ -144,10 +197,25 @@ const BIAS_LUT: &str = "hypertexture_bias_lut";
 const GAIN_LUT: &str = "hypertexture_gain_lut";
 const LUT_SIZE: [u32; 3] = [256, 64, 1];
 
+/// Eq 4.16's stack of 3D blocks of 4D noise.
+const STACK: &str = "hypertexture_stack";
+
 /// The permutation texture of the noise (a user DMF's included: its prelude declares it),
-/// and the bias and gain tables where `shaping = "table"`.
+/// the stack of 4D noise blocks where `noise = "stacked"`, and the bias and gain tables
+/// where `shaping = "table"`.
 fn textures(v: &Values) -> Vec<TextureDecl> {
     let mut out = vec![super::noise_perm_decl(PERM)];
+    if v.choice("noise") == "stacked" {
+        let n = v.int("block_size") as u32;
+        out.push(TextureDecl {
+            name: STACK.into(),
+            dim: super::texture::Dim::D3,
+            extent: [n, n, n * v.int("blocks") as u32],
+            channels: 1,
+            filter: super::texture::Filter::Linear,
+            wrap: super::texture::Wrap::MirroredRepeat,
+        });
+    }
     if v.choice("shaping") == "table" {
         for name in [BIAS_LUT, GAIN_LUT] {
             out.push(TextureDecl {
@@ -163,9 +231,14 @@ fn textures(v: &Values) -> Vec<TextureDecl> {
     out
 }
 
-fn build_texture(d: &TextureDecl, _: &Values) -> TextureData {
+fn build_texture(d: &TextureDecl, v: &Values) -> TextureData {
     if d.name == PERM {
         return super::noise_perm_data(d);
+    }
+    if d.name == STACK {
+        let n = d.extent[0] as usize;
+        let texels = noise::stacked4(n, d.extent[2] as usize / n, v.float("cells"));
+        return TextureData { decl: d.clone(), texels };
     }
     let f = if d.name == BIAS_LUT { bias } else { gain };
     let [n, m, _] = d.extent.map(|e| e as usize);
@@ -218,6 +291,12 @@ fn check(v: &Values) -> Result<(), (&'static str, String)> {
         }
         _ => {}
     }
+    if v.choice("noise") == "stacked" && v.choice("domain") != "4d" {
+        return Err((
+            "noise",
+            "stacked blocks hold 4D noise (Eq 4.16): set domain = \"4d\" or noise = \"local\"".into(),
+        ));
+    }
     let (ri, ro) = (v.float("r_i"), v.float("r_o"));
     if ri < ro {
         return Err((
@@ -234,16 +313,52 @@ fn check(v: &Values) -> Result<(), (&'static str, String)> {
 /// The domain offset at scene time t, reduced in f64 by the noise's period so that float32
 /// holds it exactly to its rounding however far the domain has moved.
 fn gpu_uniforms(v: &Values, time: f64) -> Values {
+    use super::Value;
     let o = DVec3::from(v.vec3("offset")) + DVec3::from(v.vec3("velocity")) * time;
+    // The turn and the fourth coordinate at this time, reduced in f64 (by a full turn, by
+    // the noise's period) for the same reason.
+    let angle = (v.float("rotation") + v.float("spin") * time).rem_euclid(360.0);
+    // The stack mirrors its frames with period 2 blocks, local noise repeats every 256.
+    let w_period = if v.choice("noise") == "stacked" { 2.0 * v.int("blocks") as f64 } else { PERIOD };
+    let w = (v.float("phase") + v.float("speed") * time).rem_euclid(w_period);
     let mut out = v.clone();
     for (name, value) in &mut out.0 {
         match *name {
-            "offset" => *value = super::Value::Vec3(o.to_array().map(|x| x.rem_euclid(PERIOD))),
-            "velocity" => *value = super::Value::Vec3([0.0; 3]),
+            "offset" => *value = Value::Vec3(o.to_array().map(|x| x.rem_euclid(PERIOD))),
+            "velocity" => *value = Value::Vec3([0.0; 3]),
+            "rotation" => *value = Value::Float(angle),
+            "phase" => *value = Value::Float(w),
+            "spin" | "speed" => *value = Value::Float(0.0),
             _ => {}
         }
     }
     out
+}
+
+/// Eq 4.16: noise at domain point q (lattice units) and fourth coordinate w from the stack:
+/// the block is the frame floor(w), mirrored over the stack's length; within it, x and y
+/// mirror through the sampler, z mirrors here and stays a half texel inside the block so
+/// that filtering never blends two frames (GLSL ht_stack).
+fn stack_sample(t: &TextureData, cells: f64, q: [f64; 3], w: f64) -> f64 {
+    let [n, _, depth] = t.decl.extent.map(|e| e as f64);
+    let blocks = depth / n;
+    let k = w.floor().rem_euclid(2.0 * blocks);
+    let k = if k >= blocks { 2.0 * blocks - 1.0 - k } else { k };
+    let z = 1.0 - ((q[2] / cells).rem_euclid(2.0) - 1.0).abs();
+    let z = z.clamp(0.5 / n, 1.0 - 0.5 / n);
+    t.sample([q[0] / cells, q[1] / cells, (k + z) / blocks])[0]
+}
+
+/// Rodrigues' rotation of v about `axis` (normalised; none where it is zero) by `degrees`
+/// (GLSL ht_rotate).
+fn rotate(v: DVec3, axis: DVec3, degrees: f64) -> DVec3 {
+    let len = axis.length();
+    if len < 1e-12 || degrees == 0.0 {
+        return v;
+    }
+    let k = axis / len;
+    let (s, c) = degrees.to_radians().sin_cos();
+    v * c + k.cross(v) * s + k * k.dot(v) * (1.0 - c)
 }
 
 /// Every DMF but those that look the volume up again at a displaced position is 0 where
@@ -299,6 +414,15 @@ struct Hypertexture {
     octaves: u32,
     offset: DVec3,
     velocity: DVec3,
+    rotation_axis: DVec3,
+    rotation: f64,
+    spin: f64,
+    four_d: bool,
+    /// `noise = "stacked"`: the stack and the cells a block covers.
+    stack: Option<Arc<TextureData>>,
+    cells: f64,
+    phase: f64,
+    speed: f64,
     melt_axis: usize,
     melt_sign: f64,
     curl: f64,
@@ -314,21 +438,45 @@ impl Hypertexture {
         }
     }
 
+    /// Eq 4.15: the noise domain turned, scaled by the frequency and moved.
     fn domain(&self, p: DVec3, time: f64) -> [f64; 3] {
-        (p * self.frequency + self.offset + self.velocity * time).to_array()
+        let turned = rotate(p * self.frequency, self.rotation_axis, self.rotation + self.spin * time);
+        (turned + self.offset + self.velocity * time).to_array()
+    }
+
+    /// Noise at a domain point: 3D, 4D with the time axis (Sect. 4.4.2), or from the stack of
+    /// 4D blocks (Eq 4.16, GLSL ht_stack).
+    fn noise_at(&self, q: [f64; 3], time: f64) -> f64 {
+        let w = self.phase + self.speed * time;
+        match (&self.stack, self.four_d) {
+            (Some(t), _) => stack_sample(t, self.cells, q, w),
+            (None, true) => noise::perlin4([q[0], q[1], q[2], w]),
+            (None, false) => noise::perlin3(q),
+        }
     }
 
     fn turbulence(&self, p: DVec3, time: f64) -> f64 {
-        noise::turbulence3(self.domain(p, time), self.octaves)
+        let q = self.domain(p, time);
+        let w = self.phase + self.speed * time;
+        match (&self.stack, self.four_d) {
+            (Some(t), _) => (0..self.octaves)
+                .map(|i| {
+                    let s = (1u32 << i) as f64;
+                    stack_sample(t, self.cells, q.map(|x| x * s), w).abs() / s
+                })
+                .sum(),
+            (None, true) => noise::turbulence4([q[0], q[1], q[2], w], self.octaves),
+            (None, false) => noise::turbulence3(q, self.octaves),
+        }
     }
 
     /// p moved along the field's gradient onto r_i (GLSL ht_project).
     fn project(&self, p: DVec3, s: f64, field: &dyn Fn(DVec3) -> f64) -> DVec3 {
-        crate::reference::distance::project(p, s, self.ri, field)
+        super::distance::project(p, s, self.ri, field)
     }
 
     fn filament(&self, surface: DVec3, time: f64) -> f64 {
-        let n = 0.5 + 0.5 * noise::perlin3(self.domain(surface, time));
+        let n = 0.5 + 0.5 * self.noise_at(self.domain(surface, time), time);
         gain(0.9, bias(0.3, n))
     }
 }
@@ -378,7 +526,7 @@ impl Twin for Hypertexture {
             "fire" | "lumpy-fire" if d > 0.0 => self.turbulence(p, time),
             "electric-storm" if d > 0.0 => self.turbulence(p, time).sin(),
             "melt" => {
-                let m = self.melt_sign * noise::perlin3(self.domain(p, time));
+                let m = self.melt_sign * self.noise_at(self.domain(p, time), time);
                 let mut q = p;
                 q[self.melt_axis] *= 1.0 + m;
                 self.shaped(field(q))
@@ -387,7 +535,7 @@ impl Twin for Hypertexture {
             "fur" if d > 0.0 => self.filament(self.project(p, s, field), time) * d,
             "curly-fur" if d > 0.0 => {
                 let q = DVec3::from(self.domain(p, time));
-                let n = |x: DVec3| noise::perlin3(x.to_array());
+                let n = |x: DVec3| self.noise_at(x.to_array(), time);
                 let nv = DVec3::new(n(q - CURL_SIGMA), n(q), n(q + CURL_SIGMA));
                 let pc = p + gain(0.8, 1.0 - d) * self.curl * nv;
                 self.filament(self.project(pc, field(pc), field), time) * d
@@ -414,6 +562,14 @@ fn twin(v: &Values, textures: &[Arc<TextureData>]) -> Box<dyn Twin> {
         octaves: v.int("octaves") as u32,
         offset: DVec3::from(v.vec3("offset")),
         velocity: DVec3::from(v.vec3("velocity")),
+        rotation_axis: DVec3::from(v.vec3("rotation_axis")),
+        rotation: v.float("rotation"),
+        spin: v.float("spin"),
+        four_d: v.choice("domain") == "4d",
+        stack: find(STACK),
+        cells: v.float("cells"),
+        phase: v.float("phase"),
+        speed: v.float("speed"),
         melt_axis: ["x", "y", "z"].iter().position(|a| *a == v.choice("melt_axis")).unwrap_or(1),
         melt_sign: if v.choice("melt_direction") == "down" { -1.0 } else { 1.0 },
         curl: v.float("curl"),
@@ -436,7 +592,7 @@ pub const DEF: EffectDef = EffectDef {
     leap_level,
     gradient,
     transfer,
-    prepared: &["lump"],
+    prepared: &["lump", "cells"],
     converged: &[],
     twin,
 };
@@ -473,13 +629,18 @@ mod tests {
 
     #[test]
     fn the_gpu_offset_is_reduced_by_the_period_and_carries_the_motion() {
-        let v = Values(vec![
-            ("offset", super::super::Value::Vec3([1e6, 0.0, -3.0])),
-            ("velocity", super::super::Value::Vec3([0.0, 2.0, 0.0])),
-        ]);
+        use super::super::Value;
+        let mut v = Values(PARAMS.iter().map(|p| (p.name, p.default_value())).collect());
+        let mut set = |name: &str, value: Value| v.0.iter_mut().find(|(n, _)| *n == name).unwrap().1 = value;
+        set("offset", Value::Vec3([1e6, 0.0, -3.0]));
+        set("velocity", Value::Vec3([0.0, 2.0, 0.0]));
+        set("spin", Value::Float(10.0));
+        set("speed", Value::Float(0.5));
         let u = gpu_uniforms(&v, 1.5e6);
         let o = u.vec3("offset");
         assert_eq!(o, [1e6f64.rem_euclid(256.0), 3e6f64.rem_euclid(256.0), 253.0]);
         assert_eq!(u.vec3("velocity"), [0.0; 3]);
+        assert_eq!((u.float("rotation"), u.float("spin")), ((1.5e7f64).rem_euclid(360.0), 0.0));
+        assert_eq!((u.float("phase"), u.float("speed")), ((7.5e5f64).rem_euclid(256.0), 0.0));
     }
 }

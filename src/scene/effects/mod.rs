@@ -30,11 +30,13 @@
 pub mod bump;
 pub mod depth_cue;
 pub mod displacement;
+pub mod distance;
 pub mod glsl;
 pub mod hypertexture;
 pub mod keyframes;
 pub mod params;
 pub mod solid_texture;
+pub mod tangent;
 pub mod texture;
 pub mod texture_2d;
 pub mod user_glsl;
