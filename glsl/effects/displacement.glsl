@@ -15,13 +15,8 @@
 #else
 #define DISPLACEMENT_CYLINDER false
 #endif
-#if DISPLACEMENT_AXIS_X
-const int DISPLACEMENT_AXIS = 0;
-#elif DISPLACEMENT_AXIS_Z
-const int DISPLACEMENT_AXIS = 2;
-#else
-const int DISPLACEMENT_AXIS = 1;
-#endif
+// The axis option's index (x, y, z: 0, 1, 2), from the generated defines.
+const int DISPLACEMENT_AXIS = DISPLACEMENT_AXIS_INDEX;
 
 // Central-difference step of the normal stage's height derivatives, world units (the
 // twin's NORMAL_STEP).

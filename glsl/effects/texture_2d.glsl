@@ -11,13 +11,8 @@
 #define TEXTURE_2D_MAPPING_CYLINDER_B false
 #endif
 #include "lib/intermediate.glsl"
-#if TEXTURE_2D_AXIS_X
-const int TEXTURE_2D_AXIS = 0;
-#elif TEXTURE_2D_AXIS_Z
-const int TEXTURE_2D_AXIS = 2;
-#else
-const int TEXTURE_2D_AXIS = 1;
-#endif
+// The axis option's index (x, y, z: 0, 1, 2), from the generated defines.
+const int TEXTURE_2D_AXIS = TEXTURE_2D_AXIS_INDEX;
 
 vec2 texture_2d_uv(vec3 p) {
     return intermediate_uv(p - E.texture_2d.centre, TEXTURE_2D_AXIS, TEXTURE_2D_MAPPING_CYLINDER_B);

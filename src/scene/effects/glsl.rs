@@ -62,7 +62,14 @@ pub fn generated_glsl(define: &str, params_binding: u32, first_texture_binding: 
     for a in &effects {
         for (p, (_, v)) in a.def.params.iter().zip(&a.values.0) {
             match v {
-                Value::Enum(o) => out.push_str(&format!("#define {} 1\n", define_name(a.def.prefix, p.name, Some(o)))),
+                Value::Enum(o) => {
+                    out.push_str(&format!("#define {} 1\n", define_name(a.def.prefix, p.name, Some(o))));
+                    // The option's index too, for code that takes it as a number (an axis).
+                    if let params::ParamKind::Enum { options, .. } = p.kind {
+                        let i = options.iter().position(|x| x == o).unwrap_or(0);
+                        out.push_str(&format!("#define {}_INDEX {i}\n", define_name(a.def.prefix, p.name, None)));
+                    }
+                }
                 Value::Int(_) | Value::Bool(_) => {
                     out.push_str(&format!("#define {} {}\n", define_name(a.def.prefix, p.name, None), v.define_text()))
                 }
