@@ -47,14 +47,10 @@ const DMFS: &[&str] = &[
     "dmf = \"curly-fur\"\nfrequency = 24.0\ncurl = 0.05",
 ];
 
+/// Every DMF on every technique and soft-region classification it declares.
 #[test]
 fn every_dmf_matches_its_twin() {
-    with_gpu(|ctx, sh| {
-        for dmf in DMFS {
-            eprintln!("{}", dmf.replace('\n', " "));
-            check_against_reference(ctx, sh, &scene("ios", "post", dmf), TOL, 0.05);
-        }
-    });
+    effect_everywhere_of(DMFS);
 }
 
 #[test]
