@@ -30,16 +30,20 @@ pub fn shader_compiler(sources: Sources) -> Result<ShaderCompiler, VkError> {
     Ok(ShaderCompiler::new(sources)?.with_generator(Arc::new(|name: &str, variant: &Variant| match name {
         "generated/bindings.glsl" => Some(Ok(bindings::glsl())),
         "generated/params.glsl" => Some(Ok(uniforms::Params::glsl("Params", "B_PARAMS", "P"))),
-        "generated/effects.glsl" => Some(effects::glsl::generated_glsl(
-            variant.defines.get("EFFECTS").map(String::as_str).unwrap_or(""),
-            bindings::EFFECT_PARAMS,
-            bindings::FIRST_EFFECT_TEXTURE,
-        )),
+        "generated/effects.glsl" => Some(
+            effects::glsl::generated_glsl(
+                variant.defines.get("EFFECTS").map(String::as_str).unwrap_or(""),
+                bindings::EFFECT_PARAMS,
+                bindings::FIRST_EFFECT_TEXTURE,
+            )
+            .map_err(Into::into),
+        ),
         "generated/user_functions.glsl" => {
             let get = |k: &str| variant.defines.get(k).map(String::as_str).unwrap_or("");
             Some(
                 effects::glsl::user_noise_perm(get("EFFECTS"), bindings::FIRST_EFFECT_TEXTURE)
-                    .and_then(|perm| effects::user_glsl::generated(get("USER_SOURCES"), perm)),
+                    .and_then(|perm| effects::user_glsl::generated(get("USER_SOURCES"), perm))
+                    .map_err(Into::into),
             )
         }
         _ => None,

@@ -13,7 +13,7 @@ pub use context::{list_devices, Context, ContextOptions, DeviceChoice, DeviceInf
 pub use guard::{Destroy, Guard};
 pub use memory::{Buffer, Image};
 pub use query::{ticks_to_ms, timestamp_ms, PassQueries, PassResult};
-pub use shader::{ShaderCompiler, Sources, Stage, Variant};
+pub use shader::{GeneratorError, ShaderCompiler, Sources, Stage, Variant};
 pub use swapchain::{Presented, Presenter};
 
 /// Errors of the Vulkan layer, each saying what failed and what to do.

@@ -86,9 +86,15 @@ impl Sources {
     }
 }
 
+/// Why a generator could not produce an include: the producing layer's own typed error (the
+/// scene's `EffectError` for `generated/effects.glsl`), boxed, since this layer sits below
+/// the layers that generate and cannot name their errors. Its text reaches glslang's include
+/// error (`generating NAME: ...`), and a caller may downcast it.
+pub type GeneratorError = Box<dyn std::error::Error + Send + Sync>;
+
 /// Produces the text of virtual includes under `generated/` for a variant, e.g. the effect
 /// dispatcher built from the variant's `EFFECTS` define. `None`: not a generated file.
-pub type Generator = dyn Fn(&str, &Variant) -> Option<Result<String, String>> + Send + Sync;
+pub type Generator = dyn Fn(&str, &Variant) -> Option<Result<String, GeneratorError>> + Send + Sync;
 
 pub struct ShaderCompiler {
     compiler: shaderc::Compiler,

@@ -275,12 +275,10 @@ fn check(v: &Values) -> Result<(), (&'static str, String)> {
             return Err(("path", "dmf = \"file\" needs `path`, a GLSL file defining `float dmf(...)`".into()));
         }
         ("file", Some(p)) => {
-            let text = super::user_glsl::read(p).map_err(|e| ("path", e))?;
+            let text = super::user_glsl::read(p).map_err(|e| ("path", e.to_string()))?;
             if !text.contains("dmf") {
-                return Err((
-                    "path",
-                    format!("{}: defines no `float dmf(float d, vec3 p, float s, vec3 n, float t)`", p.display()),
-                ));
+                let e = super::EffectError::UserGlsl { path: p.into(), line: None, why: super::SourceWhy::NoDmf };
+                return Err(("path", e.to_string()));
             }
         }
         (other, Some(_)) => {

@@ -12,7 +12,7 @@
 //! GPU uniforms and to the f64 twin alike, so the reference stays exact at every frame.
 
 use super::params::{ParamDef, ParamKind, Value, Values};
-use super::EffectDef;
+use super::{EffectDef, EffectError, Hint, When};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
@@ -71,72 +71,56 @@ pub const MAX_TIME: f64 = 1e6;
 /// keep a relation that holds at both keys.
 const CHECKS_BETWEEN_KEYS: usize = 64;
 
-/// Why a key may not name `p`, or None when it may (a uniform no texture builder reads).
-fn refusal(def: &EffectDef, p: &ParamDef) -> Option<String> {
-    let name = p.name;
-    let what = match p.kind {
+/// Why a key may not name `p` (what the parameter is), or None when it may (a uniform no
+/// texture builder reads).
+fn refusal(def: &EffectDef, p: &ParamDef) -> Option<&'static str> {
+    Some(match p.kind {
         ParamKind::Int { .. } => "an integer parameter, which selects code (a #define of the shader variant)",
         ParamKind::Bool { .. } => "a true/false parameter, which selects code (a #define of the shader variant)",
         ParamKind::Enum { .. } => "a choice, which selects code (a #define of the shader variant)",
         ParamKind::Path { .. } => "a file, read once when the renderer is built",
-        _ if super::texture_params(def).contains(&name) => {
+        _ if super::texture_params(def).contains(&p.name) => {
             "read by the effect's texture builder, and the textures are built once with the renderer"
         }
         _ => return None,
-    };
-    Some(format!(
-        "`{name}` is {what}, so it cannot change between frames: set it on the effect, not in a key (keys take \
-         float, vec3 and colour parameters)"
-    ))
+    })
 }
 
 /// Check every key of an effect: times finite, within the scene's range and strictly
-/// increasing; each named parameter known, keyable and in range. Err((key path below the
-/// effect, e.g. `keys[1].octaves`, message)).
-pub fn resolve(def: &EffectDef, keys: &[Key]) -> Result<Vec<Resolved>, (String, String)> {
+/// increasing; each named parameter known, keyable and in range. Err: its `param()` is the
+/// key path below the effect, e.g. `keys[1].octaves`.
+pub fn resolve(def: &EffectDef, keys: &[Key]) -> Result<Vec<Resolved>, EffectError> {
     let mut out: Vec<Resolved> = Vec::with_capacity(keys.len());
     for (k, key) in keys.iter().enumerate() {
         let at = |p: &str| format!("keys[{k}].{p}");
         if !(key.time.is_finite() && key.time.abs() <= MAX_TIME) {
-            return Err((at("time"), format!("{} must be finite, within {MAX_TIME:e} seconds", key.time)));
+            return Err(EffectError::KeyTime { param: at("time"), time: key.time });
         }
         if let Some(prev) = out.last() {
             if key.time <= prev.time {
-                return Err((
-                    at("time"),
-                    format!(
-                        "{} is not after keys[{}].time = {}: keys must have strictly increasing times",
-                        key.time,
-                        k - 1,
-                        prev.time
-                    ),
-                ));
+                return Err(EffectError::KeyOrder {
+                    param: at("time"),
+                    time: key.time,
+                    previous: k - 1,
+                    previous_time: prev.time,
+                });
             }
         }
         if key.params.is_empty() {
-            return Err((
-                format!("keys[{k}]"),
-                format!(
-                    "the key at time {} names no parameter: give one (a float, vec3 or colour) or drop it",
-                    key.time
-                ),
-            ));
+            return Err(EffectError::EmptyKey { param: format!("keys[{k}]"), time: key.time });
         }
         let mut values = Vec::new();
         for (name, v) in &key.params {
             let Some(p) = def.params.iter().find(|p| p.name == name) else {
                 let mut known: Vec<&str> = def.params.iter().map(|p| p.name).collect();
                 known.extend(["time", "interpolation"]);
-                let hint = match super::suggest(name, known.iter().copied()) {
-                    Some(s) => format!("; did you mean `{s}`?"),
-                    None => String::new(),
-                };
-                return Err((at(name), format!("`{}` has no parameter `{name}`{hint}", def.kind)));
+                let hint = super::suggest(name, known.iter().copied()).map(Hint::Suggest).unwrap_or(Hint::None);
+                return Err(EffectError::UnknownParam { param: at(name), kind: def.kind, name: name.clone(), hint });
             };
-            if let Some(why) = refusal(def, p) {
-                return Err((at(name), why));
+            if let Some(what) = refusal(def, p) {
+                return Err(EffectError::NotKeyable { param: at(name), name: p.name, what });
             }
-            values.push((p.name, p.parse(v).map_err(|m| (at(name), m))?));
+            values.push((p.name, p.parse(v).map_err(|why| EffectError::Value { param: at(name), why })?));
         }
         out.push(Resolved { time: key.time, interpolation: key.interpolation, values });
     }
@@ -200,24 +184,19 @@ fn check_times(keys: &[Resolved]) -> Vec<(usize, bool, f64)> {
 }
 
 /// The effect's cross-parameter check (`EffectDef::check`) at every key and between keys.
-/// Err((key path below the effect, message)): `keys[k].PARAM` where key k names the parameter
-/// at fault, `keys[k]` otherwise, the message saying at which key (or between which keys).
-pub fn check(def: &EffectDef, base: &Values, keys: &[Resolved]) -> Result<(), (String, String)> {
+/// Err: `EffectError::KeyedCheck`, its `param` `keys[k].PARAM` where key k names the parameter
+/// at fault, `keys[k]` otherwise, its `when` at which key (or between which keys).
+pub fn check(def: &EffectDef, base: &Values, keys: &[Resolved]) -> Result<(), EffectError> {
     for (k, own, t) in check_times(keys) {
-        let Err((p, m)) = (def.check)(&at(base, keys, t)) else { continue };
+        let Err((p, message)) = (def.check)(&at(base, keys, t)) else { continue };
         let key = &keys[k];
-        let path = if own && key.get(p).is_some() { format!("keys[{k}].{p}") } else { format!("keys[{k}]") };
+        let param = if own && key.get(p).is_some() { format!("keys[{k}].{p}") } else { format!("keys[{k}]") };
         let when = if own {
-            format!("at keys[{k}] (time {t})")
+            When::AtKey { key: k, time: t }
         } else {
-            format!(
-                "between keys[{}] (time {}) and keys[{k}] (time {}), at time {t}",
-                k - 1,
-                keys[k - 1].time,
-                key.time
-            )
+            When::Between { key: k, from: keys[k - 1].time, to: key.time, time: t }
         };
-        return Err((path, format!("{when}: {m}")));
+        return Err(EffectError::KeyedCheck { param, when, message });
     }
     Ok(())
 }
@@ -254,6 +233,11 @@ mod tests {
 
     fn base() -> Values {
         Values(hypertexture::DEF.params.iter().map(|p| (p.name, p.default_value())).collect())
+    }
+
+    /// (the key path, the message) of an error.
+    fn pair(e: EffectError) -> (String, String) {
+        (e.param().expect("a key error names its key").to_string(), e.to_string())
     }
 
     fn resolved(keys: &[Key]) -> Vec<Resolved> {
@@ -345,6 +329,7 @@ mod tests {
             &[key(2.0, Interpolation::Linear, &[("r_o", f(0.5))]), key(1.0, Interpolation::Linear, &[("r_o", f(0.4))])],
         )
         .unwrap_err();
+        let e = pair(e);
         assert_eq!(e.0, "keys[1].time");
         assert!(e.1.contains("strictly increasing"), "{}", e.1);
         let e = resolve(
@@ -352,26 +337,35 @@ mod tests {
             &[key(0.0, Interpolation::Linear, &[("r_o", f(0.5))]), key(0.0, Interpolation::Linear, &[("r_o", f(0.4))])],
         )
         .unwrap_err();
+        let e = pair(e);
         assert_eq!(e.0, "keys[1].time", "equal times are refused too");
         let e =
             resolve(&hypertexture::DEF, &[key(0.0, Interpolation::Linear, &[("octaves", toml::Value::Integer(3))])])
                 .unwrap_err();
+        let e = pair(e);
         assert_eq!(e.0, "keys[0].octaves");
         assert!(e.1.contains("selects code"), "{}", e.1);
         let e = resolve(&hypertexture::DEF, &[key(0.0, Interpolation::Linear, &[("dmf", "fur".into())])]).unwrap_err();
+        let e = pair(e);
         assert_eq!(e.0, "keys[0].dmf");
         let e = resolve(&hypertexture::DEF, &[key(0.0, Interpolation::Linear, &[("bias", f(1.5))])]).unwrap_err();
+        let e = pair(e);
         assert_eq!(e.0, "keys[0].bias");
         assert!(e.1.contains("outside"), "{}", e.1);
         let e = resolve(&hypertexture::DEF, &[key(0.0, Interpolation::Linear, &[("r_oo", f(0.5))])]).unwrap_err();
+        let e = pair(e);
+        assert_eq!(e.0, "keys[0].r_oo");
         assert!(e.1.contains("did you mean `r_o`"), "{}", e.1);
         let e = resolve(&hypertexture::DEF, &[key(f64::NAN, Interpolation::Linear, &[("r_o", f(0.5))])]).unwrap_err();
+        let e = pair(e);
         assert_eq!(e.0, "keys[0].time");
         let e = resolve(&hypertexture::DEF, &[key(1.0, Interpolation::Linear, &[])]).unwrap_err();
+        let e = pair(e);
         assert_eq!(e.0, "keys[0]");
         // A uniform the texture builder reads (the pre-computed block's extent in cells).
         let solid = find("solid-texture").unwrap();
         let e = resolve(solid, &[key(0.0, Interpolation::Linear, &[("cells", f(8.0))])]).unwrap_err();
+        let e = pair(e);
         assert_eq!(e.0, "keys[0].cells");
         assert!(e.1.contains("texture builder"), "{}", e.1);
         assert!(resolve(&solid_texture::DEF, &[key(0.0, Interpolation::Linear, &[("scale", f(8.0))])]).is_ok());
@@ -386,6 +380,7 @@ mod tests {
             key(1.0, Interpolation::Linear, &[("r_o", f(0.6))]),
         ]);
         let e = check(&hypertexture::DEF, &b, &keys).unwrap_err();
+        let e = pair(e);
         assert_eq!(e.0, "keys[1]");
         assert!(e.1.starts_with("at keys[1] (time 1): r_i = 0.59 is below r_o = 0.6"), "{}", e.1);
         // Key 1 names r_i: the error names it there.
@@ -393,7 +388,7 @@ mod tests {
             key(0.0, Interpolation::Linear, &[("r_i", f(0.59)), ("r_o", f(0.3))]),
             key(1.0, Interpolation::Linear, &[("r_i", f(0.2))]),
         ]);
-        assert_eq!(check(&hypertexture::DEF, &b, &keys).unwrap_err().0, "keys[1].r_i");
+        assert_eq!(pair(check(&hypertexture::DEF, &b, &keys).unwrap_err()).0, "keys[1].r_i");
         // Every key holds r_i >= r_o (at key 1, r_o is 0.295), but r_i falls linearly to key 1
         // while r_o lags by smoothstep toward key 2: between keys 0 and 1 r_o passes r_i.
         let keys = resolved(&[
@@ -405,13 +400,13 @@ mod tests {
             let v = at(&b, &keys, k.time);
             assert!(v.float("r_i") >= v.float("r_o"), "key at {} holds", k.time);
         }
-        let e = check(&hypertexture::DEF, &b, &keys).unwrap_err();
+        let e = pair(check(&hypertexture::DEF, &b, &keys).unwrap_err());
         assert!(e.1.starts_with("between keys[0] (time 0) and keys[1] (time 1), at time"), "{}", e.1);
         let ok = resolved(&[
             key(0.0, Interpolation::Linear, &[("r_o", f(0.55))]),
             key(2.0, Interpolation::Smooth, &[("r_o", f(0.35)), ("bias", f(0.7))]),
         ]);
-        assert_eq!(check(&hypertexture::DEF, &b, &ok), Ok(()));
+        assert!(check(&hypertexture::DEF, &b, &ok).is_ok());
     }
 
     #[test]

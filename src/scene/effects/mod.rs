@@ -31,6 +31,7 @@ pub mod bump;
 pub mod depth_cue;
 pub mod displacement;
 pub mod distance;
+mod error;
 pub mod glsl;
 pub mod hypertexture;
 pub mod keyframes;
@@ -42,6 +43,7 @@ pub mod texture_2d;
 pub mod user_glsl;
 
 use super::{Classification, Invalid, Leaping, Scene, Skipping, Technique};
+pub use error::{DefineError, EffectError, Forbidden, Hint, ImageWhy, Number, SourceWhy, ValueError, When};
 use glam::DVec3;
 pub use params::{ParamDef, ParamKind, Value, Values};
 use serde::{Deserialize, Serialize};
@@ -310,22 +312,22 @@ pub fn suggest<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) ->
         .map(|(_, c)| c)
 }
 
-fn did_you_mean(word: &str, candidates: Vec<&str>) -> String {
+fn did_you_mean(word: &str, candidates: Vec<&'static str>) -> Hint {
     match suggest(word, candidates.iter().copied()) {
-        Some(s) => format!("; did you mean `{s}`?"),
-        None => format!("; known: {}", candidates.join(", ")),
+        Some(s) => Hint::Suggest(s),
+        None => Hint::Known(candidates),
     }
 }
 
 /// Every parameter resolved, defaults filled in, and the keys checked: the base values (what
-/// a parameter that no key names has at every time). The first bad one as Err((the path
-/// below the effect: `r_o`, `keys[1].octaves`; why)).
-pub fn resolve(def: &EffectDef, spec: &EffectSpec) -> Result<Values, (String, String)> {
+/// a parameter that no key names has at every time). The first bad one as Err, whose
+/// `param()` is the path below the effect (`r_o`, `keys[1].octaves`).
+pub fn resolve(def: &EffectDef, spec: &EffectSpec) -> Result<Values, EffectError> {
     resolve_keyed(def, spec).map(|(base, _)| base)
 }
 
 /// The values at scene time `t`: the keys interpolated (`keyframes::at`) over the base.
-pub fn resolve_at(def: &EffectDef, spec: &EffectSpec, t: f64) -> Result<Values, (String, String)> {
+pub fn resolve_at(def: &EffectDef, spec: &EffectSpec, t: f64) -> Result<Values, EffectError> {
     let (base, keys) = resolve_keyed(def, spec)?;
     Ok(keyframes::at(&base, &keys, t))
 }
@@ -333,20 +335,17 @@ pub fn resolve_at(def: &EffectDef, spec: &EffectSpec, t: f64) -> Result<Values, 
 /// The base values and the checked keys. The effect's cross-parameter check holds for the
 /// base without keys, and with keys at every key and between them (`keyframes::check`): a
 /// keyed parameter's base value is never used.
-pub fn resolve_keyed(
-    def: &EffectDef,
-    spec: &EffectSpec,
-) -> Result<(Values, Vec<keyframes::Resolved>), (String, String)> {
+pub fn resolve_keyed(def: &EffectDef, spec: &EffectSpec) -> Result<(Values, Vec<keyframes::Resolved>), EffectError> {
     for name in spec.params.keys() {
         if !def.params.iter().any(|p| p.name == name) {
             let hint = did_you_mean(name, def.params.iter().map(|p| p.name).collect());
-            return Err((name.clone(), format!("`{}` has no parameter `{name}`{hint}", def.kind)));
+            return Err(EffectError::UnknownParam { param: name.clone(), kind: def.kind, name: name.clone(), hint });
         }
     }
     let mut out = Vec::new();
     for p in def.params {
         let v = match spec.params.get(p.name) {
-            Some(v) => p.parse(v).map_err(|m| (p.name.to_string(), m))?,
+            Some(v) => p.parse(v).map_err(|why| EffectError::Value { param: p.name.to_string(), why })?,
             None => p.default_value(),
         };
         out.push((p.name, v));
@@ -354,7 +353,7 @@ pub fn resolve_keyed(
     let values = Values(out);
     let keys = keyframes::resolve(def, &spec.keys)?;
     if keys.is_empty() {
-        (def.check)(&values).map_err(|(p, m)| (p.to_string(), m))?;
+        (def.check)(&values).map_err(|(p, message)| EffectError::Check { param: p.to_string(), message })?;
     } else {
         keyframes::check(def, &values, &keys)?;
     }
@@ -363,7 +362,7 @@ pub fn resolve_keyed(
 
 /// Every parameter resolved without the effect's cross-parameter check: what the shader
 /// generator needs from a variant's define, which carries the compile-time values only.
-fn resolve_unchecked(def: &EffectDef, spec: &EffectSpec) -> Result<Values, (String, String)> {
+fn resolve_unchecked(def: &EffectDef, spec: &EffectSpec) -> Result<Values, EffectError> {
     resolve(&EffectDef { check: no_check, ..*def }, spec)
 }
 
@@ -372,14 +371,9 @@ pub fn validate(scene: &Scene) -> Result<(), Invalid> {
     for (i, spec) in scene.effects.iter().enumerate() {
         let key = format!("effects[{i}]");
         let Some(def) = find(&spec.kind) else {
-            return Err(Invalid {
-                key: format!("{key}.kind"),
-                message: format!(
-                    "unknown effect `{}`{}",
-                    spec.kind,
-                    did_you_mean(&spec.kind, REGISTRY.iter().map(|d| d.kind).collect())
-                ),
-            });
+            let hint = did_you_mean(&spec.kind, REGISTRY.iter().map(|d| d.kind).collect());
+            let e = EffectError::UnknownEffect { kind: spec.kind.clone(), hint };
+            return Err(Invalid { key: format!("{key}.kind"), message: e.to_string() });
         };
         if seen.contains(&def.kind) {
             return Err(Invalid { key, message: format!("effect `{}` is listed twice", def.kind) });
@@ -400,17 +394,20 @@ pub fn validate(scene: &Scene) -> Result<(), Invalid> {
                 ),
             });
         }
-        resolve(def, spec).map_err(|(p, message)| Invalid { key: format!("{key}.{p}"), message })?;
+        let invalid = |e: EffectError| Invalid {
+            key: e.param().map(|p| format!("{key}.{p}")).unwrap_or_else(|| key.clone()),
+            message: e.to_string(),
+        };
+        resolve(def, spec).map_err(invalid)?;
         if !spec.keys.is_empty() {
             // Between keys the check is sampled; the scene's own time is checked exactly.
-            let at = resolve_at(def, spec, scene.time)
-                .map_err(|(p, message)| Invalid { key: format!("{key}.{p}"), message })?;
+            let at = resolve_at(def, spec, scene.time).map_err(invalid)?;
             (def.check)(&at).map_err(|(_, m)| Invalid {
                 key: format!("{key}.keys"),
                 message: format!("at the scene time {}: {m}", scene.time),
             })?;
         }
-        check_accelerations(def, scene).map_err(|message| Invalid { key, message })?;
+        check_accelerations(def, scene).map_err(|e| Invalid { key, message: e.to_string() })?;
     }
     Ok(())
 }
@@ -420,7 +417,7 @@ pub fn validate(scene: &Scene) -> Result<(), Invalid> {
 /// name rather than rendered wrongly. Colour and normal stages leave them exact.
 /// A density stage that declares a leap level (`EffectDef::leap_level`) keeps distance
 /// leaping exact: the leap distances are then built toward that level.
-fn check_accelerations(def: &EffectDef, scene: &Scene) -> Result<(), String> {
+fn check_accelerations(def: &EffectDef, scene: &Scene) -> Result<(), EffectError> {
     let Some(stage) = def.stages.iter().find(|s| s.changes_sampling()) else { return Ok(()) };
     let values = resolve(
         def,
@@ -436,12 +433,7 @@ fn check_accelerations(def: &EffectDef, scene: &Scene) -> Result<(), String> {
     } else {
         return Ok(());
     };
-    Err(format!(
-        "effect `{}` changes the {} of every sample, which {accel} (built from the stored volume) does not \
-         see: turn {accel} off or drop the effect",
-        def.kind,
-        stage.name()
-    ))
+    Err(EffectError::Acceleration { kind: def.kind, stage: stage.name(), accel })
 }
 
 /// The scalar level distance leaping leaps toward when the scene's density comes from an
@@ -564,26 +556,36 @@ pub fn effects_define(scene: &Scene) -> Option<String> {
 
 /// Parse an `EFFECTS` define back: each definition with its compile-time values (uniform
 /// parameters at their defaults: they do not reach the generated code).
-pub fn parse_define(define: &str) -> Result<Vec<Active>, String> {
+pub fn parse_define(define: &str) -> Result<Vec<Active>, EffectError> {
     let mut out = Vec::new();
     for item in define.split(',').filter(|k| !k.is_empty()) {
         let (kind, args) = match item.split_once('(') {
-            Some((k, rest)) => (k, rest.strip_suffix(')').ok_or_else(|| format!("unclosed `(` in `{item}`"))?),
+            Some((k, rest)) => (k, rest.strip_suffix(')').ok_or_else(|| DefineError::Unclosed { item: item.into() })?),
             None => (item, ""),
         };
-        let def = find(kind).ok_or_else(|| format!("EFFECTS names unknown effect `{kind}`"))?;
+        let def = find(kind).ok_or_else(|| DefineError::UnknownEffect { kind: kind.into() })?;
         let mut spec = EffectSpec::new(kind);
         for a in args.split(';').filter(|a| !a.is_empty()) {
-            let (k, v) = a.split_once('=').ok_or_else(|| format!("`{a}` in `{item}` is not name=value"))?;
-            let p = def.params.iter().find(|p| p.name == k).ok_or_else(|| format!("`{kind}` has no `{k}`"))?;
+            let (k, v) =
+                a.split_once('=').ok_or_else(|| DefineError::NotNameValue { arg: a.into(), item: item.into() })?;
+            let p = def
+                .params
+                .iter()
+                .find(|p| p.name == k)
+                .ok_or_else(|| DefineError::UnknownParam { kind: def.kind, name: k.into() })?;
             let value = match p.kind {
-                ParamKind::Int { .. } => toml::Value::Integer(v.parse().map_err(|e| format!("{k}={v}: {e}"))?),
+                ParamKind::Int { .. } => toml::Value::Integer(v.parse().map_err(|source| DefineError::NotInteger {
+                    name: k.into(),
+                    value: v.into(),
+                    source,
+                })?),
                 ParamKind::Bool { .. } => toml::Value::Boolean(v == "1"),
                 _ => toml::Value::String(v.into()),
             };
             spec.params.insert(k.into(), value);
         }
-        let values = resolve_unchecked(def, &spec).map_err(|(p, m)| format!("{kind}.{p}: {m}"))?;
+        let values =
+            resolve_unchecked(def, &spec).map_err(|e| DefineError::Value { kind: def.kind, source: Box::new(e) })?;
         out.push(Active { def, base: values.clone(), values, keys: Vec::new() });
     }
     Ok(out)
@@ -684,7 +686,7 @@ mod tests {
         let orig = active(&scene);
         assert_eq!(back[0].textures(), orig[0].textures());
         assert_eq!(back[0].values.choice("pattern"), "wood");
-        assert!(parse_define("nope").is_err());
+        assert!(matches!(parse_define("nope"), Err(EffectError::Define(DefineError::UnknownEffect { .. }))));
     }
 
     #[test]
@@ -693,18 +695,18 @@ mod tests {
         const THINNER: EffectDef = EffectDef { kind: "thinner", stages: &[Stage::Density], ..depth_cue::DEF };
         let mut scene = Scene { classification: Classification::Iso, ..Scene::default() };
         for def in [&MOVER, &THINNER, &depth_cue::DEF, &solid_texture::DEF] {
-            assert_eq!(check_accelerations(def, &scene), Ok(()), "nothing to refuse without accelerations");
+            assert!(check_accelerations(def, &scene).is_ok(), "nothing to refuse without accelerations");
         }
         scene.accel.leaping = Leaping::Distance;
-        let e = check_accelerations(&MOVER, &scene).unwrap_err();
+        let e = check_accelerations(&MOVER, &scene).unwrap_err().to_string();
         assert!(e.contains("`mover`") && e.contains("position") && e.contains("accel.leaping"), "{e}");
         scene.accel.leaping = Leaping::Off;
         scene.accel.skipping = Skipping::Tf;
-        let e = check_accelerations(&THINNER, &scene).unwrap_err();
+        let e = check_accelerations(&THINNER, &scene).unwrap_err().to_string();
         assert!(e.contains("`thinner`") && e.contains("density") && e.contains("accel.skipping"), "{e}");
         // Colour stages keep both exact (tests/solid_texture.rs shows the images identical).
-        assert_eq!(check_accelerations(&solid_texture::DEF, &scene), Ok(()));
-        assert_eq!(check_accelerations(&depth_cue::DEF, &scene), Ok(()));
+        assert!(check_accelerations(&solid_texture::DEF, &scene).is_ok());
+        assert!(check_accelerations(&depth_cue::DEF, &scene).is_ok());
     }
 
     /// Keys may change every uniform but `texture_params`: perturbing any other leaves every

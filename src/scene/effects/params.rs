@@ -6,6 +6,7 @@
 //! same list, so no offset is written by hand twice. Paths name files relative to the scene
 //! and feed an effect's texture builders; they never reach the shader.
 
+use super::error::{Hint, Number, ValueError};
 use std::path::PathBuf;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -90,25 +91,26 @@ impl ParamDef {
     }
 
     /// Check a TOML value against the kind.
-    pub fn parse(&self, v: &toml::Value) -> Result<Value, String> {
+    pub fn parse(&self, v: &toml::Value) -> Result<Value, ValueError> {
         let num = |v: &toml::Value| match v {
             toml::Value::Float(f) => Some(*f),
             toml::Value::Integer(i) => Some(*i as f64),
             _ => None,
         };
-        let bad = || format!("expected {}, found {}", self.type_name(), describe(v));
+        let bad = || ValueError::Type { expected: self.type_name(), found: describe(v) };
+        let range = |value, min, max| ValueError::Range { value, min, max, doc: self.doc };
         match self.kind {
             ParamKind::Float { min, max, .. } => {
                 let f = num(v).ok_or_else(bad)?;
                 if !(f >= min && f <= max) {
-                    return Err(format!("{f} is outside [{min}, {max}] ({})", self.doc));
+                    return Err(range(Number::Float(f), Number::Float(min), Number::Float(max)));
                 }
                 Ok(Value::Float(f))
             }
             ParamKind::Int { min, max, .. } => {
                 let toml::Value::Integer(i) = v else { return Err(bad()) };
                 if !(*i >= min && *i <= max) {
-                    return Err(format!("{i} is outside [{min}, {max}] ({})", self.doc));
+                    return Err(range(Number::Int(*i), Number::Int(min), Number::Int(max)));
                 }
                 Ok(Value::Int(*i))
             }
@@ -123,18 +125,17 @@ impl ParamDef {
                 for (o, e) in out.iter_mut().zip(arr) {
                     *o = num(e).ok_or_else(bad)?;
                     if !(*o >= min && *o <= max) {
-                        return Err(format!("{o} is outside [{min}, {max}] ({})", self.doc));
+                        return Err(range(Number::Float(*o), Number::Float(min), Number::Float(max)));
                     }
                 }
                 Ok(Value::Vec3(out))
             }
             ParamKind::Enum { options, .. } => {
                 let s = v.as_str().ok_or_else(bad)?;
-                options.iter().find(|o| **o == s).map(|o| Value::Enum(o)).ok_or_else(|| {
-                    let hint = super::suggest(s, options.iter().copied())
-                        .map(|m| format!("; did you mean `{m}`?"))
-                        .unwrap_or_default();
-                    format!("`{s}` is not {}{hint}", self.type_name())
+                options.iter().find(|o| **o == s).map(|o| Value::Enum(o)).ok_or_else(|| ValueError::Option {
+                    value: s.to_string(),
+                    expected: self.type_name(),
+                    hint: super::suggest(s, options.iter().copied()).map(Hint::Suggest).unwrap_or(Hint::None),
                 })
             }
             ParamKind::Path { extensions } => {
@@ -142,7 +143,7 @@ impl ParamDef {
                 let p = PathBuf::from(s);
                 let ext = p.extension().and_then(|e| e.to_str()).map(str::to_lowercase).unwrap_or_default();
                 if !extensions.contains(&ext.as_str()) {
-                    return Err(format!("`{s}`: expected {}", self.type_name()));
+                    return Err(ValueError::Extension { value: s.to_string(), expected: self.type_name() });
                 }
                 Ok(Value::Path(Some(p)))
             }
@@ -328,9 +329,12 @@ mod tests {
         let enum_def = &DEFS[2];
         assert_eq!(enum_def.parse(&toml::Value::String("y".into())), Ok(Value::Enum("y")));
         let e = enum_def.parse(&toml::Value::String("xx".into())).unwrap_err();
-        assert!(e.contains("did you mean `x`"), "{e}");
-        assert!(DEFS[0].parse(&toml::Value::Float(2.5)).unwrap_err().contains("outside"));
-        assert!(DEFS[1].parse(&toml::Value::Float(0.5)).unwrap_err().contains("colour"));
+        assert_eq!(e.to_string(), "`xx` is not one of \"x\" | \"y\"; did you mean `x`?");
+        let e = DEFS[0].parse(&toml::Value::Float(2.5)).unwrap_err();
+        assert_eq!(e.to_string(), "2.5 is outside [0, 2] (a)");
+        assert!(matches!(e, ValueError::Range { value: Number::Float(2.5), .. }), "{e:?}");
+        let e = DEFS[1].parse(&toml::Value::Float(0.5)).unwrap_err();
+        assert!(matches!(e, ValueError::Type { .. }) && e.to_string().contains("colour"), "{e}");
         assert!(DEFS[0].parse(&toml::Value::Float(f64::NAN)).is_err(), "NaN is refused");
     }
 }

@@ -8,7 +8,10 @@
 //! image has one level, read with an explicit LOD, so no wrong mip or derivative draws a seam
 //! line. GLSL: glsl/effects/texture_2d.glsl; the twin samples the same texels.
 
-use super::{texture, EffectDef, ParamDef, ParamKind, SampleCtx, Stage, TextureData, TextureDecl, Twin, Values};
+use super::{
+    texture, EffectDef, EffectError, ImageWhy, ParamDef, ParamKind, SampleCtx, Stage, TextureData, TextureDecl, Twin,
+    Values,
+};
 use glam::DVec3;
 use std::f64::consts::PI;
 use std::sync::Arc;
@@ -82,12 +85,12 @@ fn image(v: &Values) -> bool {
 
 /// The image's size from its header (no pixels decoded); (1, 1) without a path, as the
 /// generated GLSL needs only the declaration.
-fn image_size(v: &Values) -> Result<[u32; 2], String> {
+fn image_size(v: &Values) -> Result<[u32; 2], EffectError> {
     let Some(p) = v.path("path") else { return Ok([1, 1]) };
-    crate::fsio::check_input(p, "texture image", MAX_FILE).map_err(|e| e.to_string())?;
-    let (w, h) = image::image_dimensions(p).map_err(|e| format!("{}: {e}", p.display()))?;
+    crate::fsio::check_input(p, "texture image", MAX_FILE)?;
+    let (w, h) = image::image_dimensions(p).map_err(|e| EffectError::Image { path: p.into(), why: e.into() })?;
     if w == 0 || h == 0 || w > MAX_EDGE || h > MAX_EDGE {
-        return Err(format!("{}: {w}x{h} pixels; at most {MAX_EDGE} a side", p.display()));
+        return Err(EffectError::Image { path: p.into(), why: ImageWhy::Size { width: w, height: h } });
     }
     Ok([w, h])
 }
@@ -133,7 +136,7 @@ pub fn check_image(v: &Values, image: bool) -> Result<(), (&'static str, String)
         if v.path("path").is_none() {
             return Err(("path", "source = \"image\" needs `path`, an image file relative to the scene".into()));
         }
-        image_size(v).map_err(|e| ("path", e))?;
+        image_size(v).map_err(|e| ("path", e.to_string()))?;
     } else if v.path("path").is_some() {
         return Err(("path", "a path is read only with source = \"image\"".into()));
     }
