@@ -118,14 +118,37 @@ pub fn locate(text: &str, key: &str) -> Option<usize> {
     section_line
 }
 
+/// Why a `--set` override cannot be applied (the message of its `SceneError`); `key` is the
+/// key as the user wrote it.
+#[derive(Debug, thiserror::Error)]
+enum OverrideError {
+    #[error("`{0}` is not key=value")]
+    NotKeyValue(String),
+    #[error("`{0}`: the key is empty or has an empty part")]
+    EmptyKey(String),
+    #[error(
+        "`{key}`: the scene has no `{first}` entries to index ({index}); add one in the file, e.g. \
+         [[{first}]] kind = \"...\", or set a whole list, e.g. --set '{first}=[{{kind = \"...\"}}]'"
+    )]
+    NoEntries { key: String, first: String, index: usize },
+    #[error("`{key}`: `{first}` is a list; index it, e.g. {first}.0.NAME")]
+    NotIndexed { key: String, first: String },
+    #[error("`{key}`: index {index} is past the {len} entries of `{first}`")]
+    PastEnd { key: String, first: String, index: usize, len: usize },
+    #[error("`{key}`: set a field of the entry, e.g. {first}.{index}.NAME=VALUE")]
+    WholeEntry { key: String, first: String, index: usize },
+    #[error("`{key}`: `{first}` is a value, not a table")]
+    NotTable { key: String, first: String },
+}
+
 /// Apply one `key.path=value` override to a TOML document. The value is TOML (`512`,
 /// `"iso"`, `[1, 1, 2]`, `true`); a bare word is taken as a string. `effects.0.strength`
 /// indexes an array of tables.
-fn apply_override(doc: &mut toml_edit::DocumentMut, o: &str) -> Result<(), String> {
-    let (key, value) = o.split_once('=').ok_or_else(|| format!("`{o}` is not key=value"))?;
+fn apply_override(doc: &mut toml_edit::DocumentMut, o: &str) -> Result<(), OverrideError> {
+    let (key, value) = o.split_once('=').ok_or_else(|| OverrideError::NotKeyValue(o.into()))?;
     let (key, value) = (key.trim(), value.trim());
     if key.is_empty() || key.split('.').any(str::is_empty) {
-        return Err(format!("`{o}`: the key is empty or has an empty part"));
+        return Err(OverrideError::EmptyKey(o.into()));
     }
     let parsed: toml_edit::Value =
         value.parse().unwrap_or_else(|_| toml_edit::Value::from(value.trim_matches('"').to_string()));
@@ -133,18 +156,20 @@ fn apply_override(doc: &mut toml_edit::DocumentMut, o: &str) -> Result<(), Strin
     set_in(doc.as_table_mut(), &parts, parsed, key)
 }
 
-fn set_in(t: &mut dyn toml_edit::TableLike, parts: &[&str], value: toml_edit::Value, key: &str) -> Result<(), String> {
+fn set_in(
+    t: &mut dyn toml_edit::TableLike,
+    parts: &[&str],
+    value: toml_edit::Value,
+    key: &str,
+) -> Result<(), OverrideError> {
     let (first, rest) = parts.split_first().expect("non-empty key");
     if rest.is_empty() {
         t.insert(first, toml_edit::Item::Value(value));
         return Ok(());
     }
     if t.get(first).is_none() {
-        if let Ok(i) = rest[0].parse::<usize>() {
-            return Err(format!(
-                "`{key}`: the scene has no `{first}` entries to index ({i}); add one in the file, e.g. \
-                 [[{first}]] kind = \"...\", or set a whole list, e.g. --set '{first}=[{{kind = \"...\"}}]'"
-            ));
+        if let Ok(index) = rest[0].parse::<usize>() {
+            return Err(OverrideError::NoEntries { key: key.into(), first: first.to_string(), index });
         }
         t.insert(first, toml_edit::Item::Table(toml_edit::Table::new()));
     }
@@ -152,15 +177,22 @@ fn set_in(t: &mut dyn toml_edit::TableLike, parts: &[&str], value: toml_edit::Va
     if let Some(arr) = item.as_array_of_tables_mut() {
         let (idx, rest) = rest.split_first().expect("checked non-empty");
         let i: usize =
-            idx.parse().map_err(|_| format!("`{key}`: `{first}` is a list; index it, e.g. {first}.0.NAME"))?;
+            idx.parse().map_err(|_| OverrideError::NotIndexed { key: key.into(), first: first.to_string() })?;
         let len = arr.len();
-        let tbl = arr.get_mut(i).ok_or_else(|| format!("`{key}`: index {i} is past the {len} entries of `{first}`"))?;
+        let tbl = arr.get_mut(i).ok_or_else(|| OverrideError::PastEnd {
+            key: key.into(),
+            first: first.to_string(),
+            index: i,
+            len,
+        })?;
         if rest.is_empty() {
-            return Err(format!("`{key}`: set a field of the entry, e.g. {first}.{i}.NAME=VALUE"));
+            return Err(OverrideError::WholeEntry { key: key.into(), first: first.to_string(), index: i });
         }
         return set_in(tbl, rest, value, key);
     }
-    let sub = item.as_table_like_mut().ok_or_else(|| format!("`{key}`: `{first}` is a value, not a table"))?;
+    let sub = item
+        .as_table_like_mut()
+        .ok_or_else(|| OverrideError::NotTable { key: key.into(), first: first.to_string() })?;
     set_in(sub, rest, value, key)
 }
 
@@ -178,11 +210,11 @@ pub fn parse(text: &str, origin: &str, base_dir: Option<&Path>, overrides: &[Str
             message: e.message().to_string(),
         })?;
         for o in overrides {
-            apply_override(&mut doc, o).map_err(|m| SceneError {
+            apply_override(&mut doc, o).map_err(|e| SceneError {
                 origin: format!("--set {o}"),
                 line: None,
                 key: None,
-                message: m,
+                message: e.to_string(),
             })?;
         }
         scene = toml::from_str(&doc.to_string()).map_err(|e| SceneError {

@@ -28,19 +28,29 @@ pub const MAX_SPACING_RATIO: f64 = 1e4;
 /// Spacings are bounded so that dims x spacing neither overflows nor underflows in f64.
 const SPACING_RANGE: (f64, f64) = (1e-30, 1e30);
 
+/// Why a voxel spacing is refused (`check_spacing`): the message of the scene's `Invalid` or
+/// the volume header's `LoadError`.
+#[derive(Debug, thiserror::Error)]
+pub enum SpacingError {
+    #[error("{spacing:?}: each spacing must be in [{lo:e}, {hi:e}]", lo = SPACING_RANGE.0, hi = SPACING_RANGE.1)]
+    Range { spacing: [f64; 3] },
+    #[error(
+        "{spacing:?}: the largest spacing is {ratio:.1e} times the smallest, more than {MAX_SPACING_RATIO:e}: \
+         the thin axis falls below float32's resolution and the GPU image disagrees with the f64 reference"
+    )]
+    Ratio { spacing: [f64; 3], ratio: f64 },
+}
+
 /// The rule for voxel spacings, a scene's or a file header's: finite, positive, within
 /// `SPACING_RANGE`, and anisotropic by at most `MAX_SPACING_RATIO`. The error says why.
-pub fn check_spacing(spacing: [f64; 3]) -> Result<(), String> {
+pub fn check_spacing(spacing: [f64; 3]) -> Result<(), SpacingError> {
     let (lo, hi) = SPACING_RANGE;
     if spacing.iter().any(|s| !(s.is_finite() && *s >= lo && *s <= hi)) {
-        return Err(format!("{spacing:?}: each spacing must be in [{lo:e}, {hi:e}]"));
+        return Err(SpacingError::Range { spacing });
     }
     let ratio = spacing.iter().copied().fold(0.0, f64::max) / spacing.iter().copied().fold(f64::INFINITY, f64::min);
     if ratio > MAX_SPACING_RATIO {
-        return Err(format!(
-            "{spacing:?}: the largest spacing is {ratio:.1e} times the smallest, more than {MAX_SPACING_RATIO:e}: \
-             the thin axis falls below float32's resolution and the GPU image disagrees with the f64 reference"
-        ));
+        return Err(SpacingError::Ratio { spacing, ratio });
     }
     Ok(())
 }
@@ -134,7 +144,7 @@ impl Scene {
     fn validate_dataset(&self) -> Result<(), Invalid> {
         let d = &self.dataset;
         if let Err(why) = check_spacing(d.spacing) {
-            return Err(invalid("dataset.spacing", why));
+            return Err(invalid("dataset.spacing", why.to_string()));
         }
         if let Some(w) = d.window {
             if !(w[0].is_finite() && w[1].is_finite() && w[1] > w[0] && (w[1] - w[0]).is_finite()) {
