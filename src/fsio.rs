@@ -132,6 +132,28 @@ fn folder_of(path: &Path) -> PathBuf {
     }
 }
 
+/// What failed in `write_atomic`: the caller's `write`, or flushing, syncing or renaming the
+/// temporary file (the message of `FileError::Write`).
+enum WriteFailure<E> {
+    Fill(E),
+    Io(std::io::Error),
+}
+
+impl<E> From<std::io::Error> for WriteFailure<E> {
+    fn from(e: std::io::Error) -> Self {
+        WriteFailure::Io(e)
+    }
+}
+
+impl<E: std::fmt::Display> std::fmt::Display for WriteFailure<E> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            WriteFailure::Fill(e) => e.fmt(f),
+            WriteFailure::Io(e) => e.fmt(f),
+        }
+    }
+}
+
 fn temp_name(path: &Path) -> PathBuf {
     use std::sync::atomic::{AtomicU32, Ordering};
     static N: AtomicU32 = AtomicU32::new(0);
@@ -154,17 +176,17 @@ pub fn write_atomic<E: std::fmt::Display>(
         .create_new(true)
         .open(&tmp)
         .map_err(|source| FileError::Unwritable { path: path.into(), folder, source })?;
-    let result = (|| -> Result<(), String> {
+    let result = (|| -> Result<(), WriteFailure<E>> {
         let mut w = std::io::BufWriter::new(&file);
-        write(&mut w).map_err(|e| e.to_string())?;
-        w.flush().map_err(|e| e.to_string())?;
+        write(&mut w).map_err(WriteFailure::Fill)?;
+        w.flush()?;
         drop(w);
-        file.sync_all().map_err(|e| e.to_string())?;
-        std::fs::rename(&tmp, path).map_err(|e| e.to_string())
+        file.sync_all()?;
+        Ok(std::fs::rename(&tmp, path)?)
     })();
-    if let Err(message) = result {
+    if let Err(e) = result {
         let _ = std::fs::remove_file(&tmp);
-        return Err(FileError::Write { path: path.into(), message });
+        return Err(FileError::Write { path: path.into(), message: e.to_string() });
     }
     Ok(())
 }
