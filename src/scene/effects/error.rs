@@ -160,11 +160,11 @@ pub enum DefineError {
     NotNameValue { arg: String, item: String },
     #[error("`{kind}` has no `{name}`")]
     UnknownParam { kind: &'static str, name: String },
-    #[error("{name}={value}: {source}")]
-    NotInteger { name: String, value: String, source: std::num::ParseIntError },
+    #[error("{name}={value}: {why}")]
+    NotInteger { name: String, value: String, why: std::num::ParseIntError },
     /// A compile-time value the effect refuses: the effect and why (its `param()` says which).
-    #[error("{kind}.{}: {source}", source.param().unwrap_or(""))]
-    Value { kind: &'static str, source: Box<EffectError> },
+    #[error("{kind}.{}: {error}", error.param().unwrap_or(""))]
+    Value { kind: &'static str, error: Box<EffectError> },
     #[error("USER_SOURCES entry `{entry}` lacks its `u`")]
     EntryPrefix { entry: String },
     #[error("bad USER_SOURCES entry `{entry}`")]

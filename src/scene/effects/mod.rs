@@ -574,10 +574,10 @@ pub fn parse_define(define: &str) -> Result<Vec<Active>, EffectError> {
                 .find(|p| p.name == k)
                 .ok_or_else(|| DefineError::UnknownParam { kind: def.kind, name: k.into() })?;
             let value = match p.kind {
-                ParamKind::Int { .. } => toml::Value::Integer(v.parse().map_err(|source| DefineError::NotInteger {
+                ParamKind::Int { .. } => toml::Value::Integer(v.parse().map_err(|why| DefineError::NotInteger {
                     name: k.into(),
                     value: v.into(),
-                    source,
+                    why,
                 })?),
                 ParamKind::Bool { .. } => toml::Value::Boolean(v == "1"),
                 _ => toml::Value::String(v.into()),
@@ -585,7 +585,7 @@ pub fn parse_define(define: &str) -> Result<Vec<Active>, EffectError> {
             spec.params.insert(k.into(), value);
         }
         let values =
-            resolve_unchecked(def, &spec).map_err(|e| DefineError::Value { kind: def.kind, source: Box::new(e) })?;
+            resolve_unchecked(def, &spec).map_err(|e| DefineError::Value { kind: def.kind, error: Box::new(e) })?;
         out.push(Active { def, base: values.clone(), values, keys: Vec::new() });
     }
     Ok(out)
