@@ -68,7 +68,7 @@ fn main() -> ExitCode {
         if cli.frames == Some(0) {
             anyhow::bail!("--frames 0: give at least 1 frame, or leave it out to run until closed");
         }
-        demo::run(demo::Options {
+        Ok(demo::run(demo::Options {
             scene,
             validation: match cli.validation {
                 ValidationArg::Auto => Validation::IfInstalled,
@@ -80,7 +80,7 @@ fn main() -> ExitCode {
             screenshot: cli.screenshot.clone(),
             keys,
             print_every: Duration::from_secs_f64(cli.print_every),
-        })
+        })?)
     })();
     match result {
         Ok(r) => {

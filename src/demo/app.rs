@@ -16,10 +16,11 @@ use super::clock::Clock;
 use super::controls::{self, Command, Outcome};
 use super::stats::Rolling;
 use crate::render::Renderer;
-use crate::scene::{file, Prepared, Scene};
+use crate::scene::{file, PrepareError, Prepared, Scene};
 use crate::vk::context::MessageCounter;
-use crate::vk::{Context, ContextOptions, DeviceChoice, Presented, Presenter, ShaderCompiler, Sources, Validation};
-use anyhow::{anyhow, Context as _, Result};
+use crate::vk::{
+    Context, ContextOptions, DeviceChoice, Presented, Presenter, ShaderCompiler, Sources, Validation, VkError,
+};
 use raw_window_handle::{HasDisplayHandle, HasWindowHandle};
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -30,6 +31,40 @@ use winit::event::{ElementState, MouseButton, MouseScrollDelta, WindowEvent};
 use winit::event_loop::{ActiveEventLoop, EventLoop};
 use winit::keyboard::Key;
 use winit::window::{Window, WindowId};
+
+/// What stops the demo. The window-system variants keep their cause as `source()`: print
+/// the error with its chain of causes, as voltex-demo does ("creating the window: CAUSE");
+/// the Vulkan and scene errors are their own messages.
+#[derive(Debug, thiserror::Error)]
+pub enum DemoError {
+    #[error("no display to open a window on: set DISPLAY (an X server; Xvfb works: `Xvfb -displayfd 1 &`)")]
+    NoDisplay(#[source] winit::error::EventLoopError),
+    #[error("the window system's event loop failed")]
+    EventLoop(#[source] winit::error::EventLoopError),
+    #[error("creating the window")]
+    Window(#[source] winit::error::OsError),
+    #[error("display handle")]
+    DisplayHandle(#[source] raw_window_handle::HandleError),
+    #[error("window handle")]
+    WindowHandle(#[source] raw_window_handle::HandleError),
+    /// Vulkan set-up, memory, a shader that does not compile, a failed call.
+    #[error(transparent)]
+    Vk(#[from] VkError),
+    /// The scene cannot be prepared (validation, loading, the memory budget, the TF).
+    #[error(transparent)]
+    Scene(#[from] PrepareError),
+    #[error("writing the screenshot {}", path.display())]
+    Screenshot {
+        path: PathBuf,
+        #[source]
+        source: image::ImageError,
+    },
+    /// A frame or a rebuild before the window and the GPU exist (a bug: winit resumes first).
+    #[error("no GPU yet")]
+    NoGpu,
+}
+
+type Result<T, E = DemoError> = std::result::Result<T, E>;
 
 pub struct Options {
     pub scene: Scene,
@@ -98,14 +133,13 @@ struct App {
     /// The scene time a scene with effects plays, and when the last frame began.
     clock: Clock,
     last_frame: Option<Instant>,
-    error: Option<anyhow::Error>,
+    error: Option<DemoError>,
     counter: Option<Arc<MessageCounter>>,
 }
 
 /// Run the demo until the window closes, `q`, or `--frames`.
 pub fn run(opts: Options) -> Result<Report> {
-    let event_loop = EventLoop::new()
-        .context("no display to open a window on: set DISPLAY (an X server; Xvfb works: `Xvfb -displayfd 1 &`)")?;
+    let event_loop = EventLoop::new().map_err(DemoError::NoDisplay)?;
     let scene = opts.scene.clone();
     let mut app = App {
         clock: Clock::new(scene.time),
@@ -131,7 +165,7 @@ pub fn run(opts: Options) -> Result<Report> {
         app.counter = Some(gpu.shutdown());
     }
     drop(app.window.take());
-    result.context("the window system's event loop failed")?;
+    result.map_err(DemoError::EventLoop)?;
     if let Some(c) = &app.counter {
         app.report.validation_errors = c.errors();
         app.report.validation_warnings = c.warnings();
@@ -151,7 +185,7 @@ fn key_name(key: &Key) -> Option<String> {
 }
 
 impl App {
-    fn fail(&mut self, event_loop: &ActiveEventLoop, e: anyhow::Error) {
+    fn fail(&mut self, event_loop: &ActiveEventLoop, e: DemoError) {
         if self.error.is_none() {
             self.error = Some(e);
         }
@@ -164,8 +198,8 @@ impl App {
             .with_title("voltex-demo")
             .with_inner_size(PhysicalSize::new(w, h))
             .with_min_inner_size(PhysicalSize::new(16, 16));
-        let window = event_loop.create_window(attrs).context("creating the window")?;
-        let display = event_loop.display_handle().map_err(|e| anyhow!("display handle: {e}"))?.as_raw();
+        let window = event_loop.create_window(attrs).map_err(DemoError::Window)?;
+        let display = event_loop.display_handle().map_err(DemoError::DisplayHandle)?.as_raw();
         let ctx = Context::new(&ContextOptions {
             validation: self.opts.validation,
             device: self.opts.device.clone(),
@@ -177,7 +211,7 @@ impl App {
         let mut gpu = Gpu { ctx, shaders, prep, renderer: None, presenter: None };
         gpu.renderer = Some(Renderer::new(&gpu.ctx, &gpu.shaders, &self.scene, &gpu.prep)?);
         let size = window.inner_size();
-        let handle = window.window_handle().map_err(|e| anyhow!("window handle: {e}"))?.as_raw();
+        let handle = window.window_handle().map_err(DemoError::WindowHandle)?.as_raw();
         gpu.presenter = Some(Presenter::new(&gpu.ctx, display, handle, [size.width, size.height])?);
         self.gpu = Some(gpu);
         window.request_redraw();
@@ -188,7 +222,7 @@ impl App {
 
     /// A new renderer for `scene`; the old one is kept when this fails.
     fn rebuild(&mut self, scene: &Scene) -> Result<()> {
-        let gpu = self.gpu.as_mut().ok_or_else(|| anyhow!("no GPU yet"))?;
+        let gpu = self.gpu.as_mut().ok_or(DemoError::NoGpu)?;
         let prep = if scene.dataset == self.scene.dataset { gpu.prep.rederive(scene)? } else { Prepared::new(scene)? };
         let renderer = Renderer::new(&gpu.ctx, &gpu.shaders, scene, &prep)?;
         if let Some(old) = gpu.renderer.replace(renderer) {
@@ -213,7 +247,8 @@ impl App {
                             self.stats.clear();
                             println!("{what}");
                         }
-                        Err(e) => println!("{what}: failed, the previous settings stay: {e:#}"),
+                        // A rebuild fails with a scene or Vulkan error: its message is whole.
+                        Err(e) => println!("{what}: failed, the previous settings stay: {e}"),
                     }
                 } else {
                     self.scene = *new;
@@ -285,7 +320,7 @@ impl App {
             (None, true, Some(p)) => Some(p.clone()),
             _ => None,
         };
-        let gpu = self.gpu.as_mut().ok_or_else(|| anyhow!("no GPU"))?;
+        let gpu = self.gpu.as_mut().ok_or(DemoError::NoGpu)?;
         let (renderer, presenter) = match (gpu.renderer.as_mut(), gpu.presenter.as_mut()) {
             (Some(r), Some(p)) => (r, p),
             _ => return Ok(()),
@@ -308,8 +343,9 @@ impl App {
             Presented::Shown { capture } => {
                 if let (Some(path), Some((w, h, rgba))) = (shot, capture) {
                     let rgb: Vec<u8> = rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
-                    image::save_buffer(&path, &rgb, w, h, image::ExtendedColorType::Rgb8)
-                        .with_context(|| format!("writing the screenshot {}", path.display()))?;
+                    if let Err(source) = image::save_buffer(&path, &rgb, w, h, image::ExtendedColorType::Rgb8) {
+                        return Err(DemoError::Screenshot { path, source });
+                    }
                     println!("screenshot: {} ({w}x{h}, read back from the swapchain image)", path.display());
                     self.report.screenshots.push(path);
                     self.pending_shot = None;

@@ -9,4 +9,4 @@ pub mod clock;
 pub mod controls;
 pub mod stats;
 
-pub use app::{run, Options, Report};
+pub use app::{run, DemoError, Options, Report};
