@@ -453,6 +453,11 @@ fn bad_keys_and_animations_are_refused_by_key() {
         ),
         ("dmf.toml", key("0.0", "dmf = \"fur\""), &["effects[0].keys[0].dmf", "selects code"][..]),
         (
+            "rate.toml",
+            key("0.0", "r_o = 0.5") + &key("1.0", "velocity = [0.0, 1.0, 0.0]"),
+            &["effects[0].keys[1].velocity", "a rate", "key the offset"][..],
+        ),
+        (
             "range.toml",
             key("0.0", "bias = 1.5"),
             &["range.toml:12", "effects[0].keys[0].bias", "outside [0.01, 0.99]"][..],

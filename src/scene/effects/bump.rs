@@ -182,6 +182,7 @@ pub const DEF: EffectDef = EffectDef {
     gradient: super::no_gradient,
     transfer: super::no_transfer,
     prepared: TEXTURE_PARAMS,
+    rates: &[],
     converged: &[("noise", "local")],
     twin,
 };

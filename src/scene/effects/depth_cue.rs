@@ -47,6 +47,7 @@ pub const DEF: EffectDef = EffectDef {
     gradient: super::no_gradient,
     transfer: super::no_transfer,
     prepared: &[],
+    rates: &[],
     converged: &[],
     twin,
 };

@@ -263,6 +263,7 @@ pub const DEF: EffectDef = EffectDef {
     gradient: super::no_gradient,
     transfer: super::no_transfer,
     prepared: &[],
+    rates: &[],
     converged: &[],
     twin,
 };

@@ -591,6 +591,7 @@ pub const DEF: EffectDef = EffectDef {
     gradient,
     transfer,
     prepared: &["lump", "cells"],
+    rates: &["velocity", "spin", "speed"],
     converged: &[],
     twin,
 };

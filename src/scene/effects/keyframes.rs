@@ -82,6 +82,10 @@ fn refusal(def: &EffectDef, p: &ParamDef) -> Option<&'static str> {
         _ if super::texture_params(def).contains(&p.name) => {
             "read by the effect's texture builder, and the textures are built once with the renderer"
         }
+        _ if def.rates.contains(&p.name) => {
+            "a rate the effect multiplies by the scene time (keyed, rate(t) * t would jump): key the offset, \
+             rotation or phase it drives instead"
+        }
         _ => return None,
     })
 }
@@ -285,19 +289,19 @@ mod tests {
             key(
                 1.0,
                 Interpolation::Linear,
-                &[("r_o", f(0.5)), ("velocity", toml::Value::try_from([0.0, 1.0, 0.0]).unwrap())],
+                &[("r_o", f(0.5)), ("offset", toml::Value::try_from([0.0, 1.0, 0.0]).unwrap())],
             ),
             key(
                 2.0,
                 Interpolation::Linear,
-                &[("r_o", f(0.4)), ("velocity", toml::Value::try_from([0.0, 3.0, 2.0]).unwrap())],
+                &[("r_o", f(0.4)), ("offset", toml::Value::try_from([0.0, 3.0, 2.0]).unwrap())],
             ),
         ]);
         let b = base();
         assert_eq!(at(&b, &keys, -10.0).float("r_o"), 0.5);
         assert_eq!(at(&b, &keys, 1.0).float("r_o"), 0.5);
         assert_eq!(at(&b, &keys, 99.0).float("r_o"), 0.4);
-        assert_eq!(at(&b, &keys, 1.5).vec3("velocity"), [0.0, 2.0, 1.0]);
+        assert_eq!(at(&b, &keys, 1.5).vec3("offset"), [0.0, 2.0, 1.0]);
         for t in [-1.0, 1.5, 7.0] {
             let v = at(&b, &keys, t);
             assert_eq!(v.float("r_i"), b.float("r_i"), "a parameter no key names keeps its base");

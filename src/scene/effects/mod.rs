@@ -197,6 +197,10 @@ pub struct EffectDef {
     /// The uniform parameters read when the scene is prepared (by `build_texture` or
     /// `transfer`): keys may not change them, since nothing prepared changes per frame.
     pub prepared: &'static [&'static str],
+    /// The uniform parameters that are rates the effect multiplies by the scene time (a
+    /// velocity, a spin): keys may not change them, since rate(t) * t would jump where the
+    /// integral would not; key the quantity they drive instead.
+    pub rates: &'static [&'static str],
     /// Parameter values of the converged render the study measures error against: the
     /// exact form an approximation stands for (a pre-computed noise block -> local noise).
     pub converged: &'static [(&'static str, &'static str)],

@@ -278,6 +278,7 @@ pub const DEF: EffectDef = EffectDef {
     gradient: super::no_gradient,
     transfer: super::no_transfer,
     prepared: TEXTURE_PARAMS,
+    rates: &["speed"],
     converged: &[("noise", "local")],
     twin,
 };
