@@ -137,17 +137,7 @@ fn build_texture(d: &TextureDecl, v: &Values) -> TextureData {
 
 fn check(v: &Values) -> Result<(), (&'static str, String)> {
     texture_2d::check_image(v, v.choice("map") == "image")?;
-    let (ri, ro) = (v.float("r_i"), v.float("r_o"));
-    if ri < ro {
-        return Err((
-            "r_i",
-            format!(
-                "r_i = {ri} is below r_o = {ro}: the field is high inside, so the original surface's value is the \
-                 larger (on a positive-outside distance field set dataset.invert = true), or swap them"
-            ),
-        ));
-    }
-    Ok(())
+    super::distance::check_radii(v, "original surface")
 }
 
 /// At or below r_o the density is 0 on every route.

@@ -27,6 +27,22 @@ pub fn project(p: DVec3, s: f64, level: f64, field: &dyn Fn(DVec3) -> f64) -> DV
     p + g / m * ((level - s) / m).clamp(-1.0, 1.0)
 }
 
+/// The check both distance-field effects make of their radii: the field is high inside, so
+/// the surface's value `r_i` (named `surface` in the message) is at least `r_o`.
+pub fn check_radii(v: &super::Values, surface: &str) -> Result<(), (&'static str, String)> {
+    let (ri, ro) = (v.float("r_i"), v.float("r_o"));
+    if ri < ro {
+        return Err((
+            "r_i",
+            format!(
+                "r_i = {ri} is below r_o = {ro}: the field is high inside, so the {surface}'s value is the larger \
+                 (on a positive-outside distance field set dataset.invert = true), or swap them"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -295,17 +295,7 @@ fn check(v: &Values) -> Result<(), (&'static str, String)> {
             "stacked blocks hold 4D noise (Eq 4.16): set domain = \"4d\" or noise = \"local\"".into(),
         ));
     }
-    let (ri, ro) = (v.float("r_i"), v.float("r_o"));
-    if ri < ro {
-        return Err((
-            "r_i",
-            format!(
-                "r_i = {ri} is below r_o = {ro}: the field is high inside, so the inner surface's value is the larger \
-                 (on a positive-outside distance field set dataset.invert = true), or swap them"
-            ),
-        ));
-    }
-    Ok(())
+    super::distance::check_radii(v, "inner surface")
 }
 
 /// The domain offset at scene time t, reduced in f64 by the noise's period so that float32

@@ -515,13 +515,16 @@ impl Active {
 }
 
 /// The effects of a validated scene, in scene order, with their values at the scene's time.
+/// The scene was validated (`validate` ran every effect's check, at and between its keys):
+/// this does not check again, so that what is called every frame (the uniform block) reads
+/// no file (a user DMF's) and runs no check between keys.
 pub fn active(scene: &Scene) -> Vec<Active> {
     scene
         .effects
         .iter()
         .filter_map(|s| {
             let def = find(&s.kind)?;
-            let (base, keys) = resolve_keyed(def, s).ok()?;
+            let (base, keys) = resolve_keyed(&EffectDef { check: no_check, ..*def }, s).ok()?;
             Some(Active { def, values: keyframes::at(&base, &keys, scene.time), base, keys })
         })
         .collect()
