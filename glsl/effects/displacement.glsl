@@ -37,10 +37,7 @@ float disp_height(vec2 uv) {
 #elif DISPLACEMENT_MAP_CHECKER
     float m = intermediate_checker(uv, E.displacement.tiles_u);
 #else
-    // Smooth bumps: sin^2 in u times sin^2 in v, one a tile (the twin's `bumps`).
-    vec2 t = uv * disp_tiles();
-    float b = sin(INTERMEDIATE_PI * t.x) * sin(INTERMEDIATE_PI * t.y);
-    float m = b * b;
+    float m = intermediate_bumps(uv * disp_tiles());
 #endif
     return E.displacement.height * m;
 }

@@ -25,4 +25,11 @@ float intermediate_checker(vec2 uv, float n) {
     float s = sin(2.0 * INTERMEDIATE_PI * uv.x * n) * sin(INTERMEDIATE_PI * uv.y * n);
     return smoothstep(-0.2, 0.2, s);
 }
+
+// Smooth bumps over tile coordinates t: sin^2 in each, one a tile, 0 between the tiles, 1 at
+// their centres (twin: bumps in src/scene/effects/displacement.rs).
+float intermediate_bumps(vec2 t) {
+    float b = sin(INTERMEDIATE_PI * t.x) * sin(INTERMEDIATE_PI * t.y);
+    return b * b;
+}
 #endif

@@ -15,4 +15,21 @@ mat3 tangent_frame(vec3 n) {
     b = normalize(b - n * dot(b, n));
     return mat3(cross(b, n), b, n);
 }
+
+// Eq 5.14's frame about the pole `axis` (0: x, 1: y, 2: z) of a 2D mapping's intermediate
+// surface (lib/intermediate.glsl's (around, along, across) order, a rotation): the frame of
+// n seen with that axis as +y, rotated back. For an outward normal T points toward +u and B
+// toward -v of the sphere or cylinder mapping about the same axis (twin:
+// tangent_frame_axis in src/scene/effects/tangent.rs).
+mat3 tangent_frame_axis(vec3 n, int axis) {
+    if (axis == 0) {
+        mat3 f = tangent_frame(n.zxy);
+        return mat3(f[0].yzx, f[1].yzx, f[2].yzx);
+    }
+    if (axis == 2) {
+        mat3 f = tangent_frame(n.yzx);
+        return mat3(f[0].zxy, f[1].zxy, f[2].zxy);
+    }
+    return tangent_frame(n);
+}
 #endif

@@ -28,6 +28,7 @@
 //! for the uniform block and the twin alike.
 
 pub mod bump;
+pub mod bump_2d;
 pub mod depth_cue;
 pub mod displacement;
 pub mod distance;
@@ -276,8 +277,15 @@ pub fn no_check(_: &Values) -> Result<(), (&'static str, String)> {
     Ok(())
 }
 
-pub const REGISTRY: &[EffectDef] =
-    &[depth_cue::DEF, solid_texture::DEF, bump::DEF, texture_2d::DEF, hypertexture::DEF, displacement::DEF];
+pub const REGISTRY: &[EffectDef] = &[
+    depth_cue::DEF,
+    solid_texture::DEF,
+    bump::DEF,
+    bump_2d::DEF,
+    texture_2d::DEF,
+    hypertexture::DEF,
+    displacement::DEF,
+];
 
 /// The uniform parameters an effect's texture builder reads (`EffectDef::build_texture`):
 /// textures are built once with the renderer, so keys may not change them. A unit test

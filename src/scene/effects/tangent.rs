@@ -21,3 +21,53 @@ pub fn tangent_frame(n: DVec3) -> (DVec3, DVec3, DVec3) {
     let b = (b - n * b.dot(n)).normalize();
     (b.cross(n), b, n)
 }
+
+/// Eq 5.14's frame about the pole `axis` ("x", "y", "z") of a 2D mapping's intermediate
+/// surface: the frame of `n` seen in the mapping's (around, along, across) order, rotated
+/// back (twin of `tangent_frame_axis` in glsl/lib/tangent.glsl). For an outward normal T
+/// points toward +u and B toward -v of the sphere or cylinder mapping about the same axis.
+pub fn tangent_frame_axis(n: DVec3, axis: &str) -> (DVec3, DVec3, DVec3) {
+    // To (around, along, across) and back, as texture_2d::reorder.
+    type Swizzle = fn(DVec3) -> DVec3;
+    let (to, back): (Swizzle, Swizzle) = match axis {
+        "x" => (|d| DVec3::new(d.z, d.x, d.y), |r| DVec3::new(r.y, r.z, r.x)),
+        "z" => (|d| DVec3::new(d.y, d.z, d.x), |r| DVec3::new(r.z, r.x, r.y)),
+        _ => (|d| d, |r| r),
+    };
+    let (t, b, n) = tangent_frame(to(n));
+    (back(t), back(b), back(n))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::effects::texture_2d::intermediate_uv;
+
+    #[test]
+    fn the_axis_frame_is_orthonormal_and_follows_u_and_minus_v() {
+        for axis in ["x", "y", "z"] {
+            for cylinder in [false, true] {
+                for k in 0..50 {
+                    let a = k as f64 * 0.77 + 0.1;
+                    let n = DVec3::new(a.sin() * (1.3 * a).cos(), (0.9 * a).cos(), a.cos() * (1.3 * a).sin() + 0.2)
+                        .normalize();
+                    let (t, b, m) = tangent_frame_axis(n, axis);
+                    assert!((m - n).length() < 1e-12);
+                    for (x, y) in [(t, b), (t, m), (b, m)] {
+                        assert!(x.dot(y).abs() < 1e-9, "{axis}: not orthogonal");
+                    }
+                    assert!((t.cross(b) - m).length() < 1e-9, "{axis}: not right-handed");
+                    // Radial normal of a sphere (or, for the cylinder, of its axis).
+                    let e = 1e-6;
+                    let uv = |d: DVec3| intermediate_uv(d, axis, cylinder);
+                    let [u0, v0] = uv(n);
+                    let [ut, _] = uv(n + t * e);
+                    let [_, vb] = uv(n + b * e);
+                    let du = (ut - u0 + 0.5).rem_euclid(1.0) - 0.5;
+                    assert!(du > 0.0 || t.length() < 0.5, "{axis} {cylinder}: T against u at {n}");
+                    assert!(vb - v0 <= 1e-9, "{axis} {cylinder}: B along +v at {n}");
+                }
+            }
+        }
+    }
+}
