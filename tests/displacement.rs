@@ -68,6 +68,27 @@ fn scene(technique: &str, class: &str, effect: &str) -> Scene {
 /// other drivers and still fail the broken twins by an order of magnitude (RMSE >= 0.045).
 const TOL: Tolerance = Tolerance { rmse: 3e-3, max_abs: f64::INFINITY, pct_over: 1.0 };
 
+/// The mesostructure route lit by its own density's outward normal (central differences one
+/// 512th of the box apart): its normal turns within a pixel where the spheres meet (neighbours
+/// range 0.22-0.88), and one pixel of the 714 covered differs by 0.23 (covered RMSE 7.1e-3,
+/// frame 2.9e-3; measured on lavapipe, Mesa 22.3.6). The covered RMSE allows about two such
+/// pixels; the share over 2/255 still binds at 1%.
+const MESO_TOL: Tolerance = Tolerance { rmse: 1.2e-2, max_abs: f64::INFINITY, pct_over: 1.0 };
+
+/// The same lighting on the soft edge (post, pre): measured worst RMSE 1.1e-3 (covered
+/// 2.6e-3), max 0.091, 0.26% of the covered pixels over 2/255.
+const MESO_SOFT_TOL: Tolerance = Tolerance { rmse: 3e-3, max_abs: 0.15, pct_over: 1.0 };
+
+/// The tolerance of a classification and route.
+fn tol(class: &str, route: &str) -> Tolerance {
+    match (class.contains("iso"), route.contains("meso")) {
+        (true, true) => MESO_TOL,
+        (true, false) => TOL,
+        (false, true) => MESO_SOFT_TOL,
+        (false, false) => SOFT_TOL,
+    }
+}
+
 /// Post-classified and pre-integrated, the TF colours the region's density (its soft edge
 /// around the displaced surface): float32 against f64 of the same samples and the 2D
 /// pre-integration table read bilinearly. Measured worst over every technique x route
@@ -92,8 +113,7 @@ fn every_technique_classification_and_route_matches_the_twin() {
             for class in ["iso", "multi-iso", "post", "pre"] {
                 for r in ROUTES {
                     eprintln!("{technique} {class} {}", r.replace('\n', " "));
-                    let tol = if class.contains("iso") { TOL } else { SOFT_TOL };
-                    let e = check_against_reference(ctx, sh, &scene(technique, class, r), tol, 0.05);
+                    let e = check_against_reference(ctx, sh, &scene(technique, class, r), tol(class, r), 0.05);
                     worst = (worst.0.max(e.rmse), worst.1.max(e.rmse_covered), worst.2.max(e.pct_over));
                 }
             }
@@ -179,7 +199,7 @@ fn leaping_toward_the_region_leaves_the_image_unchanged() {
             let err = ga.image.error(&gb.image, VISIBLE);
             assert_eq!(err.max_abs, 0.0, "{r}: leaping changed the image: {err}");
             assert_eq!(reference(&plain, &a).error(&reference(&leap, &b), VISIBLE).max_abs, 0.0, "{r}: reference");
-            check_against_reference(ctx, sh, &leap, if class == "iso" { TOL } else { SOFT_TOL }, 0.05);
+            check_against_reference(ctx, sh, &leap, tol(class, r), 0.05);
             let count = |s: &Scene, p: &Prepared| -> u64 {
                 let mut s = s.clone();
                 s.count_samples = true;

@@ -58,16 +58,19 @@ float displacement_density(float s, vec3 p) {
 #endif
 }
 
-// The tangent-space normal map of Figs 5.26, 5.27, by central differences: N perturbed in its
-// frame (T, B, N) (Eq 5.12-5.15) by the height's derivatives along T and B at the lit point.
+// Lighting. 2D maps: the tangent-space normal map of Figs 5.26, 5.27 by central differences,
+// N perturbed in its frame (T, B, N) (Eq 5.12-5.15) by the height's derivatives along T and
+// B at the lit point's projection p' onto r_i (Eq 5.21's p', where the map is read).
+// Volume displacement (Eq 5.22): the outward normal of the mesostructure's density itself.
 vec3 displacement_normal(vec3 n, Sample x) {
 #if DISPLACEMENT_MAP_MESO
-    return n;
+    return DIST_DENSITY_NORMAL(displacement_density, x.p, n);
 #else
     mat3 f = tangent_frame(n);
+    vec3 q = dist_project(x.p, dist_field(x.p), E.displacement.r_i);
     float e = DISP_NORMAL_STEP;
-    float dt = (disp_height(disp_uv(x.p + f[0] * e)) - disp_height(disp_uv(x.p - f[0] * e))) / (2.0 * e);
-    float db = (disp_height(disp_uv(x.p + f[1] * e)) - disp_height(disp_uv(x.p - f[1] * e))) / (2.0 * e);
+    float dt = (disp_height(disp_uv(q + f[0] * e)) - disp_height(disp_uv(q - f[0] * e))) / (2.0 * e);
+    float db = (disp_height(disp_uv(q + f[1] * e)) - disp_height(disp_uv(q - f[1] * e))) / (2.0 * e);
     vec3 m = f[2] - E.displacement.bump * (dt * f[0] + db * f[1]);
     return dot(m, m) > 1e-24 ? normalize(m) : n;
 #endif

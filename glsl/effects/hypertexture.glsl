@@ -194,12 +194,7 @@ vec3 hypertexture_normal(vec3 n, Sample x) {
 #ifdef DENSITY_SOLID
     if (x.s >= DENSITY_SOLID) return n;
 #endif
-    float h = DIST_GRADIENT_STEP;
-    vec3 ex = vec3(h, 0.0, 0.0), ey = vec3(0.0, h, 0.0), ez = vec3(0.0, 0.0, h);
-    vec3 g = vec3(hypertexture_density(dist_field(x.p + ex), x.p + ex) - hypertexture_density(dist_field(x.p - ex), x.p - ex),
-                  hypertexture_density(dist_field(x.p + ey), x.p + ey) - hypertexture_density(dist_field(x.p - ey), x.p - ey),
-                  hypertexture_density(dist_field(x.p + ez), x.p + ez) - hypertexture_density(dist_field(x.p - ez), x.p - ez));
-    return length(g) > 1e-9 ? -normalize(g) : n;
+    return DIST_DENSITY_NORMAL(hypertexture_density, x.p, n);
 #else
     return n;
 #endif

@@ -30,4 +30,18 @@ vec3 dist_project(vec3 p, float s, float level) {
     if (m < 1e-6) return p;
     return p + g / m * clamp((level - s) / m, -1.0, 1.0);
 }
+
+// Minus g normalised, or n where g vanishes.
+vec3 dist_outward(vec3 g, vec3 n) {
+    return length(g) > 1e-9 ? -normalize(g) : n;
+}
+
+// The outward normal of an effect's density f(stored scalar, p), high inside: minus its
+// central differences at p (step DIST_GRADIENT_STEP), normalised, or n where they vanish.
+// A macro, as GLSL passes no functions. Twin: density_normal.
+#define DIST_DENSITY_DIFF(f, p, e) (f(dist_field((p) + (e)), (p) + (e)) - f(dist_field((p) - (e)), (p) - (e)))
+#define DIST_DENSITY_NORMAL(f, p, n) dist_outward(vec3( \
+    DIST_DENSITY_DIFF(f, p, vec3(DIST_GRADIENT_STEP, 0.0, 0.0)), \
+    DIST_DENSITY_DIFF(f, p, vec3(0.0, DIST_GRADIENT_STEP, 0.0)), \
+    DIST_DENSITY_DIFF(f, p, vec3(0.0, 0.0, DIST_GRADIENT_STEP))), n)
 #endif

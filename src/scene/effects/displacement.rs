@@ -18,11 +18,10 @@
 //! Lighting (Figs 5.26, 5.27's tangent-space normal map): a `normal` stage perturbs the
 //! stored gradient normal N in its tangent frame (T, B, N) (Eq 5.12-5.15, lib/tangent.glsl) by
 //! the height map's derivatives along T and B, n = normalize(N - bump (dH/dT T + dH/dB B)),
-//! the thesis's normal map computed by central differences instead of stored. The stage sees
-//! the lit point, not the stored field (`Twin::normal` has no field to project with), so it
-//! reads the map at uv of the lit point itself: the same as uv(p') for the sphere mapping
-//! on a field whose gradient lines meet at its centre (SphereDist), close to it elsewhere.
-//! The meso route is lit by the stored gradient (its normal stage is the identity).
+//! the thesis's normal map computed by central differences instead of stored, taken at the
+//! lit point's projection p' onto r_i (where the density stage reads the map). The meso
+//! route is lit by the outward normal of the mesostructure's density itself (central
+//! differences of the density stage, as hypertexture's soft_normal = "density").
 //! The density also reaches the TF (post-classified or pre-integrated: the region's soft
 //! edge around the displaced surface, lit by the same normal). It is 0 at or below r_o, so
 //! distance leaping toward r_o stays exact with iso and post classification. The proxy is the volume's box and the region lies inside the field, so
@@ -202,14 +201,17 @@ impl Twin for Displacement {
         }
     }
 
-    fn normal(&self, n: DVec3, x: &SampleCtx) -> DVec3 {
+    /// Lighting: 2D maps perturb N in its frame by the height's slopes at the lit point's
+    /// projection p' onto r_i (where the map is read); the mesostructure is lit by the
+    /// outward normal of its own density (glsl/effects/displacement.glsl).
+    fn normal_in_field(&self, n: DVec3, x: &SampleCtx, field: &dyn Fn(DVec3) -> f64) -> DVec3 {
         if self.map == "meso" {
-            return n;
+            return distance::density_normal(x.p, &|q| self.density(field(q), q, 0.0, field)).unwrap_or(n);
         }
         let (t, b, nn) = tangent_frame(n);
+        let q = distance::project(x.p, field(x.p), self.ri, field);
         let e = NORMAL_STEP;
-        let d =
-            |dir: DVec3| (self.height_at(self.uv(x.p + dir * e)) - self.height_at(self.uv(x.p - dir * e))) / (2.0 * e);
+        let d = |dir: DVec3| (self.height_at(self.uv(q + dir * e)) - self.height_at(self.uv(q - dir * e))) / (2.0 * e);
         let m = nn - self.bump * (d(t) * t + d(b) * b);
         if m.length() > 1e-12 {
             m.normalize()
@@ -302,8 +304,9 @@ mod tests {
     }
 
     #[test]
-    fn the_normal_tilts_away_from_rising_height_and_is_the_identity_for_meso() {
+    fn the_normal_tilts_away_from_rising_height_at_the_projection_and_meso_follows_its_density() {
         let d = twin_of("bumps", 1.0);
+        let field = |q: DVec3| 1.0 - q.length();
         let x = SampleCtx {
             p: DVec3::new(0.05, 0.1, 0.2),
             tc: DVec3::ZERO,
@@ -316,13 +319,21 @@ mod tests {
             time: 0.0,
         };
         let n = x.p.normalize();
-        let m = d.normal(n, &x);
+        let m = d.normal_in_field(n, &x, &field);
         assert!((m.length() - 1.0).abs() < 1e-12 && m != n);
-        // The height rises along m - n's opposite.
+        // The height at p' (on the sphere r_i) rises along m - n's opposite.
+        let q = distance::project(x.p, field(x.p), 0.75, &field);
+        assert!((q.length() - 0.25).abs() < 1e-6);
         let e = 1e-3;
         let step = (m - n).normalize() * e;
-        assert!(d.height_at(d.uv(x.p + step)) < d.height_at(d.uv(x.p - step)));
-        assert_eq!(twin_of("meso", 1.0).normal(n, &x), n);
+        assert!(d.height_at(d.uv(q + step)) < d.height_at(d.uv(q - step)));
+        // Meso: the outward normal of the density, whatever the stored normal says (here
+        // the meso tile is absent, so the density is the twin's 2D fallback: still a field
+        // whose gradient the normal follows).
+        let meso = twin_of("meso", 1.0);
+        let m = meso.normal_in_field(DVec3::X, &x, &field);
+        let dens = |q: DVec3| meso.density(field(q), q, 0.0, &field);
+        assert!(dens(x.p + m * 1e-3) <= dens(x.p - m * 1e-3), "{m}");
     }
 
     #[test]

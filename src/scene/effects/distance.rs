@@ -27,6 +27,15 @@ pub fn project(p: DVec3, s: f64, level: f64, field: &dyn Fn(DVec3) -> f64) -> DV
     p + g / m * ((level - s) / m).clamp(-1.0, 1.0)
 }
 
+/// The outward normal of an effect's density high inside: minus its central differences at
+/// p (step GRADIENT_STEP), normalised; None where they vanish (twin of DIST_DENSITY_NORMAL).
+pub fn density_normal(p: DVec3, density: &dyn Fn(DVec3) -> f64) -> Option<DVec3> {
+    let h = GRADIENT_STEP;
+    let d = |e: DVec3| density(p + e * h) - density(p - e * h);
+    let g = DVec3::new(d(DVec3::X), d(DVec3::Y), d(DVec3::Z));
+    (g.length() > 1e-9).then(|| -g.normalize())
+}
+
 /// The check both distance-field effects make of their radii: the field is high inside, so
 /// the surface's value `r_i` (named `surface` in the message) is at least `r_o`.
 pub fn check_radii(v: &super::Values, surface: &str) -> Result<(), (&'static str, String)> {

@@ -483,14 +483,7 @@ impl Twin for Hypertexture {
         if !self.density_normal || x.s >= super::SOLID {
             return n;
         }
-        let h = GRADIENT_STEP;
-        let d = |e: DVec3| self.at(x.p + e * h, x.time, field) - self.at(x.p - e * h, x.time, field);
-        let g = DVec3::new(d(DVec3::X), d(DVec3::Y), d(DVec3::Z));
-        if g.length() > 1e-9 {
-            -g.normalize()
-        } else {
-            n
-        }
+        super::distance::density_normal(x.p, &|q| self.at(q, x.time, field)).unwrap_or(n)
     }
 
     fn solid(&self) -> Option<(f64, [f64; 3])> {
