@@ -64,6 +64,7 @@ void main() {
     camera_ray(gl_FragCoord.xy, viewport, o, d);
     vec2 t = intersect_box(o, d, P.box_min, P.box_max);
     t.x = max(t.x, 0.0);
+    t.y = min(t.y, camera_ray_end());
     out_color = vec4(0.0);
     if (t.x >= t.y) return;
 

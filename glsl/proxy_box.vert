@@ -21,6 +21,12 @@ layout(location = 0) out vec3 v_world;
 #endif
 
 void main() {
+#if CAMERA_TEMPLATE
+    // Forward mapping's template (lib/ray.glsl) casts a ray from every pixel: one triangle
+    // over the viewport, wound to survive the front-face culling; the rest degenerate.
+    vec2 corner2 = vec2(gl_VertexIndex == 1 ? 3.0 : -1.0, gl_VertexIndex == 2 ? 3.0 : -1.0);
+    gl_Position = gl_VertexIndex < 3 ? vec4(corner2, 0.0, 1.0) : vec4(0.0, 0.0, 0.0, 1.0);
+#else
     int c = FACES[gl_VertexIndex];
     vec3 corner = vec3(c & 1, (c >> 1) & 1, (c >> 2) & 1);
     vec3 p = mix(P.box_min, P.box_max, corner);
@@ -28,4 +34,5 @@ void main() {
     v_world = p;
 #endif
     gl_Position = project(p);
+#endif
 }

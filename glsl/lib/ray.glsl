@@ -5,6 +5,42 @@
 // Perspective or orthographic is selected arithmetically (mix with 0 or 1 is exact), not
 // by a branch on the uniform: lavapipe (Mesa 22.3) recompiled a fragment shader with such a
 // branch at every submission and kept every copy, 0.75 MB a frame (issue 19).
+#if CAMERA_TEMPLATE
+// Forward mapping (thesis Sect. 5.1.1, Eq 5.1-5.3): the pixel is the texel (u, v), S(u, v) its
+// point on the intermediate sphere (Eq 5.7; CAMERA_TEMPLATE 1) or cylinder (Eq 5.10; 2) of
+// radius P.sx about P.eye with pole or axis TEMPLATE_AXIS, the ray its inward normal, so the
+// first hit maps back to (u, v) by lib/intermediate.glsl. Twin: Template::ray in
+// src/scene/template.rs.
+void camera_ray(vec2 frag, vec2 viewport, out vec3 origin, out vec3 dir) {
+    const float PI_ = 3.14159265358979;
+    vec2 uv = frag / viewport;
+    float theta = 2.0 * PI_ * (uv.x - 0.5);
+#if CAMERA_TEMPLATE == 1
+    float phi = PI_ * uv.y;
+    vec3 r = vec3(sin(phi) * sin(theta), cos(phi), sin(phi) * cos(theta));
+    float along = 0.0;
+#else
+    vec3 r = vec3(sin(theta), 0.0, cos(theta));
+    float along = 0.5 - uv.y;
+#endif
+    // (around, along, across) back to x, y, z.
+    vec3 a = vec3(0.0, along, 0.0);
+#if TEMPLATE_AXIS == 0
+    r = r.yzx;
+    a = a.yzx;
+#elif TEMPLATE_AXIS == 2
+    r = r.zxy;
+    a = a.zxy;
+#endif
+    origin = P.eye + a + r * P.sx;
+    dir = -r;
+}
+
+// A template ray ends at the centre (or the axis): beyond it lies the opposite texel's side.
+float camera_ray_end() {
+    return P.sx;
+}
+#else
 void camera_ray(vec2 frag, vec2 viewport, out vec3 origin, out vec3 dir) {
     vec2 ndc = vec2(frag.x / viewport.x * 2.0 - 1.0, 1.0 - frag.y / viewport.y * 2.0);
     float persp = step(0.5, P.perspective);
@@ -12,6 +48,11 @@ void camera_ray(vec2 frag, vec2 viewport, out vec3 origin, out vec3 dir) {
     origin = P.eye + offset * (1.0 - persp);
     dir = mix(P.forward, normalize(P.forward + offset), persp);
 }
+
+float camera_ray_end() {
+    return 3.0e38;
+}
+#endif
 
 // Slab test. Returns (t_near, t_far); a miss has t_near >= t_far. An axis the ray runs
 // parallel to never divides: it misses when the origin is outside that slab.

@@ -233,7 +233,7 @@ impl Setup<'_> {
         let s = self.scene;
         let (o, d) = self.frame.ray(px, py, s.width(), s.height());
         let (t0, t1) = intersect_box(o, d, self.bmin, self.bmax);
-        let t0 = t0.max(0.0);
+        let (t0, t1) = (t0.max(0.0), t1.min(self.frame.ray_end()));
         if t0 >= t1 {
             return ([0.0; 4], 0);
         }
@@ -382,7 +382,7 @@ pub fn full_ray_samples(scene: &Scene, prep: &Prepared) -> Vec<u32> {
         for px in 0..scene.width() {
             let (o, d) = frame.ray(px, py, scene.width(), scene.height());
             let (t0, t1) = intersect_box(o, d, -half, half);
-            let t0 = t0.max(0.0);
+            let (t0, t1) = (t0.max(0.0), t1.min(frame.ray_end()));
             out.push(if t0 >= t1 {
                 0
             } else {

@@ -21,11 +21,23 @@ pub const TARGET_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
 
 /// The shader variants a scene needs: only the features it uses are compiled in.
 pub fn variants(scene: &Scene) -> (Variant, Variant) {
-    let vs = Variant::new("proxy_box.vert", Stage::Vertex);
-    let fs = classification_defines(Variant::new("ios.frag", Stage::Fragment), scene)
+    let (vs, fs) = template_defines(
+        Variant::new("proxy_box.vert", Stage::Vertex),
+        Variant::new("ios.frag", Stage::Fragment),
+        scene,
+    );
+    let fs = classification_defines(fs, scene)
         .define("SKIPPING", (scene.accel.skipping == crate::scene::Skipping::Tf) as u32)
         .define("SAMPLE_COUNT", scene.count_samples as u32);
     (vs, fs)
+}
+
+/// Forward mapping's template (src/scene/template.rs): a full-viewport triangle in place of
+/// the box, and the rays cast from the intermediate surface (1 sphere, 2 cylinder).
+fn template_defines(vs: Variant, fs: Variant, scene: &Scene) -> (Variant, Variant) {
+    let Some(t) = &scene.camera.template else { return (vs, fs) };
+    let kind = 1 + (t.mapping == crate::scene::template::Mapping::Cylinder) as u32;
+    (vs.define("CAMERA_TEMPLATE", kind), fs.define("CAMERA_TEMPLATE", kind).define("TEMPLATE_AXIS", t.axis.index()))
 }
 
 pub fn plan(scene: &Scene) -> Plan {

@@ -115,11 +115,16 @@ impl Params {
         let lc = scene.light.color;
         let h = c.box_half;
         let isos = scene.sorted_isos();
+        // Forward mapping's template (glsl/lib/ray.glsl): the surface's centre and radius.
+        let (eye, sx) = match &f.template {
+            Some(t) => (glam::DVec3::from(t.centre), t.radius()),
+            None => (f.eye, f.sx),
+        };
         let mut p = Params {
-            eye: v3(f.eye),
+            eye: v3(eye),
             perspective: if f.perspective { 1.0 } else { 0.0 },
             right: v3(f.right),
-            sx: f.sx as f32,
+            sx: sx as f32,
             up: v3(f.up),
             sy: f.sy as f32,
             forward: v3(f.forward),

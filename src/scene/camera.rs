@@ -35,6 +35,10 @@ pub struct Camera {
     pub distance: f64,
     /// Shift of the eye in view space (x right, y up), in world units: pans the view.
     pub pan: [f64; 2],
+    /// `[camera.template]`: a template image cast from an intermediate surface (forward
+    /// mapping, thesis Sect. 5.1.1) in place of the orbit camera; IOS only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub template: Option<super::template::Template>,
 }
 
 impl Default for Camera {
@@ -47,6 +51,7 @@ impl Default for Camera {
             fov_y: 40.0,
             distance: 2.6,
             pan: [0.0; 2],
+            template: None,
         }
     }
 }
@@ -61,6 +66,8 @@ pub struct Frame {
     pub sx: f64,
     pub sy: f64,
     pub perspective: bool,
+    /// Forward mapping's template rays replace the camera's (`Camera::template`).
+    pub template: Option<super::template::Template>,
 }
 
 /// Half the height the orthographic camera shows at zoom 1: just over the half-diagonal of
@@ -79,7 +86,16 @@ impl Camera {
         match self.projection {
             Projection::Orthographic => {
                 let sy = ORTHO_HALF_HEIGHT / zoom;
-                Frame { eye: back * 4.0 + pan, right, up, forward: -back, sx: sy * aspect, sy, perspective: false }
+                Frame {
+                    eye: back * 4.0 + pan,
+                    right,
+                    up,
+                    forward: -back,
+                    sx: sy * aspect,
+                    sy,
+                    perspective: false,
+                    template: self.template,
+                }
             }
             Projection::Perspective => {
                 let sy = (self.fov_y.to_radians() / 2.0).tan();
@@ -91,6 +107,7 @@ impl Camera {
                     sx: sy * aspect,
                     sy,
                     perspective: true,
+                    template: self.template,
                 }
             }
         }
@@ -100,6 +117,9 @@ impl Camera {
 impl Frame {
     /// Ray origin and unit direction through the centre of pixel (px, py).
     pub fn ray(&self, px: u32, py: u32, width: u32, height: u32) -> (DVec3, DVec3) {
+        if let Some(t) = &self.template {
+            return t.ray(px, py, width, height);
+        }
         let nx = (px as f64 + 0.5) / width as f64 * 2.0 - 1.0;
         let ny = 1.0 - (py as f64 + 0.5) / height as f64 * 2.0;
         if self.perspective {
@@ -107,6 +127,15 @@ impl Frame {
             (self.eye, d.normalize())
         } else {
             (self.eye + self.right * (nx * self.sx) + self.up * (ny * self.sy), self.forward)
+        }
+    }
+
+    /// Where a ray ends: a template's at the intermediate surface's centre or axis (its
+    /// radius, as float32 holds it; glsl/lib/ray.glsl camera_ray_end), else nowhere.
+    pub fn ray_end(&self) -> f64 {
+        match &self.template {
+            Some(t) => t.radius() as f32 as f64,
+            None => f64::INFINITY,
         }
     }
 

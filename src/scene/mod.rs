@@ -13,6 +13,7 @@ pub mod keys;
 mod prepare;
 mod progress;
 mod schema;
+pub mod template;
 pub mod timeline;
 mod validate;
 

@@ -85,6 +85,19 @@ impl Scene {
             return Err(invalid("accel.ert", format!("{} must be > 0 (1 or more disables ERT)", self.accel.ert)));
         }
         let c = &self.camera;
+        if let Some(t) = &c.template {
+            if self.technique != Technique::Ios {
+                return Err(invalid(
+                    "camera.template",
+                    "a template casts its rays from the intermediate surface (forward mapping, Sect. 5.1.1), which \
+                     only IOS's per-pixel rays can; set technique = \"ios\""
+                        .to_string(),
+                ));
+            }
+            if t.centre.iter().any(|x| !(-2.0..=2.0).contains(x)) {
+                return Err(invalid("camera.template.centre", format!("{:?} must lie in [-2, 2] per axis", t.centre)));
+            }
+        }
         if !(c.zoom > 0.0 && c.zoom <= MAX_ZOOM) {
             return Err(invalid("camera.zoom", format!("{:e} is outside (0, {MAX_ZOOM:e}]: {FLOAT32_VIEW}", c.zoom)));
         }
