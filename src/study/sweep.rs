@@ -678,6 +678,13 @@ mod tests {
         let noise = |s: &Scene| s.effects[0].params["noise"].as_str().unwrap().to_string();
         assert_eq!(noise(&converged_scene(&scene, 64, true)), "local");
         assert_eq!(noise(&converged_scene(&scene, 64, false)), "precomputed");
+        // A boolean parameter converges as a boolean, and the converged scene validates.
+        let text = "classification = \"iso\"\n[[effects]]\nkind = \"bump-2d\"\n";
+        let scene = crate::scene::file::parse(text, "t", None, &[]).unwrap();
+        let c = converged_scene(&scene, 64, true);
+        assert_eq!(c.effects[0].params["precompute"], toml::Value::Boolean(false));
+        assert!(crate::scene::effects::validate(&c).is_ok());
+        assert!(!crate::scene::effects::active(&c)[0].values.boolean("precompute"));
     }
 
     use super::*;

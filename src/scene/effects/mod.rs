@@ -644,8 +644,12 @@ pub fn converged(effects: &[EffectSpec]) -> Vec<EffectSpec> {
         .iter()
         .map(|spec| {
             let mut spec = spec.clone();
-            for (k, v) in find(&spec.kind).map(|d| d.converged).unwrap_or_default() {
-                spec.params.insert(k.to_string(), toml::Value::String(v.to_string()));
+            let Some(def) = find(&spec.kind) else { return spec };
+            for (k, v) in def.converged {
+                // A boolean parameter's converged form is written "true" or "false".
+                let is_bool = def.params.iter().any(|p| p.name == *k && matches!(p.kind, ParamKind::Bool { .. }));
+                let value = if is_bool { toml::Value::Boolean(*v == "true") } else { toml::Value::String(v.to_string()) };
+                spec.params.insert(k.to_string(), value);
             }
             spec
         })
