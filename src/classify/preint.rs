@@ -14,7 +14,10 @@
 //! - `Builder::Brute`: numerical integration of Eq 3.5 for every entry (the reference);
 //! - `Builder::Engel`: the closed form with integral functions T and K (Eq 3.6);
 //! - `Builder::Lum`: sub-range integration (Eq 3.8): unit sub-ranges integrated once,
-//!   opacity-corrected for the span, and composited.
+//!   opacity-corrected for the span, and composited (O(n^3): an entry of span m composites m);
+//! - `Builder::Incremental`: Lum's table in O(n^2) work, each entry from its neighbour toward
+//!   the diagonal (span m - 1) rescaled to its share (m - 1) / m of the slab and one more
+//!   sub-range, corrected to d / m (Eq 3.8), composited behind it.
 
 use super::opacity::correct_opacity;
 use super::tf::{TransferFunction, TF_SIZE};
@@ -210,6 +213,7 @@ pub enum Builder {
     Brute,
     Engel,
     Lum,
+    Incremental,
 }
 
 impl PreTable {
@@ -226,6 +230,7 @@ impl PreTable {
                 parallel_rows(n, bar.as_ref(), |i, j| engel_entry(tf, &f, g(i), g(j), ratio))
             }
             Builder::Lum => lum(tf, ratio, n, bar.as_ref()),
+            Builder::Incremental => incremental(tf, ratio, n),
         };
         if let Some(b) = bar {
             b.finish_and_clear();
@@ -275,6 +280,7 @@ fn progress_bar(builder: Builder, n: usize) -> Option<indicatif::ProgressBar> {
     let slow = match builder {
         Builder::Brute => n >= 256,
         Builder::Engel | Builder::Lum => n >= 1024,
+        Builder::Incremental => false,
     };
     slow.then(|| {
         let bar = indicatif::ProgressBar::new(n as u64);
@@ -320,8 +326,7 @@ fn parallel_rows(
 /// ratio / m with alpha = 1 - (1 - alpha_s)^(ratio / m) and its colour scaled alike.
 fn lum(tf: &TransferFunction, ratio: f64, n: usize, bar: Option<&indicatif::ProgressBar>) -> Vec<[f64; 4]> {
     let g = |k| grid(n, k);
-    let up: Vec<[f64; 4]> = (0..n - 1).map(|k| slab_exact(tf, g(k), g(k + 1), 1.0, 16)).collect();
-    let down: Vec<[f64; 4]> = (0..n - 1).map(|k| slab_exact(tf, g(k + 1), g(k), 1.0, 16)).collect();
+    let (up, down) = unit_subranges(tf, n);
     parallel_rows(n, bar, |i, j| {
         if i == j {
             return slab_exact(tf, g(i), g(i), ratio, 1);
@@ -341,6 +346,83 @@ fn lum(tf: &TransferFunction, ratio: f64, n: usize, bar: Option<&indicatif::Prog
         }
         acc
     })
+}
+
+/// The unit sub-ranges [k, k + 1] of an n-entry grid integrated once for a slab of one
+/// reference step, rising (front k, back k + 1) and falling.
+fn unit_subranges(tf: &TransferFunction, n: usize) -> (Vec<[f64; 4]>, Vec<[f64; 4]>) {
+    let g = |k| grid(n, k);
+    let up = (0..n - 1).map(|k| slab_exact(tf, g(k), g(k + 1), 1.0, 16)).collect();
+    let down = (0..n - 1).map(|k| slab_exact(tf, g(k + 1), g(k), 1.0, 16)).collect();
+    (up, down)
+}
+
+/// Associated colour and opacity of a slab taken as `share` of its length: the opacity exact
+/// for the sub-range model (1 - (1 - a)^share, Eq 3.8's correction), the colour scaled with
+/// it (the chromaticity kept, as `lum` keeps each sub-range's).
+fn rescaled(c: [f64; 4], share: f64) -> [f64; 4] {
+    let a = correct_opacity(c[3], share);
+    let k = if c[3] > 0.0 { a / c[3] } else { 0.0 };
+    [c[0] * k, c[1] * k, c[2] * k, a]
+}
+
+/// Lum's table in O(n^2) (`Builder::Incremental`): walking away from the diagonal along each
+/// front scalar i, the entry of span m is its neighbour of span m - 1 rescaled to (m - 1) / m
+/// of the slab, with the next unit sub-range, corrected to ratio / m (Eq 3.8), composited
+/// behind it. Its opacity equals `lum`'s (both are 1 - exp of the same extinction sum); its
+/// colour differs where rescaling a composite is not compositing rescaled parts (self-
+/// attenuation inside the slab), measured in the tests against brute force.
+fn incremental(tf: &TransferFunction, ratio: f64, n: usize) -> Vec<[f64; 4]> {
+    let (up, down) = unit_subranges(tf, n);
+    let g = |k| grid(n, k);
+    let threads = std::thread::available_parallelism().map(|t| t.get()).unwrap_or(1);
+    // One column (front scalar i, every back scalar j) a task; entries[j * n + i].
+    let columns: Vec<Vec<[f64; 4]>> = std::thread::scope(|s| {
+        let tasks: Vec<_> = (0..threads)
+            .map(|t| {
+                let (up, down) = (&up, &down);
+                s.spawn(move || {
+                    (t..n)
+                        .step_by(threads)
+                        .map(|i| {
+                            let mut col = vec![[0.0; 4]; n];
+                            col[i] = slab_exact(tf, g(i), g(i), ratio, 1);
+                            for (dir, sub) in [(1i64, up), (-1i64, down)] {
+                                let mut acc = [0.0f64; 4];
+                                let mut j = i as i64 + dir;
+                                let mut m = 1.0f64;
+                                while (0..n as i64).contains(&j) {
+                                    let k = if dir > 0 { j as usize - 1 } else { j as usize };
+                                    let prev = rescaled(acc, (m - 1.0) / m);
+                                    let next = rescaled(sub[k], ratio / m);
+                                    let w = 1.0 - prev[3];
+                                    acc = [0, 1, 2, 3].map(|c| prev[c] + w * next[c]);
+                                    col[j as usize] = acc;
+                                    j += dir;
+                                    m += 1.0;
+                                }
+                            }
+                            (i, col)
+                        })
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        let mut cols = vec![Vec::new(); n];
+        for t in tasks {
+            for (i, col) in t.join().expect("a table thread panicked") {
+                cols[i] = col;
+            }
+        }
+        cols
+    });
+    let mut out = vec![[0.0; 4]; n * n];
+    for (i, col) in columns.iter().enumerate() {
+        for (j, e) in col.iter().enumerate() {
+            out[j * n + i] = *e;
+        }
+    }
+    out
 }
 
 #[cfg(test)]
@@ -397,7 +479,9 @@ mod tests {
             // opacity is exact (1e-14); its colour keeps each sub-range's chromaticity when
             // correcting it, which drifts as a sub-range becomes more opaque (measured 8.4e-4
             // at 0.25, 1.1e-3 at 1, 3.1e-2 at 4).
-            for (b, tol_alpha, tol_color) in [(Builder::Engel, 1e-3, 0.08), (Builder::Lum, 1e-9, 0.05)] {
+            for (b, tol_alpha, tol_color) in
+                [(Builder::Engel, 1e-3, 0.08), (Builder::Lum, 1e-9, 0.05), (Builder::Incremental, 1e-9, 0.05)]
+            {
                 let t = PreTable::build(&tf, ratio, b, TF_SIZE);
                 let (mut max_a, mut max_c): (f64, f64) = (0.0, 0.0);
                 for (x, y) in t.entries.iter().zip(&brute.entries) {
@@ -419,6 +503,25 @@ mod tests {
         }
     }
 
+    /// The O(n^2) build against the O(n^3) sub-range build it accelerates: the same opacity,
+    /// the colour apart by what rescaling a composite changes (measured 9.3e-5 at ratio 0.25,
+    /// 1.4e-3 at 1, 1.6e-2 at 4; against brute force both stay within 3.1e-2 at 4, above).
+    #[test]
+    fn the_incremental_build_is_lums_table() {
+        let tf = spiky();
+        for ratio in [0.25, 1.0, 4.0] {
+            let lum = PreTable::build(&tf, ratio, Builder::Lum, TF_SIZE);
+            let inc = PreTable::build(&tf, ratio, Builder::Incremental, TF_SIZE);
+            let (mut da, mut dc): (f64, f64) = (0.0, 0.0);
+            for (x, y) in inc.entries.iter().zip(&lum.entries) {
+                da = da.max((x[3] - y[3]).abs());
+                dc = dc.max((0..3).map(|k| (x[k] - y[k]).abs()).fold(0.0, f64::max));
+            }
+            eprintln!("ratio {ratio}: incremental against lum: alpha {da:.2e}, colour {dc:.2e}");
+            assert!(da < 1e-12 && dc < 0.03, "ratio {ratio}: {da} {dc}");
+        }
+    }
+
     /// The naive closed form (Eq 3.6 to the letter, float32 integral tables, dividing by
     /// s_b - s_f) is what the tests above guard against: it breaks at s_f ~ s_b.
     /// The table size is a parameter: every builder works at any n, and Engel's integral
@@ -428,7 +531,7 @@ mod tests {
         let tf = TransferFunction::load("hydrogen").unwrap();
         for n in [2, 33, 64] {
             let brute = PreTable::build(&tf, 1.0, Builder::Brute, n);
-            for b in [Builder::Engel, Builder::Lum] {
+            for b in [Builder::Engel, Builder::Lum, Builder::Incremental] {
                 let t = PreTable::build(&tf, 1.0, b, n);
                 assert_eq!(t.entries.len(), n * n);
                 let max = t.entries.iter().zip(&brute.entries).map(|(x, y)| (x[3] - y[3]).abs()).fold(0.0, f64::max);

@@ -31,7 +31,7 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
     ("isos[].front", "colour where the ray enters the surface going up in scalar"),
     ("isos[].back", "colour where it leaves it (default: front)"),
     ("isos[].opacity", "opacity of the surface (default 1)"),
-    ("preintegration", "pre table builder: brute | engel | lum (pre)"),
+    ("preintegration", "pre table builder: brute | engel | lum | incremental (pre)"),
     ("preint_size", "pre-integration table size n (n x n; pre)"),
     ("multi_iso", "multi-iso crossing: exact (shader) | table (Fig 3.15)"),
     ("lighting", "Blinn-Phong (thesis Eq 3.9) for post and pre; iso-surfaces are always lit"),

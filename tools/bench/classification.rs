@@ -69,19 +69,24 @@ fn main() {
         std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
     );
 
-    println!("## Pre-integration table build, 256^2, spiky TF, step ratio 1 (median of 5, min, max)\n");
-    println!("| builder | ms |\n|---|---|");
+    println!("## Pre-integration table build, spiky TF, step ratio 1 (median of 5, min, max)\n");
+    println!("| builder | n | ms |\n|---|---|---|");
     let tf = TransferFunction::load("spiky").unwrap();
-    for b in [Builder::Brute, Builder::Engel, Builder::Lum] {
+    // Brute force is the reference (1024^2 takes about a minute here); Lum's sub-range build is
+    // O(n^3), its incremental form O(n^2): the larger table shows the difference.
+    let builds = [(Builder::Brute, 256), (Builder::Engel, 256), (Builder::Lum, 256), (Builder::Incremental, 256)]
+        .into_iter()
+        .chain([(Builder::Engel, 1024), (Builder::Lum, 1024), (Builder::Incremental, 1024)]);
+    for (b, n) in builds {
         let t: Vec<f64> = (0..5)
             .map(|_| {
                 let t0 = Instant::now();
-                std::hint::black_box(PreTable::build(&tf, 1.0, b, 256));
+                std::hint::black_box(PreTable::build(&tf, 1.0, b, n));
                 t0.elapsed().as_secs_f64() * 1e3
             })
             .collect();
         let (m, lo, hi) = median(t);
-        println!("| {b:?} | {m:.1} ({lo:.1}-{hi:.1}) |");
+        println!("| {b:?} | {n} | {m:.1} ({lo:.1}-{hi:.1}) |");
     }
 
     println!(
