@@ -202,6 +202,23 @@ fn check_reports_variants_resources_and_passes() {
     }
 }
 
+/// Pre-integrated scenes: what the table size costs for the TF, and a size that keeps it
+/// under 2/255 where one does (a sharp TF), nothing more for a smooth one.
+#[test]
+fn check_says_what_the_pre_integration_table_size_costs() {
+    let run = |tf: &str| {
+        let out =
+            voltex().args(["check", "--set", "classification=pre", "--set", &format!("tf={tf}")]).output().unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        String::from_utf8_lossy(&out.stdout).to_string()
+    };
+    let sharp = run("spiky");
+    assert!(sharp.contains("pre-integration table 256 x 256: bilinear lookups up to"), "{sharp}");
+    assert!(sharp.contains("preint_size = ") || sharp.contains("no table up to 2048"), "{sharp}");
+    let smooth = run("ramp");
+    assert!(smooth.contains("pre-integration table 256 x 256") && !smooth.contains("preint_size = "), "{smooth}");
+}
+
 #[test]
 fn print_scene_output_renders_the_same_scene() {
     let out = voltex().args(["render", "--print-scene", "--set", "samples=77"]).output().unwrap();

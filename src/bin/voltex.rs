@@ -314,6 +314,32 @@ fn check_hard(dir: &std::path::Path) -> Result<()> {
     Ok(())
 }
 
+/// What the pre-integration table's size costs in error for this scene's TF and step
+/// (bilinear lookups between its entries against a table twice as fine), and the size that
+/// keeps it under 2/255 where the scene's does not.
+fn preint_cost(scene: &voltex::scene::Scene) -> Result<()> {
+    use voltex::classify::preint::bilinear_error;
+    let prep = Prepared::new(scene)?;
+    let Some(table) = &prep.preint else { return Ok(()) };
+    let n = scene.preint_size as usize;
+    let e = bilinear_error(&prep.tf, table.ratio, n);
+    out!(
+        "pre-integration table {n} x {n}: bilinear lookups up to {:.1}/255 from the slab integral for this TF",
+        e * 255.0
+    );
+    if e > 2.0 / 255.0 {
+        let better = [512usize, 1024, 2048].into_iter().filter(|&m| m > n).find_map(|m| {
+            let e = bilinear_error(&prep.tf, table.ratio, m);
+            (e <= 2.0 / 255.0).then_some((m, e))
+        });
+        match better {
+            Some((m, e)) => out!("  preint_size = {m} keeps it at {:.1}/255", e * 255.0),
+            None => out!("  no table up to 2048 x 2048 keeps it under 2/255 at this step; more samples (a smaller step) lower it"),
+        }
+    }
+    Ok(())
+}
+
 fn check(a: &CheckArgs) -> Result<()> {
     if a.hard {
         let dir = a.scene.scene.clone().unwrap_or_else(|| PathBuf::from("assets/hard"));
@@ -361,6 +387,9 @@ fn check(a: &CheckArgs) -> Result<()> {
     }
     out!("  total {}", mib(total));
     out!("passes: {}", plan.passes.join(", "));
+    if scene.classification == voltex::scene::Classification::Pre {
+        preint_cost(&scene)?;
+    }
     let active = effects::active(&scene);
     if active.is_empty() {
         out!("effects: none");

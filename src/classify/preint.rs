@@ -268,6 +268,29 @@ impl PreTable {
     }
 }
 
+/// The largest error, any channel, of an n x n table's bilinear lookup for this TF and step
+/// ratio: the table against one of 2n - 1 entries a side, whose odd entries are the n grid's
+/// midpoints (where bilinear interpolation is furthest from its knots), both by the
+/// incremental build. What a sharp TF costs at a table size (`voltex check`).
+pub fn bilinear_error(tf: &TransferFunction, ratio: f64, n: usize) -> f64 {
+    let n = n.max(2);
+    let coarse = PreTable::build(tf, ratio, Builder::Incremental, n);
+    let fine = PreTable::build(tf, ratio, Builder::Incremental, 2 * n - 1);
+    let m = fine.n;
+    let mut worst = 0.0f64;
+    for j in 0..m {
+        for i in 0..m {
+            if i % 2 == 0 && j % 2 == 0 {
+                continue; // a knot of both tables
+            }
+            let e = coarse.lookup(grid(m, i), grid(m, j));
+            let f = fine.get(i, j);
+            worst = worst.max((0..4).map(|k| (e[k] - f[k]).abs()).fold(0.0, f64::max));
+        }
+    }
+    worst
+}
+
 /// The brute-force build rate per core (see `PreTable::brute_seconds`).
 pub const BRUTE_ENTRIES_PER_S_PER_CORE: f64 = 11_000.0;
 /// The largest brute-force table: 1024 x 1024 takes about 48 s on 2 cores, 2048 x 2048 over
@@ -520,6 +543,23 @@ mod tests {
             eprintln!("ratio {ratio}: incremental against lum: alpha {da:.2e}, colour {dc:.2e}");
             assert!(da < 1e-12 && dc < 0.03, "ratio {ratio}: {da} {dc}");
         }
+    }
+
+    /// A spiky TF's bilinear error is large at 256^2 and falls with the table size (measured
+    /// 15.5/255 at 256, 13.8/255 at 512, 7.3/255 at 1024, ratio 1); a smooth TF's is small
+    /// already (0.24/255 for the ramp at 256).
+    #[test]
+    fn a_sharp_tf_costs_bilinear_error_that_a_larger_table_reduces() {
+        let spiky_256 = bilinear_error(&spiky(), 1.0, 256);
+        let spiky_512 = bilinear_error(&spiky(), 1.0, 512);
+        let smooth = bilinear_error(&TransferFunction::load("ramp").unwrap(), 1.0, 256);
+        eprintln!(
+            "spiky 256: {:.1}/255, 512: {:.1}/255; ramp 256: {:.2}/255",
+            spiky_256 * 255.0,
+            spiky_512 * 255.0,
+            smooth * 255.0
+        );
+        assert!(spiky_256 > 10.0 / 255.0 && spiky_512 < spiky_256 && smooth < 1.0 / 255.0);
     }
 
     /// The naive closed form (Eq 3.6 to the letter, float32 integral tables, dividing by

@@ -648,7 +648,8 @@ pub fn converged(effects: &[EffectSpec]) -> Vec<EffectSpec> {
             for (k, v) in def.converged {
                 // A boolean parameter's converged form is written "true" or "false".
                 let is_bool = def.params.iter().any(|p| p.name == *k && matches!(p.kind, ParamKind::Bool { .. }));
-                let value = if is_bool { toml::Value::Boolean(*v == "true") } else { toml::Value::String(v.to_string()) };
+                let value =
+                    if is_bool { toml::Value::Boolean(*v == "true") } else { toml::Value::String(v.to_string()) };
                 spec.params.insert(k.to_string(), value);
             }
             spec
