@@ -29,6 +29,11 @@ vec4 tf_lookup(float s) {
 #if CLASSIFY_PRE
 layout(set = 0, binding = B_TABLE) uniform sampler2D preint_tex;  // x: front scalar, y: back
 
+#if PREINT_WEIGHTED
+// Lum et al.'s weighted lighting: the back's share of each slab's opacity (r).
+layout(set = 0, binding = B_ISO_COLOR) uniform sampler2D preint_weight_tex;
+#endif
+
 // Texel centre of entry s * (n - 1) of the n x n pre-integration table.
 vec2 preint_uv(float sf, float sb) {
     return vec2(sf, sb) * ((PREINT_SIZE - 1.0) / PREINT_SIZE) + 0.5 / PREINT_SIZE;

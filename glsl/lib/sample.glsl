@@ -153,7 +153,16 @@ vec4 classify_slab(vec4 vf, vec4 vb, vec3 tcf, vec3 tcb, vec3 view) {
 #endif
     vec4 c = texture(preint_tex, preint_uv(SCALAR(vf), SCALAR(vb)));
     if (c.a <= 0.0) return vec4(0.0);
-#if HAS_SURFACE_STAGE
+#if PREINT_WEIGHTED
+    // Lum et al.'s lit pre-integration (Sect. 3.3.3): each end of the slab lit with its own
+    // gradient (and its own surface stages), weighted by the back's share w of the slab's
+    // opacity, instead of one lighting at the centre with the blended gradient.
+    float w = texture(preint_weight_tex, preint_uv(SCALAR(vf), SCALAR(vb))).r;
+    vec4 u0 = vec4(c.rgb / c.a, c.a);
+    vec3 h = half_vector(P.light_dir, view);
+    vec4 u = mix(surface_color(u0, vf, tcf, view, h, 1.0), surface_color(u0, vb, tcb, view, h, 1.0), w);
+    return vec4(u.rgb * u.a, u.a);
+#elif HAS_SURFACE_STAGE
     vec4 u = surface_color(vec4(c.rgb / c.a, c.a), mix(vf, vb, 0.5), 0.5 * (tcf + tcb), view,
                            half_vector(P.light_dir, view), 1.0);
     return vec4(u.rgb * u.a, u.a);

@@ -88,6 +88,51 @@ pub fn slab_exact(tf: &TransferFunction, sf: f64, sb: f64, r: f64, substeps: usi
     [color[0], color[1], color[2], 1.0 - transmittance]
 }
 
+/// The back's share of a slab's opacity (Lum et al.'s weighted lighting of pre-integrated
+/// slabs, thesis Sect. 3.3.3): with the slab's absorption dA(w) = tau(s(w)) T(w) r dw along
+/// w in [0, 1] (front to back, Eq 3.5), omega = int w dA / int dA, so that lighting the front
+/// with its gradient weighted 1 - omega and the back with its own weighted omega splits the
+/// slab's colour where it absorbs. Numerical like `slab_exact` (split at the TF's
+/// breakpoints, `substeps` midpoint steps a piece); 0.5 where the slab absorbs nothing.
+pub fn slab_back_share(tf: &TransferFunction, sf: f64, sb: f64, r: f64, substeps: usize) -> f64 {
+    let mut knots = vec![0.0];
+    if sf != sb {
+        let mut bps: Vec<f64> = breakpoints(sf, sb).map(|s| (s - sf) / (sb - sf)).collect();
+        bps.sort_by(f64::total_cmp);
+        knots.extend(bps);
+    }
+    knots.push(1.0);
+    let (mut transmittance, mut absorbed, mut moment) = (1.0f64, 0.0f64, 0.0f64);
+    for piece in knots.windows(2) {
+        let (w0, w1) = (piece[0], piece[1]);
+        let dw = (w1 - w0) / substeps as f64;
+        for k in 0..substeps {
+            let w = w0 + (k as f64 + 0.5) * dw;
+            let a = -(-(r * tau(tf.lookup(sf + (sb - sf) * w)[3]) * dw)).exp_m1();
+            let da = transmittance * a;
+            absorbed += da;
+            moment += da * w;
+            transmittance *= 1.0 - a;
+        }
+    }
+    if absorbed > 0.0 {
+        (moment / absorbed).clamp(0.0, 1.0)
+    } else {
+        0.5
+    }
+}
+
+/// The n x n table of `slab_back_share` the GPU reads (R32F, row j = back scalar), four
+/// midpoint steps a TF piece (the reference integrates with sixteen).
+pub fn back_share_table(tf: &TransferFunction, ratio: f64, n: usize) -> Vec<f32> {
+    let n = n.max(2);
+    let g = |k| grid(n, k);
+    parallel_rows(n, None, |i, j| [slab_back_share(tf, g(i), g(j), ratio, 4), 0.0, 0.0, 0.0])
+        .into_iter()
+        .map(|e| e[0] as f32)
+        .collect()
+}
+
 /// Integral functions of Eq 3.6 at the table's grid points: T(s) = int_0^s tau and
 /// K(s) = int_0^s c tau (per channel), in f64. T is closed form on each linear piece;
 /// K uses 8-point Gauss-Legendre on each piece.
@@ -560,6 +605,23 @@ mod tests {
             smooth * 255.0
         );
         assert!(spiky_256 > 10.0 / 255.0 && spiky_512 < spiky_256 && smooth < 1.0 / 255.0);
+    }
+
+    #[test]
+    fn the_back_share_is_a_half_for_a_thin_slab_and_front_loaded_for_an_opaque_one() {
+        let tf = TransferFunction::load("ramp").unwrap();
+        // A thin uniform slab absorbs evenly along its length.
+        assert!((slab_back_share(&tf, 0.5, 0.5, 1e-3, 64) - 0.5).abs() < 1e-3);
+        // An opaque uniform slab absorbs mostly at its front.
+        assert!(slab_back_share(&tf, 0.9, 0.9, 50.0, 64) < 0.1);
+        // Rising opacity (transparent front): the back absorbs more; falling: the front.
+        let up = slab_back_share(&tf, 0.1, 0.9, 1.0, 16);
+        let down = slab_back_share(&tf, 0.9, 0.1, 1.0, 16);
+        assert!(up > 0.5 && down < 0.5, "{up} {down}");
+        // Nothing absorbed: the midpoint, no NaN.
+        assert_eq!(slab_back_share(&tf, 0.0, 0.0, 1.0, 4), 0.5);
+        let t = back_share_table(&tf, 1.0, 16);
+        assert!(t.len() == 256 && t.iter().all(|w| w.is_finite() && (0.0..=1.0).contains(w)));
     }
 
     /// The naive closed form (Eq 3.6 to the letter, float32 integral tables, dividing by

@@ -336,9 +336,19 @@ impl Setup<'_> {
                     }
                     let c = preint::slab_exact(self.tf, ff.s, fb.s, self.ratio, 16);
                     if c[3] > 0.0 {
-                        let g = if lit { 0.5 * (self.gradient_at(&ff) + self.gradient_at(&fb)) } else { DVec3::ZERO };
                         let u = [c[0] / c[3], c[1] / c[3], c[2] / c[3], c[3]];
-                        let u = self.surface(u, 0.5 * (pf + pb), 0.5 * (ff.s + fb.s), g, v, 1.0, lit);
+                        let u = if s.preint_weighted() {
+                            // Lum's weighted lighting: each end lit with its own gradient,
+                            // weighted by the back's share of the slab's opacity (exact here).
+                            let w = preint::slab_back_share(self.tf, ff.s, fb.s, self.ratio, 16);
+                            let uf = self.surface(u, pf, ff.s, self.gradient_at(&ff), v, 1.0, true);
+                            let ub = self.surface(u, pb, fb.s, self.gradient_at(&fb), v, 1.0, true);
+                            [0, 1, 2, 3].map(|k| uf[k] * (1.0 - w) + ub[k] * w)
+                        } else {
+                            let g =
+                                if lit { 0.5 * (self.gradient_at(&ff) + self.gradient_at(&fb)) } else { DVec3::ZERO };
+                            self.surface(u, 0.5 * (pf + pb), 0.5 * (ff.s + fb.s), g, v, 1.0, lit)
+                        };
                         if composite([u[0] * u[3], u[1] * u[3], u[2] * u[3], u[3]]) {
                             break;
                         }

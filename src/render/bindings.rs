@@ -12,7 +12,8 @@ pub const VOLUME: u32 = 1;
 pub const TABLE: u32 = 2;
 /// The effects' uniform block.
 pub const EFFECT_PARAMS: u32 = 3;
-/// The iso colour table (multi-iso with tables).
+/// The classification's second table: the iso colour table (multi-iso with tables) or the
+/// pre-integration lighting weights (pre with `preint_lighting = "weighted"`).
 pub const ISO_COLOR: u32 = 4;
 /// Distance-field leaping: the distance texture and the leap table.
 pub const LEAP_DISTANCE: u32 = 5;

@@ -61,14 +61,28 @@ pub fn table_specs(scene: &Scene) -> Vec<TableSpec> {
                 vk::Filter::LINEAR,
             )]
         }
-        Classification::Pre => vec![t(
-            "pre-integration table",
-            bindings::TABLE,
-            vk::ImageType::TYPE_2D,
-            vk::Format::R32G32B32A32_SFLOAT,
-            [scene.preint_size, scene.preint_size, 1],
-            vk::Filter::LINEAR,
-        )],
+        Classification::Pre => {
+            let n = scene.preint_size;
+            let mut v = vec![t(
+                "pre-integration table",
+                bindings::TABLE,
+                vk::ImageType::TYPE_2D,
+                vk::Format::R32G32B32A32_SFLOAT,
+                [n, n, 1],
+                vk::Filter::LINEAR,
+            )];
+            if scene.preint_weighted() {
+                v.push(t(
+                    "pre-integration weights",
+                    bindings::ISO_COLOR,
+                    vk::ImageType::TYPE_2D,
+                    vk::Format::R32_SFLOAT,
+                    [n, n, 1],
+                    vk::Filter::LINEAR,
+                ));
+            }
+            v
+        }
         Classification::MultiIso if scene.multi_iso == MultiIsoLookup::Exact => vec![],
         Classification::MultiIso => vec![
             t(
@@ -120,6 +134,13 @@ fn table_texels(name: &str, prep: &Prepared) -> Vec<u8> {
     match name {
         "transfer function" => prep.tf.texels(),
         "pre-integration table" => prep.preint.as_ref().expect("Prepared builds it for pre").texels(),
+        "pre-integration weights" => prep
+            .preint_weights
+            .as_ref()
+            .expect("Prepared builds them for weighted lighting")
+            .iter()
+            .flat_map(|v| v.to_le_bytes())
+            .collect(),
         "iso weight table" => prep.iso_tables.as_ref().expect("Prepared builds it for table multi-iso").weight_texels(),
         "iso colour table" => prep.iso_tables.as_ref().expect("Prepared builds it for table multi-iso").color_texels(),
         "leap table" => prep

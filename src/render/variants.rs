@@ -17,7 +17,8 @@ pub fn classification_defines(fs: Variant, scene: &Scene) -> Variant {
         Classification::Pre => fs
             .define("CLASSIFY_PRE", 1)
             .define("LIGHTING", scene.lighting as u32)
-            .define("PREINT_SIZE", format!("{}.0", scene.preint_size)),
+            .define("PREINT_SIZE", format!("{}.0", scene.preint_size))
+            .define("PREINT_WEIGHTED", scene.preint_weighted() as u32),
         Classification::MultiIso => {
             fs.define("CLASSIFY_MULTI_ISO", 1).define("ISO_TABLES", (scene.multi_iso == MultiIsoLookup::Table) as u32)
         }

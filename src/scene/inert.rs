@@ -130,9 +130,13 @@ pub fn inert_keys(scene: &Scene) -> Vec<Inert> {
         }
     }
     if c != Classification::Pre {
-        for key in ["preintegration", "preint_size"] {
+        for key in ["preintegration", "preint_size", "preint_lighting"] {
             add(key, format!("the pre-integration table is classification = \"pre\"'s, not {}", class(c)));
         }
+    }
+
+    if c == Classification::Pre && !scene.lighting {
+        add("preint_lighting", "lighting = false: pre-integrated slabs are not lit".into());
     }
 
     // Camera and dataset.

@@ -7,7 +7,7 @@ use super::effects::keyframes::{Interpolation, Key};
 use super::effects::REGISTRY;
 use super::{
     Accel, Classification, DatasetDesc, DatasetKind, DistanceOptions, IomOptions, Light, MultiIsoLookup, OopOptions,
-    Scene, Technique, Viewport,
+    PreintLighting, Scene, Technique, Viewport,
 };
 use crate::classify::iso::IsoSurface;
 use crate::classify::preint;
@@ -33,6 +33,7 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
     ("isos[].opacity", "opacity of the surface (default 1)"),
     ("preintegration", "pre table builder: brute | engel | lum | incremental (pre)"),
     ("preint_size", "pre-integration table size n (n x n; pre)"),
+    ("preint_lighting", "lit pre slabs: centre (one lighting at the slab centre) | weighted (Lum's front and back)"),
     ("multi_iso", "multi-iso crossing: exact (shader) | table (Fig 3.15)"),
     ("lighting", "Blinn-Phong (thesis Eq 3.9) for post and pre; iso-surfaces are always lit"),
     ("samples", "samples across the largest axis: the step is 1/samples"),
@@ -140,6 +141,7 @@ pub fn full_scene() -> Scene {
         isos: vec![IsoSurface { value: 0.5, front: [1.0; 3], back: Some([1.0; 3]), opacity: 1.0 }],
         preintegration: preint::Builder::Lum,
         preint_size: d.preint_size,
+        preint_lighting: PreintLighting::Weighted,
         multi_iso: MultiIsoLookup::Exact,
         lighting: d.lighting,
         samples: d.samples,

@@ -51,6 +51,9 @@ pub struct Scene {
     pub preintegration: preint::Builder,
     /// Pre-integration table size n (an n x n table; 256 matches the TF).
     pub preint_size: u32,
+    /// Lit pre-integrated slabs: "centre" (one lighting at the slab centre) or "weighted"
+    /// (Lum et al.'s front and back weighted lighting).
+    pub preint_lighting: PreintLighting,
     /// Multi-iso crossing lookup: "exact" (in the shader) or "table" (thesis Fig 3.15).
     pub multi_iso: MultiIsoLookup,
     /// Blinn-Phong lighting of post-classified samples (iso-surfaces are always lit).
@@ -91,6 +94,7 @@ impl Default for Scene {
             isos: Vec::new(),
             preintegration: preint::Builder::Lum,
             preint_size: 256,
+            preint_lighting: PreintLighting::Centre,
             multi_iso: MultiIsoLookup::Exact,
             lighting: true,
             samples: 256,
@@ -131,6 +135,12 @@ fn invalid(key: &str, message: String) -> Invalid {
 }
 
 impl Scene {
+    /// Whether lit pre-integrated slabs take Lum's front and back weighted lighting (and its
+    /// table).
+    pub fn preint_weighted(&self) -> bool {
+        self.classification == Classification::Pre && self.lighting && self.preint_lighting == PreintLighting::Weighted
+    }
+
     pub fn width(&self) -> u32 {
         self.viewport.width
     }

@@ -29,6 +29,9 @@ pub struct Prepared {
     pub tf: TransferFunction,
     /// Pre-integration table for the scene's step ratio (pre only).
     pub preint: Option<PreTable>,
+    /// Lum's weighted lighting of lit pre-integrated slabs: the back's share of each slab's
+    /// opacity, n x n like the table (`preint::back_share_table`).
+    pub preint_weights: Option<Vec<f32>>,
     /// Iso weight and colour tables (multi-iso only).
     pub iso_tables: Option<IsoTables>,
     /// Leaping with `accel.leap_lut`: whole samples to leap for each of LEAP_LUT_SIZE
@@ -80,6 +83,9 @@ impl Prepared {
         let ratio = scene.step() / field.reference_step();
         let preint = (scene.classification == Classification::Pre)
             .then(|| PreTable::build(&tf, ratio, scene.preintegration, scene.preint_size as usize));
+        let preint_weights = scene
+            .preint_weighted()
+            .then(|| crate::classify::preint::back_share_table(&tf, ratio, scene.preint_size as usize));
         let iso_tables = (scene.classification == Classification::MultiIso && scene.multi_iso == MultiIsoLookup::Table)
             .then(|| IsoTables::build(&scene.sorted_isos_f32(), crate::classify::tf::TF_SIZE));
         let leap_level = scene.leap_level();
@@ -120,6 +126,7 @@ impl Prepared {
             normals,
             tf,
             preint,
+            preint_weights,
             iso_tables,
             blocks,
             leap_distance,

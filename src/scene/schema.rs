@@ -263,6 +263,17 @@ pub enum MultiIsoLookup {
     Table,
 }
 
+/// How a lit pre-integrated slab is shaded (thesis Sect. 3.3.3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PreintLighting {
+    /// The gradients of the slab's ends blended 50/50, lit once at the slab centre.
+    Centre,
+    /// Lum et al.'s front and back weighted lighting: each end lit with its own gradient,
+    /// weighted by the back's share of the slab's opacity (a second table).
+    Weighted,
+}
+
 /// How OOP keeps its view-aligned slices inside the volume (thesis Sect. 3.4.1).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
