@@ -8,6 +8,7 @@
 // thesis's order within a pass, Figs 3.37 and 3.38.
 layout(early_fragment_tests) in;
 #include "lib/params.glsl"
+#include "lib/ray.glsl"
 #include "lib/volume.glsl"
 #include "lib/classify.glsl"
 #include "lib/sample.glsl"
@@ -24,7 +25,8 @@ void main() {
     vec4 entry = texelFetch(entry_tex, px, 0);
     vec4 ray = texelFetch(ray_tex, px, 0);
     vec4 acc = PASS.index == 0u ? vec4(0.0) : texelFetch(acc_tex, px, 0);
-    vec3 e = entry.w > 0.5 ? entry.xyz : P.eye;
+    // Jittering: the set-up pass shortened the ray by the pixel's fraction of a step.
+    vec3 e = (entry.w > 0.5 ? entry.xyz : P.eye) + ray.xyz * (P.jitter * pixel_jitter(uvec2(gl_FragCoord.xy)));
     uint n = ray_samples(ray);
     uint i0 = PASS.index * PASS.steps;
     uint i1 = min(i0 + PASS.steps, n);

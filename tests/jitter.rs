@@ -1,8 +1,9 @@
-//! Jittering (`accel.jitter`, IOS): each pixel's ray starts a hashed fraction of a step in.
+//! Jittering (`accel.jitter`, IOS and IOM): each pixel's ray starts a hashed fraction of a
+//! step in.
 //! The GPU and the f64 reference use the same hash, so they still agree; jitter changes the
 //! image (it is not a no-op); against a converged render it trades structured error (the
-//! rings of regular sampling) for noise without raising the error much; OOP and IOM refuse
-//! it by name.
+//! rings of regular sampling) for noise without raising the error much; OOP refuses it by
+//! name.
 
 mod common;
 use common::*;
@@ -26,8 +27,9 @@ fn spiky(jitter: bool, technique: &str, class: &str) -> String {
 #[test]
 fn jittered_rays_match_the_reference_on_every_classification() {
     with_gpu(|ctx, sh| {
-        for class in ["post", "pre", "iso", "multi-iso"] {
-            let mut t = text(true, "ios", class);
+        for (technique, class) in ["post", "pre", "iso", "multi-iso"].into_iter().flat_map(|c| [("ios", c), ("iom", c)])
+        {
+            let mut t = text(true, technique, class);
             if class == "multi-iso" {
                 t.push_str("[[isos]]\nvalue = 0.4\nfront = [0.9, 0.8, 0.7]\nopacity = 0.6\n");
             }
@@ -64,9 +66,24 @@ fn jitter_changes_the_image_and_keeps_the_error_to_a_converged_render_close() {
 }
 
 #[test]
-fn oop_and_iom_refuse_jitter_by_name() {
-    for technique in ["oop", "iom"] {
-        let e = parse(&text(true, technique, "post"), "t", None, &[]).unwrap_err();
-        assert_eq!(e.key.as_deref(), Some("accel.jitter"), "{e}");
-    }
+fn oop_refuses_jitter_by_name() {
+    let e = parse(&text(true, "oop", "post"), "t", None, &[]).unwrap_err();
+    assert_eq!(e.key.as_deref(), Some("accel.jitter"), "{e}");
+}
+
+/// IOM's passes sample where IOS's single pass does, jittered or not.
+#[test]
+fn iom_jitters_as_ios_does() {
+    with_gpu(|ctx, sh| {
+        let ios = parse(&spiky(true, "ios", "post"), "ios", None, &[]).unwrap();
+        let iom = parse(&spiky(true, "iom", "post"), "iom", None, &[]).unwrap();
+        let a = gpu_render(ctx, sh, &ios, &Prepared::new(&ios).unwrap()).image;
+        let b = gpu_render(ctx, sh, &iom, &Prepared::new(&iom).unwrap()).image;
+        let e = a.error(&b, VISIBLE);
+        eprintln!("jittered IOM against jittered IOS: {e}");
+        assert!(e.rmse < 1e-3, "{e}");
+        let plain = parse(&spiky(false, "iom", "post"), "iom", None, &[]).unwrap();
+        let c = gpu_render(ctx, sh, &plain, &Prepared::new(&plain).unwrap()).image;
+        assert!(b.error(&c, VISIBLE).rmse > 1e-3, "IOM's jitter must move its samples");
+    });
 }

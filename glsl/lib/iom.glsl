@@ -7,7 +7,8 @@ layout(push_constant) uniform Pass {
     uint steps;  // samples per main pass (m)
 } PASS;
 
-// Samples along the ray: entry + i * step for i < n, as IOS and the reference count them.
+// Samples along the ray: entry + i * step for i < n, as IOS and the reference count them;
+// none where jittering moved the start past the exit (a negative length).
 uint ray_samples(vec4 ray) {
-    return min(uint(floor(ray.a / P.step)) + 1u, P.max_samples);
+    return ray.a < 0.0 ? 0u : min(uint(floor(ray.a / P.step)) + 1u, P.max_samples);
 }

@@ -95,7 +95,7 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
     ("accel.leap_lut", "the thesis's precomputed 1D leap table instead of shader arithmetic"),
     ("accel.skipping", "off | tf (IOS: TF-driven empty-space skipping)"),
     ("accel.skip_block", "voxels per block edge of the skipping grid"),
-    ("accel.jitter", "IOS: start each pixel's ray a hashed fraction of a step in (rings become noise)"),
+    ("accel.jitter", "IOS, IOM: start each pixel's ray a hashed fraction of a step in (rings become noise)"),
     ("oop", "object-order proxy slices"),
     ("oop.clip", "cpu | planes | none"),
     ("oop.iso_test", "discard | alpha (iso)"),

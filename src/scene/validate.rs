@@ -333,14 +333,12 @@ impl Scene {
                 .to_lowercase(),
             ));
         }
-        if self.accel.jitter && self.technique != Technique::Ios {
+        if self.accel.jitter && self.technique == Technique::Oop {
             return Err(invalid(
                 "accel.jitter",
-                format!(
-                    "jittering is built for IOS ray casting, not {:?} (OOP samples on view-aligned slices every pixel \
-                     shares; IOM's passes start each ray at the box's faces): use technique = \"ios\" or jitter = false",
-                    self.technique
-                ),
+                "jittering moves each pixel's ray start, and OOP samples on view-aligned slices every pixel shares: \
+                 use technique = \"ios\" or \"iom\", or jitter = false"
+                    .to_string(),
             ));
         }
         if self.accel.skipping == Skipping::Tf {
