@@ -11,6 +11,8 @@
 //                  the weight table names the first iso-surface crossed in the slab, Eq 3.7
 //                  places the hit exactly on it, the colour table gives its front or back
 //                  colour and opacity.
+//   CLASSIFY_MIP:  maximum (MIP_MIN: minimum) intensity projection, Eq 2.21: the extremum
+//                  of the samples' scalars, coloured by the TF after the loop.
 // Sample i lies at entry + i * step, computed from the integer i and never accumulated, so
 // long rays do not drift (the thesis's `rayPos += direction` is the letter we depart from).
 // SKIPPING jumps over empty blocks to a later index on the same grid (lib/skip.glsl), so
@@ -152,8 +154,27 @@ void main() {
         vf = vb;
     }
     out_color = acc;
+#elif CLASSIFY_MIP
+    // MIP / MinIP (Eq 2.21, lib/mip.glsl): the running extremum of the samples' scalars in a
+    // register, the TF applied once after the loop. No early termination (nothing
+    // accumulates opacity); SKIPPING jumps over blocks that cannot beat the extremum.
+    if (n == 0u) return;
+    float m = SCALAR(fetch(tc0));
+    COUNT_SAMPLE();
+    for (uint i = 1u; i < n; ++i) {
+#if SKIPPING
+        uint j_ = skip_extremum(i, tc0, dtc, m);
+        if (j_ != i) {
+            i = j_ - 1u;
+            continue;
+        }
+#endif
+        m = extremum(m, SCALAR(fetch(tc0 + float(i) * dtc)));
+        COUNT_SAMPLE();
+    }
+    out_color = classify_extremum(m);
 #else
-#error "ios.frag needs one of CLASSIFY_POST, CLASSIFY_ISO, CLASSIFY_PRE, CLASSIFY_MULTI_ISO"
+#error "ios.frag needs one of CLASSIFY_POST, CLASSIFY_ISO, CLASSIFY_PRE, CLASSIFY_MULTI_ISO, CLASSIFY_MIP"
 #endif
     STORE_SAMPLE_COUNT();
 }

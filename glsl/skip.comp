@@ -3,6 +3,8 @@
 // the thesis's min-max octree, Sect. 3.4.6, is its one-level ancestor).
 //   pass 0: each block of the min-max grid (src/volume/blocks.rs) is occupied (0) when a
 //           sample inside it can contribute under the scene's classification, else CAP;
+//           for MIP (rule 3) / MinIP (rule 4) it writes the block's maximum + margin
+//           (minimum - margin) as float bits instead, and is the only pass;
 //   passes 1-3: the Chebyshev distance to the nearest occupied block, separably along x,
 //           then y, then z: d_k(p) = min over q on p's line along axis k of
 //           max(|p_k - q_k|, d_{k-1}(q)), which is exact for the max norm.
@@ -11,7 +13,8 @@ layout(local_size_x = 64) in;
 
 layout(push_constant) uniform Push {
     uvec4 grid;    // xyz grid size in blocks; w: pass (0 occupancy, 1..3 axis x, y, z)
-    vec4 rule;     // x: 0 TF opacity, 1 first-hit iso, 2 iso crossings; y: scalar margin;
+    vec4 rule;     // x: 0 TF opacity, 1 first-hit iso, 2 iso crossings, 3 MIP, 4 MinIP;
+                   // y: scalar margin;
                    // z: iso-value; w: iso count
     vec4 isos[2];  // iso crossings: the iso-values
 } C;
@@ -51,6 +54,12 @@ void main() {
     uvec3 g = C.grid.xyz;
     if (id >= g.x * g.y * g.z) return;
     if (C.grid.w == 0u) {
+        uint rule = uint(C.rule.x);
+        if (rule >= 3u) {
+            vec2 r = ranges[id];
+            dst[id] = floatBitsToUint(rule == 3u ? r.y + C.rule.y : r.x - C.rule.y);
+            return;
+        }
         dst[id] = occupied(ranges[id]) ? 0u : CAP;
         return;
     }

@@ -15,7 +15,7 @@ layout(set = 0, binding = B_LEAP_DISTANCE) uniform sampler3D leap_tex;  // world
 layout(set = 0, binding = B_LEAP_LUT) uniform sampler1D leap_lut;
 #endif
 
-#if CLASSIFY_POST
+#if CLASSIFY_POST || CLASSIFY_MIP
 #include "lib/opacity.glsl"
 layout(set = 0, binding = B_TABLE) uniform sampler1D tf_tex;
 

@@ -185,6 +185,10 @@ vec4 classify_slab_iso(vec4 vf, vec4 vb, vec3 tcf, vec3 tcb, vec3 view, out floa
 }
 #endif
 
+#if CLASSIFY_MIP
+#include "lib/mip.glsl"
+#endif
+
 #if CLASSIFY_PRE || CLASSIFY_MULTI_ISO
 // Front-to-back over (Eq 2.19) of the slab from texel vf at tcf to vb at tcb onto acc: a
 // pre-integrated slab's associated colour, or the crossed iso-surface's colour times its

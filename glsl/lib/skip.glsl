@@ -29,6 +29,31 @@ uint skip_to(uint i, vec3 tc0, vec3 dtc) {
     float exit_i = min(min(t_exit.x, t_exit.y), t_exit.z);
     return uint(max(ceil(exit_i - 0.01), float(i + 1u)));
 }
+
+#if CLASSIFY_MIP
+// MIP / MinIP (lib/mip.glsl): the map holds each block's maximum + margin (minimum - margin
+// for MIP_MIN) as float bits. Where that cannot beat the running extremum d, no sample in
+// the block can change d (Eq 2.21), so the ray continues at the first sample that may leave
+// the block: the samples that can change d are exactly those taken without skipping.
+uint skip_extremum(uint i, vec3 tc0, vec3 dtc, float d) {
+    vec3 u = (tc0 + float(i) * dtc) * P.vol_dims;
+    float edge = P.skip_block;
+    uvec3 g = uvec3(P.skip_grid);
+    uvec3 b = min(uvec3(max(floor(u / edge), vec3(0.0))), g - 1u);
+    float e = uintBitsToFloat(skip_dist[b.x + g.x * (b.y + g.y * b.z)]);
+#if MIP_MIN
+    if (e < d) return i;
+#else
+    if (e > d) return i;
+#endif
+    vec3 lo = vec3(b) * edge / P.vol_dims;
+    vec3 hi = (vec3(b) + 1.0) * edge / P.vol_dims;
+    vec3 safe = mix(dtc, vec3(1e-20), lessThan(abs(dtc), vec3(1e-20)));
+    vec3 t_exit = max((lo - tc0) / safe, (hi - tc0) / safe);
+    float exit_i = min(min(t_exit.x, t_exit.y), t_exit.z);
+    return uint(max(ceil(exit_i - 0.01), float(i + 1u)));
+}
+#endif
 #endif
 
 #if SAMPLE_COUNT

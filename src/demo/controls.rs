@@ -77,7 +77,9 @@ pub fn key(scene: &Scene, initial: &Scene, key: &str) -> Outcome {
                 Classification::Post => Classification::Pre,
                 Classification::Pre => Classification::Iso,
                 Classification::Iso => Classification::MultiIso,
-                Classification::MultiIso => Classification::Post,
+                Classification::MultiIso => Classification::Mip,
+                Classification::Mip => Classification::Minip,
+                Classification::Minip => Classification::Post,
             };
             if s.classification == Classification::MultiIso && s.isos.is_empty() {
                 // Two nested surfaces around the iso-value, the outer one translucent.

@@ -276,6 +276,21 @@ impl Setup<'_> {
         // value is compared alike.
         let iso = s.iso as f32 as f64;
         match s.classification {
+            Classification::Mip | Classification::Minip => {
+                // Eq 2.21 over the technique's own sample positions (above), then the TF at
+                // the extremum with its own alpha, associated (twin of glsl/lib/mip.glsl).
+                let min = s.classification == Classification::Minip;
+                let mut d: Option<f64> = None;
+                for &p in &points {
+                    taken += 1;
+                    let x = self.fetch(p).s;
+                    d = Some(d.map_or(x, |d| if min { d.min(x) } else { d.max(x) }));
+                }
+                if let Some(d) = d {
+                    let c = self.tf.lookup(d);
+                    return ([c[0] * c[3], c[1] * c[3], c[2] * c[3], c[3]], taken);
+                }
+            }
             Classification::Post => {
                 let mut i = 0usize;
                 while i < points.len() {

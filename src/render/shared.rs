@@ -51,7 +51,8 @@ pub fn table_specs(scene: &Scene) -> Vec<TableSpec> {
     let n = TF_SIZE as u32;
     let t = |name, binding, ty, format, extent, filter| TableSpec { name, binding, ty, format, extent, filter };
     let mut specs = match scene.classification {
-        Classification::Post => {
+        // MIP / MinIP colour the extremum with the same 1D TF.
+        Classification::Post | Classification::Mip | Classification::Minip => {
             vec![t(
                 "transfer function",
                 bindings::TABLE,

@@ -59,7 +59,21 @@ pub fn rule(scene: &Scene) -> (u32, f32) {
         Classification::Pre => (0, quantum.max(1.0 / (scene.preint_size as f32 - 1.0))),
         Classification::Iso => (1, quantum),
         Classification::MultiIso => (2, quantum),
+        // MIP / MinIP: no block is empty for every ray; the map holds each block's maximum
+        // (minimum) widened by the margin, and a ray skips a block that cannot beat its
+        // running extremum (glsl/lib/skip.glsl `skip_extremum`).
+        Classification::Mip => (3, quantum),
+        Classification::Minip => (4, quantum),
     }
+}
+
+/// The block extrema a MIP / MinIP map holds (CPU twin of glsl/skip.comp's rules 3 and 4):
+/// each block's maximum plus the margin (MIP) or minimum less it (MinIP), in float32.
+pub fn extrema(scene: &Scene, prep: &Prepared) -> Vec<f32> {
+    let grid = prep.blocks.as_ref().expect("Prepared builds the block grid for skipping");
+    let (_, margin) = rule(scene);
+    let min = scene.classification == Classification::Minip;
+    grid.ranges.iter().map(|r| if min { r[0] - margin } else { r[1] + margin }).collect()
 }
 
 /// The CPU twin of glsl/skip.comp's pass 0, in the shader's float32 arithmetic: which
@@ -79,6 +93,8 @@ pub fn occupancy(scene: &Scene, prep: &Prepared) -> Vec<bool> {
                     prep.tf.entries[a..=b].iter().any(|e| e[3] > 0.0)
                 }
                 1 => hi >= scene.iso as f32,
+                // Projections: whether a block is skipped depends on the ray (`extrema`).
+                3 | 4 => true,
                 _ => isos.iter().any(|&v| v >= lo && v <= hi),
             }
         })
@@ -200,8 +216,11 @@ pub fn build(
                 d.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::TOP_OF_PIPE, timestamps, 0);
                 d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipeline);
                 let groups = (gx * gy * gz).div_ceil(64);
-                for pass in 0..4u32 {
-                    let set = sets[(pass % 2) as usize];
+                // A projection's map is pass 0 alone (the block extrema), written straight
+                // into `distances` through set 1.
+                let passes: &[u32] = if code >= 3 { &[0] } else { &[0, 1, 2, 3] };
+                for &pass in passes {
+                    let set = sets[((pass + (code >= 3) as u32) % 2) as usize];
                     d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::COMPUTE, layout, 0, &[set], &[]);
                     let p = Push { grid: [gx, gy, gz, pass], ..push };
                     let bytes = std::slice::from_raw_parts(&p as *const Push as *const u8, std::mem::size_of::<Push>());

@@ -21,6 +21,9 @@ pub fn classification_defines(fs: Variant, scene: &Scene) -> Variant {
         Classification::MultiIso => {
             fs.define("CLASSIFY_MULTI_ISO", 1).define("ISO_TABLES", (scene.multi_iso == MultiIsoLookup::Table) as u32)
         }
+        // Eq 2.21: the extremum, then the TF (glsl/lib/mip.glsl); never lit.
+        Classification::Mip => fs.define("CLASSIFY_MIP", 1).define("MIP_MIN", 0),
+        Classification::Minip => fs.define("CLASSIFY_MIP", 1).define("MIP_MIN", 1),
     };
     // Distance-field leaping: an iso-surface, or a post-classified effect density (validated).
     let leaping = scene.accel.leaping == crate::scene::Leaping::Distance;

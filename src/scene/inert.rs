@@ -29,6 +29,8 @@ fn class(c: Classification) -> &'static str {
         Classification::Pre => "pre",
         Classification::Iso => "iso",
         Classification::MultiIso => "multi-iso",
+        Classification::Mip => "mip",
+        Classification::Minip => "minip",
     }
 }
 
@@ -76,6 +78,14 @@ pub fn inert_keys(scene: &Scene) -> Vec<Inert> {
         add("accel.ert", "OOP composites back to front in fixed-function blending and has no early termination".into());
     } else if c == Classification::Iso {
         add("accel.ert", format!("a first-hit iso-surface ray ({}) ends at its hit whatever the threshold", tech(t)));
+    } else if c.is_projection() {
+        add(
+            "accel.ert",
+            format!(
+                "{} accumulates no opacity and must consider every sample (Eq 2.21): no early termination",
+                class(c)
+            ),
+        );
     }
     let leaps = t == Technique::Ios && scene.leap_level().is_some();
     if !leaps && t == Technique::Ios && c == Classification::Post && super::effects::density_effect(scene).is_some() {
@@ -111,7 +121,11 @@ pub fn inert_keys(scene: &Scene) -> Vec<Inert> {
     }
 
     // Classification options.
-    if is_iso {
+    if c.is_projection() {
+        for key in ["lighting", "light"] {
+            add(key, format!("{} colours the ray's extremum with the TF and is never lit (Eq 2.21)", class(c)));
+        }
+    } else if is_iso {
         add("lighting", format!("{} surfaces are always lit", class(c)));
         for key in ["tf", "tf_opacity"] {
             add(key, format!("{} surfaces take their colours from iso_color / [[isos]], not the TF", class(c)));

@@ -137,9 +137,10 @@ impl Scene {
         self.viewport.height
     }
 
-    /// Whether the volume texture needs gradients: lit post-classification and iso-surfaces.
+    /// Whether the volume texture needs gradients: lit post-classification and iso-surfaces
+    /// (MIP / MinIP are never lit: `lighting` is inert there).
     pub fn needs_gradient(&self) -> bool {
-        self.lighting
+        (self.lighting && !self.classification.is_projection())
             || matches!(self.classification, Classification::Iso | Classification::MultiIso)
             || effects::needs_gradient(self)
     }
@@ -178,6 +179,8 @@ impl Scene {
     pub fn effective_ert(&self) -> f64 {
         match self.technique {
             Technique::Oop => f64::INFINITY,
+            // A projection accumulates no opacity, and every sample may hold the extremum.
+            _ if self.classification.is_projection() => f64::INFINITY,
             _ => self.accel.ert,
         }
     }

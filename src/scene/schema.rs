@@ -26,6 +26,18 @@ pub enum Classification {
     Iso,
     /// Interpolated and multiple iso-surfaces, slab sampling (Fig 3.42, Eq 3.7).
     MultiIso,
+    /// Maximum intensity projection (Eq 2.21): the largest scalar over the ray's samples,
+    /// coloured by the TF (its alpha uncorrected: one sample, nothing composited).
+    Mip,
+    /// Minimum intensity projection: Eq 2.21 with min, the smallest scalar, coloured alike.
+    Minip,
+}
+
+impl Classification {
+    /// Maximum or minimum intensity projection: the TF colours one extremum per ray.
+    pub fn is_projection(self) -> bool {
+        matches!(self, Classification::Mip | Classification::Minip)
+    }
 }
 
 /// Precision of a blend target, for the techniques that blend in hardware.

@@ -260,6 +260,32 @@ impl Scene {
         Ok(())
     }
 
+    /// MIP / MinIP (Eq 2.21): what stays exact. TF skipping on IOS does (a block that cannot
+    /// beat the running extremum changes nothing); distance leaping does not, and the effect
+    /// stages are not built for a projection.
+    fn validate_projection(&self) -> Result<(), Invalid> {
+        let c = format!("{:?}", self.classification).to_lowercase();
+        if self.accel.leaping == Leaping::Distance {
+            return Err(invalid(
+                "accel.leaping",
+                format!(
+                    "{c} must consider every sample (Eq 2.21): distance leaping skips the space in front of a                      surface, where the ray's extremum may lie; set accel.leaping = \"off\" (on IOS,                      accel.skipping = \"tf\" skips only blocks that cannot beat the running extremum)"
+                ),
+            ));
+        }
+        if !self.effects.is_empty() {
+            return Err(invalid(
+                "effects[0]",
+                format!(
+                    "{c} colours one extremum per ray with the TF; the effect stages (position, density, albedo, \
+                     normal, shade) are not built for a projection: remove the [[effects]] or use \
+                     classification = \"post\""
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     fn validate_technique(&self) -> Result<(), Invalid> {
         match self.technique {
             Technique::Ios | Technique::Oop => {}
@@ -294,6 +320,9 @@ impl Scene {
                     ),
                 ));
             }
+        }
+        if self.classification.is_projection() {
+            self.validate_projection()?;
         }
         if self.accel.leaping == Leaping::Distance
             && (self.technique != Technique::Ios || !(self.classification == Classification::Iso || leap_post))

@@ -56,6 +56,10 @@ pub fn tolerance(t: Technique, c: Classification) -> (Tolerance, &'static str) {
             "the 256^2 table read bilinearly vs the exact slab integral (measured max 0.33, on the one-entry TF \
              spike, which declares its own RMSE and share); OOP adds silhouette slices (max 0.19)",
         ),
+        Classification::Mip | Classification::Minip => (
+            Tolerance { rmse: 2e-3, max_abs: 0.05, pct_over: 1.0 },
+            "the TF at a float32 extremum vs the f64 one, over the same samples",
+        ),
         Classification::Iso | Classification::MultiIso => (
             Tolerance { rmse: 1e-2, max_abs: 0.05, pct_over: 2.0 },
             "float32 vs f64 of the same hit (measured max 0.01); where OOP drops a slice sample on a box face \
@@ -416,6 +420,8 @@ fn serde_name(c: Classification) -> &'static str {
         Classification::Pre => "pre",
         Classification::Iso => "iso",
         Classification::MultiIso => "multi-iso",
+        Classification::Mip => "mip",
+        Classification::Minip => "minip",
     }
 }
 
