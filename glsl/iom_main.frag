@@ -5,7 +5,8 @@
 // intermediate pass has finished are culled before this shader runs; it never writes
 // depth. Slab classifications refetch the sample before the pass's first (one extra fetch
 // per pass; within a pass the back sample is reused). BACK_TO_FRONT (iso, multi-iso): the
-// thesis's order within a pass, Figs 3.37 and 3.38.
+// thesis's order within a pass, Figs 3.37 and 3.38. CLASSIFY_MIP carries the running
+// extremum instead of a colour (resolved by glsl/mip_resolve.frag).
 layout(early_fragment_tests) in;
 #include "lib/params.glsl"
 #include "lib/volume.glsl"
@@ -109,6 +110,18 @@ void main() {
         if (acc.a > P.ert) break;
         vf = vb;
     }
+#elif CLASSIFY_MIP
+    // MIP / MinIP (Eq 2.21, lib/mip.glsl) across passes: the running extremum travels in r
+    // from pass to pass through the ping-pong targets (at their precision), a = 1 once the
+    // ray has a sample; the resolve pass applies the TF after the last pass.
+    bool first = acc.a < 0.5;
+    float m = acc.r;
+    for (uint i = i0; i < i1; ++i) {
+        float s = SCALAR(fetch(tc0 + float(i) * dtc));
+        m = first ? s : extremum(m, s);
+        first = false;
+    }
+    if (!first) acc = vec4(m, m, m, 1.0);
 #else
 #error "iom_main.frag needs a CLASSIFY_ define"
 #endif

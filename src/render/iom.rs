@@ -76,10 +76,23 @@ pub fn max_passes(scene: &Scene) -> u32 {
     scene.max_samples_per_ray().div_ceil(scene.iom.steps) + 1
 }
 
-pub fn plan(scene: &Scene) -> Plan {
+/// MIP / MinIP: the resolve pass that applies the TF to the extremum the main passes carried
+/// (src/render/mip.rs), drawn over the box's back faces like the main passes.
+pub fn resolve_variants(scene: &Scene) -> Option<(Variant, Variant)> {
+    super::mip::resolve_variants(scene, Variant::new("proxy_box.vert", Stage::Vertex), 2)
+}
+
+/// Every variant the builder compiles, in order.
+fn all_variants(scene: &Scene) -> Vec<Variant> {
     let v = variants(scene);
     let mut variants = vec![v[0].0.clone(), v[2].0.clone()];
     variants.extend(v.iter().map(|p| p.1.clone()));
+    variants.extend(resolve_variants(scene).map(|r| r.1));
+    variants
+}
+
+pub fn plan(scene: &Scene) -> Plan {
+    let variants = all_variants(scene);
     let mut resources = shared::planned_resources(scene);
     let (w, h) = (scene.width(), scene.height());
     let img = |name, format| shared::image_resource(name, vk::ImageType::TYPE_2D, format, [w, h, 1]);
@@ -95,14 +108,19 @@ pub fn plan(scene: &Scene) -> Plan {
     if scene.iom.stop == IomStop::Conditional {
         resources.push(Resource::buffer("live-ray predicates", 4 * max_passes(scene) as u64));
     }
-    Plan { variants, resources, passes: vec!["entry", "exit", "main k", "intermediate k"] }
+    let mut passes = vec!["entry", "exit", "main k", "intermediate k"];
+    if scene.classification.is_projection() {
+        passes.push("resolve");
+    }
+    Plan { variants, resources, passes }
 }
 
 pub struct IomRenderer {
     pub variants: Vec<Variant>,
     pub shared: Shared,
     layout: vk::PipelineLayout,
-    pipelines: [vk::Pipeline; 4],
+    /// Entry, exit, main, intermediate, and for MIP / MinIP the resolve pass.
+    pipelines: Vec<vk::Pipeline>,
     set_layout: vk::DescriptorSetLayout,
     pool: vk::DescriptorPool,
     /// Set 1 for the exit pass (entry points), and for reading accumulation A or B.
@@ -294,11 +312,18 @@ impl IomRenderer {
             // Intermediate: depth tested and written (gl_FragDepth = 0 for finished rays).
             desc(vk::CullModeFlags::FRONT, acc_format, Some((vk::CompareOp::LESS, true))),
         ];
-        let mut pipelines = ctx.guard([vk::Pipeline::null(); 4]);
+        // MIP / MinIP: the resolve pass writes the TF's colour over the box's back faces.
+        let resolve = resolve_variants(scene);
+        let mut pairs: Vec<(&(Variant, Variant), &PipelineDesc)> = v.iter().zip(&descs).collect();
+        let resolve_desc = desc(vk::CullModeFlags::FRONT, acc_format, None);
+        if let Some(r) = &resolve {
+            pairs.push((r, &resolve_desc));
+        }
+        let mut pipelines = ctx.guard(Vec::new());
         let mut layout = ctx.guard(vk::PipelineLayout::null());
-        for (k, (pair, d)) in v.iter().zip(&descs).enumerate() {
+        for (k, (pair, d)) in pairs.into_iter().enumerate() {
             let (l, p) = pipeline::pipeline_with(ctx, shaders, pair, &layouts, 8, d)?;
-            pipelines[k] = p;
+            pipelines.push(p);
             if k == 0 {
                 *layout = l;
             } else {
@@ -306,9 +331,8 @@ impl IomRenderer {
                 l.destroy(ctx);
             }
         }
-        let queries = PassQueries::new(ctx, 2 + 2 * max_passes(scene))?;
-        let mut variants = vec![v[0].0.clone(), v[2].0.clone()];
-        variants.extend(v.iter().map(|p| p.1.clone()));
+        let queries = PassQueries::new(ctx, 3 + 2 * max_passes(scene))?;
+        let variants = all_variants(scene);
         Ok(Self {
             variants,
             shared: shared.into_inner(),
@@ -578,9 +602,23 @@ impl IomRenderer {
         mut cpu_ms: f64,
         scene: &Scene,
     ) -> Result<FrameResult, VkError> {
+        // MIP / MinIP: the resolve pass reads the extremum from the result and writes the TF's
+        // colour into the other target, which becomes the result.
+        let resolve = self.pipelines.len() > 4;
+        let last_out = if resolve { 1 - last_out } else { last_out };
         self.last_out = last_out;
         let (result, readback) = (&self.acc[last_out], &self.readback);
-        cpu_ms += ctx.submit_and_wait(|cmd| {
+        let mut queries = self.queries.take().expect("queries are returned after each frame");
+        let outcome = ctx.submit_and_wait(|cmd| {
+            if resolve {
+                transition(ctx, cmd, result, READ, ATTACH);
+                let q = queries.begin(ctx, cmd, "resolve");
+                self.begin(ctx, cmd, result, true, None);
+                self.draw_box(ctx, cmd, 4, Some(self.set_read[1 - last_out]), 0, 0);
+                Self::end(ctx, cmd);
+                queries.end(ctx, cmd, q);
+                transition(ctx, cmd, result, ATTACH, READ);
+            }
             transition(
                 ctx,
                 cmd,
@@ -597,7 +635,9 @@ impl IomRenderer {
                 (vk::AccessFlags2::TRANSFER_READ, vk::ImageLayout::TRANSFER_SRC_OPTIMAL),
                 READ,
             );
-        })?;
+        });
+        self.queries = Some(queries);
+        cpu_ms += outcome?;
         let mut passes = self.queries.as_ref().expect("returned").results(ctx)?;
         // A pass draws the box once: at most one fragment per pixel plus the helper lanes of
         // 2x2 quads. Lavapipe (Mesa 22.3) returns counts far above that for the second and

@@ -8,6 +8,7 @@
 pub mod bindings;
 pub mod iom;
 pub mod ios;
+pub mod mip;
 pub mod oop;
 pub mod params_block;
 pub mod pipeline;
