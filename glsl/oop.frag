@@ -8,6 +8,7 @@
 //                  and discard on the scalar carried in alpha (Fig 3.26, Vulkan has no
 //                  alpha test); blending off, the nearest slice wins;
 //   CLASSIFY_MULTI_ISO: interpolated multiple iso-surfaces in the slab (Fig 3.27).
+//   CLASSIFY_MIP: the scalar for a MAX / MIN blend (MIP / MinIP, src/render/mip.rs).
 // Output is associated colour for ONE, ONE_MINUS_SRC_ALPHA blending. CLIP_NONE: the slices
 // are oversized and unclipped, so fragments outside the box are discarded here.
 #include "lib/params.glsl"
@@ -63,7 +64,12 @@ void main() {
     if (c.a <= 0.0) discard;
     out_color = vec4(c.rgb * c.a, c.a);
 #endif
+#elif CLASSIFY_MIP
+    // MIP / MinIP (Eq 2.21): the sample's scalar, blended by MAX (MIN) into the extremum
+    // target in rgb, coverage in alpha; glsl/mip_resolve.frag applies the TF afterwards.
+    float s = SCALAR(fetch(tc));
+    out_color = vec4(s, s, s, 1.0);
 #else
-#error "oop.frag needs one of CLASSIFY_POST, CLASSIFY_PRE, CLASSIFY_ISO, CLASSIFY_MULTI_ISO"
+#error "oop.frag needs one of CLASSIFY_POST, CLASSIFY_PRE, CLASSIFY_ISO, CLASSIFY_MULTI_ISO, CLASSIFY_MIP"
 #endif
 }

@@ -297,6 +297,7 @@ impl IomRenderer {
         let desc = |cull, format, depth| PipelineDesc {
             cull,
             blend: None,
+            blend_ops: None,
             vertex_stride: None,
             format,
             depth,

@@ -82,6 +82,7 @@ impl IosRenderer {
         let desc = PipelineDesc {
             cull: vk::CullModeFlags::FRONT,
             blend: None,
+            blend_ops: None,
             vertex_stride: None,
             format: TARGET_FORMAT,
             depth: None,

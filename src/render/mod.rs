@@ -181,7 +181,7 @@ impl Renderer {
     pub fn variants(&self) -> Vec<Variant> {
         match self {
             Renderer::Ios(r) => vec![r.variants.0.clone(), r.variants.1.clone()],
-            Renderer::Oop(r) => vec![r.variants.0.clone(), r.variants.1.clone()],
+            Renderer::Oop(r) => r.variants.clone(),
             Renderer::Iom(r) => r.variants.clone(),
         }
     }

@@ -16,7 +16,7 @@ use super::variants::classification_defines;
 use super::{FrameResult, Plan, Resource};
 use crate::scene::camera::{Frame, SlicePlanes};
 use crate::scene::{BlendPrecision, Classification, OopClip, OopIsoTest, Prepared, Scene};
-use crate::vk::{Buffer, Context, Destroy, ShaderCompiler, Stage, Variant, VkError};
+use crate::vk::{Buffer, Context, Destroy, Image, ShaderCompiler, Stage, Variant, VkError};
 use ash::vk;
 use glam::DVec3;
 use gpu_allocator::MemoryLocation;
@@ -61,12 +61,36 @@ fn box_half_of(scene: &Scene) -> DVec3 {
     DVec3::new(e[0], e[1], e[2]) / m * 0.5
 }
 
-pub fn plan(scene: &Scene) -> Plan {
+/// MIP / MinIP: the resolve pass over the whole viewport, reading the extremum target at
+/// set 1, binding 0 (src/render/mip.rs).
+pub fn resolve_variants(scene: &Scene) -> Option<(Variant, Variant)> {
+    super::mip::resolve_variants(scene, Variant::new("fullscreen.vert", Stage::Vertex), 0)
+}
+
+/// Every variant the builder compiles: the slices', then the resolve pass's (MIP / MinIP).
+fn all_variants(scene: &Scene) -> Vec<Variant> {
     let (vs, fs) = variants(scene);
+    let mut v = vec![vs, fs];
+    if let Some((rv, rf)) = resolve_variants(scene) {
+        v.extend([rv, rf]);
+    }
+    v
+}
+
+pub fn plan(scene: &Scene) -> Plan {
     let mut resources = shared::planned_resources(scene);
     let verts = slice_count(scene, box_half_of(scene)) * vertices_per_slice(scene.oop.clip);
     resources.push(Resource::buffer("slice vertices", verts * 12));
     let format = target_format(scene.precision);
+    let projection = scene.classification.is_projection();
+    if projection {
+        resources.push(shared::image_resource(
+            "extremum",
+            vk::ImageType::TYPE_2D,
+            format,
+            [scene.width(), scene.height(), 1],
+        ));
+    }
     resources.push(shared::image_resource(
         "target",
         vk::ImageType::TYPE_2D,
@@ -75,7 +99,8 @@ pub fn plan(scene: &Scene) -> Plan {
     ));
     let texel = crate::vk::memory::texel_size(format);
     resources.push(Resource::buffer("readback", scene.width() as u64 * scene.height() as u64 * texel));
-    Plan { variants: vec![vs, fs], resources, passes: vec!["slices"] }
+    let passes = if projection { vec!["slices", "resolve"] } else { vec!["slices"] };
+    Plan { variants: all_variants(scene), resources, passes }
 }
 
 /// The polygon where the plane dot(p, n) = c meets the box, ordered around its centroid
@@ -153,9 +178,110 @@ fn slice_vertices(frame: &Frame, half: DVec3, step: f64, clip: OopClip) -> Vec<[
     out
 }
 
+/// OOP's MIP / MinIP (Eq 2.21, src/render/mip.rs): the extremum target the slices blend
+/// into with MAX (MIN), the slices' pipeline, and set 1, through which the resolve pass (the
+/// single pass's own pipeline) reads the target and applies the TF.
+struct MipSlices {
+    extremum: Image,
+    clear: [f32; 4],
+    sampler: vk::Sampler,
+    set_layout: vk::DescriptorSetLayout,
+    pool: vk::DescriptorPool,
+    set: vk::DescriptorSet,
+    layout: vk::PipelineLayout,
+    pipeline: vk::Pipeline,
+}
+
+impl Destroy for MipSlices {
+    fn destroy(self, ctx: &Context) {
+        self.pipeline.destroy(ctx);
+        self.layout.destroy(ctx);
+        self.pool.destroy(ctx);
+        self.set_layout.destroy(ctx);
+        self.sampler.destroy(ctx);
+        self.extremum.destroy(ctx);
+    }
+}
+
+impl MipSlices {
+    fn new(
+        ctx: &Context,
+        shaders: &ShaderCompiler,
+        scene: &Scene,
+        shared: &Shared,
+        slices: &(Variant, Variant),
+        resources: &mut Vec<Resource>,
+    ) -> Result<Self, VkError> {
+        let format = target_format(scene.precision);
+        let extent = vk::Extent3D { width: scene.width(), height: scene.height(), depth: 1 };
+        let usage = vk::ImageUsageFlags::COLOR_ATTACHMENT | vk::ImageUsageFlags::SAMPLED;
+        let extremum = ctx.guard(Image::new(ctx, "extremum", vk::ImageType::TYPE_2D, format, extent, usage)?);
+        resources.push(Resource::image("extremum", &extremum));
+        let sampler = ctx.guard(shared::sampler(ctx, vk::Filter::NEAREST)?);
+        // SAFETY: the create infos live across their calls; the handles are guarded until
+        // `Self` owns them (the set is freed with the pool).
+        let (set_layout, pool, set) = unsafe {
+            let bindings = [vk::DescriptorSetLayoutBinding::default()
+                .binding(0)
+                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                .descriptor_count(1)
+                .stage_flags(vk::ShaderStageFlags::FRAGMENT)];
+            let set_layout = ctx.guard(ctx.device.create_descriptor_set_layout(
+                &vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings),
+                None,
+            )?);
+            let sizes =
+                [vk::DescriptorPoolSize { ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER, descriptor_count: 1 }];
+            let pool = ctx.guard(ctx.device.create_descriptor_pool(
+                &vk::DescriptorPoolCreateInfo::default().max_sets(1).pool_sizes(&sizes),
+                None,
+            )?);
+            let layouts = [*set_layout];
+            let set = ctx.device.allocate_descriptor_sets(
+                &vk::DescriptorSetAllocateInfo::default().descriptor_pool(*pool).set_layouts(&layouts),
+            )?[0];
+            let info = [vk::DescriptorImageInfo {
+                sampler: *sampler,
+                image_view: extremum.view,
+                image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+            }];
+            let write = vk::WriteDescriptorSet::default()
+                .dst_set(set)
+                .dst_binding(0)
+                .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER)
+                .image_info(&info);
+            ctx.device.update_descriptor_sets(&[write], &[]);
+            (set_layout, pool, set)
+        };
+        // The blend carries the extremum: MAX (MIN) on the scalar in rgb, MAX on coverage
+        // in alpha; the factors are ignored by MAX and MIN.
+        let desc = PipelineDesc {
+            cull: vk::CullModeFlags::NONE,
+            blend: Some((vk::BlendFactor::ONE, vk::BlendFactor::ONE)),
+            blend_ops: Some(super::mip::blend_ops(scene.classification)),
+            vertex_stride: Some(12),
+            format,
+            depth: None,
+            opacity_identity: shared.opacity_identity(),
+        };
+        let (layout, pipeline) = super::pipeline::pipeline_for(ctx, shaders, slices, shared.set_layout, &desc)?;
+        Ok(Self {
+            clear: super::mip::clear_value(scene.classification, format),
+            extremum: extremum.into_inner(),
+            sampler: sampler.into_inner(),
+            set_layout: set_layout.into_inner(),
+            pool: pool.into_inner(),
+            set,
+            layout,
+            pipeline,
+        })
+    }
+}
+
 pub struct OopRenderer {
-    pub variants: (Variant, Variant),
+    pub variants: Vec<Variant>,
     pass: SinglePass,
+    mip: Option<MipSlices>,
     vertices: Buffer,
     vertex_count: u32,
     pub resources: Vec<Resource>,
@@ -196,13 +322,40 @@ impl OopRenderer {
         let desc = PipelineDesc {
             cull: vk::CullModeFlags::NONE,
             blend,
+            blend_ops: None,
             vertex_stride: Some(12),
             format,
             depth: None,
             opacity_identity: shared.opacity_identity(),
         };
-        let pass = SinglePass::new(ctx, shaders, scene, shared, &mut resources, "oop target", &variants, &desc)?;
-        Ok(Self { variants, pass, vertices: vertices.into_inner(), vertex_count, resources })
+        let all = all_variants(scene);
+        let (pass, mip) = match resolve_variants(scene) {
+            None => {
+                let pass =
+                    SinglePass::new(ctx, shaders, scene, shared, &mut resources, "oop target", &variants, &desc)?;
+                (pass, None)
+            }
+            Some(resolve) => {
+                // MIP / MinIP: the slices blend the scalar into the extremum target; the single
+                // pass is the resolve, which writes the TF's colour into the target.
+                let mip = ctx.guard(MipSlices::new(ctx, shaders, scene, &shared, &variants, &mut resources)?);
+                let desc = PipelineDesc { blend: None, blend_ops: None, vertex_stride: None, ..desc };
+                let layouts = [mip.set_layout];
+                let pass = SinglePass::new_with_sets(
+                    ctx,
+                    shaders,
+                    scene,
+                    shared,
+                    &mut resources,
+                    "oop target",
+                    &resolve,
+                    &desc,
+                    &layouts,
+                )?;
+                (pass, Some(mip.into_inner()))
+            }
+        };
+        Ok(Self { variants: all, pass, mip, vertices: vertices.into_inner(), vertex_count, resources })
     }
 
     pub fn shared(&self) -> &Shared {
@@ -233,6 +386,67 @@ impl OopRenderer {
         let bytes: Vec<u8> = verts.iter().flatten().flat_map(|v| v.to_le_bytes()).collect();
         self.vertices.write(&bytes);
         let (vbuf, count) = (self.vertices.raw, self.vertex_count);
+        if let Some(m) = &self.mip {
+            let set0 = [self.pass.shared.set];
+            return self.pass.submit_with_prepass(
+                ctx,
+                scene,
+                |cmd, queries| {
+                    let attach = (
+                        vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+                        vk::AccessFlags2::COLOR_ATTACHMENT_READ | vk::AccessFlags2::COLOR_ATTACHMENT_WRITE,
+                        vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+                    );
+                    // After the previous frame's resolve read it.
+                    let before =
+                        (vk::PipelineStageFlags2::FRAGMENT_SHADER, vk::AccessFlags2::NONE, vk::ImageLayout::UNDEFINED);
+                    crate::vk::memory::barrier(ctx, cmd, m.extremum.raw, before, attach);
+                    let q = queries.begin(ctx, cmd, "slices");
+                    super::pipeline::begin_rendering_cleared(ctx, cmd, &m.extremum, Some(m.clear), None);
+                    // SAFETY: all bound objects are alive; recording inside the rendering instance.
+                    unsafe {
+                        ctx.device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, m.pipeline);
+                        ctx.device.cmd_bind_descriptor_sets(
+                            cmd,
+                            vk::PipelineBindPoint::GRAPHICS,
+                            m.layout,
+                            0,
+                            &set0,
+                            &[],
+                        );
+                        ctx.device.cmd_bind_vertex_buffers(cmd, 0, &[vbuf], &[0]);
+                        // Every slice in one draw; MAX / MIN make the order irrelevant.
+                        ctx.device.cmd_draw(cmd, count, 1, 0, 0);
+                        ctx.device.cmd_end_rendering(cmd);
+                    }
+                    queries.end(ctx, cmd, q);
+                    let read = (
+                        vk::PipelineStageFlags2::FRAGMENT_SHADER,
+                        vk::AccessFlags2::SHADER_SAMPLED_READ,
+                        vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                    );
+                    crate::vk::memory::barrier(ctx, cmd, m.extremum.raw, attach, read);
+                },
+                "resolve",
+                |cmd, pipeline, layout, set| {
+                    // SAFETY: all bound objects are alive; recording inside the rendering instance.
+                    unsafe {
+                        ctx.device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::GRAPHICS, pipeline);
+                        let sets = [set, m.set];
+                        ctx.device.cmd_bind_descriptor_sets(
+                            cmd,
+                            vk::PipelineBindPoint::GRAPHICS,
+                            layout,
+                            0,
+                            &sets,
+                            &[],
+                        );
+                        // One triangle over the viewport (glsl/fullscreen.vert).
+                        ctx.device.cmd_draw(cmd, 3, 1, 0, 0);
+                    }
+                },
+            );
+        }
         self.pass.submit(ctx, scene, "slices", |cmd, pipeline, layout, set| {
             // SAFETY: all bound objects are alive; recording inside the rendering instance.
             unsafe {
@@ -247,6 +461,7 @@ impl OopRenderer {
 
     pub fn destroy(self, ctx: &Context) {
         self.pass.destroy(ctx);
+        self.mip.destroy(ctx);
         self.vertices.destroy(ctx);
     }
 }

@@ -9,6 +9,9 @@ pub struct PipelineDesc {
     pub cull: vk::CullModeFlags,
     /// Hardware blending: Some((src, dst)) factors for colour and alpha alike.
     pub blend: Option<(vk::BlendFactor, vk::BlendFactor)>,
+    /// The blend equations for colour and alpha (ADD when None); MAX and MIN ignore the
+    /// factors (OOP's MIP / MinIP, src/render/mip.rs).
+    pub blend_ops: Option<(vk::BlendOp, vk::BlendOp)>,
     /// A vertex buffer of `vec3` positions with this stride, or none (gl_VertexIndex).
     pub vertex_stride: Option<u32>,
     pub format: vk::Format,
@@ -73,14 +76,15 @@ pub unsafe fn build_pipeline(
     let mut attachment =
         vk::PipelineColorBlendAttachmentState::default().color_write_mask(vk::ColorComponentFlags::RGBA);
     if let Some((src, dst)) = desc.blend {
+        let (color_op, alpha_op) = desc.blend_ops.unwrap_or((vk::BlendOp::ADD, vk::BlendOp::ADD));
         attachment = attachment
             .blend_enable(true)
             .src_color_blend_factor(src)
             .dst_color_blend_factor(dst)
-            .color_blend_op(vk::BlendOp::ADD)
+            .color_blend_op(color_op)
             .src_alpha_blend_factor(src)
             .dst_alpha_blend_factor(dst)
-            .alpha_blend_op(vk::BlendOp::ADD);
+            .alpha_blend_op(alpha_op);
     }
     let attachments = [attachment];
     let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&attachments);
@@ -173,6 +177,19 @@ pub fn begin_rendering_with(
     clear: bool,
     depth: Option<(&Image, bool)>,
 ) {
+    begin_rendering_cleared(ctx, cmd, target, clear.then_some([0.0; 4]), depth)
+}
+
+/// `begin_rendering_with`, clearing the colour target to `clear` where given (loading it
+/// otherwise).
+pub fn begin_rendering_cleared(
+    ctx: &Context,
+    cmd: vk::CommandBuffer,
+    target: &Image,
+    clear_color: Option<[f32; 4]>,
+    depth: Option<(&Image, bool)>,
+) {
+    let clear = clear_color.is_some();
     let extent = vk::Extent2D { width: target.extent.width, height: target.extent.height };
     let load = |c: bool| if c { vk::AttachmentLoadOp::CLEAR } else { vk::AttachmentLoadOp::LOAD };
     let color = [vk::RenderingAttachmentInfo::default()
@@ -180,7 +197,7 @@ pub fn begin_rendering_with(
         .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
         .load_op(load(clear))
         .store_op(vk::AttachmentStoreOp::STORE)
-        .clear_value(vk::ClearValue { color: vk::ClearColorValue { float32: [0.0; 4] } })];
+        .clear_value(vk::ClearValue { color: vk::ClearColorValue { float32: clear_color.unwrap_or([0.0; 4]) } })];
     let depth_info = depth.map(|(img, clear_depth)| {
         vk::RenderingAttachmentInfo::default()
             .image_view(img.view)

@@ -2,7 +2,7 @@
 //! pipeline, the target, its readback and the pass queries), the single-pass frame, and the
 //! decoding of targets read back (also IOM's).
 
-use super::pipeline::{begin_rendering, pipeline_for, PipelineDesc};
+use super::pipeline::{begin_rendering, pipeline_with, PipelineDesc};
 use super::shared::Shared;
 use super::Resource;
 use crate::frame::RgbaImage;
@@ -43,9 +43,29 @@ impl SinglePass {
         variants: &(crate::vk::Variant, crate::vk::Variant),
         desc: &PipelineDesc,
     ) -> Result<Self, VkError> {
+        Self::new_with_sets(ctx, shaders, scene, shared, resources, target_name, variants, desc, &[])
+    }
+
+    /// `new` with descriptor set layouts after the shared set's (sets 1, ...), which the
+    /// caller's `draw` binds (OOP's MIP resolve reads its extremum target at set 1).
+    #[allow(clippy::too_many_arguments)]
+    pub fn new_with_sets(
+        ctx: &Context,
+        shaders: &crate::vk::ShaderCompiler,
+        scene: &Scene,
+        shared: Guard<'_, Shared>,
+        resources: &mut Vec<Resource>,
+        target_name: &str,
+        variants: &(crate::vk::Variant, crate::vk::Variant),
+        desc: &PipelineDesc,
+        extra_sets: &[vk::DescriptorSetLayout],
+    ) -> Result<Self, VkError> {
         let target = ctx.guard(target_and_readback(ctx, target_name, desc.format, scene, resources)?);
-        let pipeline = ctx.guard(pipeline_for(ctx, shaders, variants, shared.set_layout, desc)?);
-        let queries = crate::vk::PassQueries::new(ctx, 1)?;
+        let layouts: Vec<vk::DescriptorSetLayout> =
+            std::iter::once(shared.set_layout).chain(extra_sets.iter().copied()).collect();
+        let pipeline = ctx.guard(pipeline_with(ctx, shaders, variants, &layouts, 0, desc)?);
+        // Two passes at most: a pre-pass (OOP's MIP slices) and the pass into the target.
+        let queries = crate::vk::PassQueries::new(ctx, 2)?;
         let ((layout, pipeline), (target, readback)) = (pipeline.into_inner(), target.into_inner());
         let shared = shared.into_inner();
         Ok(Self { shared, layout, pipeline, format: desc.format, target, readback, queries, pending: None })
@@ -62,6 +82,19 @@ impl SinglePass {
         name: &str,
         draw: impl FnOnce(vk::CommandBuffer, vk::Pipeline, vk::PipelineLayout, vk::DescriptorSet),
     ) -> Result<(), VkError> {
+        self.submit_with_prepass(ctx, scene, |_, _| {}, name, draw)
+    }
+
+    /// `submit` with `pre(cmd, queries)` recorded first, outside the target's rendering (a
+    /// pass of its own into another target, bracketing itself with `queries`).
+    pub fn submit_with_prepass(
+        &mut self,
+        ctx: &Context,
+        scene: &Scene,
+        pre: impl FnOnce(vk::CommandBuffer, &mut crate::vk::PassQueries),
+        name: &str,
+        draw: impl FnOnce(vk::CommandBuffer, vk::Pipeline, vk::PipelineLayout, vk::DescriptorSet),
+    ) -> Result<(), VkError> {
         if self.pending.is_some() {
             return Err(VkError::Setup("a frame is still pending: collect it before submitting the next".into()));
         }
@@ -71,9 +104,10 @@ impl SinglePass {
         self.shared.update(scene)?;
         let (pipeline, layout, set) = (self.pipeline, self.layout, self.shared.set);
         let counts = self.shared.sample_counts.as_ref();
-        let pending = single_pass_frame(ctx, &mut self.queries, &self.target, &self.readback, counts, name, |cmd| {
-            draw(cmd, pipeline, layout, set)
-        })?;
+        let pending =
+            single_pass_frame_with(ctx, &mut self.queries, &self.target, &self.readback, counts, pre, name, |cmd| {
+                draw(cmd, pipeline, layout, set)
+            })?;
         self.pending = Some(pending);
         Ok(())
     }
@@ -159,6 +193,22 @@ pub fn single_pass_frame(
     name: &str,
     draw: impl FnOnce(vk::CommandBuffer),
 ) -> Result<crate::vk::Pending, VkError> {
+    single_pass_frame_with(ctx, queries, target, readback, sample_counts, |_, _| {}, name, draw)
+}
+
+/// `single_pass_frame` with `pre(cmd, queries)` recorded after the queries are reset and
+/// before the target's pass.
+#[allow(clippy::too_many_arguments)]
+pub fn single_pass_frame_with(
+    ctx: &Context,
+    queries: &mut crate::vk::PassQueries,
+    target: &Image,
+    readback: &Buffer,
+    sample_counts: Option<&Buffer>,
+    pre: impl FnOnce(vk::CommandBuffer, &mut crate::vk::PassQueries),
+    name: &str,
+    draw: impl FnOnce(vk::CommandBuffer),
+) -> Result<crate::vk::Pending, VkError> {
     ctx.submit(|cmd| {
         queries.reset(ctx, cmd);
         if let Some(b) = sample_counts {
@@ -173,6 +223,7 @@ pub fn single_pass_frame(
                 (vk::PipelineStageFlags2::FRAGMENT_SHADER, vk::AccessFlags2::SHADER_STORAGE_WRITE),
             );
         }
+        pre(cmd, &mut *queries);
         target_to_attachment(ctx, cmd, target);
         let pass = queries.begin(ctx, cmd, name);
         begin_rendering(ctx, cmd, target);
