@@ -201,3 +201,37 @@ fn resources_and_variants_follow_the_plan() {
         }
     });
 }
+
+/// MIP and MinIP as a study axis: every technique x classification runs, is measured against
+/// its converged f64 projection (IOS, float32, more samples, still a projection), and an
+/// inapplicable pair is reported as such.
+#[test]
+fn classification_mip_is_a_study_axis() {
+    use voltex::study::sweep;
+    let dir = std::env::temp_dir().join(format!("voltex-mip-study-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let text = "[study]\nname = \"m\"\nframes = 1\nwarmup = 0\nmax_load = 1000.0\nconverged_samples = 128\n\
+                [base]\ntf = \"hydrogen\"\n[base.dataset]\nkind = \"hydrogen\"\nsize = 16\n\
+                [base.viewport]\nwidth = 32\nheight = 32\n\
+                [axes]\ntechnique = [\"ios\", \"oop\", \"iom\"]\nclassification = [\"post\", \"mip\", \"minip\"]\n\
+                \"accel.skipping\" = [\"off\", \"tf\"]\n";
+    let study = sweep::Study::parse(text, "m.toml", None).unwrap();
+    assert_eq!(study.configurations().len(), 18);
+    let outcome = with_gpu(|ctx, sh| sweep::run(ctx, sh, &study, &dir, true, |_, _, _| {}).unwrap());
+    for r in &outcome.rows {
+        let skipping = r.config.iter().any(|c| c.starts_with("accel.skipping") && c.contains("tf"));
+        let applicable = r.technique == "ios" || !skipping;
+        assert_eq!(r.frame_ms.is_some(), applicable, "{} {} {:?}: {}", r.technique, r.classification, r.config, r.note);
+        if applicable && r.classification != "post" {
+            let rmse = r.rmse.unwrap();
+            assert!(
+                rmse.is_finite() && rmse < 0.05,
+                "{} {}: RMSE {rmse} against the converged projection",
+                r.technique,
+                r.classification
+            );
+        }
+    }
+    assert!(outcome.rows.iter().any(|r| r.classification == "minip" && r.frame_ms.is_some()));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -38,6 +38,7 @@ pub const PRESETS: &[(&str, &str)] = &[
     ("ct-skin-bone", include_str!("../../assets/tf/ct-skin-bone.tf")),
     ("mri", include_str!("../../assets/tf/mri.tf")),
     ("fire", include_str!("../../assets/tf/fire.tf")),
+    ("grey", include_str!("../../assets/tf/grey.tf")),
 ];
 
 impl TransferFunction {

@@ -30,8 +30,14 @@ use std::path::{Path, PathBuf};
 
 /// The techniques with a builder, and every classification.
 pub const TECHNIQUES: &[Technique] = &[Technique::Oop, Technique::Iom, Technique::Ios];
-pub const CLASSIFICATIONS: &[Classification] =
-    &[Classification::Post, Classification::Pre, Classification::Iso, Classification::MultiIso];
+pub const CLASSIFICATIONS: &[Classification] = &[
+    Classification::Post,
+    Classification::Pre,
+    Classification::Iso,
+    Classification::MultiIso,
+    Classification::Mip,
+    Classification::Minip,
+];
 
 /// The bound of a technique and classification against the reference, over premultiplied
 /// RGBA (RMSE and the share of pixels over 2/255, both over the frame and over the covered
@@ -56,9 +62,17 @@ pub fn tolerance(t: Technique, c: Classification) -> (Tolerance, &'static str) {
             "the 256^2 table read bilinearly vs the exact slab integral (measured max 0.33, on the one-entry TF \
              spike, which declares its own RMSE and share); OOP adds silhouette slices (max 0.19)",
         ),
+        // OOP: a silhouette pixel may take or miss its only slice sample, and a slice sample
+        // on a box face (where a distance field's maximum lies) may be dropped by the
+        // rasterised polygon; the extremum moves with it.
+        Classification::Mip | Classification::Minip if oop => (
+            Tolerance { rmse: 5e-3, max_abs: 0.25, pct_over: 2.0 },
+            "a silhouette or box-face pixel may take or miss one slice sample, and the extremum with it \
+             (rasterised polygon vs exact ray-box; measured max 0.11)",
+        ),
         Classification::Mip | Classification::Minip => (
-            Tolerance { rmse: 2e-3, max_abs: 0.05, pct_over: 1.0 },
-            "the TF at a float32 extremum vs the f64 one, over the same samples",
+            Tolerance { rmse: 1e-3, max_abs: 0.02, pct_over: 0.5 },
+            "the TF at a float32 extremum vs the f64 one, over the same samples (measured RMSE <= 1.5e-4)",
         ),
         Classification::Iso | Classification::MultiIso => (
             Tolerance { rmse: 1e-2, max_abs: 0.05, pct_over: 2.0 },
@@ -538,7 +552,7 @@ mod tests {
         assert_eq!(d.not_applicable_key(Technique::Oop, Classification::MultiIso), Some("accel.leaping"));
         assert_eq!(d.not_applicable_key(Technique::Ios, Classification::Post), Some("accel.leaping"));
         assert_eq!(d.not_applicable_key(Technique::Ios, Classification::Iso), None);
-        assert_eq!(d.not_applicable_count(), 9);
+        assert_eq!(d.not_applicable_count(), 13);
         let b = d.bound(Technique::Oop, Classification::Iso).unwrap();
         assert_eq!((b.max, b.face, b.rmse), (Some(1.0), true, None));
         let b = d.bound(Technique::Iom, Classification::Pre).unwrap();
