@@ -281,7 +281,7 @@ impl MipSlices {
 pub struct OopRenderer {
     pub variants: Vec<Variant>,
     pass: SinglePass,
-    mip: Option<MipSlices>,
+    mip: Option<Box<MipSlices>>,
     vertices: Buffer,
     vertex_count: u32,
     pub resources: Vec<Resource>,
@@ -352,7 +352,7 @@ impl OopRenderer {
                     &desc,
                     &layouts,
                 )?;
-                (pass, Some(mip.into_inner()))
+                (pass, Some(Box::new(mip.into_inner())))
             }
         };
         Ok(Self { variants: all, pass, mip, vertices: vertices.into_inner(), vertex_count, resources })
@@ -461,7 +461,7 @@ impl OopRenderer {
 
     pub fn destroy(self, ctx: &Context) {
         self.pass.destroy(ctx);
-        self.mip.destroy(ctx);
+        self.mip.map(|m| *m).destroy(ctx);
         self.vertices.destroy(ctx);
     }
 }
