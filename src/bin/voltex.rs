@@ -453,7 +453,17 @@ fn render(a: &RenderArgs) -> Result<()> {
         scene.height()
     );
     let mut renderer = Renderer::new(&ctx, &shaders, &scene, &prep)?;
-    if let Some(m) = &renderer.shared().skip {
+    if let Some(m) = renderer.shared().skip.as_ref().filter(|_| scene.classification.is_projection()) {
+        let [gx, gy, gz] = m.grid;
+        out!(
+            "tf skipping ({:?}): {gx}x{gy}x{gz} blocks of {}^3 voxels, each's extremum for the running-extremum \
+             test, built in {:.3} ms GPU ({:.3} ms submit-to-fence)",
+            scene.classification,
+            m.block,
+            m.build_gpu_ms,
+            m.build_cpu_ms
+        );
+    } else if let Some(m) = &renderer.shared().skip {
         let [gx, gy, gz] = m.grid;
         out!(
             "tf skipping: {gx}x{gy}x{gz} blocks of {}^3 voxels, {} occupied ({:.1}%); distance map built in {:.3} ms GPU ({:.3} ms submit-to-fence)",

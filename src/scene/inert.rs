@@ -215,6 +215,19 @@ mod tests {
     }
 
     #[test]
+    fn projections_are_never_lit_and_never_terminate_early() {
+        for c in [Classification::Mip, Classification::Minip] {
+            for t in [Technique::Ios, Technique::Iom] {
+                let k = keys(&Scene { classification: c, technique: t, ..Scene::default() });
+                for key in ["lighting", "light", "accel.ert", "iso", "isos", "preint_size"] {
+                    assert!(k.contains(&key), "{key} is inert for {t:?} {c:?}: {k:?}");
+                }
+                assert!(!k.contains(&"tf") && !k.contains(&"tf_opacity"), "the TF colours the extremum: {k:?}");
+            }
+        }
+    }
+
+    #[test]
     fn tables_cover_their_keys_only() {
         assert!(covers("iom", "iom.steps"));
         assert!(covers("iom", "iom"));
