@@ -15,6 +15,9 @@
 //!   max 0.012, 0.1% over; rgba16f RMSE 4.1e-4, max 0.011; IOM rgba16f RMSE 4.1e-4, max
 //!   0.0017).
 //!
+//! An 8-bit volume rounds the scalars themselves and takes the wider bound (measured max
+//! 0.009).
+//!
 //! Each comparison must be able to fail: min where max is meant (and the reverse), and
 //! compositing (post) instead of projection, are far outside them.
 
@@ -41,6 +44,10 @@ fn scene(base: &str, set: &[&str]) -> Scene {
 
 fn tolerance(s: &Scene) -> Tolerance {
     use voltex::scene::{BlendPrecision, Technique};
+    // An 8-bit volume rounds the scalars the extremum is taken over (measured max 0.009).
+    if s.volume_precision == voltex::volume::texture::Precision::Unorm8 {
+        return TARGET;
+    }
     match (s.technique, s.precision) {
         (Technique::Ios, _) | (Technique::Iom, BlendPrecision::Rgba32f) => TIGHT,
         _ => TARGET,
@@ -234,4 +241,39 @@ fn classification_mip_is_a_study_axis() {
     }
     assert!(outcome.rows.iter().any(|r| r.classification == "minip" && r.frame_ms.is_some()));
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The other routes a projection takes: perspective rays (the eye inside the box too), IOM's
+/// conditional stop and short passes, IOS jittering, 8-bit and float volumes.
+#[test]
+fn perspective_conditional_stop_jitter_and_volume_precisions() {
+    with_gpu(|ctx, sh| {
+        let persp = ["camera.projection=perspective", "camera.yaw=-40", "camera.pitch=35"];
+        let inside = ["camera.projection=perspective", "camera.distance=0.3", "camera.fov=70"];
+        for tech in ["ios", "iom", "oop"] {
+            for class in ["mip", "minip"] {
+                for route in [&persp[..], &inside[..]] {
+                    let (t, c) = (format!("technique={tech}"), format!("classification={class}"));
+                    let mut set = vec![t.as_str(), c.as_str()];
+                    set.extend_from_slice(route);
+                    let s = scene(SPHERE, &set);
+                    eprint!("{tech} {class} {route:?} ");
+                    check_against_reference(ctx, sh, &s, tolerance(&s), 0.1);
+                }
+            }
+        }
+        for (base, set) in [
+            (HYDROGEN, &["technique=iom", "classification=mip", "iom.stop=conditional", "iom.steps=3"][..]),
+            (SPHERE, &["technique=iom", "classification=minip", "iom.steps=1", "iom.query_every=4"]),
+            (HYDROGEN, &["technique=ios", "classification=mip", "accel.jitter=true"]),
+            (SPHERE, &["technique=ios", "classification=minip", "accel.jitter=true", "accel.skipping=tf"]),
+            (HYDROGEN, &["technique=ios", "classification=mip", "volume_precision=unorm8"]),
+            (HYDROGEN, &["technique=oop", "classification=mip", "volume_precision=float32", "oop.clip=none"]),
+            (SPHERE, &["technique=oop", "classification=minip", "oop.clip=planes"]),
+        ] {
+            let s = scene(base, set);
+            eprint!("{set:?} ");
+            check_against_reference(ctx, sh, &s, tolerance(&s), 0.1);
+        }
+    });
 }
