@@ -16,7 +16,7 @@ Controls:
   right drag           pan
   wheel                zoom
   1 / 2 / 3            technique: IOS / OOP / IOM
-  c                    classification: post -> pre -> iso -> multi-iso -> post
+  c                    classification: post -> pre -> iso -> multi-iso -> mip -> minip -> post
   e                    effects: none -> each registered effect in turn -> none
   [ / ]                samples / 2, * 2
   , / .                iso-value - 0.02, + 0.02
