@@ -13,6 +13,9 @@
 //!    every finished ray: opacity past the ERT threshold, out of samples, or an iso-surface
 //!    hit. The main passes test depth LESS against the box's depth (> 0), so the early-z
 //!    test culls finished rays from then on; depth is cleared once per frame.
+//! 5. `resolve` (MIP / MinIP only, src/render/mip.rs): the main passes carried each ray's
+//!    running extremum (Eq 2.21) instead of a colour; this pass reads it from the result
+//!    target and writes the TF's colour into the other one, which becomes the result.
 //!
 //! A precise occlusion query around each main pass counts the rays still alive. With
 //! `iom.stop = "host"` reading it stalls the CPU, so it is read every `iom.query_every`

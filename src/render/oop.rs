@@ -8,6 +8,9 @@
 //! hardware clip planes on slices the size of the bounding sphere (the thesis's 75%
 //! oversize), or not at all (fragments outside discarded), so that the study can count what
 //! clipping saves. No early ray termination: back-to-front blending cannot stop a ray.
+//! MIP / MinIP (Eq 2.21, src/render/mip.rs): the slices blend the scalar with
+//! VK_BLEND_OP_MAX (MIN) into an extremum target of the blend precision, in any order, and a
+//! full-screen `resolve` pass applies the TF to it, so the TF colours the extremum.
 
 use super::pipeline::PipelineDesc;
 use super::shared::{self, Shared};
