@@ -310,16 +310,26 @@ mod tests {
     }
 
     #[test]
-    fn classification_cycles_through_all_four_and_seeds_valid_isos() {
+    fn classification_cycles_through_all_six_and_seeds_valid_isos() {
         let s0 = Scene::default();
         let mut s = s0.clone();
         let mut seen = Vec::new();
-        for _ in 0..4 {
+        for _ in 0..6 {
             s = apply(&s, "c");
             s.validate().unwrap();
             seen.push(s.classification);
         }
-        assert_eq!(seen, [Classification::Pre, Classification::Iso, Classification::MultiIso, Classification::Post]);
+        assert_eq!(
+            seen,
+            [
+                Classification::Pre,
+                Classification::Iso,
+                Classification::MultiIso,
+                Classification::Mip,
+                Classification::Minip,
+                Classification::Post
+            ]
+        );
         assert_eq!(s.isos.len(), 2);
     }
 
