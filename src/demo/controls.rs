@@ -16,7 +16,7 @@ Controls:
   right drag           pan
   wheel                zoom
   1 / 2 / 3            technique: IOS / OOP / IOM
-  c                    classification: post -> pre -> iso -> multi-iso -> post
+  c                    classification: post -> pre -> iso -> multi-iso -> mip -> minip -> post
   e                    effects: none -> each registered effect in turn -> none
   [ / ]                samples / 2, * 2
   , / .                iso-value - 0.02, + 0.02
@@ -77,7 +77,9 @@ pub fn key(scene: &Scene, initial: &Scene, key: &str) -> Outcome {
                 Classification::Post => Classification::Pre,
                 Classification::Pre => Classification::Iso,
                 Classification::Iso => Classification::MultiIso,
-                Classification::MultiIso => Classification::Post,
+                Classification::MultiIso => Classification::Mip,
+                Classification::Mip => Classification::Minip,
+                Classification::Minip => Classification::Post,
             };
             if s.classification == Classification::MultiIso && s.isos.is_empty() {
                 // Two nested surfaces around the iso-value, the outer one translucent.
@@ -308,16 +310,26 @@ mod tests {
     }
 
     #[test]
-    fn classification_cycles_through_all_four_and_seeds_valid_isos() {
+    fn classification_cycles_through_all_six_and_seeds_valid_isos() {
         let s0 = Scene::default();
         let mut s = s0.clone();
         let mut seen = Vec::new();
-        for _ in 0..4 {
+        for _ in 0..6 {
             s = apply(&s, "c");
             s.validate().unwrap();
             seen.push(s.classification);
         }
-        assert_eq!(seen, [Classification::Pre, Classification::Iso, Classification::MultiIso, Classification::Post]);
+        assert_eq!(
+            seen,
+            [
+                Classification::Pre,
+                Classification::Iso,
+                Classification::MultiIso,
+                Classification::Mip,
+                Classification::Minip,
+                Classification::Post
+            ]
+        );
         assert_eq!(s.isos.len(), 2);
     }
 
