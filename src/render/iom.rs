@@ -138,8 +138,9 @@ pub struct IomRenderer {
     /// Taken out while a frame records (the recording closures borrow the rest of self).
     queries: Option<PassQueries>,
     acc_format: vk::Format,
-    /// The view the ray set-up textures hold, for `iom.reuse_setup`.
-    setup_view: Option<(Camera, Viewport)>,
+    /// The view the ray set-up textures hold, for `iom.reuse_setup`: the camera, the
+    /// viewport, and the samples and jitter the exit pass bakes into each ray's length.
+    setup_view: Option<(Camera, Viewport, u32, bool)>,
     query_every: u32,
     /// The accumulation target the last frame ended in.
     last_out: usize,
@@ -432,7 +433,7 @@ impl IomRenderer {
         self.shared.update(scene)?;
         let steps = scene.iom.steps;
         let cap = max_passes(scene);
-        let view = (scene.camera.clone(), scene.viewport);
+        let view = (scene.camera.clone(), scene.viewport, scene.samples, scene.accel.jitter);
         let setup = !(scene.iom.reuse_setup && self.setup_view.as_ref() == Some(&view));
         let mut cpu_ms = 0.0;
         let mut pass = 0u32;

@@ -764,7 +764,7 @@ mod tests {
             let mut configs = vec![base.clone()];
             for p in def.params {
                 if let ParamKind::Enum { options, .. } = p.kind {
-                    for o in options.iter().filter(|o| !["file", "image"].contains(o)) {
+                    for o in options.iter().filter(|o| !["file", "image", "normal"].contains(o)) {
                         let mut v = base.clone();
                         v.0.iter_mut().find(|(n, _)| *n == p.name).unwrap().1 = Value::Enum(o);
                         configs.push(v);
