@@ -9,9 +9,9 @@
 // Central-difference step of the field gradient, world units (the twin's GRADIENT_STEP).
 const float DIST_GRADIENT_STEP = 1.0 / 512.0;
 
-// The stored scalar at world position p.
+// The stored scalar at world position p, through the scene's reconstruction filter.
 float dist_field(vec3 p) {
-    return SCALAR(texture(volume_tex, (p - P.box_min) / (P.box_max - P.box_min)));
+    return SCALAR(reconstruct((p - P.box_min) / (P.box_max - P.box_min)));
 }
 
 // The field's gradient at p by central differences (scalar per world unit).

@@ -10,7 +10,7 @@ struct Sample {
     vec3 p;   // object-space position (world units of the volume box)
     vec3 tc;  // volume texture coordinate
     float s;  // scalar after the density stage
-    vec3 g;   // interpolated stored gradient (zero without gradients)
+    vec3 g;   // interpolated stored gradient, or on the fly (zero without gradients)
     vec3 v;   // toward the viewer
     vec3 l;   // toward the light
 };
@@ -32,13 +32,18 @@ vec3 world_of(vec3 tc) {
 // One volume sample at texture coordinate tc: the position stage moves where it is
 // fetched, the density stage changes the scalar the classification then sees (written
 // back into the texel's scalar channel, so SCALAR() reads it everywhere).
-vec4 fetch(vec3 tc) {
+// Where the volume is read for the sample at tc: moved by the position stage.
+vec3 read_coord(vec3 tc) {
 #if HAS_STAGE_POSITION
-    vec3 at = (effect_position(world_of(tc)) - P.box_min) / box_extent();
-    vec4 v = texture(volume_tex, at);
+    return (effect_position(world_of(tc)) - P.box_min) / box_extent();
 #else
-    vec4 v = texture(volume_tex, tc);
+    return tc;
 #endif
+}
+
+// The read goes through the scene's reconstruction filter (lib/volume.glsl `reconstruct`).
+vec4 fetch(vec3 tc) {
+    vec4 v = reconstruct(read_coord(tc));
 #if HAS_STAGE_DENSITY
     SET_SCALAR(v, effect_density(SCALAR(v), world_of(tc)));
 #endif
@@ -50,7 +55,7 @@ Sample make_sample(vec4 v, vec3 tc, vec3 view) {
     x.p = world_of(tc);
     x.tc = tc;
     x.s = SCALAR(v);
-    x.g = stored_gradient(v);
+    x.g = texel_gradient(v, read_coord(tc));
     x.v = view;
     x.l = P.light_dir;
     return x;
@@ -74,7 +79,7 @@ vec4 surface_stages(vec4 c, vec4 v, vec3 tc, vec3 view, vec3 h, float side, bool
 #endif
 #if SURFACE_LIT || defined(DENSITY_SOLID)
     if (lit) {
-        vec3 n = oriented_normal(v, view, side);
+        vec3 n = oriented_normal(v, read_coord(tc), view, side);
 #if HAS_STAGE_NORMAL
         n = effect_normal(n, x);
 #endif
@@ -144,7 +149,7 @@ vec4 classify_slab(vec4 vf, vec4 vb, vec3 tcf, vec3 tcb, vec3 view) {
     if (is_solid(vf) || is_solid(vb)) {
         float w = 0.0;
         if (!is_solid(vf)) {
-            float sf = SCALAR(texture(volume_tex, tcf));
+            float sf = SCALAR(reconstruct(tcf));
             float sb = SCALAR(vb) - DENSITY_SOLID;
             w = sb > sf ? clamp((SOLID_LEVEL - sf) / (sb - sf), 0.0, 1.0) : 1.0;
         }
@@ -159,7 +164,7 @@ vec4 classify_slab(vec4 vf, vec4 vb, vec3 tcf, vec3 tcb, vec3 view) {
     return vec4(u.rgb * u.a, u.a);
 #else
 #if LIGHTING
-    c.rgb = blinn_phong_associated(c, surface_normal(mix(vf, vb, 0.5), view), P.light_dir, view);
+    c.rgb = blinn_phong_associated(c, surface_normal(mix(vf, vb, 0.5), read_coord(0.5 * (tcf + tcb)), view), P.light_dir, view);
 #endif
     return c;
 #endif

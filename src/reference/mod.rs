@@ -1,7 +1,8 @@
 //! The f64 CPU reference renderer: the accuracy yardstick for every GPU technique.
 //!
 //! Same camera, same sample positions (entry + i * step from an integer count), the same
-//! trilinear reconstruction with clamp-to-edge, the same classification (linear TF lookup,
+//! reconstruction (nearest, trilinear or Mitchell-Netravali tricubic, Sect. 2.2) with
+//! clamp-to-edge and the same gradient (stored and filtered alike, or on the fly), the same classification (linear TF lookup,
 //! opacity correction Eq 2.20, associated colour Eq 2.17), front-to-back compositing
 //! (Eq 2.19), early ray termination and Blinn-Phong lighting (Eq 3.9), in double precision,
 //! one thread per core.
@@ -15,7 +16,9 @@ use crate::classify::{correct_opacity, preint, TransferFunction};
 use crate::scene::camera::SlicePlanes;
 use crate::scene::camera::{intersect_box, Frame};
 use crate::scene::effects::{self, SampleCtx};
+use crate::scene::Reconstruction;
 use crate::scene::{Classification, Light, Prepared, Scene, Technique};
+use crate::volume::filter::{self, Kernel};
 use crate::volume::{trilinear, trilinear_lerp, Field};
 use glam::DVec3;
 
@@ -51,6 +54,19 @@ struct Setup<'a> {
     leap: Option<(&'a [f32], f64, f64, bool)>,
     /// An effect's solid interior (`Twin::solid`): its surface's stored scalar and colour.
     solid: Option<(f64, [f64; 3])>,
+    /// The reconstruction filter of every volume read.
+    kernel: Kernel,
+    /// The gradient is computed from the reconstruction where a sample is lit.
+    on_the_fly: bool,
+}
+
+/// The reconstruction kernel a scene names (twin of the RECONSTRUCTION define).
+pub fn kernel(scene: &Scene) -> Kernel {
+    match scene.reconstruction {
+        Reconstruction::Nearest => Kernel::Nearest,
+        Reconstruction::Trilinear => Kernel::Trilinear,
+        Reconstruction::Tricubic => Kernel::Cubic { b: scene.cubic_b, c: scene.cubic_c },
+    }
 }
 
 /// Blinn-Phong as in thesis Eq 3.9, I = Ia + Id Il (N.L) + Il (N.H)^m, with the material
@@ -86,13 +102,25 @@ struct Fetched {
 }
 
 impl Setup<'_> {
+    /// The scalar at a texture coordinate through the scene's filter (twin of `reconstruct`).
     fn scalar(&self, tc: [f64; 3]) -> f64 {
-        trilinear_lerp(self.field.dims, tc, |k| self.field.values[k] as f64)
+        match self.kernel {
+            Kernel::Trilinear => trilinear_lerp(self.field.dims, tc, |k| self.field.values[k] as f64),
+            k => filter::reconstruct(k, self.field.dims, tc, |i| self.field.values[i] as f64),
+        }
     }
 
-    /// The interpolated (not normalised) gradient normal at a texture coordinate.
+    /// The gradient at a texture coordinate: the stored gradient normals filtered like the
+    /// scalar (not normalised), or computed on the fly from the reconstruction.
     fn gradient(&self, tc: [f64; 3]) -> DVec3 {
+        if self.on_the_fly {
+            return self.gradient_on_the_fly(tc);
+        }
         let normals = self.normals.expect("lit scene without normals");
+        if self.kernel != Kernel::Trilinear {
+            let ch = |a: usize| filter::reconstruct(self.kernel, self.field.dims, tc, |i| normals[i][a] as f64);
+            return DVec3::new(ch(0), ch(1), ch(2));
+        }
         let (idx, w) = trilinear(self.field.dims, tc);
         let mut g = DVec3::ZERO;
         for k in 0..8 {
@@ -100,6 +128,41 @@ impl Setup<'_> {
             g += w[k] * DVec3::new(n[0] as f64, n[1] as f64, n[2] as f64);
         }
         g
+    }
+
+    /// Twin of `gradient_on_the_fly` (glsl/lib/volume.glsl): central differences (Eq 2.9) of
+    /// the reconstruction one voxel either side on each axis, in world units, normalised
+    /// (Eq 2.11) or zero below 1e-4 per world unit.
+    fn gradient_on_the_fly(&self, tc: [f64; 3]) -> DVec3 {
+        let dims = self.field.dims;
+        let ext = self.bmax - self.bmin;
+        let d = |a: usize| {
+            let h = 1.0 / dims[a] as f64;
+            let (mut hi, mut lo) = (tc, tc);
+            hi[a] += h;
+            lo[a] -= h;
+            (self.scalar(hi) - self.scalar(lo)) / (2.0 * ext[a] * h)
+        };
+        let g = DVec3::new(d(0), d(1), d(2));
+        if g.length() < 1e-4 {
+            DVec3::ZERO
+        } else {
+            g.normalize()
+        }
+    }
+
+    /// The gradient between two fetches at weight w (at ray position p = pf + (pb - pf) w):
+    /// the stored gradients mixed, as the GPU mixes texels, or on the fly where the volume is
+    /// read for p.
+    fn gradient_between(&self, ff: &Fetched, fb: &Fetched, w: f64, p: DVec3) -> DVec3 {
+        if self.on_the_fly {
+            let mut q = p;
+            for e in &self.effects {
+                q = e.twin.position(q, self.time);
+            }
+            return self.gradient_on_the_fly(self.tc(q));
+        }
+        self.gradient_at(ff) * (1.0 - w) + self.gradient_at(fb) * w
     }
 
     /// Outward surface normal from a gradient: minus it, flipped for back faces (`side`
@@ -171,7 +234,7 @@ impl Setup<'_> {
 
     /// The stored gradient at a fetch, zero where the scene stores none.
     fn gradient_at(&self, f: &Fetched) -> DVec3 {
-        if self.normals.is_some() {
+        if self.normals.is_some() || self.on_the_fly {
             self.gradient(f.at)
         } else {
             DVec3::ZERO
@@ -225,7 +288,7 @@ impl Setup<'_> {
                 1.0
             }
         };
-        let g = self.gradient_at(ff) * (1.0 - w) + self.gradient_at(fb) * w;
+        let g = self.gradient_between(ff, fb, w, pf + (pb - pf) * w);
         self.solid_sample(pf + (pb - pf) * w, ff.s + (fb.s - ff.s) * w, g, v)
     }
 
@@ -336,7 +399,7 @@ impl Setup<'_> {
                     }
                     let c = preint::slab_exact(self.tf, ff.s, fb.s, self.ratio, 16);
                     if c[3] > 0.0 {
-                        let g = if lit { 0.5 * (self.gradient_at(&ff) + self.gradient_at(&fb)) } else { DVec3::ZERO };
+                        let g = if lit { self.gradient_between(&ff, &fb, 0.5, 0.5 * (pf + pb)) } else { DVec3::ZERO };
                         let u = [c[0] / c[3], c[1] / c[3], c[2] / c[3], c[3]];
                         let u = self.surface(u, 0.5 * (pf + pb), 0.5 * (ff.s + fb.s), g, v, 1.0, lit);
                         if composite([u[0] * u[3], u[1] * u[3], u[2] * u[3], u[3]]) {
@@ -353,7 +416,7 @@ impl Setup<'_> {
                     let (ff, fb) = (self.fetch(pf), self.fetch(pb));
                     if let Some(x) = iso::first_crossing(&self.isos, ff.s, fb.s) {
                         let surf = &self.isos[x.index];
-                        let g = self.gradient_at(&ff) * (1.0 - x.weight) + self.gradient_at(&fb) * x.weight;
+                        let g = self.gradient_between(&ff, &fb, x.weight, pf + (pb - pf) * x.weight);
                         let side = if x.front { 1.0 } else { -1.0 };
                         let face = if x.front { surf.front } else { surf.back_color() };
                         let sx = ff.s + (fb.s - ff.s) * x.weight;
@@ -413,6 +476,8 @@ pub fn render_with(scene: &Scene, prep: &Prepared, instances: Vec<effects::Insta
     let solid = instances.iter().find_map(|e| e.twin.solid());
     let setup = Setup {
         solid,
+        kernel: kernel(scene),
+        on_the_fly: scene.gradient_on_the_fly(),
         scene,
         field: &prep.field,
         normals: prep.normals.as_deref(),

@@ -1,7 +1,7 @@
 //! The shader-variant defines every technique's fragment shader shares: the volume layout,
 //! the classification, lighting and leaping, and the effects. Each builder adds its own.
 
-use crate::scene::{effects, Classification, MultiIsoLookup, Scene};
+use crate::scene::{effects, Classification, MultiIsoLookup, Reconstruction, Scene};
 use crate::vk::Variant;
 
 /// The defines shared by the builders' fragment shaders: volume layout, classification,
@@ -11,6 +11,20 @@ pub fn classification_defines(fs: Variant, scene: &Scene) -> Variant {
     let mut fs = fs
         .define("VOLUME_GRADIENT", enc.gradient as u32)
         .define("VOLUME_REMAPPED", (enc.gradient && enc.precision.remapped()) as u32);
+    // Reconstruction and gradient estimator (lib/volume.glsl); the defaults (trilinear,
+    // a stored gradient) add no define, so their shaders are today's.
+    fs = match scene.reconstruction {
+        Reconstruction::Trilinear => fs,
+        Reconstruction::Nearest => fs.define("RECONSTRUCTION", "RECON_NEAREST"),
+        Reconstruction::Tricubic if scene.cubic_is_bspline() => fs.define("RECONSTRUCTION", "RECON_BSPLINE"),
+        Reconstruction::Tricubic => fs
+            .define("RECONSTRUCTION", "RECON_TRICUBIC")
+            .define("CUBIC_B", format!("{:e}", scene.cubic_b as f32))
+            .define("CUBIC_C", format!("{:e}", scene.cubic_c as f32)),
+    };
+    if scene.gradient_on_the_fly() {
+        fs = fs.define("GRADIENT_ON_THE_FLY", 1);
+    }
     fs = match scene.classification {
         Classification::Post => fs.define("CLASSIFY_POST", 1).define("LIGHTING", scene.lighting as u32),
         Classification::Iso => fs.define("CLASSIFY_ISO", 1),

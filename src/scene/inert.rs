@@ -110,6 +110,16 @@ pub fn inert_keys(scene: &Scene) -> Vec<Inert> {
         add("count_samples", format!("samples per ray are counted by IOS, not {}", tech(t)));
     }
 
+    // Reconstruction options.
+    if scene.reconstruction != super::Reconstruction::Tricubic {
+        for key in ["cubic_b", "cubic_c"] {
+            add(key, "Mitchell-Netravali's B and C shape the tricubic filter (reconstruction = \"tricubic\")".into());
+        }
+    }
+    if !scene.needs_gradient() {
+        add("gradient", "this scene lights nothing (lighting = false, no effect reads the gradient)".into());
+    }
+
     // Classification options.
     if is_iso {
         add("lighting", format!("{} surfaces are always lit", class(c)));

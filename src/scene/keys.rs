@@ -38,6 +38,17 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
     ("samples", "samples across the largest axis: the step is 1/samples"),
     ("precision", "blend target: rgba8 | rgba16f | rgba32f (OOP; IOM: rgba16f | rgba32f; IOS: rgba32f only)"),
     ("volume_precision", "volume texels: unorm8 | unorm16 | float32"),
+    (
+        "reconstruction",
+        "filter of every volume read: nearest (Eq 2.3) | trilinear (Eq 2.4) | tricubic (Mitchell-Netravali, Eq 2.5)",
+    ),
+    ("cubic_b", "Mitchell-Netravali B of tricubic, [0, 1] (B = 1, C = 0: the B-spline from 8 trilinear fetches)"),
+    ("cubic_c", "Mitchell-Netravali C of tricubic, [0, 1]"),
+    (
+        "gradient",
+        "lighting's gradient: central (6 neighbours, Eq 2.9) | sobel (26, Eq 2.10), both stored | on-the-fly \
+         (from the reconstruction in the shader, no gradient texture)",
+    ),
     ("count_samples", "IOS: count samples per ray (voltex render --samples-out)"),
     ("background", "colour the PNG is composited over"),
     ("time", "scene time, seconds: every effect stage reads it (animation, 4D noise)"),
@@ -145,6 +156,10 @@ pub fn full_scene() -> Scene {
         samples: d.samples,
         precision: BlendPrecision::Rgba32f,
         volume_precision: Precision::Unorm16,
+        reconstruction: d.reconstruction,
+        cubic_b: d.cubic_b,
+        cubic_c: d.cubic_c,
+        gradient: d.gradient,
         count_samples: d.count_samples,
         background: d.background,
         dataset,

@@ -60,6 +60,14 @@ pub struct Scene {
     pub precision: BlendPrecision,
     /// Volume texel precision: unorm8, unorm16 or float32.
     pub volume_precision: Precision,
+    /// Reconstruction filter of every volume read: nearest, trilinear or tricubic (Sect. 2.2).
+    pub reconstruction: Reconstruction,
+    /// Mitchell-Netravali's B of the tricubic filter (Eq 2.5).
+    pub cubic_b: f64,
+    /// Mitchell-Netravali's C of the tricubic filter (Eq 2.5).
+    pub cubic_c: f64,
+    /// Gradient estimator: central, sobel (both pre-computed) or on-the-fly (Sect. 2.4.1).
+    pub gradient: GradientEstimator,
     /// IOS: also count the samples each ray evaluates (thesis Fig 3.11), read back with the
     /// image (`voltex render --samples-out`; the study's work counter).
     pub count_samples: bool,
@@ -95,6 +103,10 @@ impl Default for Scene {
             samples: 256,
             precision: BlendPrecision::Rgba32f,
             volume_precision: Precision::Unorm16,
+            reconstruction: Reconstruction::Trilinear,
+            cubic_b: 1.0 / 3.0,
+            cubic_c: 1.0 / 3.0,
+            gradient: GradientEstimator::Central,
             count_samples: false,
             background: [0.0; 3],
             dataset: DatasetDesc::synthetic(DatasetKind::Hydrogen, 64),
@@ -160,7 +172,24 @@ impl Scene {
     }
 
     pub fn encoding(&self) -> Encoding {
-        Encoding { precision: self.volume_precision, gradient: self.needs_gradient() }
+        Encoding { precision: self.volume_precision, gradient: self.stores_gradient() }
+    }
+
+    /// Whether the volume texture stores the gradient: the scene needs one and it is
+    /// pre-computed (central or sobel), not computed on the fly in the shader.
+    pub fn stores_gradient(&self) -> bool {
+        self.needs_gradient() && self.gradient != GradientEstimator::OnTheFly
+    }
+
+    /// Whether the shader computes the gradient from the reconstruction (no gradient texture).
+    pub fn gradient_on_the_fly(&self) -> bool {
+        self.needs_gradient() && self.gradient == GradientEstimator::OnTheFly
+    }
+
+    /// The tricubic filter is the cubic B-spline (B = 1, C = 0), which the shader evaluates
+    /// from eight trilinear fetches instead of 64 texel fetches.
+    pub fn cubic_is_bspline(&self) -> bool {
+        self.cubic_b == 1.0 && self.cubic_c == 0.0
     }
 
     /// Length below which an interpolated gradient normal counts as zero (then the view

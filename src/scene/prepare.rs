@@ -70,7 +70,10 @@ impl Prepared {
     }
 
     fn from_field(scene: &Scene, volume_name: String, field: Field) -> Result<Self, PrepareError> {
-        let normals = scene.needs_gradient().then(|| gradient::normals(&field));
+        let normals = scene.stores_gradient().then(|| match scene.gradient {
+            GradientEstimator::Sobel => gradient::normals_sobel(&field),
+            _ => gradient::normals(&field),
+        });
         let mut tf = TransferFunction::load(&scene.tf)?;
         tf.scale_opacity(scene.tf_opacity);
         // Effects that change the TF (lumpy fire's post-DMF opacity, Eq 4.14).

@@ -410,3 +410,34 @@ impl Default for Accel {
         }
     }
 }
+
+/// How the volume is reconstructed between voxels (thesis Sect. 2.2): the filter every
+/// volume read of every technique uses (glsl/lib/volume.glsl `reconstruct`, the reference's
+/// `Setup::scalar`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Reconstruction {
+    /// The nearest voxel (Eq 2.3), a texel fetch.
+    Nearest,
+    /// Trilinear interpolation (Eq 2.4), the sampler's LINEAR filter.
+    Trilinear,
+    /// Mitchell-Netravali's BC cubic (Eq 2.5) over the 64-voxel neighbourhood, with
+    /// `cubic_b` and `cubic_c`; B = 1, C = 0 (the cubic B-spline) from eight trilinear
+    /// fetches (Sigg and Hadwiger, GPU Gems 2 ch. 20).
+    Tricubic,
+}
+
+/// Where the lighting's gradient comes from (thesis Sect. 2.4.1).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum GradientEstimator {
+    /// Pre-computed 6-neighbour central differences (Eq 2.9), stored in the volume's RGB.
+    Central,
+    /// Pre-computed 26-neighbour Sobel-weighted differences (Eq 2.10 with Sobel's 1-2-1
+    /// weights), stored in the volume's RGB.
+    Sobel,
+    /// Central differences of the reconstruction in use, computed in the shader where a
+    /// sample is lit (at the hit only for iso-surfaces): no gradient is stored, and the
+    /// volume texture has the scalar channel only.
+    OnTheFly,
+}

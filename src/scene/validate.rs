@@ -138,7 +138,40 @@ impl Scene {
         }
         self.validate_dataset()?;
         self.validate_technique()?;
+        self.validate_reconstruction()?;
         effects::validate(self)
+    }
+
+    /// The reconstruction filter and gradient estimator (thesis Sect. 2.2, 2.4.1).
+    fn validate_reconstruction(&self) -> Result<(), Invalid> {
+        for (key, x) in [("cubic_b", self.cubic_b), ("cubic_c", self.cubic_c)] {
+            if !(0.0..=1.0).contains(&x) {
+                return Err(invalid(
+                    key,
+                    format!(
+                        "{x} is outside [0, 1]: Mitchell-Netravali's B and C (Eq 2.5) lie in the unit square                          (B = C = 1/3 their recommendation, B = 1, C = 0 the cubic B-spline, B = 0, C = 0.5                          Catmull-Rom)"
+                    ),
+                ));
+            }
+        }
+        if self.reconstruction == Reconstruction::Tricubic {
+            // The cubic's 4-voxel support (and its overshoot where C > 0) reaches past what the
+            // block ranges and the voxel-mask distance field bound.
+            let why = "the tricubic filter reads 4 voxels a side and can overshoot them, which the trilinear                        bounds of this acceleration do not cover, so it could skip visible samples";
+            if self.accel.skipping == Skipping::Tf {
+                return Err(invalid(
+                    "accel.skipping",
+                    format!("{why}: set accel.skipping = \"off\" or reconstruction = \"trilinear\""),
+                ));
+            }
+            if self.accel.leaping == Leaping::Distance {
+                return Err(invalid(
+                    "accel.leaping",
+                    format!("{why}: set accel.leaping = \"off\" or reconstruction = \"trilinear\""),
+                ));
+            }
+        }
+        Ok(())
     }
 
     fn validate_dataset(&self) -> Result<(), Invalid> {

@@ -3,6 +3,7 @@
 
 pub mod blocks;
 pub mod distance;
+pub mod filter;
 pub mod gradient;
 pub mod io;
 pub mod raw;
