@@ -90,7 +90,7 @@ fn ios_slabs_with_tricubic_and_on_the_fly_match_the_reference() {
                 let extra = "[[isos]]\nvalue = 0.4\nfront = [0.8, 0.8, 0.8]\nopacity = 0.7";
                 let s = scene("ios", class, &format!("{keys}\ngradient = \"on-the-fly\"\n{extra}"));
                 eprint!("ios {name} on-the-fly {class}: ");
-                check_against_reference(ctx, sh, &s, tol, 0.1);
+                check_against_reference(ctx, sh, &s, tol, 0.05);
             }
         }
     });

@@ -155,7 +155,8 @@ pub fn markdown(o: &Outcome, name: &str, plots: &[(String, Result<(), StudyError
         s,
         "Error reference: {}. Frames: {} timed after {} warm-up.\n",
         match o.settings.reference {
-            super::sweep::ReferenceKind::Converged => format!(
+            super::sweep::ReferenceKind::Converged =>
+                format!(
                 "a converged render (f64 reference, {} samples, IOS sampling, no early termination; pre-integration \
                  compared with its limit, post-classification; effects {}), which the techniques approximate; the \
                  column 'RMSE same' is against the f64 reference in each technique's own sampling (its \
@@ -166,7 +167,7 @@ pub fn markdown(o: &Outcome, name: &str, plots: &[(String, Result<(), StudyError
                 } else {
                     "as configured"
                 }
-            ),
+            ) + &converged_filter(&o.settings),
             super::sweep::ReferenceKind::Same => "the f64 reference in each technique's own sampling".to_string(),
         },
         o.settings.frames,
@@ -333,4 +334,20 @@ pub fn write_all(o: &Outcome, name: &str, dir: &Path) -> std::io::Result<Vec<(St
     ];
     std::fs::write(dir.join("report.md"), markdown(o, name, &plots))?;
     Ok(plots)
+}
+
+/// The converged render's reconstruction and gradient where the study fixes them.
+fn converged_filter(s: &super::sweep::Settings) -> String {
+    let mut v = Vec::new();
+    if let Some(r) = s.converged_reconstruction {
+        v.push(format!("reconstruction {} (B = C = 1/3 where tricubic)", format!("{r:?}").to_lowercase()));
+    }
+    if let Some(g) = s.converged_gradient {
+        v.push(format!("gradient {}", format!("{g:?}").to_lowercase()));
+    }
+    if v.is_empty() {
+        String::new()
+    } else {
+        format!("; the converged render with {} for every configuration", v.join(" and "))
+    }
 }

@@ -47,6 +47,13 @@ pub struct Settings {
     /// -> local noise: the error of the approximation, thesis Table 4.1), or keeps the
     /// effects as configured (the error of sampling alone, Tables 4.2-4.4).
     pub converge_effects: bool,
+    /// The reconstruction filter of the converged render (None: each configuration's own),
+    /// e.g. "tricubic" to measure every filter against the converged tricubic image.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub converged_reconstruction: Option<crate::scene::Reconstruction>,
+    /// The gradient estimator of the converged render (None: each configuration's own).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub converged_gradient: Option<crate::scene::GradientEstimator>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -69,6 +76,8 @@ impl Default for Settings {
             reference: ReferenceKind::Converged,
             converged_samples: 2048,
             converge_effects: true,
+            converged_reconstruction: None,
+            converged_gradient: None,
         }
     }
 }
@@ -420,7 +429,13 @@ fn measure(
     let ref_img = match s.reference {
         ReferenceKind::Same => same.clone(),
         ReferenceKind::Converged => {
-            let c = converged_scene(scene, s.converged_samples, s.converge_effects);
+            let mut c = converged_scene(scene, s.converged_samples, s.converge_effects);
+            if let Some(r) = s.converged_reconstruction {
+                // One converged image for every filter: Mitchell-Netravali's B = C = 1/3.
+                let d = Scene::default();
+                (c.reconstruction, c.cubic_b, c.cubic_c) = (r, d.cubic_b, d.cubic_c);
+            }
+            c.gradient = s.converged_gradient.unwrap_or(c.gradient);
             let key = crate::scene::file::to_toml(&c);
             if !cache.converged.contains_key(&key) {
                 let p = Prepared::new(&c)
@@ -602,10 +617,34 @@ pub fn run(
     let configs = study.configurations();
     let mut rows = Vec::new();
     let mut cache = Cache::default();
+    // Configurations already measured, by their overrides less the inert ones: an axis value
+    // with no effect on the frame (`cubic_b` of a trilinear filter) repeats a measured scene.
+    let mut seen: std::collections::HashMap<Vec<String>, usize> = std::collections::HashMap::new();
     for (i, set) in configs.iter().enumerate() {
         let label = if set.is_empty() { "base".to_string() } else { set.join(" ") };
         progress(i, configs.len(), &label);
+        let repeated = study.scene(set).ok().and_then(|scene| {
+            let inert = crate::scene::inert::inert_keys(&scene);
+            let is_inert = |o: &String| {
+                let key = o.split_once('=').map_or(o.as_str(), |(k, _)| k);
+                inert.iter().find(|x| crate::scene::inert::covers(x.key, key))
+            };
+            let live: Vec<String> = set.iter().filter(|o| is_inert(o).is_none()).cloned().collect();
+            let why: Vec<String> =
+                set.iter().filter_map(|o| is_inert(o).map(|x| format!("{o}: {}", x.reason))).collect();
+            match seen.get(&live) {
+                Some(&k) if !why.is_empty() => {
+                    Some(format!("not applicable: the scene of configuration {k} ({})", why.join("; ")))
+                }
+                Some(_) => None,
+                None => {
+                    seen.insert(live, i);
+                    None
+                }
+            }
+        });
         let mut row = match study.scene(set) {
+            _ if repeated.is_some() => not_applicable(i, repeated.unwrap_or_default()),
             Err(e) => not_applicable(
                 i,
                 format!("not applicable: {}{}", e.key.map(|k| k + ": ").unwrap_or_default(), e.message),
