@@ -209,3 +209,26 @@ proptest! {
         prop_assert!(mitchell_netravali(b, c, 2.0 - 1e-12).abs() < 1e-9);
     }
 }
+
+/// An effect that re-reads the volume (hypertexture's density stage reads the distance field
+/// through `dist_field`) reads it through the scene's filter, as its twin does: each filter
+/// on IOS post (soft region) and iso (the mixed mode's lit surface) against the reference.
+#[test]
+fn hypertexture_reads_the_volume_through_the_filter() {
+    with_gpu(|ctx, sh| {
+        for (name, keys) in FILTERS {
+            for (class, surface) in [("post", "false"), ("iso", "true")] {
+                let text = format!(
+                    "technique = \"ios\"\nclassification = \"{class}\"\nsamples = 96\ntf = \"fire\"\niso = 0.5\n{keys}\n\
+                     gradient = \"on-the-fly\"\n[dataset]\nkind = \"sphere-dist\"\nsize = 40\ninvert = true\n\
+                     [viewport]\nwidth = 64\nheight = 64\n[camera]\nyaw = 30\npitch = 20\n\
+                     [[effects]]\nkind = \"hypertexture\"\ndmf = \"fireball\"\nr_i = 0.59\nr_o = 0.45\nfrequency = 6.0\n\
+                     surface = {surface}\n"
+                );
+                let s = file::parse(&text, "hypertexture", None, &[]).unwrap_or_else(|e| panic!("{e}"));
+                eprint!("ios {name} hypertexture {class}: ");
+                check_against_reference(ctx, sh, &s, tolerance(class), 0.05);
+            }
+        }
+    });
+}

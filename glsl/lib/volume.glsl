@@ -122,9 +122,22 @@ vec3 stored_gradient(vec4 texel) {
 vec3 gradient_on_the_fly(vec3 tc) {
     vec3 n = vec3(textureSize(volume_tex, 0));
     vec3 h = 1.0 / n;
+#if RECONSTRUCTION == RECON_NEAREST
+    // Nearest is piecewise constant: one voxel either side is the neighbouring voxel, taken by
+    // index. (tc +- h) n would land exactly on a cell boundary wherever tc does, as the first
+    // sample of every ray on the box face does, and float rounding would pick the voxel.
+    ivec3 m = textureSize(volume_tex, 0);
+    ivec3 i = clamp(ivec3(floor(tc * n)), ivec3(0), m - 1);
+#define NEAREST_AT(o) SCALAR(texelFetch(volume_tex, clamp(i + (o), ivec3(0), m - 1), 0))
+    vec3 d = vec3(NEAREST_AT(ivec3(1, 0, 0)) - NEAREST_AT(ivec3(-1, 0, 0)),
+                  NEAREST_AT(ivec3(0, 1, 0)) - NEAREST_AT(ivec3(0, -1, 0)),
+                  NEAREST_AT(ivec3(0, 0, 1)) - NEAREST_AT(ivec3(0, 0, -1)));
+#undef NEAREST_AT
+#else
     vec3 d = vec3(SCALAR(reconstruct(tc + vec3(h.x, 0.0, 0.0))) - SCALAR(reconstruct(tc - vec3(h.x, 0.0, 0.0))),
                   SCALAR(reconstruct(tc + vec3(0.0, h.y, 0.0))) - SCALAR(reconstruct(tc - vec3(0.0, h.y, 0.0))),
                   SCALAR(reconstruct(tc + vec3(0.0, 0.0, h.z))) - SCALAR(reconstruct(tc - vec3(0.0, 0.0, h.z))));
+#endif
     vec3 g = d / (2.0 * (P.box_max - P.box_min) * h);
     float len = length(g);
     return len < 1e-4 ? vec3(0.0) : g / len;

@@ -138,10 +138,23 @@ impl Setup<'_> {
         let ext = self.bmax - self.bmin;
         let d = |a: usize| {
             let h = 1.0 / dims[a] as f64;
-            let (mut hi, mut lo) = (tc, tc);
-            hi[a] += h;
-            lo[a] -= h;
-            (self.scalar(hi) - self.scalar(lo)) / (2.0 * ext[a] * h)
+            let diff = if self.kernel == Kernel::Nearest {
+                // The neighbouring voxels by index, as the GLSL (tc +- h would sit on a cell
+                // boundary wherever tc does: the first sample on the box face).
+                let i = [0, 1, 2].map(|b| filter::nearest_index(dims[b], tc[b]));
+                let at = |k: usize| {
+                    let mut j = i;
+                    j[a] = k;
+                    self.field.values[self.field.index(j[0], j[1], j[2])] as f64
+                };
+                at((i[a] + 1).min(dims[a] - 1)) - at(i[a].saturating_sub(1))
+            } else {
+                let (mut hi, mut lo) = (tc, tc);
+                hi[a] += h;
+                lo[a] -= h;
+                self.scalar(hi) - self.scalar(lo)
+            };
+            diff / (2.0 * ext[a] * h)
         };
         let g = DVec3::new(d(0), d(1), d(2));
         if g.length() < 1e-4 {
