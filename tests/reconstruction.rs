@@ -5,10 +5,13 @@
 //! the same kernels in f64.
 //!
 //! Tolerances, over premultiplied RGBA, bind over the frame and the covered pixels alike:
-//! - post (lit): RMSE <= 2e-3, max <= 0.1, <= 1% of pixels over 2/255 (float32 vs f64 of
-//!   the same kernels on a 16-bit volume; OOP adds its silhouette slices);
-//! - iso: `ISO_TOL` widened to 2% (a sample within float32 rounding of the iso-value may
-//!   hit on one side and miss on the other, and a tricubic sum carries ~1e-7 more rounding).
+//! - post (lit): RMSE <= 5e-4, max <= 0.02, <= 0.1% of pixels over 2/255, as
+//!   tests/ios_reference.rs (float32 vs f64 of the same kernels on a 16-bit volume; measured
+//!   on this matrix: RMSE below 1e-5 and max below 1e-4 on every technique, filter and
+//!   gradient);
+//! - iso: `ISO_TOL` (a sample within float32 rounding of the iso-value may hit on one side
+//!   and miss on the other; measured: no such pixel here);
+//! - effects: `effect_tolerance` (hypertexture under nearest: RMSE 3e-4, max 0.012).
 //!
 //! Deliberate breaks must fail the same bounds: the reference with the wrong B and C, the
 //! reference with central differences where the GPU has Sobel's, on-the-fly where the GPU
@@ -20,8 +23,10 @@ use proptest::prelude::*;
 use voltex::scene::{file, GradientEstimator, Prepared, Reconstruction, Scene};
 use voltex::volume::filter::{cubic_weights, mitchell_netravali};
 
-const POST: Tolerance = Tolerance { rmse: 2e-3, max_abs: 0.1, pct_over: 1.0 };
-const ISO: Tolerance = Tolerance { rmse: 0.01, max_abs: f64::INFINITY, pct_over: 2.0 };
+const POST: Tolerance = Tolerance { rmse: 5e-4, max_abs: 0.02, pct_over: 0.1 };
+const ISO: Tolerance = ISO_TOL;
+/// Pre-integration: the 256^2 table read bilinearly against the exact slab integral.
+const PRE: Tolerance = Tolerance { rmse: 1e-2, max_abs: 0.4, pct_over: 5.0 };
 
 /// The filters: name, scene keys.
 const FILTERS: &[(&str, &str)] = &[
@@ -86,7 +91,7 @@ fn iom_every_filter_and_gradient_matches_the_reference() {
 fn ios_slabs_with_tricubic_and_on_the_fly_match_the_reference() {
     with_gpu(|ctx, sh| {
         for (name, keys) in &FILTERS[2..] {
-            for (class, tol) in [("pre", Tolerance { rmse: 1e-2, max_abs: 0.4, pct_over: 5.0 }), ("multi-iso", ISO)] {
+            for (class, tol) in [("pre", PRE), ("multi-iso", ISO)] {
                 let extra = "[[isos]]\nvalue = 0.4\nfront = [0.8, 0.8, 0.8]\nopacity = 0.7";
                 let s = scene("ios", class, &format!("{keys}\ngradient = \"on-the-fly\"\n{extra}"));
                 eprint!("ios {name} on-the-fly {class}: ");
@@ -212,22 +217,21 @@ proptest! {
 
 /// An effect that re-reads the volume (hypertexture's density stage reads the distance field
 /// through `dist_field`) reads it through the scene's filter, as its twin does: each filter
-/// on IOS post (soft region) and iso (the mixed mode's lit surface) against the reference.
+/// on IOS, its soft region post-classified and pre-integrated, against the reference.
 #[test]
 fn hypertexture_reads_the_volume_through_the_filter() {
     with_gpu(|ctx, sh| {
         for (name, keys) in FILTERS {
-            for (class, surface) in [("post", "false"), ("iso", "true")] {
+            for class in ["post", "pre"] {
                 let text = format!(
                     "technique = \"ios\"\nclassification = \"{class}\"\nsamples = 96\ntf = \"fire\"\niso = 0.5\n{keys}\n\
                      gradient = \"on-the-fly\"\n[dataset]\nkind = \"sphere-dist\"\nsize = 40\ninvert = true\n\
                      [viewport]\nwidth = 64\nheight = 64\n[camera]\nyaw = 30\npitch = 20\n\
-                     [[effects]]\nkind = \"hypertexture\"\ndmf = \"fireball\"\nr_i = 0.59\nr_o = 0.45\nfrequency = 6.0\n\
-                     surface = {surface}\n"
+                     [[effects]]\nkind = \"hypertexture\"\ndmf = \"fireball\"\nr_i = 0.59\nr_o = 0.45\nfrequency = 6.0\n"
                 );
                 let s = file::parse(&text, "hypertexture", None, &[]).unwrap_or_else(|e| panic!("{e}"));
                 eprint!("ios {name} hypertexture {class}: ");
-                check_against_reference(ctx, sh, &s, tolerance(class), 0.05);
+                check_against_reference(ctx, sh, &s, effect_tolerance(class), 0.05);
             }
         }
     });

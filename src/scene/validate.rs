@@ -149,7 +149,9 @@ impl Scene {
                 return Err(invalid(
                     key,
                     format!(
-                        "{x} is outside [0, 1]: Mitchell-Netravali's B and C (Eq 2.5) lie in the unit square                          (B = C = 1/3 their recommendation, B = 1, C = 0 the cubic B-spline, B = 0, C = 0.5                          Catmull-Rom)"
+                        "{x} is outside [0, 1]: Mitchell-Netravali's B and C (Eq 2.5) lie in the unit square \
+                         (B = C = 1/3 their recommendation, B = 1, C = 0 the cubic B-spline, B = 0, C = 0.5 \
+                         Catmull-Rom)"
                     ),
                 ));
             }
@@ -157,7 +159,8 @@ impl Scene {
         if self.reconstruction == Reconstruction::Tricubic {
             // The cubic's 4-voxel support (and its overshoot where C > 0) reaches past what the
             // block ranges and the voxel-mask distance field bound.
-            let why = "the tricubic filter reads 4 voxels a side and can overshoot them, which the trilinear                        bounds of this acceleration do not cover, so it could skip visible samples";
+            let why = "the tricubic filter reads 4 voxels a side and can overshoot them, which the trilinear \
+                       bounds of this acceleration do not cover, so it could skip visible samples";
             if self.accel.skipping == Skipping::Tf {
                 return Err(invalid(
                     "accel.skipping",
