@@ -339,11 +339,14 @@ pub fn write_all(o: &Outcome, name: &str, dir: &Path) -> std::io::Result<Vec<(St
 /// The converged render's reconstruction and gradient where the study fixes them.
 fn converged_filter(s: &super::sweep::Settings) -> String {
     let mut v = Vec::new();
+    // The values as a scene file spells them.
+    let name = |v: toml::Value| v.as_str().unwrap_or_default().to_string();
     if let Some(r) = s.converged_reconstruction {
-        v.push(format!("reconstruction {} (B = C = 1/3 where tricubic)", format!("{r:?}").to_lowercase()));
+        let r = toml::Value::try_from(r).map(name).unwrap_or_default();
+        v.push(format!("reconstruction {r} (B = C = 1/3 where tricubic)"));
     }
     if let Some(g) = s.converged_gradient {
-        v.push(format!("gradient {}", format!("{g:?}").to_lowercase()));
+        v.push(format!("gradient {}", toml::Value::try_from(g).map(name).unwrap_or_default()));
     }
     if v.is_empty() {
         String::new()

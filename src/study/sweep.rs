@@ -617,32 +617,11 @@ pub fn run(
     let configs = study.configurations();
     let mut rows = Vec::new();
     let mut cache = Cache::default();
-    // Configurations already measured, by their overrides less the inert ones: an axis value
-    // with no effect on the frame (`cubic_b` of a trilinear filter) repeats a measured scene.
-    let mut seen: std::collections::HashMap<Vec<String>, usize> = std::collections::HashMap::new();
+    let repeats = repeated_configurations(study, &configs);
     for (i, set) in configs.iter().enumerate() {
         let label = if set.is_empty() { "base".to_string() } else { set.join(" ") };
         progress(i, configs.len(), &label);
-        let repeated = study.scene(set).ok().and_then(|scene| {
-            let inert = crate::scene::inert::inert_keys(&scene);
-            let is_inert = |o: &String| {
-                let key = o.split_once('=').map_or(o.as_str(), |(k, _)| k);
-                inert.iter().find(|x| crate::scene::inert::covers(x.key, key))
-            };
-            let live: Vec<String> = set.iter().filter(|o| is_inert(o).is_none()).cloned().collect();
-            let why: Vec<String> =
-                set.iter().filter_map(|o| is_inert(o).map(|x| format!("{o}: {}", x.reason))).collect();
-            match seen.get(&live) {
-                Some(&k) if !why.is_empty() => {
-                    Some(format!("not applicable: the scene of configuration {k} ({})", why.join("; ")))
-                }
-                Some(_) => None,
-                None => {
-                    seen.insert(live, i);
-                    None
-                }
-            }
-        });
+        let repeated = repeats[i].clone();
         let mut row = match study.scene(set) {
             _ if repeated.is_some() => not_applicable(i, repeated.unwrap_or_default()),
             Err(e) => not_applicable(
@@ -674,6 +653,38 @@ pub fn run(
         validation: ctx.validation_enabled,
     };
     Ok(Outcome { env, settings: study.settings.clone(), rows })
+}
+
+/// For each configuration, why it repeats an earlier one (None: it does not): its overrides
+/// less those that are inert for its scene (`cubic_b` of a trilinear filter, see
+/// `scene::inert`) are an earlier configuration's, so its frame is that one's.
+pub fn repeated_configurations(study: &Study, configs: &[Vec<String>]) -> Vec<Option<String>> {
+    let mut seen: std::collections::HashMap<Vec<String>, usize> = std::collections::HashMap::new();
+    configs
+        .iter()
+        .enumerate()
+        .map(|(i, set)| {
+            let scene = study.scene(set).ok()?;
+            let inert = crate::scene::inert::inert_keys(&scene);
+            let is_inert = |o: &String| {
+                let key = o.split_once('=').map_or(o.as_str(), |(k, _)| k);
+                inert.iter().find(|x| crate::scene::inert::covers(x.key, key))
+            };
+            let live: Vec<String> = set.iter().filter(|o| is_inert(o).is_none()).cloned().collect();
+            let why: Vec<String> =
+                set.iter().filter_map(|o| is_inert(o).map(|x| format!("{o}: {}", x.reason))).collect();
+            match seen.get(&live) {
+                Some(&k) if !why.is_empty() => {
+                    Some(format!("not applicable: the scene of configuration {k} ({})", why.join("; ")))
+                }
+                Some(_) => None,
+                None => {
+                    seen.insert(live, i);
+                    None
+                }
+            }
+        })
+        .collect()
 }
 
 fn not_applicable(index: usize, note: String) -> Row {
@@ -720,6 +731,25 @@ mod tests {
     }
 
     use super::*;
+
+    /// An axis value inert for a configuration repeats an earlier configuration: recorded, not
+    /// measured again; every other configuration is measured.
+    #[test]
+    fn inert_axis_values_repeat_an_earlier_configuration() {
+        let st = Study::parse(
+            "[axes]\nreconstruction = [\"trilinear\", \"tricubic\"]\ncubic_b = [0.5, 1.0]\ncubic_c = [0.0, 0.5]\n",
+            "t",
+            None,
+        )
+        .unwrap();
+        let c = st.configurations();
+        assert_eq!(c.len(), 8);
+        let r = repeated_configurations(&st, &c);
+        // Trilinear: the first of its four B, C pairs is measured; tricubic: all four.
+        assert_eq!(r.iter().filter(|x| x.is_none()).count(), 5, "{r:?}");
+        let note = r.iter().flatten().next().unwrap();
+        assert!(note.contains("the scene of configuration 0") && note.contains("cubic_b"), "{note}");
+    }
 
     #[test]
     fn stats_and_configurations() {
