@@ -101,7 +101,7 @@ fn the_precomputed_form_is_close_to_the_shaders_differences() {
 }
 
 #[test]
-fn a_normal_map_without_precompute_or_a_missing_image_is_refused_by_key() {
+fn a_missing_or_unread_image_is_refused_by_key() {
     let bad = |effect: &str| {
         let text = format!(
             "classification = \"iso\"\n[dataset]\nkind = \"bucky\"\nsize = 16\n[[effects]]\nkind = \"bump-2d\"\n{effect}\n"
@@ -110,10 +110,8 @@ fn a_normal_map_without_precompute_or_a_missing_image_is_refused_by_key() {
         std::fs::write(&p, text).unwrap();
         file::load(&p, &[]).unwrap_err().to_string()
     };
-    let e = bad("map = \"normal\"\npath = \"normals.png\"\nprecompute = false");
-    assert!(e.contains("effects[0].precompute") && e.contains("pre-computed by nature"), "{e}");
     let e = bad("map = \"image\"");
-    assert!(e.contains("effects[0].path"), "{e}");
+    assert!(e.contains("effects[0].path") && e.contains("map = \"image\" or \"normal\" needs `path`"), "{e}");
     let e = bad("map = \"bumps\"\npath = \"rings.png\"");
     assert!(e.contains("effects[0].path"), "{e}");
 }

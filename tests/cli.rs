@@ -214,7 +214,7 @@ fn check_says_what_the_pre_integration_table_size_costs() {
     };
     let sharp = run("spiky");
     assert!(sharp.contains("pre-integration table 256 x 256: bilinear lookups up to"), "{sharp}");
-    assert!(sharp.contains("preint_size = ") || sharp.contains("no table up to 2048"), "{sharp}");
+    assert!(sharp.contains("preint_size = ") || sharp.contains("no table up to 1024"), "{sharp}");
     let smooth = run("ramp");
     assert!(smooth.contains("pre-integration table 256 x 256") && !smooth.contains("preint_size = "), "{smooth}");
 }

@@ -81,7 +81,8 @@ fn iom_jitters_as_ios_does() {
         let b = gpu_render(ctx, sh, &iom, &Prepared::new(&iom).unwrap()).image;
         let e = a.error(&b, VISIBLE);
         eprintln!("jittered IOM against jittered IOS: {e}");
-        assert!(e.rmse < 1e-3, "{e}");
+        // Measured RMSE 1e-5, max 4e-4 (lavapipe): float32 rounding of the two set-ups.
+        assert!(e.rmse < 1e-4 && e.max_abs < 5e-3, "{e}");
         let plain = parse(&spiky(false, "iom", "post"), "iom", None, &[]).unwrap();
         let c = gpu_render(ctx, sh, &plain, &Prepared::new(&plain).unwrap()).image;
         assert!(b.error(&c, VISIBLE).rmse > 1e-3, "IOM's jitter must move its samples");

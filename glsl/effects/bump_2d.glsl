@@ -47,9 +47,13 @@ vec3 bump_2d_tangent_normal(vec2 st) {
 }
 
 vec3 bump_2d_normal(vec3 n, Sample x) {
-    vec2 uv = intermediate_uv(x.p - E.bump_2d.centre, BUMP_2D_AXIS, BUMP_2D_CYLINDER);
+    vec3 d = x.p - E.bump_2d.centre;
+    vec2 uv = intermediate_uv(d, BUMP_2D_AXIS, BUMP_2D_CYLINDER);
     vec3 ts = bump_2d_tangent_normal(uv * vec2(E.bump_2d.tiles_u, E.bump_2d.tiles_v));
     mat3 f = tangent_frame_axis(n, BUMP_2D_AXIS);
-    vec3 m = f * vec3(E.bump_2d.strength * ts.xy, ts.z);
+    // T follows +u for an outward normal, -u for an inward one (a back face, a field high
+    // outside): tangent x is along +u either way.
+    float su = dot(f[0], intermediate_u_dir(d, BUMP_2D_AXIS)) < 0.0 ? -1.0 : 1.0;
+    vec3 m = f * vec3(E.bump_2d.strength * vec2(su * ts.x, ts.y), ts.z);
     return dot(m, m) > 1e-24 ? normalize(m) : n;
 }

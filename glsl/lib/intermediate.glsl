@@ -9,9 +9,24 @@
 #define INTERMEDIATE_GLSL
 const float INTERMEDIATE_PI = 3.14159265358979;
 
+// A vector in the mapping's (around, along, across) order for pole `axis`, and back (a
+// rotation; twins: to_mapping, from_mapping in src/scene/effects/texture_2d.rs).
+vec3 intermediate_to(vec3 d, int axis) {
+    return axis == 0 ? d.zxy : (axis == 2 ? d.yzx : d);
+}
+vec3 intermediate_from(vec3 r, int axis) {
+    return axis == 0 ? r.yzx : (axis == 2 ? r.zxy : r);
+}
+
+// The direction in which u grows at d (relative to the centre): the azimuth's tangent,
+// (across, 0, -around) in mapping order (twin: intermediate_u_dir).
+vec3 intermediate_u_dir(vec3 d, int axis) {
+    vec3 r = intermediate_to(d, axis);
+    return intermediate_from(vec3(r.z, 0.0, -r.x), axis);
+}
+
 vec2 intermediate_uv(vec3 d, int axis, bool cylinder) {
-    // (around, along, across)
-    vec3 r = axis == 0 ? d.zxy : (axis == 2 ? d.yzx : d);
+    vec3 r = intermediate_to(d, axis);
     float u = atan(r.x, r.z) / (2.0 * INTERMEDIATE_PI) + 0.5;
     if (cylinder) return vec2(u, 0.5 - r.y);
     float len = length(r);

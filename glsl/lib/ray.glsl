@@ -6,6 +6,7 @@
 // by a branch on the uniform: lavapipe (Mesa 22.3) recompiled a fragment shader with such a
 // branch at every submission and kept every copy, 0.75 MB a frame (issue 19).
 #if CAMERA_TEMPLATE
+#include "lib/intermediate.glsl"
 // Forward mapping (thesis Sect. 5.1.1, Eq 5.1-5.3): the pixel is the texel (u, v), S(u, v) its
 // point on the intermediate sphere (Eq 5.7; CAMERA_TEMPLATE 1) or cylinder (Eq 5.10; 2) of
 // radius P.sx about P.eye with pole or axis TEMPLATE_AXIS, the ray its inward normal, so the
@@ -24,14 +25,8 @@ void camera_ray(vec2 frag, vec2 viewport, out vec3 origin, out vec3 dir) {
     float along = 0.5 - uv.y;
 #endif
     // (around, along, across) back to x, y, z.
-    vec3 a = vec3(0.0, along, 0.0);
-#if TEMPLATE_AXIS == 0
-    r = r.yzx;
-    a = a.yzx;
-#elif TEMPLATE_AXIS == 2
-    r = r.zxy;
-    a = a.zxy;
-#endif
+    vec3 a = intermediate_from(vec3(0.0, along, 0.0), TEMPLATE_AXIS);
+    r = intermediate_from(r, TEMPLATE_AXIS);
     origin = P.eye + a + r * P.sx;
     dir = -r;
 }

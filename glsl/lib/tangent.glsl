@@ -6,6 +6,7 @@
 // its transpose).
 #ifndef TANGENT_GLSL
 #define TANGENT_GLSL
+#include "lib/intermediate.glsl"
 mat3 tangent_frame(vec3 n) {
     float len = length(n);
     n = len > 1e-12 ? n / len : vec3(0.0, 1.0, 0.0);
@@ -22,14 +23,7 @@ mat3 tangent_frame(vec3 n) {
 // toward -v of the sphere or cylinder mapping about the same axis (twin:
 // tangent_frame_axis in src/scene/effects/tangent.rs).
 mat3 tangent_frame_axis(vec3 n, int axis) {
-    if (axis == 0) {
-        mat3 f = tangent_frame(n.zxy);
-        return mat3(f[0].yzx, f[1].yzx, f[2].yzx);
-    }
-    if (axis == 2) {
-        mat3 f = tangent_frame(n.yzx);
-        return mat3(f[0].zxy, f[1].zxy, f[2].zxy);
-    }
-    return tangent_frame(n);
+    mat3 f = tangent_frame(intermediate_to(n, axis));
+    return mat3(intermediate_from(f[0], axis), intermediate_from(f[1], axis), intermediate_from(f[2], axis));
 }
 #endif

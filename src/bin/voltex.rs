@@ -328,13 +328,17 @@ fn preint_cost(scene: &voltex::scene::Scene) -> Result<()> {
         e * 255.0
     );
     if e > 2.0 / 255.0 {
-        let better = [512usize, 1024, 2048].into_iter().filter(|&m| m > n).find_map(|m| {
+        // Up to 1024: its check builds a table of 2047 x 2047 (130 MB).
+        let better = [512usize, 1024].into_iter().filter(|&m| m > n).find_map(|m| {
             let e = bilinear_error(&prep.tf, table.ratio, m);
             (e <= 2.0 / 255.0).then_some((m, e))
         });
         match better {
             Some((m, e)) => out!("  preint_size = {m} keeps it at {:.1}/255", e * 255.0),
-            None => out!("  no table up to 2048 x 2048 keeps it under 2/255 at this step; more samples (a smaller step) lower it"),
+            None if n < 1024 => out!(
+                "  no table up to 1024 x 1024 keeps it under 2/255 at this step; more samples (a smaller step) lower it"
+            ),
+            None => {}
         }
     }
     Ok(())

@@ -90,10 +90,15 @@ pub fn slab_exact(tf: &TransferFunction, sf: f64, sb: f64, r: f64, substeps: usi
 
 /// The back's share of a slab's opacity (Lum et al.'s weighted lighting of pre-integrated
 /// slabs, thesis Sect. 3.3.3): with the slab's absorption dA(w) = tau(s(w)) T(w) r dw along
-/// w in [0, 1] (front to back, Eq 3.5), omega = int w dA / int dA, so that lighting the front
-/// with its gradient weighted 1 - omega and the back with its own weighted omega splits the
-/// slab's colour where it absorbs. Numerical like `slab_exact` (split at the TF's
-/// breakpoints, `substeps` midpoint steps a piece); 0.5 where the slab absorbs nothing.
+/// w in [0, 1] (front to back, Eq 3.5), omega = int w dA / int dA, the opacity's first
+/// moment; lighting the front with its gradient weighted 1 - omega and the back with its own
+/// weighted omega splits the slab's light where it absorbs. Lum weights the diffuse term by
+/// the colour's moment (int w c dA) and the specular by the opacity's: the two agree where
+/// the TF's chromaticity is constant across the slab, and this one table serves both here
+/// (GPU and twin alike). Split at the TF's breakpoints into `substeps` steps a piece, each of
+/// constant extinction k, whose moment is exact: T0 (w0 a + (1 - e^-kd (1 + kd)) / k) over a
+/// step [w0, w0 + d] entered with transmittance T0 and of opacity a. 0.5 where the slab
+/// absorbs nothing.
 pub fn slab_back_share(tf: &TransferFunction, sf: f64, sb: f64, r: f64, substeps: usize) -> f64 {
     let mut knots = vec![0.0];
     if sf != sb {
@@ -107,11 +112,20 @@ pub fn slab_back_share(tf: &TransferFunction, sf: f64, sb: f64, r: f64, substeps
         let (w0, w1) = (piece[0], piece[1]);
         let dw = (w1 - w0) / substeps as f64;
         for k in 0..substeps {
-            let w = w0 + (k as f64 + 0.5) * dw;
-            let a = -(-(r * tau(tf.lookup(sf + (sb - sf) * w)[3]) * dw)).exp_m1();
-            let da = transmittance * a;
-            absorbed += da;
-            moment += da * w;
+            let ws = w0 + k as f64 * dw;
+            let kappa = r * tau(tf.lookup(sf + (sb - sf) * (ws + 0.5 * dw))[3]);
+            let x = kappa * dw;
+            let a = -(-x).exp_m1();
+            // The step's own moment about its start, int_0^d u k e^-ku du.
+            let inner = if !x.is_finite() {
+                0.0
+            } else if x < 1e-6 {
+                kappa * dw * dw * (0.5 - x / 3.0)
+            } else {
+                (a - x * (-x).exp()) / kappa
+            };
+            absorbed += transmittance * a;
+            moment += transmittance * (ws * a + inner);
             transmittance *= 1.0 - a;
         }
     }
@@ -122,15 +136,26 @@ pub fn slab_back_share(tf: &TransferFunction, sf: f64, sb: f64, r: f64, substeps
     }
 }
 
-/// The n x n table of `slab_back_share` the GPU reads (R32F, row j = back scalar), four
-/// midpoint steps a TF piece (the reference integrates with sixteen).
+/// Steps a TF piece of `slab_back_share`, for the GPU's table and the reference alike.
+pub const BACK_SHARE_SUBSTEPS: usize = 8;
+
+/// The n x n table of `slab_back_share` the GPU reads (R32F, row j = back scalar), with a
+/// progress bar from 512 (2048 x 2048 takes tens of seconds on 2 cores).
 pub fn back_share_table(tf: &TransferFunction, ratio: f64, n: usize) -> Vec<f32> {
     let n = n.max(2);
     let g = |k| grid(n, k);
-    parallel_rows(n, None, |i, j| [slab_back_share(tf, g(i), g(j), ratio, 4), 0.0, 0.0, 0.0])
-        .into_iter()
-        .map(|e| e[0] as f32)
-        .collect()
+    let bar = (n >= 512).then(|| {
+        let bar = indicatif::ProgressBar::new(n as u64);
+        bar.set_message(format!("pre-integration weights ({n} x {n})"));
+        bar
+    });
+    let rows = parallel_rows(n, bar.as_ref(), |i, j| {
+        [slab_back_share(tf, g(i), g(j), ratio, BACK_SHARE_SUBSTEPS), 0.0, 0.0, 0.0]
+    });
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    rows.into_iter().map(|e| e[0] as f32).collect()
 }
 
 /// Integral functions of Eq 3.6 at the table's grid points: T(s) = int_0^s tau and
@@ -612,8 +637,13 @@ mod tests {
         let tf = TransferFunction::load("ramp").unwrap();
         // A thin uniform slab absorbs evenly along its length.
         assert!((slab_back_share(&tf, 0.5, 0.5, 1e-3, 64) - 0.5).abs() < 1e-3);
-        // An opaque uniform slab absorbs mostly at its front.
-        assert!(slab_back_share(&tf, 0.9, 0.9, 50.0, 64) < 0.1);
+        // An opaque uniform slab absorbs mostly at its front: about 1 / k for extinction k,
+        // whatever the step count (the steps' moments are exact).
+        let k = 50.0 * tau(tf.lookup(0.9)[3]);
+        for steps in [1, 4, 64] {
+            let w = slab_back_share(&tf, 0.9, 0.9, 50.0, steps);
+            assert!((w - 1.0 / k).abs() < 1e-9 + 1e-6 / k, "{steps} steps: {w} against {}", 1.0 / k);
+        }
         // Rising opacity (transparent front): the back absorbs more; falling: the front.
         let up = slab_back_share(&tf, 0.1, 0.9, 1.0, 16);
         let down = slab_back_share(&tf, 0.9, 0.1, 1.0, 16);

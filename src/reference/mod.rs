@@ -431,12 +431,14 @@ impl Setup<'_> {
                         let u = if s.preint_weighted() {
                             // Lum's weighted lighting: each end lit with its own gradient,
                             // weighted by the back's share of the slab's opacity (exact here).
-                            let w = preint::slab_back_share(self.tf, ff.s, fb.s, self.ratio, 16);
+                            let w =
+                                preint::slab_back_share(self.tf, ff.s, fb.s, self.ratio, preint::BACK_SHARE_SUBSTEPS);
                             let uf = self.surface(u, pf, ff.s, self.gradient_at(&ff), v, 1.0, true);
                             let ub = self.surface(u, pb, fb.s, self.gradient_at(&fb), v, 1.0, true);
                             [0, 1, 2, 3].map(|k| uf[k] * (1.0 - w) + ub[k] * w)
                         } else {
-                            let g = if lit { self.gradient_between(&ff, &fb, 0.5, 0.5 * (pf + pb)) } else { DVec3::ZERO };
+                            let g =
+                                if lit { self.gradient_between(&ff, &fb, 0.5, 0.5 * (pf + pb)) } else { DVec3::ZERO };
                             self.surface(u, 0.5 * (pf + pb), 0.5 * (ff.s + fb.s), g, v, 1.0, lit)
                         };
                         if composite([u[0] * u[3], u[1] * u[3], u[2] * u[3], u[3]]) {

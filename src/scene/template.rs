@@ -35,14 +35,9 @@ impl Axis {
         self as u32
     }
 
-    /// An (around, along, across) vector back in x, y, z (the inverse of
-    /// `texture_2d::reorder`'s swizzle).
+    /// An (around, along, across) vector back in x, y, z.
     pub fn from_mapping_space(self, r: DVec3) -> DVec3 {
-        match self {
-            Axis::X => DVec3::new(r.y, r.z, r.x),
-            Axis::Z => DVec3::new(r.z, r.x, r.y),
-            Axis::Y => r,
-        }
+        crate::scene::effects::texture_2d::from_mapping(r, self.name())
     }
 
     pub fn name(self) -> &'static str {

@@ -22,7 +22,7 @@
 //! GLSL: glsl/effects/bump_2d.glsl; the twin samples the same texels.
 
 use super::tangent::tangent_frame_axis;
-use super::texture_2d::{self, intermediate_uv};
+use super::texture_2d::{self, intermediate_u_dir, intermediate_uv};
 use super::{texture, EffectDef, ParamDef, ParamKind, SampleCtx, Stage, TextureData, TextureDecl, Twin, Values};
 use glam::DVec3;
 use std::sync::Arc;
@@ -61,7 +61,8 @@ const PARAMS: &[ParamDef] = &[
         name: "precompute",
         kind: ParamKind::Bool { default: true },
         doc: "height maps: tangent-space normals pre-computed into a texture (Table 5.3's form, one fetch) \
-              instead of central differences in the shader (four fetches)",
+              instead of central differences in the shader (four fetches); a normal map is read as stored either \
+              way",
     },
     ParamDef {
         name: "size",
@@ -143,11 +144,7 @@ fn build_texture(d: &TextureDecl, v: &Values) -> TextureData {
 }
 
 fn check(v: &Values) -> Result<(), (&'static str, String)> {
-    let map = v.choice("map");
-    if map == "normal" && !v.boolean("precompute") {
-        return Err(("precompute", "a normal map is pre-computed by nature: leave `precompute` out".into()));
-    }
-    texture_2d::check_image(v, map != "bumps")
+    texture_2d::check_image(v, v.choice("map") != "bumps", "map", "\"image\" or \"normal\"")
 }
 
 /// The twin of glsl/effects/bump_2d.glsl.
@@ -190,10 +187,13 @@ impl Bump2d {
 
 impl Twin for Bump2d {
     fn normal(&self, n: DVec3, x: &SampleCtx) -> DVec3 {
-        let [u, v] = intermediate_uv(x.p - self.centre, self.axis, self.cylinder);
+        let d = x.p - self.centre;
+        let [u, v] = intermediate_uv(d, self.axis, self.cylinder);
         let ts = self.tangent_normal([u * self.tiles[0], v * self.tiles[1]]);
         let (t, b, nn) = tangent_frame_axis(n, self.axis);
-        let m = t * (self.strength * ts.x) + b * (self.strength * ts.y) + nn * ts.z;
+        // T follows +u for an outward normal, -u for an inward one: tangent x along +u.
+        let su = if t.dot(intermediate_u_dir(d, self.axis)) < 0.0 { -1.0 } else { 1.0 };
+        let m = t * (self.strength * su * ts.x) + b * (self.strength * ts.y) + nn * ts.z;
         if m.length() > 1e-12 {
             m.normalize()
         } else {
@@ -303,5 +303,10 @@ mod tests {
         };
         let d = (m - n).normalize() * e;
         assert!(h(p + d) < h(p - d), "the bumped normal leans toward rising height");
+        // An inward normal (a back face, a field high outside) is bumped by the same slope:
+        // its tilt in the tangent plane is the outward one's, not mirrored in u.
+        let mi = local.normal(-n, &x);
+        let (tilt, tilt_in) = (m - n * m.dot(n), mi - n * mi.dot(n));
+        assert!((tilt / m.dot(n) - tilt_in / -mi.dot(n)).length() < 1e-9, "{tilt} against {tilt_in}");
     }
 }

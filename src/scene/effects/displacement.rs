@@ -135,7 +135,7 @@ fn build_texture(d: &TextureDecl, v: &Values) -> TextureData {
 }
 
 fn check(v: &Values) -> Result<(), (&'static str, String)> {
-    texture_2d::check_image(v, v.choice("map") == "image")?;
+    texture_2d::check_image(v, v.choice("map") == "image", "map", "\"image\"")?;
     super::distance::check_radii(v, "original surface")
 }
 

@@ -27,15 +27,9 @@ pub fn tangent_frame(n: DVec3) -> (DVec3, DVec3, DVec3) {
 /// back (twin of `tangent_frame_axis` in glsl/lib/tangent.glsl). For an outward normal T
 /// points toward +u and B toward -v of the sphere or cylinder mapping about the same axis.
 pub fn tangent_frame_axis(n: DVec3, axis: &str) -> (DVec3, DVec3, DVec3) {
-    // To (around, along, across) and back, as texture_2d::reorder.
-    type Swizzle = fn(DVec3) -> DVec3;
-    let (to, back): (Swizzle, Swizzle) = match axis {
-        "x" => (|d| DVec3::new(d.z, d.x, d.y), |r| DVec3::new(r.y, r.z, r.x)),
-        "z" => (|d| DVec3::new(d.y, d.z, d.x), |r| DVec3::new(r.z, r.x, r.y)),
-        _ => (|d| d, |r| r),
-    };
-    let (t, b, n) = tangent_frame(to(n));
-    (back(t), back(b), back(n))
+    use super::texture_2d::{from_mapping, to_mapping};
+    let (t, b, n) = tangent_frame(to_mapping(n, axis));
+    (from_mapping(t, axis), from_mapping(b, axis), from_mapping(n, axis))
 }
 
 #[cfg(test)]
@@ -64,7 +58,7 @@ mod tests {
                     let [ut, _] = uv(n + t * e);
                     let [_, vb] = uv(n + b * e);
                     let du = (ut - u0 + 0.5).rem_euclid(1.0) - 0.5;
-                    assert!(du > 0.0 || t.length() < 0.5, "{axis} {cylinder}: T against u at {n}");
+                    assert!(du > 0.0, "{axis} {cylinder}: T against u at {n}");
                     assert!(vb - v0 <= 1e-9, "{axis} {cylinder}: B along +v at {n}");
                 }
             }

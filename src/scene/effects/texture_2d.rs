@@ -127,18 +127,19 @@ pub fn build_texture(d: &TextureDecl, v: &Values) -> TextureData {
 }
 
 fn check(v: &Values) -> Result<(), (&'static str, String)> {
-    check_image(v, image(v))
+    check_image(v, image(v), "source", "\"image\"")
 }
 
-/// `path` present, readable and of a bounded size exactly where `image` is chosen.
-pub fn check_image(v: &Values, image: bool) -> Result<(), (&'static str, String)> {
+/// `path` present, readable and of a bounded size exactly where `image` is chosen; `key`
+/// and `choice` name the parameter (and its options) that read an image, for the message.
+pub fn check_image(v: &Values, image: bool, key: &str, choice: &str) -> Result<(), (&'static str, String)> {
     if image {
         if v.path("path").is_none() {
-            return Err(("path", "source = \"image\" needs `path`, an image file relative to the scene".into()));
+            return Err(("path", format!("{key} = {choice} needs `path`, an image file relative to the scene")));
         }
         image_size(v).map_err(|e| ("path", e.to_string()))?;
     } else if v.path("path").is_some() {
-        return Err(("path", "a path is read only with source = \"image\"".into()));
+        return Err(("path", format!("a path is read only with {key} = {choice}")));
     }
     Ok(())
 }
@@ -155,20 +156,37 @@ struct Texture2d {
     strength: f64,
 }
 
-/// (around, along, across) components of d for the chosen axis (twin of the GLSL swizzles).
-fn reorder(d: DVec3, axis: &str) -> (f64, f64, f64) {
+/// d in the mapping's (around, along, across) order for pole `axis` ("x", "y", "z"): a
+/// rotation (twin of intermediate_to in glsl/lib/intermediate.glsl).
+pub fn to_mapping(d: DVec3, axis: &str) -> DVec3 {
     match axis {
-        "x" => (d.z, d.x, d.y),
-        "z" => (d.y, d.z, d.x),
-        _ => (d.x, d.y, d.z),
+        "x" => DVec3::new(d.z, d.x, d.y),
+        "z" => DVec3::new(d.y, d.z, d.x),
+        _ => d,
     }
+}
+
+/// The inverse of `to_mapping` (twin of intermediate_from).
+pub fn from_mapping(r: DVec3, axis: &str) -> DVec3 {
+    match axis {
+        "x" => DVec3::new(r.y, r.z, r.x),
+        "z" => DVec3::new(r.z, r.x, r.y),
+        _ => r,
+    }
+}
+
+/// The direction in which u grows at d (relative to the centre): the azimuth's tangent
+/// (twin of intermediate_u_dir).
+pub fn intermediate_u_dir(d: DVec3, axis: &str) -> DVec3 {
+    let r = to_mapping(d, axis);
+    from_mapping(DVec3::new(r.z, 0.0, -r.x), axis)
 }
 
 /// Backward mapping of d (relative to the surface's centre) onto the intermediate surface:
 /// Eq 5.8 (sphere) or 5.11 (cylinder), twin of glsl/lib/intermediate.glsl; shared with
 /// displacement mapping (Sect. 5.4).
 pub fn intermediate_uv(d: DVec3, axis: &str, cylinder: bool) -> [f64; 2] {
-    let (a, h, b) = reorder(d, axis);
+    let DVec3 { x: a, y: h, z: b } = to_mapping(d, axis);
     let u = a.atan2(b) / (2.0 * PI) + 0.5;
     let v = if cylinder {
         0.5 - h
