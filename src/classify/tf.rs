@@ -69,27 +69,7 @@ impl TransferFunction {
     /// Parse the text format of assets/tf/*.tf: one control point a line,
     /// `scalar r g b a`, all in [0, 1]; `#` starts a comment.
     pub fn parse(name: &str, text: &str) -> Result<Self, TfError> {
-        let mut points = Vec::new();
-        for (ln, line) in text.lines().enumerate() {
-            let line = line.split('#').next().unwrap().trim();
-            if line.is_empty() {
-                continue;
-            }
-            let vals: Result<Vec<f64>, _> = line.split_whitespace().map(str::parse::<f64>).collect();
-            let vals = vals.map_err(|e| TfError(format!("{name}:{}: {e}; expected `scalar r g b a`", ln + 1)))?;
-            if vals.len() != 5 {
-                return Err(TfError(format!(
-                    "{name}:{}: {} numbers; expected 5: `scalar r g b a`",
-                    ln + 1,
-                    vals.len()
-                )));
-            }
-            if let Some(v) = vals.iter().find(|v| !(0.0..=1.0).contains(*v)) {
-                return Err(TfError(format!("{name}:{}: {v} is outside [0, 1]", ln + 1)));
-            }
-            points.push((vals[0], [vals[1], vals[2], vals[3], vals[4]]));
-        }
-        Self::from_points(name, &points)
+        Self::from_points(name, &parse_points(name, text)?)
     }
 
     /// A preset name or a path to a .tf file.
@@ -125,6 +105,48 @@ impl TransferFunction {
     pub fn texels(&self) -> Vec<u8> {
         self.entries.iter().flatten().flat_map(|v| v.to_le_bytes()).collect()
     }
+}
+
+/// The control points of a `.tf` text (`scalar r g b a` a line, `#` comments), in file
+/// order, each value checked to lie in [0, 1]: what `TransferFunction::parse` interpolates,
+/// and what the demo's TF editor edits.
+pub fn parse_points(name: &str, text: &str) -> Result<Vec<(f64, [f64; 4])>, TfError> {
+    let mut points = Vec::new();
+    for (ln, line) in text.lines().enumerate() {
+        let line = line.split('#').next().unwrap().trim();
+        if line.is_empty() {
+            continue;
+        }
+        let vals: Result<Vec<f64>, _> = line.split_whitespace().map(str::parse::<f64>).collect();
+        let vals = vals.map_err(|e| TfError(format!("{name}:{}: {e}; expected `scalar r g b a`", ln + 1)))?;
+        if vals.len() != 5 {
+            return Err(TfError(format!("{name}:{}: {} numbers; expected 5: `scalar r g b a`", ln + 1, vals.len())));
+        }
+        if let Some(v) = vals.iter().find(|v| !(0.0..=1.0).contains(*v)) {
+            return Err(TfError(format!("{name}:{}: {v} is outside [0, 1]", ln + 1)));
+        }
+        points.push((vals[0], [vals[1], vals[2], vals[3], vals[4]]));
+    }
+    Ok(points)
+}
+
+/// The control points of a preset name or a `.tf` file (as `TransferFunction::load` finds it).
+pub fn load_points(spec: &str) -> Result<Vec<(f64, [f64; 4])>, TfError> {
+    if let Some((n, text)) = PRESETS.iter().find(|(n, _)| *n == spec) {
+        return parse_points(n, text);
+    }
+    let text = crate::fsio::read_text(Path::new(spec), "transfer function").map_err(|e| TfError(e.to_string()))?;
+    parse_points(spec, &text)
+}
+
+/// The `.tf` text of control points, which `parse_points` reads back (shortest round-trip
+/// decimal form of each value).
+pub fn points_text(name: &str, points: &[(f64, [f64; 4])]) -> String {
+    let mut out = format!("# {name}: scalar r g b a (voltex .tf)\n");
+    for (s, c) in points {
+        out.push_str(&format!("{s} {} {} {} {}\n", c[0], c[1], c[2], c[3]));
+    }
+    out
 }
 
 /// Associated (opacity-weighted) colour, thesis Eq 2.17: c' = c * alpha.

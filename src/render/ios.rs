@@ -95,6 +95,10 @@ impl IosRenderer {
         &self.pass.shared
     }
 
+    pub fn shared_mut(&mut self) -> &mut Shared {
+        &mut self.pass.shared
+    }
+
     /// The last frame's target and the layout it was left in.
     pub fn output(&self) -> (&crate::vk::Image, vk::ImageLayout) {
         self.pass.output()

@@ -169,6 +169,18 @@ impl Renderer {
         }
     }
 
+    /// Upload a new TF and the tables built from it (`Prepared::with_tf`) into this
+    /// renderer's images, keeping every pipeline: what a TF edit in the demo does. Waits for
+    /// nothing: the caller has collected the frame in flight. Refused (build a new renderer)
+    /// where the TF shapes more than the tables (TF skipping's distance map).
+    pub fn update_tf(&mut self, ctx: &Context, scene: &Scene, prep: &Prepared) -> Result<(), VkError> {
+        match self {
+            Renderer::Ios(r) => r.shared_mut().update_tf(ctx, scene, prep),
+            Renderer::Oop(r) => r.shared_mut().update_tf(ctx, scene, prep),
+            Renderer::Iom(r) => r.shared.update_tf(ctx, scene, prep),
+        }
+    }
+
     pub fn resources(&self) -> &[Resource] {
         match self {
             Renderer::Ios(r) => &r.resources,

@@ -518,6 +518,26 @@ impl Shared {
         self.box_half
     }
 
+    /// Re-upload the tables built from the TF (the TF itself, the pre-integration table) from
+    /// `prep`, into the images made for `scene`'s classification (same sizes): no new image,
+    /// descriptor or pipeline. TF skipping's distance map is built from the TF by a compute
+    /// pass with its own resources: refused there (build a new renderer).
+    pub fn update_tf(&mut self, ctx: &Context, scene: &Scene, prep: &Prepared) -> Result<(), VkError> {
+        if self.skip.is_some() {
+            return Err(VkError::Setup("TF skipping's distance map depends on the TF: build a new renderer".into()));
+        }
+        let specs = table_specs(scene);
+        if specs.len() != self.tables.len() {
+            return Err(VkError::Setup("the scene's tables changed: build a new renderer".into()));
+        }
+        for (spec, table) in specs.iter().zip(&self.tables) {
+            if matches!(spec.name, "transfer function" | "pre-integration table") {
+                table.image.upload(ctx, &table_texels(spec.name, prep))?;
+            }
+        }
+        Ok(())
+    }
+
     /// Write this frame's parameters. Refuses a step ratio the tables were not built for.
     pub fn update(&mut self, scene: &Scene) -> Result<(), VkError> {
         let ratio = scene.step() / self.reference_step;

@@ -69,36 +69,27 @@ impl Prepared {
         Self::from_field(scene, self.volume_name.clone(), self.field.clone())
     }
 
+    /// The TF and the tables built from it again, from the TF `base` (before the scene's
+    /// opacity scale and the effects' changes), everything else kept: what the demo's TF
+    /// editor does, followed by `Renderer::update_tf`.
+    pub fn with_tf(&mut self, scene: &Scene, base: TransferFunction) -> Result<(), PrepareError> {
+        let tf = classified_tf(scene, base)?;
+        let ratio = scene.step() / self.field.reference_step();
+        self.preint = (scene.classification == Classification::Pre)
+            .then(|| PreTable::build(&tf, ratio, scene.preintegration, scene.preint_size as usize));
+        self.tf = tf;
+        Ok(())
+    }
+
     fn from_field(scene: &Scene, volume_name: String, field: Field) -> Result<Self, PrepareError> {
         let normals = scene.needs_gradient().then(|| gradient::normals(&field));
-        let mut tf = TransferFunction::load(&scene.tf)?;
-        tf.scale_opacity(scene.tf_opacity);
-        // Effects that change the TF (lumpy fire's post-DMF opacity, Eq 4.14).
-        for a in effects::active(scene) {
-            (a.def.transfer)(&a.base, &mut tf);
-        }
+        let tf = classified_tf(scene, TransferFunction::load(&scene.tf)?)?;
         let ratio = scene.step() / field.reference_step();
         let preint = (scene.classification == Classification::Pre)
             .then(|| PreTable::build(&tf, ratio, scene.preintegration, scene.preint_size as usize));
         let iso_tables = (scene.classification == Classification::MultiIso && scene.multi_iso == MultiIsoLookup::Table)
             .then(|| IsoTables::build(&scene.sorted_isos_f32(), crate::classify::tf::TF_SIZE));
         let leap_level = scene.leap_level();
-        if scene.accel.leaping == Leaping::Distance && scene.classification == Classification::Post {
-            // Below the effect's level its density is 0: leaping skips only transparent
-            // samples if the TF is transparent there.
-            let a0 = tf.lookup(0.0)[3];
-            if a0 > 0.0 {
-                return Err(Invalid {
-                    key: "accel.leaping".into(),
-                    message: format!(
-                        "the effect's density is 0 outside its region, which the TF `{}` makes visible (alpha {a0:.3} \
-                         at 0): leaping would skip visible samples; use a TF transparent at 0 or leaping = \"off\"",
-                        scene.tf
-                    ),
-                }
-                .into());
-            }
-        }
         let leap_distance = (scene.accel.leaping == Leaping::Distance).then(|| {
             let level = leap_level.unwrap_or(scene.iso) as f32;
             let mask: Vec<bool> = field.values.iter().map(|v| *v >= level).collect();
@@ -127,6 +118,34 @@ impl Prepared {
             effect_textures,
         })
     }
+}
+
+/// The TF the renderers sample from the scene's TF `base`: its opacity scale, then the
+/// effects' changes (lumpy fire's post-DMF opacity, Eq 4.14); refused where leaping would
+/// skip samples this TF makes visible.
+fn classified_tf(scene: &Scene, base: TransferFunction) -> Result<TransferFunction, PrepareError> {
+    let mut tf = base;
+    tf.scale_opacity(scene.tf_opacity);
+    for a in effects::active(scene) {
+        (a.def.transfer)(&a.base, &mut tf);
+    }
+    if scene.accel.leaping == Leaping::Distance && scene.classification == Classification::Post {
+        // Below the effect's level its density is 0: leaping skips only transparent
+        // samples if the TF is transparent there.
+        let a0 = tf.lookup(0.0)[3];
+        if a0 > 0.0 {
+            return Err(Invalid {
+                key: "accel.leaping".into(),
+                message: format!(
+                    "the effect's density is 0 outside its region, which the TF `{}` makes visible (alpha {a0:.3} \
+                     at 0): leaping would skip visible samples; use a TF transparent at 0 or leaping = \"off\"",
+                    scene.tf
+                ),
+            }
+            .into());
+        }
+    }
+    Ok(tf)
 }
 
 /// Every value of `field` finite, or an error naming the dataset, the conversion and the
