@@ -1,12 +1,18 @@
 //! The windowed demo (`voltex-demo`): explore a volume live with the thesis's interactive
 //! controls (Sect. 3.4, Fig 3.18), switch techniques, and watch their GPU time.
 //!
-//! `controls`, `clock` (the scene time a scene with effects plays) and `stats` are plain logic (tested without a window); `app` is the winit
-//! event loop over the same renderers as `voltex render`.
+//! `controls`, `clock` (the scene time a scene with effects plays), `stats`, `cost` (the
+//! panel's plots), `choices` (the scene choices as data), `tf_edit` (the TF editor's model)
+//! and `budget` (the interactive frame-rate levels) are plain logic, tested without a
+//! window; `app` is the winit event loop over the same renderers as `voltex render`.
 
 pub mod app;
+pub mod budget;
+pub mod choices;
 pub mod clock;
 pub mod controls;
+pub mod cost;
 pub mod stats;
+pub mod tf_edit;
 
 pub use app::{run, DemoError, Options, Report};

@@ -12,7 +12,7 @@ pub struct Rolling {
 }
 
 /// A pass's kind: its name without the pass number ("main 3" -> "main").
-fn kind(name: &str) -> &str {
+pub(crate) fn kind(name: &str) -> &str {
     name.trim_end_matches(|c: char| c.is_ascii_digit() || c == ' ')
 }
 
