@@ -6,8 +6,12 @@
 //!
 //! The cost model is the one the thesis's timings follow for a ray caster (Sect. 3.4: time
 //! grows with the pixels covered times the samples a ray takes): a level's cost relative to
-//! full quality is `scale^2 / samples_divisor`. A measured frame at level L predicts every
-//! other level's time by the ratio of their costs.
+//! full quality is `scale^2 / samples_divisor`. Each level remembers its own time, the
+//! median of its last three frames (one frame in a few takes twice as long on a loaded
+//! machine, and one such frame must not send the level down for good); a level not measured yet is predicted from the level just measured
+//! by the ratio of their costs. Remembered times matter because lavapipe's time is not
+//! linear in that cost: on the CT, 256^2 x 128 samples took 3x the time of 192^2 x 128,
+//! not 1.8x, and a prediction from the cheaper level alone flips between the two.
 
 /// One quality level: the image scaled by `scale` in each direction, the samples divided by
 /// `samples_div`.
@@ -45,17 +49,22 @@ pub const LEVELS: [Level; 6] = [
 /// does not flip between two neighbours from frame to frame.
 const HYSTERESIS: f64 = 0.8;
 
+/// Frame times a level remembers (their median is its time).
+const KEPT: usize = 3;
+
 #[derive(Clone, Debug, PartialEq)]
 pub struct Budget {
     /// The frame-time budget while interacting, ms.
     pub target_ms: f64,
     /// The level interactive frames use now (index into LEVELS).
     level: usize,
+    /// Each level's last measured frame times, ms (at most `KEPT`).
+    measured: [Vec<f64>; LEVELS.len()],
 }
 
 impl Budget {
     pub fn new(target_ms: f64) -> Self {
-        Self { target_ms, level: 0 }
+        Self { target_ms, level: 0, measured: Default::default() }
     }
 
     /// The level the next interactive frame uses.
@@ -63,17 +72,29 @@ impl Budget {
         self.level
     }
 
+    /// Forget the measured times (the scene changed, so the costs did), keeping the level.
+    pub fn forget(&mut self) {
+        self.measured = Default::default();
+    }
+
     /// An interactive frame rendered at `level` took `ms`: the level for the next one, the
-    /// finest whose predicted time fits the budget (the coarsest when none does). A
-    /// non-finite or non-positive time tells nothing and keeps the level.
+    /// finest whose time (remembered, or predicted from this frame) fits the budget; the
+    /// coarsest when none does. A non-finite or non-positive time tells nothing and keeps
+    /// the level.
     pub fn measured(&mut self, level: usize, ms: f64) -> usize {
         let Some(at) = LEVELS.get(level) else { return self.level };
         if !(ms.is_finite() && ms > 0.0) {
             return self.level;
         }
-        let per_cost = ms / at.cost();
+        let kept = &mut self.measured[level];
+        kept.push(ms);
+        if kept.len() > KEPT {
+            kept.remove(0);
+        }
+        let time = |i: usize| super::cost::median(&self.measured[i]);
+        let per_cost = time(level).unwrap_or(ms) / at.cost();
         let fits = |i: usize| {
-            let predicted = per_cost * LEVELS[i].cost();
+            let predicted = time(i).unwrap_or(per_cost * LEVELS[i].cost());
             let bar = if i < level { self.target_ms * HYSTERESIS } else { self.target_ms };
             predicted <= bar
         };
@@ -100,10 +121,12 @@ mod tests {
         assert_eq!(b.level(), 2);
         // At level 2, 75 ms measured: level 1 would take 169 ms, stay.
         assert_eq!(b.measured(2, 75.0), 2);
-        // Much faster now (a smaller part of the volume in view): 30 ms at level 2 predicts
-        // 67.5 ms at level 1, under 80 (the hysteresis bar): finer.
+        // One fast frame (30 ms): the median of 75 and 30, 52.5 ms, predicts level 1 at 118
+        // ms, over the bar of 80; two of three fast: 30 ms predicts 67.5 ms, finer.
+        assert_eq!(b.measured(2, 30.0), 2);
         assert_eq!(b.measured(2, 30.0), 1);
-        // 38 ms at level 2 would predict 85.5 ms at level 1: over the bar, so no flip up.
+        // A fresh budget: 38 ms at level 2 predicts 85.5 ms at level 1, over the bar (no
+        // flip up), while 100 ms is the budget going down: level 2 stays.
         let mut c = Budget::new(100.0);
         assert_eq!(c.measured(2, 38.0), 2);
     }
@@ -112,11 +135,28 @@ mod tests {
     fn nothing_fits_means_the_coarsest_and_fast_means_full() {
         let mut b = Budget::new(100.0);
         assert_eq!(b.measured(0, 10_000.0), LEVELS.len() - 1);
-        assert_eq!(b.measured(LEVELS.len() - 1, 1.0), 0);
+        let mut f = Budget::new(100.0);
+        assert_eq!(f.measured(LEVELS.len() - 1, 1.0), 0);
         // Bad measurements keep the level.
-        assert_eq!(b.measured(0, f64::NAN), 0);
-        assert_eq!(b.measured(0, -1.0), 0);
-        assert_eq!(b.measured(99, 1000.0), 0);
+        assert_eq!(f.measured(0, f64::NAN), 0);
+        assert_eq!(f.measured(0, -1.0), 0);
+        assert_eq!(f.measured(99, 1000.0), 0);
+    }
+
+    #[test]
+    fn a_level_measured_too_slow_is_not_predicted_back_from_a_cheaper_one() {
+        // What lavapipe did on the CT: 110 ms at level 3, 36 ms at level 4. From level 4
+        // alone, level 3 would be predicted at 64 ms and tried again.
+        let mut b = Budget::new(100.0);
+        assert_eq!(b.measured(3, 110.0), 4);
+        assert_eq!(b.measured(4, 36.0), 4, "level 3 took 110 ms: stay");
+        assert_eq!(b.measured(4, 36.0), 4);
+        // One slow frame in three does not send it down.
+        assert_eq!(b.measured(4, 142.0), 4);
+        assert_eq!(b.measured(4, 150.0), 5, "two of three slow do");
+        // Forgotten (the scene changed), the prediction decides again.
+        b.forget();
+        assert_eq!(b.measured(4, 36.0), 3);
     }
 
     #[test]
