@@ -42,7 +42,7 @@ impl TfPoints {
     pub fn colour_at(&self, s: f64) -> [f64; 4] {
         let p = &self.points;
         match p.iter().position(|q| q.0 >= s) {
-            None => p[p.len() - 1].1,
+            None => p.last().map_or([0.0; 4], |q| q.1),
             Some(0) => p[0].1,
             Some(k) => {
                 let (a, b) = (p[k - 1], p[k]);
