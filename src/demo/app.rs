@@ -338,7 +338,7 @@ impl App {
         self.in_flight = true;
         let (target, layout) = renderer.output();
         let bg = self.scene.background.map(|c| c as f32);
-        match presenter.present(&gpu.ctx, target, layout, bg, shot.is_some())? {
+        match presenter.present(&gpu.ctx, target, layout, bg, shot.is_some(), None)? {
             Presented::Skipped => return Ok(()),
             Presented::Shown { capture } => {
                 if let (Some(path), Some((w, h, rgba))) = (shot, capture) {

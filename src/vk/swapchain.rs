@@ -2,6 +2,10 @@
 //! offscreen target (the same path as `voltex render`), and presenting is one blit of that
 //! target into the acquired swapchain image, letterboxed to keep the aspect ratio.
 //!
+//! An overlay (the demo's panel) can be drawn over the blitted image before it is presented:
+//! `present` then begins dynamic rendering on the swapchain image (load, store; no render
+//! pass) and hands the command buffer to the caller's recorder.
+//!
 //! Recreated on resize (the caller says so) and whenever acquire or present reports it
 //! out of date; a minimised window (zero extent) presents nothing until it is restored.
 
@@ -25,6 +29,9 @@ pub struct Presenter {
     surface: vk::SurfaceKHR,
     swapchain: vk::SwapchainKHR,
     images: Vec<vk::Image>,
+    /// One colour view per swapchain image, for the overlay (empty when the surface's
+    /// images cannot be colour attachments).
+    views: Vec<vk::ImageView>,
     pub format: vk::Format,
     pub extent: vk::Extent2D,
     can_capture: bool,
@@ -47,6 +54,13 @@ const BLITTED: State =
     (vk::PipelineStageFlags2::BLIT, vk::AccessFlags2::TRANSFER_WRITE, vk::ImageLayout::TRANSFER_DST_OPTIMAL);
 const COPY_SOURCE: State =
     (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_READ, vk::ImageLayout::TRANSFER_SRC_OPTIMAL);
+const DRAWN: State = (
+    vk::PipelineStageFlags2::COLOR_ATTACHMENT_OUTPUT,
+    vk::AccessFlags2::from_raw(
+        vk::AccessFlags2::COLOR_ATTACHMENT_WRITE.as_raw() | vk::AccessFlags2::COLOR_ATTACHMENT_READ.as_raw(),
+    ),
+    vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL,
+);
 const PRESENTABLE: State = (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE, vk::ImageLayout::PRESENT_SRC_KHR);
 
 /// Swapchain formats the blit can write without an sRGB re-encoding, so the window shows
@@ -108,6 +122,7 @@ impl Presenter {
             surface,
             swapchain: vk::SwapchainKHR::null(),
             images: Vec::new(),
+            views: Vec::new(),
             format: vk::Format::UNDEFINED,
             extent: vk::Extent2D::default(),
             can_capture: false,
@@ -166,7 +181,11 @@ impl Presenter {
                 return Err(VkError::Setup("the surface's images cannot be blitted to (no TRANSFER_DST)".into()));
             }
             self.can_capture = caps.supported_usage_flags.contains(vk::ImageUsageFlags::TRANSFER_SRC);
-            let usage = if self.can_capture { needed | vk::ImageUsageFlags::TRANSFER_SRC } else { needed };
+            let mut usage = if self.can_capture { needed | vk::ImageUsageFlags::TRANSFER_SRC } else { needed };
+            let can_draw = caps.supported_usage_flags.contains(vk::ImageUsageFlags::COLOR_ATTACHMENT);
+            if can_draw {
+                usage |= vk::ImageUsageFlags::COLOR_ATTACHMENT;
+            }
             let mut count = caps.min_image_count + 1;
             if caps.max_image_count > 0 {
                 count = count.min(caps.max_image_count);
@@ -192,6 +211,19 @@ impl Presenter {
                 self.swapchain_fn.destroy_swapchain(old, None);
             }
             self.images = self.swapchain_fn.get_swapchain_images(self.swapchain)?;
+            for v in self.views.drain(..) {
+                ctx.device.destroy_image_view(v, None);
+            }
+            if can_draw {
+                for &image in &self.images {
+                    let info = vk::ImageViewCreateInfo::default()
+                        .image(image)
+                        .view_type(vk::ImageViewType::TYPE_2D)
+                        .format(chosen.format)
+                        .subresource_range(color_range());
+                    self.views.push(ctx.device.create_image_view(&info, None)?);
+                }
+            }
             for s in self.blitted.drain(..) {
                 ctx.device.destroy_semaphore(s, None);
             }
@@ -205,9 +237,16 @@ impl Presenter {
         Ok(())
     }
 
+    /// Whether `present` can draw an overlay (the swapchain images are colour attachments).
+    pub fn can_overlay(&self) -> bool {
+        !self.views.is_empty()
+    }
+
     /// Blit `source` (in `layout`, left there afterwards) into the next swapchain image,
-    /// letterboxed over `background`, and present it. With `capture`, the presented image is
-    /// copied back and returned as RGBA8 (waits for the blit).
+    /// letterboxed over `background`, draw `overlay` over it (if any, inside dynamic
+    /// rendering on the swapchain image, given the command buffer and the image's extent),
+    /// and present it. With `capture`, the presented image (overlay included) is copied back
+    /// and returned as RGBA8 (waits for the blit).
     pub fn present(
         &mut self,
         ctx: &Context,
@@ -215,6 +254,7 @@ impl Presenter {
         layout: vk::ImageLayout,
         background: [f32; 3],
         capture: bool,
+        overlay: Option<&mut dyn FnMut(vk::CommandBuffer, vk::Extent2D) -> Result<(), VkError>>,
     ) -> Result<Presented, VkError> {
         if self.stale {
             self.recreate(ctx)?;
@@ -300,9 +340,31 @@ impl Presenter {
                 (vk::PipelineStageFlags2::ALL_COMMANDS, vk::AccessFlags2::NONE, layout),
             );
             let (w, h) = (self.extent.width, self.extent.height);
+            let mut drawn = BLITTED;
+            if let (Some(record), Some(&view)) = (overlay, self.views.get(index as usize)) {
+                barrier(ctx, cmd, image, BLITTED, DRAWN);
+                let attachments = [vk::RenderingAttachmentInfo::default()
+                    .image_view(view)
+                    .image_layout(vk::ImageLayout::COLOR_ATTACHMENT_OPTIMAL)
+                    .load_op(vk::AttachmentLoadOp::LOAD)
+                    .store_op(vk::AttachmentStoreOp::STORE)];
+                let info = vk::RenderingInfo::default()
+                    .render_area(vk::Rect2D { offset: vk::Offset2D::default(), extent: self.extent })
+                    .layer_count(1)
+                    .color_attachments(&attachments);
+                ctx.device.cmd_begin_rendering(cmd, &info);
+                let recorded = record(cmd, self.extent);
+                ctx.device.cmd_end_rendering(cmd);
+                if let Err(e) = recorded {
+                    // Nothing was submitted: the command buffer is re-begun at the next present.
+                    let _ = ctx.device.end_command_buffer(cmd);
+                    return Err(e);
+                }
+                drawn = DRAWN;
+            }
             let mut readback = None;
             if capture && self.can_capture {
-                barrier(ctx, cmd, image, BLITTED, COPY_SOURCE);
+                barrier(ctx, cmd, image, drawn, COPY_SOURCE);
                 // Guarded: an error before the submission completes releases it.
                 let buf = ctx.guard(Buffer::new(
                     ctx,
@@ -327,7 +389,7 @@ impl Presenter {
                 barrier(ctx, cmd, image, (COPY_SOURCE.0, vk::AccessFlags2::NONE, COPY_SOURCE.2), PRESENTABLE);
                 readback = Some(buf);
             } else {
-                barrier(ctx, cmd, image, BLITTED, PRESENTABLE);
+                barrier(ctx, cmd, image, drawn, PRESENTABLE);
             }
             ctx.device.end_command_buffer(cmd)?;
             let waits = [vk::SemaphoreSubmitInfo::default()
@@ -378,6 +440,9 @@ impl Presenter {
         // SAFETY: the device is idle; every handle belongs to this presenter.
         unsafe {
             let _ = ctx.device.device_wait_idle();
+            for v in self.views {
+                ctx.device.destroy_image_view(v, None);
+            }
             for s in self.blitted {
                 ctx.device.destroy_semaphore(s, None);
             }
