@@ -219,3 +219,110 @@ fn help_lists_the_controls() {
         assert!(readme.contains(line.trim()), "README.md lacks the control `{}`", line.trim());
     }
 }
+
+/// A scripted session with the panel (issue #22): the panel opens, a TF point is moved (the
+/// TF's tables re-uploaded in place, no new renderer), the technique and an effect
+/// parameter change through the panel's own calls, the view is dragged (interactive quality,
+/// then full quality once released), the scene is saved and the panel hidden; validation on,
+/// 0 errors. The saved scene (with its edited TF beside it) renders with `voltex render` to
+/// the same image as the demo's last, full-quality frame, and the edited TF is in it: the
+/// same scene with the preset TF renders differently.
+#[test]
+fn a_scripted_panel_session_saves_a_scene_voltex_render_reproduces() {
+    let x = Xvfb::start();
+    let shot = tmp("panel-session.png");
+    let saved = tmp("panel-session.toml");
+    let panel_shot = tmp("panel-open.png");
+    let keys = [
+        "1:g",
+        "2:tf-move=2/0.3/0.9",
+        "4:set=technique/oop",
+        "6:e",
+        "8:param=0/strength/0.25",
+        "10:drag=40/0",
+        "11:drag=40/0",
+        "12:drag=40/0",
+        "13:s",
+        "14:release",
+        "17:save-scene",
+        "18:g",
+    ]
+    .join(",");
+    let size = ["--set", "viewport.width=160", "--set", "viewport.height=160", "--set", "samples=64"];
+    let mut args = vec!["--frames", "22", "--keys", &keys, "--validation", "on", "--interactive-ms", "1"];
+    args.extend(["--screenshot", shot.to_str().unwrap(), "--save-scene", saved.to_str().unwrap()]);
+    args.extend(size);
+    let dir = shot.parent().unwrap().to_path_buf();
+    let (ok, text) = demo_in(&x, &args, &dir);
+    assert!(ok, "voltex-demo failed:\n{text}");
+    assert!(text.contains("22 frames presented") && text.contains("validation: 0 errors"), "{text}");
+    for what in [
+        "panel shown",
+        "tf-move=2/0.3/0.9",
+        "technique oop",
+        "effect depth-cue",
+        "depth-cue.strength 0/strength/0.25",
+        "panel hidden",
+    ] {
+        assert!(text.contains(what), "the demo never said `{what}`:\n{text}");
+    }
+    // The TF edit re-uploaded the tables: 1 TF update in place, and the rebuilds are the
+    // technique and the effect (its parameter is a uniform: no rebuild).
+    assert!(text.contains("2 renderer rebuilds, 1 TF updates in place"), "{text}");
+    // The drag switched to an interactive level (a 1 ms budget: the coarsest) and back.
+    assert!(text.contains("quality: interactive level"), "{text}");
+    let back = text.find("quality: full").expect("back to full quality after the release");
+    assert!(back > text.find("quality: interactive level").unwrap(), "{text}");
+    // The screenshot taken while dragging (frame 13, `s`) with the panel open is in the
+    // folder the demo ran in; it shows the panel.
+    let dragged = dir.join("voltex-demo-0.png");
+    assert!(text.contains("interactive level"), "{text}");
+    std::fs::rename(&dragged, &panel_shot).unwrap();
+    let (_, _, px) = rgb(&panel_shot);
+    // egui's window fill is a neutral dark grey; the scene's background is black and the
+    // volume coloured: most of the top-left corner is the panel.
+    let (w, _, _) = rgb(&panel_shot);
+    let corner: Vec<&[u8]> =
+        (0..100).flat_map(|y| (0..100).map(move |x| (y * w + x) as usize * 3)).map(|i| &px[i..i + 3]).collect();
+    let grey = corner.iter().filter(|p| p[0] == p[1] && p[1] == p[2] && (15..=80).contains(&p[0])).count();
+    assert!(grey * 10 > corner.len() * 4, "the panel is not in the screenshot: {grey} of {} grey", corner.len());
+    // The saved scene names the edited TF beside it, and reproduces the last frame.
+    let toml = std::fs::read_to_string(&saved).unwrap();
+    assert!(toml.contains("panel-session.tf"), "{toml}");
+    assert!(toml.contains("technique = \"oop\"") && toml.contains("strength = 0.25"), "{toml}");
+    let png = tmp("panel-session-render.png");
+    let out = Command::new(env!("CARGO_BIN_EXE_voltex"))
+        .args(["render", saved.to_str().unwrap(), "-o", png.to_str().unwrap(), "--validation", "on"])
+        .env("XDG_RUNTIME_DIR", "/tmp")
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}\n{toml}", String::from_utf8_lossy(&out.stderr));
+    let demo_img = rgb(&shot);
+    assert_same_8bit("saved scene", &demo_img, &rgb(&png));
+    // Without the edit (the preset the scene started from) the image differs: the saved TF
+    // carries the edit.
+    let preset = tmp("panel-session-preset.png");
+    let out = Command::new(env!("CARGO_BIN_EXE_voltex"))
+        .args(["render", saved.to_str().unwrap(), "-o", preset.to_str().unwrap(), "--set", "tf=hydrogen"])
+        .env("XDG_RUNTIME_DIR", "/tmp")
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let other = rgb(&preset);
+    let differ = demo_img.2.iter().zip(&other.2).filter(|(a, b)| a.abs_diff(**b) > 2).count();
+    assert!(differ > 100, "the TF edit changed nothing visible ({differ} channel values differ)");
+}
+
+/// `demo` in folder `dir` (where `s` writes its screenshots).
+fn demo_in(x: &Xvfb, args: &[&str], dir: &Path) -> (bool, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_voltex-demo"))
+        .args(args)
+        .current_dir(dir)
+        .env("DISPLAY", &x.display)
+        .env_remove("WAYLAND_DISPLAY")
+        .env("XDG_RUNTIME_DIR", std::env::var("XDG_RUNTIME_DIR").unwrap_or_else(|_| "/tmp".into()))
+        .output()
+        .expect("run voltex-demo");
+    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    (out.status.success(), text)
+}

@@ -45,6 +45,17 @@ struct Cli {
     /// Vulkan device: index or name substring from `voltex devices`.
     #[arg(long, env = "VOLTEX_DEVICE")]
     device: Option<String>,
+    /// Frame-time budget while the view is dragged, ms: frames render smaller and with fewer
+    /// samples to fit it, and at full quality again when the input stops.
+    #[arg(long, default_value_t = 100.0, value_name = "MS")]
+    interactive_ms: f64,
+    /// Where the panel's `save scene` (and `p`) write the scene TOML; an edited TF goes
+    /// beside it as a .tf file. Default: voltex-demo-scene.toml in the current folder.
+    #[arg(long, value_name = "TOML")]
+    save_scene: Option<PathBuf>,
+    /// Open with the panel shown (`g` toggles it).
+    #[arg(long)]
+    panel: bool,
     /// Khronos validation layer.
     #[arg(long, value_enum, default_value = "auto")]
     validation: ValidationArg,
@@ -65,6 +76,9 @@ fn main() -> ExitCode {
         if !(cli.print_every.is_finite() && cli.print_every > 0.0) {
             anyhow::bail!("--print-every {}: must be a positive number of seconds", cli.print_every);
         }
+        if !(cli.interactive_ms.is_finite() && cli.interactive_ms > 0.0) {
+            anyhow::bail!("--interactive-ms {}: must be a positive number of milliseconds", cli.interactive_ms);
+        }
         if cli.frames == Some(0) {
             anyhow::bail!("--frames 0: give at least 1 frame, or leave it out to run until closed");
         }
@@ -80,14 +94,27 @@ fn main() -> ExitCode {
             screenshot: cli.screenshot.clone(),
             keys,
             print_every: Duration::from_secs_f64(cli.print_every),
+            interactive_ms: cli.interactive_ms,
+            save_scene: cli.save_scene.clone(),
+            panel: cli.panel,
         })?)
     })();
     match result {
         Ok(r) => {
             println!(
-                "voltex-demo: {} frames presented, {} renderer rebuilds, validation: {} errors, {} warnings",
-                r.frames, r.rebuilds, r.validation_errors, r.validation_warnings
+                "voltex-demo: {} frames presented, {} renderer rebuilds, {} TF updates in place, validation: {} errors, {} warnings",
+                r.frames, r.rebuilds, r.tf_updates, r.validation_errors, r.validation_warnings
             );
+            if r.interactive_frames > 0 {
+                let mut v = r.interactive_intervals.clone();
+                v.sort_by(f64::total_cmp);
+                let med = v.get(v.len() / 2).copied().unwrap_or(f64::NAN);
+                println!(
+                    "voltex-demo: {} interactive frames, median interval {med:.1} ms ({:.1} frames a second)",
+                    r.interactive_frames,
+                    1000.0 / med
+                );
+            }
             if r.non_finite_frames > 0 {
                 eprintln!("voltex-demo: {} frames held NaN or infinite values", r.non_finite_frames);
                 return ExitCode::FAILURE;

@@ -11,10 +11,25 @@
 //! new one works). A scene with effects plays its time on the demo's clock (`clock.rs`,
 //! thesis Sect. 4.4): each frame sets the scene time, which reaches the renderer as uniforms
 //! only (the effects' keys interpolated at it), never as a rebuild.
+//!
+//! The panel (`g`): egui laid out by `panel.rs` over the demo's state, drawn by `overlay.rs`
+//! into the swapchain image after the blit; hidden, nothing of it is recorded and the
+//! presented image is the blit alone, as `voltex render` writes it. What the panel asks for
+//! goes through the same path as the keys. A TF edit rebuilds the TF's tables in the
+//! renderer (`Renderer::update_tf`), never its pipelines.
+//!
+//! While the view is dragged (or a TF point held), frames render at a cheaper level chosen by
+//! `budget.rs` to fit `--interactive-ms`, with a second renderer built for that level and
+//! blitted scaled; when the input stops, the full-quality renderer presents again.
 
+use super::budget::{self, Budget, LEVELS};
 use super::clock::Clock;
 use super::controls::{self, Command, Outcome};
+use super::cost::{History, Sample};
+use super::overlay::{Overlay, OverlayError};
+use super::panel::{Action, Panel, View};
 use super::stats::Rolling;
+use super::tf_edit::{self, TfPoints};
 use crate::render::Renderer;
 use crate::scene::{file, PrepareError, Prepared, Scene};
 use crate::vk::context::MessageCounter;
@@ -22,7 +37,7 @@ use crate::vk::{
     Context, ContextOptions, DeviceChoice, Presented, Presenter, ShaderCompiler, Sources, Validation, VkError,
 };
 use raw_window_handle::{HasDisplayHandle, HasWindowHandle};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 use winit::application::ApplicationHandler;
@@ -53,6 +68,15 @@ pub enum DemoError {
     /// The scene cannot be prepared (validation, loading, the memory budget, the TF).
     #[error(transparent)]
     Scene(#[from] PrepareError),
+    /// The panel's Vulkan side.
+    #[error(transparent)]
+    Overlay(#[from] OverlayError),
+    #[error("writing {}", path.display())]
+    Save {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
     #[error("writing the screenshot {}", path.display())]
     Screenshot {
         path: PathBuf,
@@ -78,6 +102,12 @@ pub struct Options {
     pub keys: Vec<(u64, String)>,
     /// How often to print the live numbers to the terminal.
     pub print_every: Duration,
+    /// The frame-time budget while the view is dragged, ms (`--interactive-ms`).
+    pub interactive_ms: f64,
+    /// Where `save scene` (and `p`) write the scene; its TF goes beside it as `.tf`.
+    pub save_scene: Option<PathBuf>,
+    /// Open with the panel shown.
+    pub panel: bool,
 }
 
 /// What a run did, for the binary's exit status and the smoke test.
@@ -90,6 +120,14 @@ pub struct Report {
     /// Frames whose offscreen target held a NaN or an infinity.
     pub non_finite_frames: u64,
     pub screenshots: Vec<PathBuf>,
+    /// TF changes applied to the renderer's tables in place (no new renderer).
+    pub tf_updates: u32,
+    /// Frames presented at a reduced (interactive) level.
+    pub interactive_frames: u64,
+    /// Wall time between interactive frames, ms (the rate while dragging).
+    pub interactive_intervals: Vec<f64>,
+    /// Where `save scene` wrote the scene.
+    pub saved_scenes: Vec<PathBuf>,
 }
 
 struct Gpu {
@@ -97,16 +135,40 @@ struct Gpu {
     shaders: ShaderCompiler,
     prep: Prepared,
     renderer: Option<Renderer>,
+    /// The renderers of the interactive levels used so far, each built when first needed and
+    /// kept (a switch between two levels must not rebuild), dropped when the scene changes.
+    reduced: Vec<Reduced>,
     presenter: Option<Presenter>,
+    overlay: Option<Overlay>,
+}
+
+/// An interactive level's renderer. Its first frame pays lavapipe's pipeline compilation and
+/// is not a measure of the level's cost: `warm` once that frame has been collected.
+struct Reduced {
+    level: usize,
+    renderer: Renderer,
+    warm: bool,
 }
 
 impl Gpu {
+    /// Destroy the interactive levels' renderers (the scene changed).
+    fn drop_reduced(&mut self) {
+        for r in self.reduced.drain(..) {
+            r.renderer.destroy(&self.ctx);
+        }
+    }
+
     fn shutdown(mut self) -> Arc<MessageCounter> {
         if let Some(r) = self.renderer.take() {
             r.destroy(&self.ctx);
         }
+        self.drop_reduced();
+        // The presenter waits for the device; the panel's buffers go after it.
         if let Some(p) = self.presenter.take() {
             p.destroy(&self.ctx);
+        }
+        if let Some(o) = self.overlay.take() {
+            o.destroy();
         }
         let counter = self.ctx.message_counter();
         drop(self.shaders);
@@ -135,13 +197,68 @@ struct App {
     last_frame: Option<Instant>,
     error: Option<DemoError>,
     counter: Option<Arc<MessageCounter>>,
+    ui: Ui,
+    /// The TF editor's points, and whether they differ from the scene's `tf` file.
+    tf: TfPoints,
+    tf_edited: bool,
+    history: History,
+    status: String,
+    budget: Budget,
+    /// When the view was last dragged (a move with a button held, or a scripted drag).
+    last_input: Option<Instant>,
+    /// A TF point held in the panel: interactive quality as for a drag.
+    tf_held: bool,
+    /// A scripted drag (`--keys` drag=...) holds until a scripted `release`, whatever the
+    /// frames take, so a script's switch down and back does not depend on the wall clock.
+    scripted_hold: bool,
+    /// When the input last stopped (a button released), for the time to full quality.
+    released: Option<Instant>,
+    /// The level the frame in flight was rendered at (0: full quality), if one is in flight.
+    flight_level: usize,
+    /// The level the last presented frame had, and when the previous interactive frame was.
+    presented_level: usize,
+    last_interactive: Option<Instant>,
 }
+
+/// The panel's egui side: its context, its winit input state (made with the window), the
+/// layout's own state, and whether it is shown.
+struct Ui {
+    egui: egui::Context,
+    input: Option<egui_winit::State>,
+    panel: Panel,
+    open: bool,
+    /// The volume's log histogram, under the TF curve.
+    histogram: Vec<f32>,
+}
+
+/// Input counts as stopped this long after the last drag event (then full quality).
+const IDLE_MS: f64 = 250.0;
 
 /// Run the demo until the window closes, `q`, or `--frames`.
 pub fn run(opts: Options) -> Result<Report> {
     let event_loop = EventLoop::new().map_err(DemoError::NoDisplay)?;
     let scene = opts.scene.clone();
+    let tf = TfPoints::load(&scene.tf).map_err(|e| DemoError::Scene(PrepareError::from(e)))?;
     let mut app = App {
+        ui: Ui {
+            egui: egui::Context::default(),
+            input: None,
+            panel: Panel::default(),
+            open: opts.panel,
+            histogram: Vec::new(),
+        },
+        tf,
+        tf_edited: false,
+        history: History::new(120),
+        status: String::new(),
+        budget: Budget::new(opts.interactive_ms),
+        last_input: None,
+        tf_held: false,
+        scripted_hold: false,
+        released: None,
+        flight_level: 0,
+        presented_level: 0,
+        last_interactive: None,
         clock: Clock::new(scene.time),
         last_frame: None,
         initial: scene.clone(),
@@ -208,53 +325,168 @@ impl App {
         println!("device: {}", ctx.info);
         let shaders = crate::render::shader_compiler(Sources::from_env())?;
         let prep = Prepared::new(&self.scene)?;
-        let mut gpu = Gpu { ctx, shaders, prep, renderer: None, presenter: None };
+        self.ui.histogram = tf_edit::log_histogram(&prep.field.values, 128);
+        let mut gpu = Gpu { ctx, shaders, prep, renderer: None, reduced: Vec::new(), presenter: None, overlay: None };
         gpu.renderer = Some(Renderer::new(&gpu.ctx, &gpu.shaders, &self.scene, &gpu.prep)?);
         let size = window.inner_size();
         let handle = window.window_handle().map_err(DemoError::WindowHandle)?.as_raw();
-        gpu.presenter = Some(Presenter::new(&gpu.ctx, display, handle, [size.width, size.height])?);
+        let presenter = Presenter::new(&gpu.ctx, display, handle, [size.width, size.height])?;
+        if presenter.can_overlay() {
+            gpu.overlay = Some(Overlay::new(&gpu.ctx, presenter.format)?);
+        } else if self.ui.open {
+            self.ui.open = false;
+            println!("{}", OverlayError::NotDrawable);
+        }
+        gpu.presenter = Some(presenter);
         self.gpu = Some(gpu);
+        self.ui.input = Some(egui_winit::State::new(
+            self.ui.egui.clone(),
+            egui::ViewportId::ROOT,
+            &window,
+            Some(window.scale_factor() as f32),
+            None,
+            None,
+        ));
         window.request_redraw();
         self.window = Some(window);
         println!("{}", controls::CONTROLS);
         Ok(())
     }
 
+    /// Collect the frame in flight (its numbers into the statistics), if any.
+    fn settle(&mut self) -> Result<()> {
+        if !self.in_flight {
+            return Ok(());
+        }
+        let gpu = self.gpu.as_mut().ok_or(DemoError::NoGpu)?;
+        let level = self.flight_level;
+        let mut warmed = true;
+        let renderer = match level {
+            0 => gpu.renderer.as_mut(),
+            l => gpu.reduced.iter_mut().find(|r| r.level == l).map(|r| {
+                warmed = std::mem::replace(&mut r.warm, true);
+                &mut r.renderer
+            }),
+        };
+        self.in_flight = false;
+        let Some(renderer) = renderer else { return Ok(()) };
+        let frame = renderer.collect(&gpu.ctx)?;
+        if frame.image.data.iter().flatten().any(|v| !v.is_finite()) {
+            self.report.non_finite_frames += 1;
+        }
+        let ms: f64 = frame.passes.iter().map(|p| p.gpu_ms).sum();
+        if level == 0 {
+            self.stats.push(&frame.passes);
+            self.history.push(Sample::new(&frame.passes, frame.sample_counts.as_deref()));
+        } else if warmed && level == self.budget.level().max(1) {
+            // An interactive frame at the level in use (not one left in flight from before a
+            // switch, which would pull the level back): its time picks the next level.
+            let next = self.budget.measured(level, ms);
+            if next != level {
+                println!("[frame {}] interactive level {level} took {ms:.1} ms: level {next} next", self.report.frames);
+            }
+        }
+        Ok(())
+    }
+
     /// A new renderer for `scene`; the old one is kept when this fails.
     fn rebuild(&mut self, scene: &Scene) -> Result<()> {
+        self.settle()?;
         let gpu = self.gpu.as_mut().ok_or(DemoError::NoGpu)?;
-        let prep = if scene.dataset == self.scene.dataset { gpu.prep.rederive(scene)? } else { Prepared::new(scene)? };
+        let mut prep =
+            if scene.dataset == self.scene.dataset { gpu.prep.rederive(scene)? } else { Prepared::new(scene)? };
+        if self.tf_edited {
+            prep.with_tf(scene, self.tf.to_tf())?;
+        }
         let renderer = Renderer::new(&gpu.ctx, &gpu.shaders, scene, &prep)?;
         if let Some(old) = gpu.renderer.replace(renderer) {
             // Waits for its pending frame, whose numbers are dropped with the old settings.
             old.destroy(&gpu.ctx);
         }
-        self.in_flight = false;
+        gpu.drop_reduced();
+        self.budget.forget();
+        if scene.dataset != self.scene.dataset {
+            self.ui.histogram = tf_edit::log_histogram(&prep.field.values, 128);
+        }
         gpu.prep = prep;
         self.report.rebuilds += 1;
         Ok(())
     }
 
-    fn key(&mut self, event_loop: &ActiveEventLoop, name: &str) {
-        match controls::key(&self.scene, &self.initial, name) {
-            Outcome::Ignored => {}
-            Outcome::Refused(m) => println!("{m}"),
-            Outcome::Scene(new, what) => {
-                if controls::needs_rebuild(&self.scene, &new) {
-                    match self.rebuild(&new) {
-                        Ok(()) => {
-                            self.scene = *new;
-                            self.stats.clear();
-                            println!("{what}");
-                        }
-                        // A rebuild fails with a scene or Vulkan error: its message is whole.
-                        Err(e) => println!("{what}: failed, the previous settings stay: {e}"),
+    /// The TF changed (points, preset or opacity scale) for `scene`: its tables again in the
+    /// renderers, no pipeline rebuilt; a full rebuild where the renderer refuses (TF skipping).
+    fn update_tf(&mut self, scene: &Scene) -> Result<()> {
+        self.settle()?;
+        let gpu = self.gpu.as_mut().ok_or(DemoError::NoGpu)?;
+        let mut prep_tf = self.tf.to_tf();
+        prep_tf.name = scene.tf.clone();
+        gpu.prep.with_tf(scene, prep_tf)?;
+        let updated = match gpu.renderer.as_mut() {
+            Some(r) => r.update_tf(&gpu.ctx, scene, &gpu.prep),
+            None => return Err(DemoError::NoGpu),
+        };
+        gpu.drop_reduced();
+        self.budget.forget();
+        match updated {
+            Ok(()) => {
+                self.report.tf_updates += 1;
+                Ok(())
+            }
+            Err(e) => {
+                println!("TF update in place refused ({e}): a new renderer");
+                self.rebuild(scene)
+            }
+        }
+    }
+
+    /// Apply a changed scene (from a key or the panel), validated already.
+    fn apply_scene(&mut self, new: Scene, what: &str) {
+        let result = if controls::tf_only(&self.scene, &new) {
+            if new.tf != self.scene.tf {
+                match TfPoints::load(&new.tf) {
+                    Ok(t) => {
+                        self.tf = t;
+                        self.tf_edited = false;
                     }
-                } else {
-                    self.scene = *new;
-                    println!("{what}");
+                    Err(e) => {
+                        println!("{what}: failed, the previous settings stay: {e}");
+                        return;
+                    }
                 }
             }
+            self.update_tf(&new)
+        } else if controls::needs_rebuild(&self.scene, &new) {
+            self.rebuild(&new)
+        } else {
+            Ok(())
+        };
+        match result {
+            Ok(()) => {
+                let rebuilt = controls::needs_rebuild(&self.scene, &new);
+                self.scene = new;
+                if rebuilt {
+                    self.stats.clear();
+                }
+                self.history.changed(what);
+                self.status = what.to_string();
+                println!("{what}");
+            }
+            // A rebuild fails with a scene or Vulkan error: its message is whole.
+            Err(e) => {
+                self.status = format!("{what}: failed: {e}");
+                println!("{what}: failed, the previous settings stay: {e}");
+            }
+        }
+    }
+
+    fn outcome(&mut self, event_loop: &ActiveEventLoop, outcome: Outcome) {
+        match outcome {
+            Outcome::Ignored => {}
+            Outcome::Refused(m) => {
+                self.status = m.clone();
+                println!("{m}");
+            }
+            Outcome::Scene(new, what) => self.apply_scene(*new, &what),
             Outcome::Command(c @ (Command::PlayPause | Command::Step)) => {
                 let what = if c == Command::Step { self.clock.step() } else { self.clock.toggle() };
                 self.scene.time = self.clock.time;
@@ -265,14 +497,212 @@ impl App {
                 let n = self.report.screenshots.len() + usize::from(self.pending_shot.is_some());
                 self.pending_shot = Some(PathBuf::from(format!("voltex-demo-{n}.png")));
             }
-            Outcome::Command(Command::PrintScene) => {
-                println!(
+            Outcome::Command(Command::PrintScene) => match self.saved_form(true) {
+                Ok(scene) => println!(
                     "# the current scene: save it and run `voltex render FILE`\n{}\n# end of scene",
-                    file::to_toml(&self.scene)
-                )
+                    file::to_toml(&scene)
+                ),
+                Err(e) => println!("printing the scene failed: {e}"),
+            },
+            Outcome::Command(Command::TogglePanel) => {
+                let can = self.gpu.as_ref().is_some_and(|g| g.overlay.is_some());
+                if can {
+                    self.ui.open = !self.ui.open;
+                    println!("panel {}", if self.ui.open { "shown" } else { "hidden" });
+                } else {
+                    println!("{}", OverlayError::NotDrawable);
+                }
             }
             Outcome::Command(Command::Help) => println!("{}", controls::CONTROLS),
             Outcome::Command(Command::Quit) => event_loop.exit(),
+        }
+    }
+
+    fn key(&mut self, event_loop: &ActiveEventLoop, name: &str) {
+        let outcome = controls::key(&self.scene, &self.initial, name);
+        self.outcome(event_loop, outcome);
+    }
+
+    /// What the panel asked for.
+    fn action(&mut self, event_loop: &ActiveEventLoop, action: Action) {
+        match action {
+            Action::Scene(new, what, switching) => {
+                let o = controls::finish(*new, what, switching);
+                self.outcome(event_loop, o);
+            }
+            Action::Tf(points, held) => {
+                self.tf_held = held;
+                if points != self.tf {
+                    self.tf = points;
+                    self.tf_edited = true;
+                    let scene = self.scene.clone();
+                    match self.update_tf(&scene) {
+                        Ok(()) => {
+                            if !held {
+                                self.history.changed("TF edited");
+                                self.status = "TF edited".into();
+                            }
+                        }
+                        Err(e) => {
+                            self.status = format!("TF edit failed: {e}");
+                            println!("TF edit failed: {e}");
+                        }
+                    }
+                }
+            }
+            Action::Preset(name) if name == self.scene.tf => {
+                // The scene's own preset again: the edits are dropped.
+                match TfPoints::load(&name) {
+                    Ok(t) => {
+                        self.tf = t;
+                        self.tf_edited = false;
+                        let scene = self.scene.clone();
+                        match self.update_tf(&scene) {
+                            Ok(()) => {
+                                self.history.changed(&format!("TF {name}"));
+                                println!("TF {name}");
+                            }
+                            Err(e) => println!("TF {name}: failed: {e}"),
+                        }
+                    }
+                    Err(e) => println!("TF {name}: failed: {e}"),
+                }
+            }
+            Action::Preset(name) => {
+                let mut s = self.scene.clone();
+                s.tf = name.clone();
+                self.outcome(event_loop, controls::finish(s, format!("TF {name}"), false));
+            }
+            Action::SaveScene => match self.save() {
+                Ok(p) => {
+                    self.status = format!("saved {}", p.display());
+                    println!("saved the scene: {} (render it with `voltex render {}`)", p.display(), p.display());
+                }
+                Err(e) => {
+                    self.status = format!("save failed: {e}");
+                    println!("saving the scene failed: {e}");
+                }
+            },
+            Action::SaveTf => match self.save_tf() {
+                Ok(p) => {
+                    self.status = format!("saved {}", p.display());
+                    println!("saved the TF: {}", p.display());
+                }
+                Err(e) => println!("saving the TF failed: {e}"),
+            },
+        }
+    }
+
+    fn scene_path(&self) -> PathBuf {
+        self.opts.save_scene.clone().unwrap_or_else(|| PathBuf::from("voltex-demo-scene.toml"))
+    }
+
+    /// Write the edited TF beside the scene file: `NAME.tf` for `NAME.toml`.
+    fn save_tf(&mut self) -> Result<PathBuf> {
+        let path = self.scene_path().with_extension("tf");
+        std::fs::write(&path, self.tf.to_text()).map_err(|source| DemoError::Save { path: path.clone(), source })?;
+        Ok(path)
+    }
+
+    /// The scene as `voltex render` must read it to reproduce what is presented: the edited
+    /// TF written beside the scene file (when `write_tf`) and named by its full path, and the
+    /// dataset and TF files as full paths (the saved file may sit in another folder).
+    fn saved_form(&mut self, write_tf: bool) -> Result<Scene> {
+        let mut s = self.scene.clone();
+        let full = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
+        if self.tf_edited && write_tf {
+            let tf = self.save_tf()?;
+            s.tf = full(&tf).to_string_lossy().into_owned();
+        } else if !crate::classify::tf::PRESETS.iter().any(|(n, _)| *n == s.tf) {
+            s.tf = full(Path::new(&s.tf)).to_string_lossy().into_owned();
+        }
+        if let Some(p) = &s.dataset.path {
+            s.dataset.path = Some(full(p));
+        }
+        Ok(s)
+    }
+
+    fn save(&mut self) -> Result<PathBuf> {
+        let scene = self.saved_form(true)?;
+        let path = self.scene_path();
+        let text = format!(
+            "# saved by voltex-demo: `voltex render {}` reproduces it\n{}",
+            path.display(),
+            file::to_toml(&scene)
+        );
+        std::fs::write(&path, text).map_err(|source| DemoError::Save { path: path.clone(), source })?;
+        self.report.saved_scenes.push(path.clone());
+        Ok(path)
+    }
+
+    /// A scripted action of `--keys` (`controls::VERBS`): the same calls the panel and the
+    /// mouse make.
+    fn scripted(&mut self, event_loop: &ActiveEventLoop, token: &str) {
+        let (verb, args) = token.split_once('=').unwrap_or((token, ""));
+        let a: Vec<&str> = args.split('/').collect();
+        let num = |i: usize| a.get(i).and_then(|v| v.parse::<f64>().ok()).filter(|v| v.is_finite());
+        let idx = |i: usize| a.get(i).and_then(|v| v.parse::<usize>().ok());
+        let bad = || println!("--keys: `{token}` does not apply here");
+        match verb {
+            "set" => match (a.first(), a.get(1)) {
+                (Some(k), Some(v)) => match super::choices::set_by_name(&self.scene, k, v) {
+                    Some(s) => {
+                        let switching = super::choices::find(k).is_some_and(|c| c.switching);
+                        self.action(event_loop, Action::Scene(Box::new(s), format!("{k} {v}"), switching));
+                    }
+                    None => bad(),
+                },
+                _ => bad(),
+            },
+            "param" => {
+                let (Some(i), Some(name)) = (idx(0), a.get(1)) else { return bad() };
+                let Some(spec) = self.scene.effects.get(i) else { return bad() };
+                let value = match a.len() {
+                    3 => num(2).map(toml::Value::Float),
+                    5 => match (num(2), num(3), num(4)) {
+                        (Some(r), Some(g), Some(b)) => Some(toml::Value::Array(vec![r.into(), g.into(), b.into()])),
+                        _ => None,
+                    },
+                    _ => None,
+                };
+                let Some(value) = value else { return bad() };
+                let mut s = self.scene.clone();
+                let what = format!("{}.{name} {args}", spec.kind);
+                s.effects[i].params.insert(name.to_string(), value);
+                self.action(event_loop, Action::Scene(Box::new(s), what, false));
+            }
+            "tf-add" | "tf-move" | "tf-del" => {
+                let mut t = self.tf.clone();
+                let ok = match verb {
+                    "tf-add" => num(0).zip(num(1)).map(|(s, al)| t.add(s, al)).is_some(),
+                    "tf-move" => match (idx(0), num(1), num(2)) {
+                        (Some(i), Some(s), Some(al)) => t.move_point(i, s, al).is_some(),
+                        _ => false,
+                    },
+                    _ => idx(0).is_some_and(|i| t.remove(i)),
+                };
+                if ok {
+                    println!("[frame {}] {token}", self.report.frames);
+                    self.action(event_loop, Action::Tf(t, false));
+                } else {
+                    bad()
+                }
+            }
+            "preset" => self.action(event_loop, Action::Preset(args.to_string())),
+            "drag" => match (num(0), num(1)) {
+                (Some(dx), Some(dy)) => {
+                    controls::orbit(&mut self.scene, dx, dy);
+                    self.scripted_hold = true;
+                }
+                _ => bad(),
+            },
+            "release" => {
+                self.scripted_hold = false;
+                self.released = Some(Instant::now());
+            }
+            "save-scene" => self.action(event_loop, Action::SaveScene),
+            "save-tf" => self.action(event_loop, Action::SaveTf),
+            _ => bad(),
         }
     }
 
@@ -285,17 +715,66 @@ impl App {
             String::new()
         };
         format!(
-            "{:?} {:?}, {} samples, TF {} x{}, iso {}, ERT {}, leaping {:?}{}{time}",
+            "{:?} {:?}, {} samples, TF {}{} x{}, iso {}, ERT {}, leaping {:?}{}{time}",
             s.technique,
             s.classification,
             s.samples,
             s.tf,
+            if self.tf_edited { " (edited)" } else { "" },
             s.tf_opacity,
             s.iso,
             if s.accel.ert < 1.0 { format!("{}", s.accel.ert) } else { "off".into() },
             s.accel.leaping,
             if effects.is_empty() { String::new() } else { format!(", effects {}", effects.join("+")) }
         )
+    }
+
+    /// Whether this frame is interactive (the view dragged recently, or a TF point held).
+    fn interacting(&self) -> bool {
+        let since = self.last_input.map(|t| t.elapsed().as_secs_f64() * 1e3);
+        self.tf_held || self.scripted_hold || (self.drag.is_some() && budget::interacting(since, IDLE_MS))
+    }
+
+    /// The scene of interactive level `level`: smaller image, fewer samples (kept where a
+    /// table is built for the step: pre-integration, the leap table).
+    fn reduced_scene(&self, level: usize) -> Scene {
+        let mut s = self.scene.clone();
+        let (size, samples) = LEVELS[level].apply([s.viewport.width, s.viewport.height], s.samples);
+        s.viewport.width = size[0];
+        s.viewport.height = size[1];
+        let fixed = s.classification == crate::scene::Classification::Pre || s.accel.leap_lut;
+        if !fixed {
+            s.samples = samples;
+        }
+        s
+    }
+
+    /// Lay the panel out for this frame: its meshes and what it asked for.
+    fn run_panel(&mut self) -> Option<(egui::FullOutput, Vec<Action>)> {
+        if !self.ui.open {
+            return None;
+        }
+        let window = self.window.as_ref()?;
+        let raw = self.ui.input.as_mut()?.take_egui_input(window);
+        let quality = if self.presented_level == 0 {
+            "full quality".to_string()
+        } else {
+            let s = self.reduced_scene(self.presented_level);
+            format!("interactive level {} ({}x{}, {} samples)", self.presented_level, s.width(), s.height(), s.samples)
+        };
+        let view = View {
+            scene: &self.scene,
+            tf: &self.tf,
+            tf_edited: self.tf_edited,
+            histogram: &self.ui.histogram,
+            history: &self.history,
+            status: &self.status,
+            quality: &quality,
+        };
+        let panel = &mut self.ui.panel;
+        let mut actions = Vec::new();
+        let out = self.ui.egui.run_ui(raw, |ui| actions = panel.ui(ui.ctx(), &view));
+        Some((out, actions))
     }
 
     fn draw(&mut self, event_loop: &ActiveEventLoop) -> Result<()> {
@@ -312,7 +791,11 @@ impl App {
             self.opts.keys.iter().filter(|(f, _)| *f == self.report.frames).map(|(_, k)| k.clone()).collect();
         for k in due {
             println!("[frame {}] key {k}", self.report.frames);
-            self.key(event_loop, &k);
+            if controls::KEYS.contains(&k.as_str()) {
+                self.key(event_loop, &k);
+            } else {
+                self.scripted(event_loop, &k);
+            }
         }
         let last = self.opts.frames.is_some_and(|n| self.report.frames + 1 >= n);
         let shot = match (&self.pending_shot, last, &self.opts.screenshot) {
@@ -320,25 +803,84 @@ impl App {
             (None, true, Some(p)) => Some(p.clone()),
             _ => None,
         };
-        let gpu = self.gpu.as_mut().ok_or(DemoError::NoGpu)?;
-        let (renderer, presenter) = match (gpu.renderer.as_mut(), gpu.presenter.as_mut()) {
-            (Some(r), Some(p)) => (r, p),
-            _ => return Ok(()),
-        };
-        presenter.wait(&gpu.ctx)?;
-        if self.in_flight {
-            let frame = renderer.collect(&gpu.ctx)?;
-            self.in_flight = false;
-            if frame.image.data.iter().flatten().any(|v| !v.is_finite()) {
-                self.report.non_finite_frames += 1;
+        // The panel before the frame: what it asks for applies to this frame's scene.
+        let mut panel = self.run_panel();
+        if let Some((out, actions)) = panel.as_mut() {
+            if let (Some(state), Some(w)) = (self.ui.input.as_mut(), self.window.as_ref()) {
+                state.handle_platform_output(w, std::mem::take(&mut out.platform_output));
             }
-            self.stats.push(&frame.passes);
+            for a in std::mem::take(actions) {
+                self.action(event_loop, a);
+            }
         }
-        renderer.submit(&gpu.ctx, &self.scene)?;
+        // Interactive frames are never at full quality (level 0), even when it fits.
+        let level = if self.interacting() { self.budget.level().max(1) } else { 0 };
+        if level != self.presented_level {
+            let s = self.reduced_scene(level);
+            if level == 0 {
+                println!(
+                    "[frame {}] quality: full ({}x{}, {} samples)",
+                    self.report.frames,
+                    s.width(),
+                    s.height(),
+                    s.samples
+                );
+            } else {
+                println!(
+                    "[frame {}] quality: interactive level {level} ({}x{}, {} samples, budget {} ms)",
+                    self.report.frames,
+                    s.width(),
+                    s.height(),
+                    s.samples,
+                    self.budget.target_ms
+                );
+            }
+        }
+        let reduced = (level > 0).then(|| self.reduced_scene(level));
+        let frame_scene = reduced.clone().unwrap_or_else(|| self.scene.clone());
+        {
+            let gpu = self.gpu.as_mut().ok_or(DemoError::NoGpu)?;
+            if let Some(p) = gpu.presenter.as_ref() {
+                p.wait(&gpu.ctx)?;
+            }
+        }
+        self.settle()?;
+        let gpu = self.gpu.as_mut().ok_or(DemoError::NoGpu)?;
+        if level > 0 && !gpu.reduced.iter().any(|r| r.level == level) {
+            let renderer = Renderer::new(&gpu.ctx, &gpu.shaders, &frame_scene, &gpu.prep)?;
+            gpu.reduced.push(Reduced { level, renderer, warm: false });
+        }
+        let renderer = match level {
+            0 => gpu.renderer.as_mut(),
+            l => gpu.reduced.iter_mut().find(|r| r.level == l).map(|r| &mut r.renderer),
+        };
+        let (Some(renderer), Some(presenter)) = (renderer, gpu.presenter.as_mut()) else {
+            if let Some((mut out, _)) = panel {
+                out.textures_delta.clear();
+            }
+            return Ok(());
+        };
+        renderer.submit(&gpu.ctx, &frame_scene)?;
         self.in_flight = true;
+        self.flight_level = level;
         let (target, layout) = renderer.output();
         let bg = self.scene.background.map(|c| c as f32);
-        match presenter.present(&gpu.ctx, target, layout, bg, shot.is_some(), None)? {
+        let presented = match (panel, gpu.overlay.as_mut()) {
+            (Some((mut out, _)), Some(overlay)) => {
+                let ppp = out.pixels_per_point;
+                let prims = self.ui.egui.tessellate(std::mem::take(&mut out.shapes), ppp);
+                overlay.upload(&gpu.ctx, &mut out.textures_delta)?;
+                let mut record = |cmd, extent| overlay.record(cmd, extent, ppp, &prims);
+                presenter.present(&gpu.ctx, target, layout, bg, shot.is_some(), Some(&mut record))?
+            }
+            (panel, _) => {
+                if let Some((mut out, _)) = panel {
+                    out.textures_delta.clear();
+                }
+                presenter.present(&gpu.ctx, target, layout, bg, shot.is_some(), None)?
+            }
+        };
+        match presented {
             Presented::Skipped => return Ok(()),
             Presented::Shown { capture } => {
                 if let (Some(path), Some((w, h, rgba))) = (shot, capture) {
@@ -346,12 +888,35 @@ impl App {
                     if let Err(source) = image::save_buffer(&path, &rgb, w, h, image::ExtendedColorType::Rgb8) {
                         return Err(DemoError::Screenshot { path, source });
                     }
-                    println!("screenshot: {} ({w}x{h}, read back from the swapchain image)", path.display());
+                    println!(
+                        "screenshot: {} ({w}x{h}, read back from the swapchain image, {})",
+                        path.display(),
+                        if level == 0 { "full quality".to_string() } else { format!("interactive level {level}") }
+                    );
                     self.report.screenshots.push(path);
                     self.pending_shot = None;
                 }
             }
         }
+        if level > 0 {
+            self.report.interactive_frames += 1;
+            if let Some(t) = self.last_interactive {
+                self.report.interactive_intervals.push(t.elapsed().as_secs_f64() * 1e3);
+            }
+            self.last_interactive = Some(Instant::now());
+        } else {
+            self.last_interactive = None;
+            if self.presented_level > 0 {
+                if let Some(t) = self.released.take() {
+                    println!(
+                        "[frame {}] full quality submitted and presented {:.0} ms after the input stopped",
+                        self.report.frames,
+                        t.elapsed().as_secs_f64() * 1e3
+                    );
+                }
+            }
+        }
+        self.presented_level = level;
         self.report.frames += 1;
         if let Some(w) = &self.window {
             w.set_title(&format!("voltex-demo | {} | {}", self.settings(), self.stats.summary()));
@@ -377,6 +942,12 @@ impl ApplicationHandler for App {
     }
 
     fn window_event(&mut self, event_loop: &ActiveEventLoop, _id: WindowId, event: WindowEvent) {
+        // The panel sees every event first when shown; what it consumes (a click on it, a
+        // drag of its widgets) does not reach the view.
+        let consumed = match (self.ui.open, self.ui.input.as_mut(), self.window.as_ref()) {
+            (true, Some(state), Some(w)) => state.on_window_event(w, &event).consumed,
+            _ => false,
+        };
         match event {
             WindowEvent::CloseRequested => event_loop.exit(),
             WindowEvent::Resized(size) => {
@@ -384,13 +955,24 @@ impl ApplicationHandler for App {
                     p.resize([size.width, size.height]);
                 }
             }
-            WindowEvent::KeyboardInput { event, .. } if event.state == ElementState::Pressed => {
+            WindowEvent::KeyboardInput { event, .. }
+                if event.state == ElementState::Pressed && !(consumed && self.ui.egui.egui_wants_keyboard_input()) =>
+            {
                 if let Some(name) = key_name(&event.logical_key) {
                     self.key(event_loop, &name);
                 }
             }
             WindowEvent::MouseInput { state, button, .. } => {
-                self.drag = (state == ElementState::Pressed).then_some(button);
+                let pressed = state == ElementState::Pressed;
+                if !pressed || !consumed {
+                    self.drag = pressed.then_some(button);
+                }
+                if !pressed && self.drag.is_none() && self.last_input.is_some() {
+                    self.released = Some(Instant::now());
+                }
+                if !pressed {
+                    self.last_input = None;
+                }
             }
             WindowEvent::CursorMoved { position, .. } => {
                 let (dx, dy) = (position.x - self.cursor.x, position.y - self.cursor.y);
@@ -401,8 +983,11 @@ impl ApplicationHandler for App {
                     Some(MouseButton::Right) => controls::pan(&mut self.scene, dx, dy, height),
                     _ => {}
                 }
+                if self.drag.is_some() {
+                    self.last_input = Some(Instant::now());
+                }
             }
-            WindowEvent::MouseWheel { delta, .. } => {
+            WindowEvent::MouseWheel { delta, .. } if !consumed => {
                 let notches = match delta {
                     MouseScrollDelta::LineDelta(_, y) => y as f64,
                     MouseScrollDelta::PixelDelta(p) => p.y / 40.0,

@@ -31,6 +31,7 @@ Controls:
   f                    pause and step the scene time one frame (1/30 s)
   s                    save a screenshot of the presented image (voltex-demo-N.png)
   p                    print the current scene as TOML (reproduce with `voltex render`)
+  g                    show / hide the panel (TF editor, scene choices, cost plots)
   h                    print these controls
   q / Escape           quit";
 
@@ -43,6 +44,8 @@ pub enum Command {
     Step,
     Screenshot,
     PrintScene,
+    /// Show or hide the panel.
+    TogglePanel,
     Help,
     Quit,
 }
@@ -161,14 +164,20 @@ pub fn key(scene: &Scene, initial: &Scene, key: &str) -> Outcome {
         "f" => return Outcome::Command(Command::Step),
         "s" => return Outcome::Command(Command::Screenshot),
         "p" => return Outcome::Command(Command::PrintScene),
+        "g" => return Outcome::Command(Command::TogglePanel),
         "h" => return Outcome::Command(Command::Help),
         "q" | "Escape" => return Outcome::Command(Command::Quit),
         _ => return Outcome::Ignored,
     };
+    finish(s, what, matches!(key, "1" | "2" | "3" | "c"))
+}
+
+/// A changed scene `s` (by a key or the panel), validated: the scene with `what` it did, or
+/// refused with the key at fault. When `switching` technique or classification, the options
+/// that only the old one had (leaping, TF skipping, IOM's back-to-front order) are turned
+/// off, saying so, rather than refused.
+pub fn finish(mut s: Scene, what: String, switching: bool) -> Outcome {
     let mut what = what;
-    // Switching technique or classification turns off the options that only the old one
-    // had (leaping, TF skipping, IOM's back-to-front order), saying so, rather than refusing.
-    let switching = matches!(key, "1" | "2" | "3" | "c");
     for _ in 0..4 {
         match s.validate() {
             Ok(()) => return Outcome::Scene(Box::new(s), what),
@@ -224,7 +233,39 @@ pub fn needs_rebuild(old: &Scene, new: &Scene) -> bool {
     a.camera = new.camera.clone();
     a.light = new.light.clone();
     a.time = new.time;
+    uniform_params_of(&mut a, new);
     a != *new
+}
+
+/// Whether going from `old` to `new` changes only the TF (`tf`, `tf_opacity`) besides what
+/// needs no rebuild: then the TF texture and the tables built from it are rebuilt in the
+/// renderer, never its pipelines.
+pub fn tf_only(old: &Scene, new: &Scene) -> bool {
+    let mut a = new.clone();
+    a.tf = old.tf.clone();
+    a.tf_opacity = old.tf_opacity;
+    !needs_rebuild(old, &a) && (old.tf != new.tf || old.tf_opacity != new.tf_opacity)
+}
+
+/// Give `a`'s effects `b`'s values of the parameters the renderer takes as uniforms every
+/// frame (float, vec3 and colour, not read at preparation), where both name the same effects:
+/// a slider on those needs no new renderer.
+fn uniform_params_of(a: &mut Scene, b: &Scene) {
+    if a.effects.len() != b.effects.len() {
+        return;
+    }
+    for (ea, eb) in a.effects.iter_mut().zip(&b.effects) {
+        let Some(def) = effects::find(&ea.kind) else { continue };
+        if ea.kind != eb.kind {
+            continue;
+        }
+        for p in def.params.iter().filter(|p| p.uniform() && !def.prepared.contains(&p.name)) {
+            match eb.params.get(p.name) {
+                Some(v) => ea.params.insert(p.name.to_string(), v.clone()),
+                None => ea.params.remove(p.name),
+            };
+        }
+    }
 }
 
 /// Every key `key` acts on (what `--keys` accepts).
@@ -254,9 +295,26 @@ pub const KEYS: &[&str] = &[
     "f",
     "s",
     "p",
+    "g",
     "h",
     "q",
     "Escape",
+];
+
+/// Scripted panel and mouse actions `--keys` accepts beside the keys, as `FRAME:VERB=ARGS`
+/// (arguments separated by `/`), with what each does: the same calls the panel and the mouse
+/// make, so a scripted session drives the code a user does.
+pub const VERBS: &[(&str, &str)] = &[
+    ("set", "set=KEY/VALUE: a scene choice of the panel (e.g. set=technique/oop)"),
+    ("param", "param=I/NAME/VALUE: effect I's parameter NAME (a number, or r/g/b for a colour)"),
+    ("tf-add", "tf-add=S/A: a TF point at scalar S, opacity A"),
+    ("tf-move", "tf-move=I/S/A: TF point I dragged to scalar S, opacity A"),
+    ("tf-del", "tf-del=I: TF point I deleted"),
+    ("preset", "preset=NAME: the TF preset NAME into the editor"),
+    ("drag", "drag=DX/DY: a left drag of the view by DX, DY pixels (interactive quality)"),
+    ("release", "release: the mouse button released (full quality once the input stops)"),
+    ("save-scene", "save-scene: the panel's `save scene` button (--save-scene, or voltex-demo-scene.toml)"),
+    ("save-tf", "save-tf: the panel's `save TF` button (beside the saved scene)"),
 ];
 
 /// A `--keys` script that does not parse: the pair as written (`pair`) and what is wrong in it.
@@ -271,6 +329,8 @@ pub enum ScriptError {
     NoKey { pair: String },
     #[error("--keys: `{key}` in `{pair}` is not a control; the keys are {} (see --help)", KEYS.join(" "))]
     UnknownKey { key: String, pair: String },
+    #[error("--keys: `{verb}` in `{pair}` is not a scripted action; they are {}", VERBS.iter().map(|v| v.0).collect::<Vec<_>>().join(" "))]
+    UnknownVerb { verb: String, pair: String },
 }
 
 /// Parse `--keys`: comma-separated `FRAME:KEY` pairs, e.g. "10:2,20:3,30:c".
@@ -288,7 +348,11 @@ pub fn parse_script(text: &str) -> Result<Vec<(u64, String)>, ScriptError> {
             if k.is_empty() {
                 return Err(ScriptError::NoKey { pair: pair() });
             }
-            if !KEYS.contains(&k) {
+            if let Some((verb, _)) = k.split_once('=') {
+                if !VERBS.iter().any(|(v, _)| *v == verb) {
+                    return Err(ScriptError::UnknownVerb { verb: verb.to_string(), pair: pair() });
+                }
+            } else if !KEYS.contains(&k) && !VERBS.iter().any(|(v, _)| *v == k) {
                 return Err(ScriptError::UnknownKey { key: k.to_string(), pair: pair() });
             }
             Ok((frame, k.to_string()))

@@ -4,7 +4,9 @@
 //! `controls`, `clock` (the scene time a scene with effects plays), `stats`, `cost` (the
 //! panel's plots), `choices` (the scene choices as data), `tf_edit` (the TF editor's model)
 //! and `budget` (the interactive frame-rate levels) are plain logic, tested without a
-//! window; `app` is the winit event loop over the same renderers as `voltex render`.
+//! window; `panel` lays out the egui panel (no Vulkan); `overlay` is the panel's Vulkan
+//! glue, the one file here that names ash; `app` is the winit event loop over the same
+//! renderers as `voltex render`.
 
 pub mod app;
 pub mod budget;
@@ -12,6 +14,8 @@ pub mod choices;
 pub mod clock;
 pub mod controls;
 pub mod cost;
+pub mod overlay;
+pub mod panel;
 pub mod stats;
 pub mod tf_edit;
 
