@@ -417,6 +417,19 @@ impl App {
     /// renderers, no pipeline rebuilt; a full rebuild where the renderer refuses (TF skipping).
     fn update_tf(&mut self, scene: &Scene) -> Result<()> {
         self.settle()?;
+        // The interactive levels' renderers get the new tables too (a TF point dragged at an
+        // interactive level must not build a renderer a frame).
+        let levels: Vec<usize> =
+            self.gpu.as_ref().map(|g| g.reduced.iter().map(|r| r.level).collect()).unwrap_or_default();
+        let scenes: Vec<Scene> = levels
+            .iter()
+            .map(|&l| {
+                let mut s = self.reduced_scene(l);
+                s.tf = scene.tf.clone();
+                s.tf_opacity = scene.tf_opacity;
+                s
+            })
+            .collect();
         let gpu = self.gpu.as_mut().ok_or(DemoError::NoGpu)?;
         let mut prep_tf = self.tf.to_tf();
         prep_tf.name = scene.tf.clone();
@@ -425,7 +438,14 @@ impl App {
             Some(r) => r.update_tf(&gpu.ctx, scene, &gpu.prep),
             None => return Err(DemoError::NoGpu),
         };
-        gpu.drop_reduced();
+        let mut kept = Vec::new();
+        for (mut r, s) in gpu.reduced.drain(..).zip(&scenes) {
+            match r.renderer.update_tf(&gpu.ctx, s, &gpu.prep) {
+                Ok(()) => kept.push(r),
+                Err(_) => r.renderer.destroy(&gpu.ctx),
+            }
+        }
+        gpu.reduced = kept;
         self.budget.forget();
         match updated {
             Ok(()) => {
@@ -441,6 +461,7 @@ impl App {
 
     /// Apply a changed scene (from a key or the panel), validated already.
     fn apply_scene(&mut self, new: Scene, what: &str) {
+        let before = (self.tf.clone(), self.tf_edited);
         let result = if controls::tf_only(&self.scene, &new) {
             if new.tf != self.scene.tf {
                 match TfPoints::load(&new.tf) {
@@ -473,6 +494,7 @@ impl App {
             }
             // A rebuild fails with a scene or Vulkan error: its message is whole.
             Err(e) => {
+                (self.tf, self.tf_edited) = before;
                 self.status = format!("{what}: failed: {e}");
                 println!("{what}: failed, the previous settings stay: {e}");
             }
@@ -533,7 +555,7 @@ impl App {
             Action::Tf(points, held) => {
                 self.tf_held = held;
                 if points != self.tf {
-                    self.tf = points;
+                    let before = (std::mem::replace(&mut self.tf, points), self.tf_edited);
                     self.tf_edited = true;
                     let scene = self.scene.clone();
                     match self.update_tf(&scene) {
@@ -544,6 +566,8 @@ impl App {
                             }
                         }
                         Err(e) => {
+                            // The points the renderer still shows.
+                            (self.tf, self.tf_edited) = before;
                             self.status = format!("TF edit failed: {e}");
                             println!("TF edit failed: {e}");
                         }
