@@ -326,3 +326,52 @@ fn demo_in(x: &Xvfb, args: &[&str], dir: &Path) -> (bool, String) {
     let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
     (out.status.success(), text)
 }
+
+/// The TF editor under the mouse, through egui's own hit-testing: a left drag that starts on
+/// empty space of the canvas adds a point and carries it to where the button is let go
+/// (`ui-mouse` events into the panel's input, at the canvas the panel reports); the TF's
+/// tables are updated in place, the saved `.tf` holds the point there, validation on.
+#[test]
+fn a_mouse_drag_on_the_tf_canvas_adds_and_carries_a_point() {
+    let x = Xvfb::start();
+    let size = ["--set", "viewport.width=320", "--set", "viewport.height=320", "--set", "samples=64"];
+    let mut args = vec!["--panel", "--frames", "4", "--validation", "off"];
+    args.extend(size);
+    let (ok, text) = demo(&x, &args);
+    assert!(ok, "{text}");
+    // egui sizes the window over its first frames: the last position printed holds.
+    let line = text.lines().rfind(|l| l.contains("] panel: TF editor canvas at ")).expect("the canvas line");
+    let nums: Vec<f64> = line
+        .split("canvas at ")
+        .nth(1)
+        .unwrap_or("")
+        .trim_end_matches(" (points)")
+        .split([',', ' '])
+        .filter_map(|t| t.parse().ok())
+        .collect();
+    let [x0, y0, x1, y1] = nums[..] else { panic!("{line}") };
+    // From the centre (s 0.5, alpha 0.5: empty for hydrogen's TF, between its points at 0.3
+    // and 0.55, which a dragged point does not pass) up and left.
+    let (sx, sy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+    let (ex, ey) = (x0 + 0.45 * (x1 - x0), y1 - 0.8 * (y1 - y0));
+    let keys = format!(
+        "3:ui-mouse={sx}/{sy}/move,4:ui-mouse={sx}/{sy}/press,5:ui-mouse={}/{}/move,6:ui-mouse={ex}/{ey}/move,7:ui-mouse={ex}/{ey}/release,8:save-tf",
+        0.5 * (sx + ex),
+        0.5 * (sy + ey)
+    );
+    let saved = tmp("mouse.toml");
+    let mut args = vec!["--panel", "--frames", "10", "--keys", &keys, "--validation", "on"];
+    args.extend(["--save-scene", saved.to_str().unwrap()]);
+    args.extend(size);
+    let (ok, text) = demo(&x, &args);
+    assert!(ok, "voltex-demo failed:\n{text}");
+    assert!(text.contains("validation: 0 errors") && text.contains("0 renderer rebuilds"), "{text}");
+    assert!(text.contains("TF edited: 7 points"), "hydrogen's 6 points and the new one:\n{text}");
+    assert!(!text.contains(" 0 TF updates in place"), "{text}");
+    let tf = std::fs::read_to_string(saved.with_extension("tf")).unwrap();
+    let points = voltex::classify::tf::parse_points("saved", &tf).unwrap();
+    assert!(
+        points.iter().any(|(s, c)| (s - 0.45).abs() < 0.02 && (c[3] - 0.8).abs() < 0.02),
+        "no point near (0.45, 0.8) where the drag ended:\n{tf}"
+    );
+}

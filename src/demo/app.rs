@@ -553,18 +553,14 @@ impl App {
                 self.outcome(event_loop, o);
             }
             Action::Tf(points, held) => {
+                let let_go = self.tf_held && !held;
                 self.tf_held = held;
                 if points != self.tf {
                     let before = (std::mem::replace(&mut self.tf, points), self.tf_edited);
                     self.tf_edited = true;
                     let scene = self.scene.clone();
                     match self.update_tf(&scene) {
-                        Ok(()) => {
-                            if !held {
-                                self.history.changed("TF edited");
-                                self.status = "TF edited".into();
-                            }
-                        }
+                        Ok(()) => {}
                         Err(e) => {
                             // The points the renderer still shows.
                             (self.tf, self.tf_edited) = before;
@@ -572,6 +568,11 @@ impl App {
                             println!("TF edit failed: {e}");
                         }
                     }
+                    if !held {
+                        self.tf_edit_done();
+                    }
+                } else if let_go {
+                    self.tf_edit_done();
                 }
             }
             Action::Preset(name) if name == self.scene.tf => {
@@ -614,6 +615,16 @@ impl App {
                 }
                 Err(e) => println!("saving the TF failed: {e}"),
             },
+        }
+    }
+
+    /// A TF edit finished (a point let go, or a one-off change): the change marker and the
+    /// line the terminal and the tests read.
+    fn tf_edit_done(&mut self) {
+        if self.tf_edited {
+            self.history.changed("TF edited");
+            self.status = "TF edited".into();
+            println!("TF edited: {} points", self.tf.points.len());
         }
     }
 
@@ -724,6 +735,26 @@ impl App {
                 self.scripted_hold = false;
                 self.released = Some(Instant::now());
             }
+            "ui-mouse" => {
+                let (Some(x), Some(y), Some(what)) = (num(0), num(1), a.get(2)) else { return bad() };
+                let pos = egui::pos2(x as f32, y as f32);
+                let button = |pressed| egui::Event::PointerButton {
+                    pos,
+                    button: egui::PointerButton::Primary,
+                    pressed,
+                    modifiers: egui::Modifiers::default(),
+                };
+                let events = match *what {
+                    "move" => vec![egui::Event::PointerMoved(pos)],
+                    "press" => vec![egui::Event::PointerMoved(pos), button(true)],
+                    "release" => vec![egui::Event::PointerMoved(pos), button(false)],
+                    _ => return bad(),
+                };
+                match self.ui.input.as_mut() {
+                    Some(state) if self.ui.open => state.egui_input_mut().events.extend(events),
+                    _ => println!("--keys: `{token}`: the panel is not shown"),
+                }
+            }
             "save-scene" => self.action(event_loop, Action::SaveScene),
             "save-tf" => self.action(event_loop, Action::SaveTf),
             _ => bad(),
@@ -828,7 +859,16 @@ impl App {
             _ => None,
         };
         // The panel before the frame: what it asks for applies to this frame's scene.
+        let canvas_before = self.ui.panel.tf_canvas;
         let mut panel = self.run_panel();
+        if let Some(r) = self.ui.panel.tf_canvas.filter(|r| Some(*r) != canvas_before) {
+            // Where a script aims `ui-mouse` at the TF editor (egui sizes a window over its
+            // first frames: the last line holds).
+            println!(
+                "[frame {}] panel: TF editor canvas at {:.0},{:.0} to {:.0},{:.0} (points)",
+                self.report.frames, r.min.x, r.min.y, r.max.x, r.max.y
+            );
+        }
         if let Some((out, actions)) = panel.as_mut() {
             if let (Some(state), Some(w)) = (self.ui.input.as_mut(), self.window.as_ref()) {
                 state.handle_platform_output(w, std::mem::take(&mut out.platform_output));

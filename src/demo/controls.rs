@@ -313,6 +313,7 @@ pub const VERBS: &[(&str, &str)] = &[
     ("preset", "preset=NAME: the TF preset NAME into the editor"),
     ("drag", "drag=DX/DY: a left drag of the view by DX, DY pixels (interactive quality)"),
     ("release", "release: the mouse button released (full quality once the input stops)"),
+    ("ui-mouse", "ui-mouse=X/Y/press|move|release: a left-button event at X, Y (egui points) into the panel"),
     ("save-scene", "save-scene: the panel's `save scene` button (--save-scene, or voltex-demo-scene.toml)"),
     ("save-tf", "save-tf: the panel's `save TF` button (beside the saved scene)"),
 ];

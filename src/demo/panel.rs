@@ -50,7 +50,13 @@ pub struct Panel {
     held: Option<usize>,
     selected: Option<usize>,
     pending: HashMap<String, f64>,
+    /// Where the TF editor's canvas was last laid out (egui points): what a scripted session
+    /// aims its mouse events at.
+    pub tf_canvas: Option<Rect>,
 }
+
+/// The TF editor's canvas, points.
+const TF_CANVAS: [f32; 2] = [208.0, 110.0];
 
 /// A TF point is picked within this many pixels.
 const PICK_PX: f32 = 8.0;
@@ -70,8 +76,6 @@ impl Panel {
             .default_height(ctx.content_rect().height() - 16.0)
             .vscroll(true)
             .show(ctx, |ui| {
-                ui.label(v.status);
-                ui.label(v.quality);
                 egui::CollapsingHeader::new("transfer function")
                     .default_open(true)
                     .show(ui, |ui| self.tf_editor(ui, v, &mut out));
@@ -81,6 +85,10 @@ impl Panel {
                         .show(ui, |ui| self.scene_choices(ui, v.scene, group, &mut out));
                 }
                 egui::CollapsingHeader::new("effects").show(ui, |ui| self.effects(ui, v.scene, &mut out));
+                // Below the TF editor, so that a line that wraps never moves the canvas under
+                // the mouse.
+                ui.label(v.status);
+                ui.label(v.quality);
                 egui::CollapsingHeader::new("cost").default_open(true).show(ui, |ui| cost(ui, v.history));
                 ui.horizontal(|ui| {
                     if ui.button("save scene").clicked() {
@@ -106,9 +114,12 @@ impl Panel {
                     }
                 }
             });
-        let width = ui.available_width().max(120.0);
-        let (resp, painter) = ui.allocate_painter(vec2(width, 110.0), Sense::click_and_drag());
+        // A fixed size: the canvas must not rescale under a dragged point when the window
+        // grows with its content.
+        let width = TF_CANVAS[0];
+        let (resp, painter) = ui.allocate_painter(vec2(width, TF_CANVAS[1]), Sense::click_and_drag());
         let rect = resp.rect;
+        self.tf_canvas = Some(rect);
         painter.rect_filled(rect, 0.0, Color32::from_gray(24));
         let n = v.histogram.len().max(1) as f32;
         for (i, h) in v.histogram.iter().enumerate() {
@@ -195,13 +206,13 @@ impl Panel {
             );
         }
         if let Some(i) = self.selected.filter(|&i| i < tf.points.len()) {
+            let p = tf.points[i];
+            ui.label(format!("point {i}: s {:.3}, alpha {:.3}", p.0, p.1[3]));
             ui.horizontal(|ui| {
-                let p = tf.points[i];
                 let mut rgb = [p.1[0] as f32, p.1[1] as f32, p.1[2] as f32];
                 if ui.color_edit_button_rgb(&mut rgb).changed() {
                     changed |= tf.recolour(i, rgb.map(f64::from));
                 }
-                ui.label(format!("point {i}: s {:.3}, alpha {:.3}", p.0, p.1[3]));
                 if ui.small_button("delete").clicked() && tf.remove(i) {
                     self.selected = None;
                     changed = true;
