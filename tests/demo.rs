@@ -219,3 +219,159 @@ fn help_lists_the_controls() {
         assert!(readme.contains(line.trim()), "README.md lacks the control `{}`", line.trim());
     }
 }
+
+/// A scripted session with the panel (issue #22): the panel opens, a TF point is moved (the
+/// TF's tables re-uploaded in place, no new renderer), the technique and an effect
+/// parameter change through the panel's own calls, the view is dragged (interactive quality,
+/// then full quality once released), the scene is saved and the panel hidden; validation on,
+/// 0 errors. The saved scene (with its edited TF beside it) renders with `voltex render` to
+/// the same image as the demo's last, full-quality frame, and the edited TF is in it: the
+/// same scene with the preset TF renders differently.
+#[test]
+fn a_scripted_panel_session_saves_a_scene_voltex_render_reproduces() {
+    let x = Xvfb::start();
+    let shot = tmp("panel-session.png");
+    let saved = tmp("panel-session.toml");
+    let panel_shot = tmp("panel-open.png");
+    let keys = [
+        "1:g",
+        "2:tf-move=2/0.3/0.9",
+        "4:set=technique/oop",
+        "6:e",
+        "8:param=0/strength/0.25",
+        "10:drag=40/0",
+        "11:drag=40/0",
+        "12:drag=40/0",
+        "13:s",
+        "14:release",
+        "17:save-scene",
+        "18:g",
+    ]
+    .join(",");
+    let size = ["--set", "viewport.width=160", "--set", "viewport.height=160", "--set", "samples=64"];
+    let mut args = vec!["--frames", "22", "--keys", &keys, "--validation", "on", "--interactive-ms", "1"];
+    args.extend(["--screenshot", shot.to_str().unwrap(), "--save-scene", saved.to_str().unwrap()]);
+    args.extend(size);
+    let dir = shot.parent().unwrap().to_path_buf();
+    let (ok, text) = demo_in(&x, &args, &dir);
+    assert!(ok, "voltex-demo failed:\n{text}");
+    assert!(text.contains("22 frames presented") && text.contains("validation: 0 errors"), "{text}");
+    for what in [
+        "panel shown",
+        "tf-move=2/0.3/0.9",
+        "technique oop",
+        "effect depth-cue",
+        "depth-cue.strength 0/strength/0.25",
+        "panel hidden",
+    ] {
+        assert!(text.contains(what), "the demo never said `{what}`:\n{text}");
+    }
+    // The TF edit re-uploaded the tables: 1 TF update in place, and the rebuilds are the
+    // technique and the effect (its parameter is a uniform: no rebuild).
+    assert!(text.contains("2 renderer rebuilds, 1 TF updates in place"), "{text}");
+    // The drag switched to an interactive level (a 1 ms budget: the coarsest) and back.
+    assert!(text.contains("quality: interactive level"), "{text}");
+    let back = text.find("quality: full").expect("back to full quality after the release");
+    assert!(back > text.find("quality: interactive level").unwrap(), "{text}");
+    // The screenshot taken while dragging (frame 13, `s`) with the panel open is in the
+    // folder the demo ran in; it shows the panel.
+    let dragged = dir.join("voltex-demo-0.png");
+    assert!(text.contains("interactive level"), "{text}");
+    std::fs::rename(&dragged, &panel_shot).unwrap();
+    let (_, _, px) = rgb(&panel_shot);
+    // egui's window fill is a neutral dark grey; the scene's background is black and the
+    // volume coloured: most of the top-left corner is the panel.
+    let (w, _, _) = rgb(&panel_shot);
+    let corner: Vec<&[u8]> =
+        (0..100).flat_map(|y| (0..100).map(move |x| (y * w + x) as usize * 3)).map(|i| &px[i..i + 3]).collect();
+    let grey = corner.iter().filter(|p| p[0] == p[1] && p[1] == p[2] && (15..=80).contains(&p[0])).count();
+    assert!(grey * 10 > corner.len() * 4, "the panel is not in the screenshot: {grey} of {} grey", corner.len());
+    // The saved scene names the edited TF beside it, and reproduces the last frame.
+    let toml = std::fs::read_to_string(&saved).unwrap();
+    assert!(toml.contains("panel-session.tf"), "{toml}");
+    assert!(toml.contains("technique = \"oop\"") && toml.contains("strength = 0.25"), "{toml}");
+    let png = tmp("panel-session-render.png");
+    let out = Command::new(env!("CARGO_BIN_EXE_voltex"))
+        .args(["render", saved.to_str().unwrap(), "-o", png.to_str().unwrap(), "--validation", "on"])
+        .env("XDG_RUNTIME_DIR", "/tmp")
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}\n{toml}", String::from_utf8_lossy(&out.stderr));
+    let demo_img = rgb(&shot);
+    assert_same_8bit("saved scene", &demo_img, &rgb(&png));
+    // Without the edit (the preset the scene started from) the image differs: the saved TF
+    // carries the edit.
+    let preset = tmp("panel-session-preset.png");
+    let out = Command::new(env!("CARGO_BIN_EXE_voltex"))
+        .args(["render", saved.to_str().unwrap(), "-o", preset.to_str().unwrap(), "--set", "tf=hydrogen"])
+        .env("XDG_RUNTIME_DIR", "/tmp")
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let other = rgb(&preset);
+    let differ = demo_img.2.iter().zip(&other.2).filter(|(a, b)| a.abs_diff(**b) > 2).count();
+    assert!(differ > 100, "the TF edit changed nothing visible ({differ} channel values differ)");
+}
+
+/// `demo` in folder `dir` (where `s` writes its screenshots).
+fn demo_in(x: &Xvfb, args: &[&str], dir: &Path) -> (bool, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_voltex-demo"))
+        .args(args)
+        .current_dir(dir)
+        .env("DISPLAY", &x.display)
+        .env_remove("WAYLAND_DISPLAY")
+        .env("XDG_RUNTIME_DIR", std::env::var("XDG_RUNTIME_DIR").unwrap_or_else(|_| "/tmp".into()))
+        .output()
+        .expect("run voltex-demo");
+    let text = format!("{}{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    (out.status.success(), text)
+}
+
+/// The TF editor under the mouse, through egui's own hit-testing: a left drag that starts on
+/// empty space of the canvas adds a point and carries it to where the button is let go
+/// (`ui-mouse` events into the panel's input, at the canvas the panel reports); the TF's
+/// tables are updated in place, the saved `.tf` holds the point there, validation on.
+#[test]
+fn a_mouse_drag_on_the_tf_canvas_adds_and_carries_a_point() {
+    let x = Xvfb::start();
+    let size = ["--set", "viewport.width=320", "--set", "viewport.height=320", "--set", "samples=64"];
+    let mut args = vec!["--panel", "--frames", "4", "--validation", "off"];
+    args.extend(size);
+    let (ok, text) = demo(&x, &args);
+    assert!(ok, "{text}");
+    // egui sizes the window over its first frames: the last position printed holds.
+    let line = text.lines().rfind(|l| l.contains("] panel: TF editor canvas at ")).expect("the canvas line");
+    let nums: Vec<f64> = line
+        .split("canvas at ")
+        .nth(1)
+        .unwrap_or("")
+        .trim_end_matches(" (points)")
+        .split([',', ' '])
+        .filter_map(|t| t.parse().ok())
+        .collect();
+    let [x0, y0, x1, y1] = nums[..] else { panic!("{line}") };
+    // From the centre (s 0.5, alpha 0.5: empty for hydrogen's TF, between its points at 0.3
+    // and 0.55, which a dragged point does not pass) up and left.
+    let (sx, sy) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+    let (ex, ey) = (x0 + 0.45 * (x1 - x0), y1 - 0.8 * (y1 - y0));
+    let keys = format!(
+        "3:ui-mouse={sx}/{sy}/move,4:ui-mouse={sx}/{sy}/press,5:ui-mouse={}/{}/move,6:ui-mouse={ex}/{ey}/move,7:ui-mouse={ex}/{ey}/release,8:save-tf",
+        0.5 * (sx + ex),
+        0.5 * (sy + ey)
+    );
+    let saved = tmp("mouse.toml");
+    let mut args = vec!["--panel", "--frames", "10", "--keys", &keys, "--validation", "on"];
+    args.extend(["--save-scene", saved.to_str().unwrap()]);
+    args.extend(size);
+    let (ok, text) = demo(&x, &args);
+    assert!(ok, "voltex-demo failed:\n{text}");
+    assert!(text.contains("validation: 0 errors") && text.contains("0 renderer rebuilds"), "{text}");
+    assert!(text.contains("TF edited: 7 points"), "hydrogen's 6 points and the new one:\n{text}");
+    assert!(!text.contains(" 0 TF updates in place"), "{text}");
+    let tf = std::fs::read_to_string(saved.with_extension("tf")).unwrap();
+    let points = voltex::classify::tf::parse_points("saved", &tf).unwrap();
+    assert!(
+        points.iter().any(|(s, c)| (s - 0.45).abs() < 0.02 && (c[3] - 0.8).abs() < 0.02),
+        "no point near (0.45, 0.8) where the drag ended:\n{tf}"
+    );
+}
