@@ -1,6 +1,7 @@
 // 3D bump mapping (thesis Sect. 5.3.1, Eq 5.19, Figs 5.12-5.15): the normal perturbed by
 // the outward normal V of a noise field before lighting, bump(N, V, k) = k N + V,
-// normalised. A `normal` stage; twin of Bump in src/scene/effects/bump.rs (same block
+// normalised; the field's gradient may also come from any 3D texture file (noise = "file",
+// its block built like the noise's). A `normal` stage; twin of Bump in src/scene/effects/bump.rs (same block
 // texels, same central-difference step).
 #if BUMP_NOISE_LOCAL
 #ifndef NOISE_PERM_SAMPLER
@@ -22,7 +23,7 @@ float bump_field(vec3 q) {
 
 // The field's gradient at q: from the pre-computed block (RGB) or central differences.
 vec3 bump_gradient(vec3 q) {
-#if BUMP_NOISE_PRECOMPUTED
+#if BUMP_NOISE_PRECOMPUTED || BUMP_NOISE_FILE
     return texture(bump_block, q / E.bump.cells).rgb;
 #else
     const float H = 1.0 / 64.0;

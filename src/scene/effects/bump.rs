@@ -5,7 +5,10 @@
 //! normal of the noise field (minus its gradient), times `strength`: from a pre-computed
 //! block holding the noise gradient in RGB (built by central differences in f64 at the texel
 //! centres, mirrored repeat, trilinear) or from central differences of local noise in the
-//! shader. GLSL: glsl/effects/bump.glsl.
+//! shader; or any 3D texture (`noise = "file"`: a NIfTI or NRRD volume at `path`, normalised
+//! to [0, 1] over its range, its gradient by central differences per lattice unit, read
+//! through the same pre-computed route: `cells` lattice cells over the file's extent,
+//! mirrored beyond). GLSL: glsl/effects/bump.glsl.
 
 use super::{texture, EffectDef, ParamDef, ParamKind, SampleCtx, Stage, TextureData, TextureDecl, Twin, Values};
 use crate::noise;
@@ -18,8 +21,14 @@ pub const H: f64 = 1.0 / 64.0;
 const PARAMS: &[ParamDef] = &[
     ParamDef {
         name: "noise",
-        kind: ParamKind::Enum { default: "precomputed", options: &["precomputed", "local"] },
-        doc: "a pre-computed gradient block (Sect. 5.3.1) or central differences of local noise",
+        kind: ParamKind::Enum { default: "precomputed", options: &["precomputed", "local", "file"] },
+        doc: "a pre-computed gradient block (Sect. 5.3.1), central differences of local noise, or any 3D \
+              texture: the volume file at `path`",
+    },
+    ParamDef {
+        name: "path",
+        kind: ParamKind::Path { extensions: &["nii", "gz", "nrrd", "nhdr"] },
+        doc: "noise = \"file\": a NIfTI or NRRD volume (relative to the scene) whose gradient bumps the surface",
     },
     ParamDef {
         name: "octaves",
@@ -53,9 +62,13 @@ const PARAMS: &[ParamDef] = &[
     },
 ];
 
+/// Whether the shader reads a pre-computed gradient block (of noise, or of a file).
 fn precomputed(v: &Values) -> bool {
-    v.choice("noise") == "precomputed"
+    v.choice("noise") != "local"
 }
+
+/// Largest 3D texture file accepted: its RGBA32F block is 16 bytes a voxel (64 MiB here).
+pub const MAX_FILE_VOXELS: usize = 1 << 22;
 
 const BLOCK: &str = "bump_block";
 const PERM: &str = "bump_perm";
@@ -64,13 +77,23 @@ const PERM: &str = "bump_perm";
 /// change them, the block being built once with the renderer.
 pub const TEXTURE_PARAMS: &[&str] = &["cells"];
 
+/// The file's dimensions from its header ([1, 1, 1] where it cannot be read: `check`
+/// refuses that first).
+fn file_dims(v: &Values) -> [u32; 3] {
+    v.path("path")
+        .and_then(|p| crate::volume::io::probe_file(p).ok())
+        .map(|(d, _)| d.map(|n| n as u32))
+        .unwrap_or([1; 3])
+}
+
 fn textures(v: &Values) -> Vec<TextureDecl> {
     let n = v.int("block_size") as u32;
+    let extent = if v.choice("noise") == "file" { file_dims(v) } else { [n; 3] };
     vec![if precomputed(v) {
         TextureDecl {
             name: BLOCK.into(),
             dim: texture::Dim::D3,
-            extent: [n; 3],
+            extent,
             channels: 4,
             filter: texture::Filter::Linear,
             wrap: texture::Wrap::MirroredRepeat,
@@ -96,9 +119,48 @@ fn gradient(q: DVec3, octaves: u32) -> DVec3 {
     DVec3::new(d(DVec3::X), d(DVec3::Y), d(DVec3::Z))
 }
 
+/// The block of a 3D texture file: its values normalised over their range, and their
+/// gradient by central differences (one-sided at the faces) in lattice units, `cells` of
+/// them over the file's extent on each axis.
+fn file_block(d: &TextureDecl, v: &Values) -> TextureData {
+    let path = v.path("path").expect("validated: noise = \"file\" has a path");
+    let field = crate::volume::io::load_file(path)
+        .map(|vol| vol.to_field(crate::volume::Window::Auto))
+        .unwrap_or_else(|_| crate::volume::Field { dims: [1; 3], spacing: [1.0; 3], values: vec![0.0] });
+    let [nx, ny, nz] = field.dims;
+    let cells = v.float("cells");
+    let at = |x: usize, y: usize, z: usize| field.values[x + nx * (y + ny * z)] as f64;
+    let mut texels = Vec::with_capacity(nx * ny * nz * 4);
+    for z in 0..nz {
+        for y in 0..ny {
+            for x in 0..nx {
+                let p = [x, y, z];
+                let mut g = [0.0f64; 3];
+                for (a, n) in field.dims.iter().enumerate() {
+                    if *n < 2 {
+                        continue;
+                    }
+                    let (mut lo, mut hi) = (p, p);
+                    lo[a] = p[a].saturating_sub(1);
+                    hi[a] = (p[a] + 1).min(n - 1);
+                    let texels_apart = (hi[a] - lo[a]) as f64;
+                    // Per lattice unit: n / cells texels a unit.
+                    g[a] = (at(hi[0], hi[1], hi[2]) - at(lo[0], lo[1], lo[2])) / texels_apart * (*n as f64 / cells);
+                }
+                texels.extend_from_slice(&[g[0] as f32, g[1] as f32, g[2] as f32, at(x, y, z) as f32]);
+            }
+        }
+    }
+    texels.resize(d.texel_count() * 4, 0.0);
+    TextureData { decl: d.clone(), texels }
+}
+
 fn build_texture(d: &TextureDecl, v: &Values) -> TextureData {
     if d.name == PERM {
         return super::noise_perm_data(d);
+    }
+    if v.choice("noise") == "file" {
+        return file_block(d, v);
     }
     let n = d.extent[0] as usize;
     let cells = v.float("cells");
@@ -121,8 +183,33 @@ fn build_texture(d: &TextureDecl, v: &Values) -> TextureData {
     TextureData { decl: d.clone(), texels }
 }
 
-fn check(_: &Values) -> Result<(), (&'static str, String)> {
-    Ok(())
+fn check(v: &Values) -> Result<(), (&'static str, String)> {
+    let file = v.choice("noise") == "file";
+    match (file, v.path("path")) {
+        (true, None) => {
+            Err(("path", "noise = \"file\" needs `path`, a NIfTI or NRRD volume relative to the scene".into()))
+        }
+        (false, Some(_)) => Err(("path", "a path is read only with noise = \"file\"".into())),
+        (true, Some(p)) => {
+            let (dims, _) = crate::volume::io::probe_file(p).map_err(|e| ("path", e.to_string()))?;
+            let voxels: usize = dims.iter().product();
+            if voxels > MAX_FILE_VOXELS {
+                return Err((
+                    "path",
+                    format!(
+                        "{} is {}x{}x{} voxels; a bump texture may have at most {MAX_FILE_VOXELS} (its block holds 16 \
+                         bytes a voxel): resample it smaller",
+                        p.display(),
+                        dims[0],
+                        dims[1],
+                        dims[2]
+                    ),
+                ));
+            }
+            crate::volume::io::load_file(p).map(|_| ()).map_err(|e| ("path", e.to_string()))
+        }
+        (false, None) => Ok(()),
+    }
 }
 
 struct Bump {

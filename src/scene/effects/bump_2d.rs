@@ -42,16 +42,8 @@ const PARAMS: &[ParamDef] = &[
     texture_2d::MAPPING,
     texture_2d::AXIS,
     texture_2d::CENTRE,
-    ParamDef {
-        name: "tiles_u",
-        kind: ParamKind::Float { default: 8.0, min: 1e-3, max: 1e3 },
-        doc: "repeats of the map around (a whole number keeps the seam continuous)",
-    },
-    ParamDef {
-        name: "tiles_v",
-        kind: ParamKind::Float { default: 4.0, min: 1e-3, max: 1e3 },
-        doc: "repeats of the map pole to pole (or along the cylinder's unit height)",
-    },
+    texture_2d::TILES_U,
+    texture_2d::TILES_V,
     ParamDef {
         name: "strength",
         kind: ParamKind::Float { default: 0.15, min: -10.0, max: 10.0 },

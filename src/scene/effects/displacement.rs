@@ -82,16 +82,8 @@ const PARAMS: &[ParamDef] = &[
         kind: ParamKind::Float { default: 4.0, min: 1.0, max: 1e3 },
         doc: "k of the region's density 0.5 + 0.5 clamp(k (T - h), -1, 1): linear within 1/k of the surface",
     },
-    ParamDef {
-        name: "tiles_u",
-        kind: ParamKind::Float { default: 8.0, min: 1e-3, max: 1e3 },
-        doc: "repeats of the map around (a whole number keeps the seam continuous; checker: its squares around)",
-    },
-    ParamDef {
-        name: "tiles_v",
-        kind: ParamKind::Float { default: 4.0, min: 1e-3, max: 1e3 },
-        doc: "repeats of the map pole to pole (or along the cylinder's unit height)",
-    },
+    texture_2d::TILES_U,
+    texture_2d::TILES_V,
     ParamDef {
         name: "bump",
         kind: ParamKind::Float { default: 0.05, min: -10.0, max: 10.0 },

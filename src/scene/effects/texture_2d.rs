@@ -71,6 +71,18 @@ pub const AXIS: ParamDef = ParamDef {
     kind: ParamKind::Enum { default: "y", options: &["x", "y", "z"] },
     doc: "the sphere's pole axis or the cylinder's axis",
 };
+/// How often a 2D map repeats over the intermediate surface, shared by the effects that
+/// tile one (2D bump and displacement mapping).
+pub const TILES_U: ParamDef = ParamDef {
+    name: "tiles_u",
+    kind: ParamKind::Float { default: 8.0, min: 1e-3, max: 1e3 },
+    doc: "repeats of the map around (a whole number keeps the seam continuous; a checker: its squares around)",
+};
+pub const TILES_V: ParamDef = ParamDef {
+    name: "tiles_v",
+    kind: ParamKind::Float { default: 4.0, min: 1e-3, max: 1e3 },
+    doc: "repeats of the map pole to pole (or along the cylinder's unit height)",
+};
 pub const CENTRE: ParamDef = ParamDef {
     name: "centre",
     kind: ParamKind::Vec3 { default: [0.0; 3], min: -2.0, max: 2.0 },
