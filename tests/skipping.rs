@@ -213,3 +213,27 @@ fn skipping_is_validated_and_planned() {
         r.destroy(ctx);
     });
 }
+
+/// A TF edit in place (the demo's TF editor: `Prepared::with_tf`, `Renderer::update_tf`)
+/// rebuilds the skip map into its buffer: the image is the one a new renderer with the new
+/// TF draws, and it differs from the old TF's (the map really changed: a shell the old TF
+/// skipped is visible under the new one).
+#[test]
+fn a_tf_edit_in_place_rebuilds_the_skip_map() {
+    with_gpu(|ctx, sh| {
+        let old = scene(SPIKY, &["accel.skipping=tf"]);
+        let new = scene(SPIKY, &["accel.skipping=tf", "tf=hydrogen"]);
+        let mut prep = Prepared::new(&old).unwrap();
+        let mut r = Renderer::new(ctx, sh, &old, &prep).unwrap();
+        let before = r.render(ctx, &old).unwrap().image;
+        prep.with_tf(&new, voltex::classify::TransferFunction::load("hydrogen").unwrap()).unwrap();
+        r.update_tf(ctx, sh, &new, &prep).unwrap();
+        let after = r.render(ctx, &new).unwrap().image;
+        r.destroy(ctx);
+        let fresh = gpu_render(ctx, sh, &new, &Prepared::new(&new).unwrap()).image;
+        let e = after.error(&fresh, VISIBLE);
+        assert!(e.max_abs == 0.0, "the edited renderer differs from a new one: {e}");
+        let moved = before.error(&fresh, VISIBLE);
+        assert!(moved.rmse > 1e-3, "the TF change must show: {moved}");
+    });
+}

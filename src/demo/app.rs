@@ -414,7 +414,8 @@ impl App {
     }
 
     /// The TF changed (points, preset or opacity scale) for `scene`: its tables again in the
-    /// renderers, no pipeline rebuilt; a full rebuild where the renderer refuses (TF skipping).
+    /// renderers (TF skipping's distance map by its compute passes), no pipeline rebuilt; a full
+    /// rebuild where a renderer refuses.
     fn update_tf(&mut self, scene: &Scene) -> Result<()> {
         self.settle()?;
         // The interactive levels' renderers get the new tables too (a TF point dragged at an
@@ -435,12 +436,12 @@ impl App {
         prep_tf.name = scene.tf.clone();
         gpu.prep.with_tf(scene, prep_tf)?;
         let updated = match gpu.renderer.as_mut() {
-            Some(r) => r.update_tf(&gpu.ctx, scene, &gpu.prep),
+            Some(r) => r.update_tf(&gpu.ctx, &gpu.shaders, scene, &gpu.prep),
             None => return Err(DemoError::NoGpu),
         };
         let mut kept = Vec::new();
         for (mut r, s) in gpu.reduced.drain(..).zip(&scenes) {
-            match r.renderer.update_tf(&gpu.ctx, s, &gpu.prep) {
+            match r.renderer.update_tf(&gpu.ctx, &gpu.shaders, s, &gpu.prep) {
                 Ok(()) => kept.push(r),
                 Err(_) => r.renderer.destroy(&gpu.ctx),
             }

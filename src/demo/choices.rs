@@ -50,6 +50,39 @@ const CLASSIFICATIONS: [Classification; 6] = [
     Classification::Mip,
     Classification::Minip,
 ];
+/// Multi-iso surface k's value, the single iso-value where the scene has no surface k.
+fn iso_value(s: &Scene, k: usize) -> f64 {
+    s.isos.get(k).map(|i| i.value).unwrap_or(s.iso)
+}
+
+/// Set multi-iso surface k's value, adding surfaces up to k where the scene has fewer (each
+/// a copy of the last, or of the single iso-surface's colour, half opaque).
+fn set_iso_value(s: &mut Scene, k: usize, v: f64) {
+    while s.isos.len() <= k {
+        let next = s.isos.last().cloned().unwrap_or(crate::classify::iso::IsoSurface {
+            value: s.iso,
+            front: s.iso_color,
+            back: None,
+            opacity: 0.5,
+        });
+        s.isos.push(next);
+    }
+    s.isos[k].value = v.clamp(0.0, 1.0);
+}
+
+/// The light's direction (view space) as azimuth about the view's up axis and elevation
+/// above the view plane, degrees: (0, 0) is the headlight.
+fn light_angles(s: &Scene) -> (f64, f64) {
+    let [x, y, z] = s.light.direction;
+    let len = (x * x + y * y + z * z).sqrt().max(1e-12);
+    (x.atan2(z).to_degrees(), (y / len).clamp(-1.0, 1.0).asin().to_degrees())
+}
+
+fn set_light_angles(s: &mut Scene, azimuth: f64, elevation: f64) {
+    let (a, e) = (azimuth.to_radians(), elevation.to_radians());
+    s.light.direction = [e.cos() * a.sin(), e.sin(), e.cos() * a.cos()];
+}
+
 const RECONSTRUCTIONS: [Reconstruction; 3] =
     [Reconstruction::Nearest, Reconstruction::Trilinear, Reconstruction::Tricubic];
 const GRADIENTS: [GradientEstimator; 3] =
@@ -79,6 +112,38 @@ pub const CHOICES: &[Choice] = &[
         get: |s| idx(&CLASSIFICATIONS, s.classification),
         set: |s, v| s.classification = pick(&CLASSIFICATIONS, v),
         switching: true,
+    },
+    Choice {
+        key: "isos.0.value",
+        group: "rendering",
+        widget: Widget::Float { min: 0.0, max: 1.0, log: false },
+        get: |s| iso_value(s, 0),
+        set: |s, v| set_iso_value(s, 0, v),
+        switching: false,
+    },
+    Choice {
+        key: "isos.1.value",
+        group: "rendering",
+        widget: Widget::Float { min: 0.0, max: 1.0, log: false },
+        get: |s| iso_value(s, 1),
+        set: |s, v| set_iso_value(s, 1, v),
+        switching: false,
+    },
+    Choice {
+        key: "isos.2.value",
+        group: "rendering",
+        widget: Widget::Float { min: 0.0, max: 1.0, log: false },
+        get: |s| iso_value(s, 2),
+        set: |s, v| set_iso_value(s, 2, v),
+        switching: false,
+    },
+    Choice {
+        key: "isos.3.value",
+        group: "rendering",
+        widget: Widget::Float { min: 0.0, max: 1.0, log: false },
+        get: |s| iso_value(s, 3),
+        set: |s, v| set_iso_value(s, 3, v),
+        switching: false,
     },
     Choice {
         key: "reconstruction",
@@ -174,6 +239,22 @@ pub const CHOICES: &[Choice] = &[
         widget: Widget::Switch,
         get: |s| s.count_samples as u8 as f64,
         set: |s, v| s.count_samples = on(v),
+        switching: false,
+    },
+    Choice {
+        key: "light.azimuth",
+        group: "light",
+        widget: Widget::Float { min: -90.0, max: 90.0, log: false },
+        get: |s| light_angles(s).0,
+        set: |s, v| set_light_angles(s, v.clamp(-90.0, 90.0), light_angles(s).1),
+        switching: false,
+    },
+    Choice {
+        key: "light.elevation",
+        group: "light",
+        widget: Widget::Float { min: -89.0, max: 89.0, log: false },
+        get: |s| light_angles(s).1,
+        set: |s, v| set_light_angles(s, light_angles(s).0, v.clamp(-89.0, 89.0)),
         switching: false,
     },
     Choice {

@@ -544,9 +544,16 @@ impl Shared {
     /// `prep`, into the images made for `scene`'s classification (same sizes): no new image,
     /// descriptor or pipeline. TF skipping's distance map is built from the TF by a compute
     /// pass with its own resources: refused there (build a new renderer).
-    pub fn update_tf(&mut self, ctx: &Context, scene: &Scene, prep: &Prepared) -> Result<(), VkError> {
-        if self.skip.is_some() {
-            return Err(VkError::Setup("TF skipping's distance map depends on the TF: build a new renderer".into()));
+    pub fn update_tf(
+        &mut self,
+        ctx: &Context,
+        shaders: &crate::vk::ShaderCompiler,
+        scene: &Scene,
+        prep: &Prepared,
+    ) -> Result<(), VkError> {
+        // TF skipping's distance map depends on the TF: its passes again, into its buffer.
+        if let Some(skip) = self.skip.as_mut() {
+            skip.rebuild(ctx, shaders, scene, prep)?;
         }
         let specs = table_specs(scene);
         if specs.len() != self.tables.len() {

@@ -114,19 +114,53 @@ pub fn build(
     resources: &mut Vec<Resource>,
 ) -> Result<SkipMap, VkError> {
     let grid = prep.blocks.as_ref().expect("Prepared builds the block grid for skipping");
+    let cells = grid.len() as u64;
+    let usage = vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_SRC;
+    // Guarded: destroyed on an error of the passes.
+    let distances = ctx.guard(Buffer::new(ctx, "skip distances", 4 * cells, usage, MemoryLocation::GpuOnly)?);
+    resources.push(Resource::buffer("skip distances (storage)", distances.size));
+    let (build_gpu_ms, build_cpu_ms, host) = run(ctx, shaders, scene, prep, &distances)?;
+    let [gx, gy, gz] = grid.dims.map(|v| v as u32);
+    let distances = distances.into_inner();
+    Ok(SkipMap { distances, grid: [gx, gy, gz], block: grid.block as u32, host, build_gpu_ms, build_cpu_ms })
+}
+
+impl SkipMap {
+    /// The map again for a new TF (`Prepared::with_tf`), into the same buffer, so that the
+    /// descriptor sets that bind it stay valid: what a TF edit in the demo does. The caller
+    /// has waited for the frames that read it.
+    pub fn rebuild(
+        &mut self,
+        ctx: &Context,
+        shaders: &ShaderCompiler,
+        scene: &Scene,
+        prep: &Prepared,
+    ) -> Result<(), VkError> {
+        let (gpu_ms, cpu_ms, host) = run(ctx, shaders, scene, prep, &self.distances)?;
+        (self.build_gpu_ms, self.build_cpu_ms, self.host) = (gpu_ms, cpu_ms, host);
+        Ok(())
+    }
+}
+
+/// The passes of glsl/skip.comp over the block grid for the scene's TF and rule, into
+/// `distances`: (GPU ms, CPU ms, the distances read back).
+fn run(
+    ctx: &Context,
+    shaders: &ShaderCompiler,
+    scene: &Scene,
+    prep: &Prepared,
+    distances: &Buffer,
+) -> Result<(f64, f64, Vec<u32>), VkError> {
+    let grid = prep.blocks.as_ref().expect("Prepared builds the block grid for skipping");
     let [gx, gy, gz] = grid.dims.map(|v| v as u32);
     let cells = grid.len() as u64;
     let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
-    // Every object is guarded: the build's temporaries are destroyed on return, and on an
-    // error so are the distances.
+    // Every object is guarded: the passes' temporaries are destroyed on return.
     let buffer = |name, size, usage, location| Buffer::new(ctx, name, size, usage, location).map(|b| ctx.guard(b));
     let mut ranges = buffer("skip ranges", 8 * cells, storage, MemoryLocation::CpuToGpu)?;
     ranges.write(&grid.ranges.iter().flatten().flat_map(|v| v.to_le_bytes()).collect::<Vec<u8>>());
     let mut alpha = buffer("skip tf opacity", 4 * 256, storage, MemoryLocation::CpuToGpu)?;
     alpha.write(&prep.tf.entries.iter().flat_map(|e| e[3].to_le_bytes()).collect::<Vec<u8>>());
-    let copy_src = storage | vk::BufferUsageFlags::TRANSFER_SRC;
-    let distances = buffer("skip distances", 4 * cells, copy_src, MemoryLocation::GpuOnly)?;
-    resources.push(Resource::buffer("skip distances (storage)", distances.size));
     let scratch = buffer("skip scratch", 4 * cells, storage, MemoryLocation::GpuOnly)?;
     let readback = buffer("skip readback", 4 * cells, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?;
 
@@ -144,7 +178,7 @@ pub fn build(
     let module = ctx.guard(shaders.module(&ctx.device, &Variant::new("skip.comp", Stage::Compute))?);
     // SAFETY: every handle below is created, used by one waited submission, and destroyed by
     // its guard on return; the create infos outlive their calls.
-    let (build_gpu_ms, build_cpu_ms, host) = unsafe {
+    let result = unsafe {
         {
             let binding = |b| {
                 vk::DescriptorSetLayoutBinding::default()
@@ -190,7 +224,7 @@ pub fn build(
             // Set 0 reads `distances` and writes `scratch`; set 1 the other way round. Passes
             // 0-3 alternate them, so pass 3 writes `distances`.
             let info = |b: &Buffer| [vk::DescriptorBufferInfo { buffer: b.raw, offset: 0, range: vk::WHOLE_SIZE }];
-            let (ri, ai, di, si) = (info(&ranges), info(&alpha), info(&distances), info(&scratch));
+            let (ri, ai, di, si) = (info(&ranges), info(&alpha), info(distances), info(&scratch));
             let mut writes = Vec::new();
             for (set, src, dst) in [(sets[0], &di, &si), (sets[1], &si, &di)] {
                 for (b, i) in [(0, &ri), (1, &ai), (2, src), (3, dst)] {
@@ -261,6 +295,5 @@ pub fn build(
             (gpu_ms, cpu_ms, host)
         }
     };
-    let distances = distances.into_inner();
-    Ok(SkipMap { distances, grid: [gx, gy, gz], block: grid.block as u32, host, build_gpu_ms, build_cpu_ms })
+    Ok(result)
 }
