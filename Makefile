@@ -5,7 +5,7 @@ export XDG_RUNTIME_DIR ?= /tmp
 CARGO ?= cargo
 OUT ?= voltex.png
 
-.PHONY: setup data build release test render demo bench lint clean
+.PHONY: setup data build release test render demo bench bench-peers lint clean
 
 setup:
 	bash tools/setup.sh
@@ -39,6 +39,14 @@ bench: setup
 	$(CARGO) bench --bench oop
 	$(CARGO) bench --bench skipping
 	$(CARGO) bench --bench iom
+
+# voltex against VTK (FixedPoint CPU and GPU ray casters) and pygfx on one volume, TF and view,
+# each renderer timed once the machine is idle (issue 21; README "Against the peers"). Installs
+# VTK and pygfx into target/peers-venv (never a dependency of the crate). PEERS_ARGS passes
+# options, e.g. make bench-peers PEERS_ARGS="--size 64 --viewport 128 --allow-load".
+PEERS_ARGS ?=
+bench-peers: release
+	bash tools/bench/peers/run.sh $(PEERS_ARGS)
 
 lint:
 	$(CARGO) fmt --all -- --check
