@@ -53,7 +53,7 @@ COVER_LEVEL = 4.0 / 255.0  # a pixel is covered where its largest channel exceed
 # physical colour space with its own specular), so only their footprint is held tightly.
 BOUNDS = {
     "voltex": {"coverage": 0.01, "mean": 0.02},
-    "peer": {"coverage": 0.03, "mean": 0.12},
+    "peer": {"coverage": 0.03, "mean": 0.05},
 }
 
 COLUMNS = [("lit", "lit composite"), ("unlit", "unlit composite"), ("iso", "lit first-hit iso (0.5)")]
@@ -72,9 +72,14 @@ def die(msg, code=2):
 # The volume
 
 
-def make_volume(path, size, seed):
+def make_volume(path, size, seed, noise):
     """The issue's volume: a thin spherical shell, eight Gaussian blobs and 6% white noise
-    everywhere, float32 in [0, 1], size^3, little-endian raw (x fastest)."""
+    everywhere, float32 in [0, 1], size^3, little-endian raw (x fastest).
+
+    noise "uniform": uniform in [-0.06, 0.06], so empty space stays below the TF's 0.15 and
+    TF skipping has empty blocks to skip (what the issue's figures imply: skipping halves its
+    lit composite time). "gaussian": sigma 0.06, which crosses 0.15 in 0.6% of the voxels,
+    i.e. in practically every 8^3 block, so TF skipping finds nothing to skip."""
     import numpy as np
 
     rng = np.random.default_rng(seed)
@@ -92,7 +97,10 @@ def make_volume(path, size, seed):
         q = ((x - centre[0]) ** 2 + (y - centre[1]) ** 2 + (z - centre[2]) ** 2) / (2 * sigma * sigma)
         np.maximum(vol, (amp * np.exp(-q)).astype(np.float32), out=vol)
     del x, y, z
-    vol += rng.normal(0.0, 0.06, size=vol.shape).astype(np.float32)
+    if noise == "gaussian":
+        vol += rng.normal(0.0, 0.06, size=vol.shape).astype(np.float32)
+    else:
+        vol += rng.uniform(-0.06, 0.06, size=vol.shape).astype(np.float32)
     np.clip(vol, 0.0, 1.0, out=vol)
     vol.astype("<f4").tofile(path)
 
@@ -403,12 +411,29 @@ def run_voltex(spec, mode, accel, a, name, sets=()):
     if not fm:
         raise Fail(f"voltex printed no 'frame: submit-to-fence' line for {scene}:\n{text.strip()}")
     passes = re.findall(r"pass (\S+): GPU ([\d.]+) ms", text)
+    frags = sum(int(n) for n in re.findall(r"(\d+) fragment invocations", text))
     rgb = np.asarray(Image.open(png).convert("RGB"))
     return {
         "median": float(fm.group(1)), "min": float(fm.group(2)), "max": float(fm.group(3)),
         "stats": image_stats(rgb), "driver": dev.group(1).strip() if dev else "?",
-        "passes": passes, "log": text,
+        "passes": passes, "fragments": frags, "log": text,
     }
+
+
+def voltex_samples(a, name, sets=()):
+    """Samples per ray from the ray caster's own counter (`--samples-out`), in one untimed
+    frame of the scene run_voltex wrote: a count, independent of the clock and the load."""
+    scene = os.path.join(a.out, f"{name}.toml")
+    heat = os.path.join(a.out, f"{name}-samples.png")
+    cmd = [a.voltex, "render", scene, "--strict", "--validation", "off", "--frames", "1",
+           "-o", os.path.join(a.out, f"{name}-counted.png"), "--samples-out", heat]
+    for s in sets:
+        cmd += ["--set", s]
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    m = re.search(r"samples per ray: mean ([\d.]+) over the (\d+) rays that entered the volume, max (\d+)", r.stdout + r.stderr)
+    if r.returncode != 0 or not m:
+        raise Fail(f"voltex --samples-out failed on {scene} (exit {r.returncode}):\n{(r.stdout + r.stderr).strip()}")
+    return {"mean": float(m.group(1)), "rays": int(m.group(2)), "max": int(m.group(3))}
 
 
 # ---------------------------------------------------------------------------------------
@@ -499,6 +524,7 @@ PROFILE = [
     ("twice the samples (step / 2)", "lit", {}, ["samples={double}"]),
     ("viewport / 2 per axis", "lit", {}, ["viewport.width={hw}", "viewport.height={hh}"]),
     ("viewport x 2 per axis", "lit", {}, ["viewport.width={dw}", "viewport.height={dh}"]),
+    ("volume_precision unorm8 (half the texel bytes)", "lit", {}, ["volume_precision=\"unorm8\""]),
     ("first-hit iso 0.5, plain", "iso", {}, []),
     ("first-hit iso 0.5 + TF skipping", "iso", {"skipping": "tf"}, []),
 ]
@@ -565,6 +591,7 @@ def main():
     ap.add_argument("--window", type=float, nargs=2, metavar=("LO", "HI"), help="raw values mapped to [0, 1] (default as voltex: type range, or data range for i16/f32)")
     ap.add_argument("--size", type=int, default=256, help="edge of the generated volume (default 256)")
     ap.add_argument("--seed", type=int, default=21, help="seed of the generated volume (default 21)")
+    ap.add_argument("--noise", choices=["uniform", "gaussian"], default="uniform", help="the generated volume's 6%% white noise: uniform in [-0.06, 0.06] (default) or Gaussian with sigma 0.06")
     ap.add_argument("--viewport", type=int, nargs="+", default=[512], metavar="N", help="W [H] pixels (default 512)")
     ap.add_argument("--samples", type=int, help="samples across the largest axis (default: its voxel count, one-voxel steps)")
     ap.add_argument("--frames", type=int, default=10, help="timed frames per renderer, after one untimed (default 10)")
@@ -637,11 +664,11 @@ def main():
             die("--dims / --type describe a --volume; without one the issue's volume is generated (--size)")
         if a.size < 16 or a.size > 1024:
             die(f"--size {a.size}: must be in [16, 1024]")
-        path = os.path.join(a.out, f"peers-shell-{a.size}-seed{a.seed}.raw")
-        print(f"peers: generating the issue's volume ({a.size}^3 float32, seed {a.seed}) into {path}", file=sys.stderr)
-        make_volume(path, a.size, a.seed)
+        path = os.path.join(a.out, f"peers-shell-{a.size}-{a.noise}-seed{a.seed}.raw")
+        print(f"peers: generating the issue's volume ({a.size}^3 float32, {a.noise} noise, seed {a.seed}) into {path}", file=sys.stderr)
+        make_volume(path, a.size, a.seed, a.noise)
         spec = {"kind": "raw", "path": path, "dims": [a.size] * 3, "type": "f32", "endian": "little", "spacing": [1.0, 1.0, 1.0]}
-        label = f"generated: thin spherical shell (r 0.40, ~1.5 voxels), eight Gaussian blobs, 6% white noise, {a.size}^3 float32, seed {a.seed}"
+        label = f"generated: thin spherical shell (r 0.40, ~1.5 voxels), eight Gaussian blobs, 6% white noise ({'uniform in [-0.06, 0.06]' if a.noise == 'uniform' else 'Gaussian, sigma 0.06'}), clipped to [0, 1], {a.size}^3 float32, seed {a.seed}"
     if a.spacing and min(a.spacing) <= 0:
         die(f"--spacing {a.spacing}: must be positive")
     try:
@@ -800,8 +827,10 @@ def profile(a, spec, label, dims, spacing):
     for i, (what, mode, accel, sets) in enumerate(PROFILE):
         name = f"profile-{i}"
         load = wait_idle(a, f"profile: {what}")
-        r = run_voltex(spec, mode, accel, a, name, [s.format(**subs) for s in sets])
+        sets = [s.format(**subs) for s in sets]
+        r = run_voltex(spec, mode, accel, a, name, sets)
         r["load"] = load
+        r["spr"] = voltex_samples(a, name, sets)
         driver = r["driver"]
         rows.append((what, r))
         print(f"peers: profile: {what}: {r['median']:.1f} ms (load {load['load1']:.2f})", file=sys.stderr)
@@ -811,10 +840,17 @@ def profile(a, spec, label, dims, spacing):
         title += ": UNDER LOAD, NOT A PERFORMANCE RESULT"
     out = header(a, label, dims, spacing, {"voltex": driver}, title)
     base = rows[0][1]["median"]
-    out += ["| change from the base | submit-to-fence median (min-max) ms | vs base | GPU passes (median ms) | load at start |", "|---|---|---|---|---|"]
+    base_spr = rows[0][1]["spr"]["mean"] * rows[0][1]["spr"]["rays"]
+    out += ["Samples per ray come from the ray caster's counter in one separate, untimed frame; they and the "
+            "fragment invocations are counts, independent of the clock and of the load.", "",
+            "| change from the base | submit-to-fence median (min-max) ms | time vs base | GPU passes (median ms) | fragment invocations | samples per ray: mean (max), rays | samples vs base | load at start |",
+            "|---|---|---|---|---|---|---|---|"]
     for what, r in rows:
         passes = ", ".join(f"{n} {t}" for n, t in r["passes"])
-        out.append(f"| {what} | {r['median']:.1f} ({r['min']:.1f}-{r['max']:.1f}) | {r['median'] / base:.2f}x | {passes} | {r['load']['load1']:.2f}{'' if r['load']['idle'] else ' (under load)'} |")
+        spr = r["spr"]
+        out.append(f"| {what} | {r['median']:.1f} ({r['min']:.1f}-{r['max']:.1f}) | {r['median'] / base:.2f}x | {passes} | {r['fragments']} | "
+                   f"{spr['mean']:.1f} ({spr['max']}), {spr['rays']} | {spr['mean'] * spr['rays'] / base_spr:.2f}x | "
+                   f"{r['load']['load1']:.2f}{'' if r['load']['idle'] else ' (under load)'} |")
     text = "\n".join(out) + "\n"
     with open(os.path.join(a.out, "profile.md"), "w") as f:
         f.write(text)
