@@ -453,8 +453,9 @@ def cpu_busy(seconds=2.0):
 
 
 def wait_idle(a, what):
-    """Block until the 1-minute load average is below a.idle_load per core (bounded by
-    a.idle_wait seconds). Returns the load it started at, or raises Fail."""
+    """Block until the 1-minute load average is below a.idle_load per core and the CPUs
+    were busy less than that share of 2 s (bounded by a.idle_wait seconds). Returns the load
+    it started at, or raises Fail."""
     ncpu = os.cpu_count() or 1
     limit = a.idle_load * ncpu
     t0 = time.time()
@@ -462,7 +463,9 @@ def wait_idle(a, what):
     while True:
         load = os.getloadavg()[0]
         if load < limit:
-            return {"load1": load, "busy": cpu_busy(), "idle": True}
+            busy = cpu_busy()  # the load average lags by a minute: the CPUs must be idle now too
+            if busy < a.idle_load:
+                return {"load1": load, "busy": busy, "idle": True}
         waited = time.time() - t0
         if waited >= a.idle_wait:
             if a.allow_load:
@@ -720,7 +723,8 @@ def header(a, label, dims, spacing, drivers, title):
             f"- figures: wall time per frame, median of {a.frames} after one untimed frame (voltex: its submit-to-fence median of "
             f"{a.frames + 1} frames, its first included, as `voltex render --frames {a.frames + 1}` prints it); "
             "VTK: Render() + WaitForCompletion(); pygfx: canvas.draw() (includes the read-back)",
-            f"- idle: each renderer started once the 1-minute load average was below {a.idle_load} per core ({a.idle_load * (os.cpu_count() or 1):.2f}); "
+            f"- idle: each renderer started once the 1-minute load average was below {a.idle_load} per core ({a.idle_load * (os.cpu_count() or 1):.2f}) "
+            f"and the CPUs were busy less than {a.idle_load:.0%} of the 2 s before; "
             "the load at each start is in the detail table", ""]
     return out
 
@@ -729,12 +733,19 @@ def peers(a, spec, label, dims, spacing):
     only = set(a.only.split(",")) if a.only else None
     results = {}
     drivers = {}
+    stopped = None
     for key, rowlabel, kind, how, cols in ROWS:
         if only and key not in only:
             continue
         for col in cols:
             name = f"{key}-{col}"
-            load = wait_idle(a, name)
+            if stopped:
+                break
+            try:
+                load = wait_idle(a, name)
+            except Fail as e:
+                stopped = str(e)  # report what was measured, then fail
+                break
             print(f"peers: {name} (load {load['load1']:.2f})", file=sys.stderr)
             if kind == "voltex":
                 r = run_voltex(spec, col, how, a, name)
@@ -752,7 +763,11 @@ def peers(a, spec, label, dims, spacing):
     title = "voltex against its peers (tools/bench/peers)"
     if under_load:
         title += ": PROOF OF FUNCTION UNDER LOAD, NOT A PERFORMANCE RESULT"
+    if stopped:
+        title += ": INCOMPLETE"
     out = header(a, label, dims, spacing, drivers, title)
+    if stopped:
+        out += [f"INCOMPLETE: {stopped}", ""]
     out += ["| renderer | " + " | ".join(c[1] for c in COLUMNS) + " |", "|---|---|---|---|"]
     for key, rowlabel, kind, how, cols in ROWS:
         if only and key not in only:
@@ -813,6 +828,9 @@ def peers(a, spec, label, dims, spacing):
     with open(os.path.join(a.out, "report.md"), "w") as f:
         f.write(text)
     print(text)
+    if stopped:
+        print(f"peers: error: {stopped}", file=sys.stderr)
+        return 2
     if bad:
         print(f"peers: error: images disagree beyond the stated bounds: {', '.join(bad)} (see {a.out}/*.png)", file=sys.stderr)
         return 1
@@ -824,9 +842,16 @@ def profile(a, spec, label, dims, spacing):
             "dw": a.width * 2, "dh": a.height * 2}
     rows = []
     driver = "?"
+    stopped = None
     for i, (what, mode, accel, sets) in enumerate(PROFILE):
         name = f"profile-{i}"
-        load = wait_idle(a, f"profile: {what}")
+        try:
+            load = wait_idle(a, f"profile: {what}")
+        except Fail as e:
+            if not rows:
+                raise
+            stopped = str(e)
+            break
         sets = [s.format(**subs) for s in sets]
         r = run_voltex(spec, mode, accel, a, name, sets)
         r["load"] = load
@@ -838,7 +863,11 @@ def profile(a, spec, label, dims, spacing):
     title = "Where voltex's time goes (tools/bench/peers --profile)"
     if under:
         title += ": UNDER LOAD, NOT A PERFORMANCE RESULT"
+    if stopped:
+        title += ": INCOMPLETE"
     out = header(a, label, dims, spacing, {"voltex": driver}, title)
+    if stopped:
+        out += [f"INCOMPLETE: {stopped}", ""]
     base = rows[0][1]["median"]
     base_spr = rows[0][1]["spr"]["mean"] * rows[0][1]["spr"]["rays"]
     out += ["Samples per ray come from the ray caster's counter in one separate, untimed frame; they and the "
@@ -855,6 +884,9 @@ def profile(a, spec, label, dims, spacing):
     with open(os.path.join(a.out, "profile.md"), "w") as f:
         f.write(text)
     print(text)
+    if stopped:
+        print(f"peers: error: {stopped}", file=sys.stderr)
+        return 2
     return 0
 
 
