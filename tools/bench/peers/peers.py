@@ -665,8 +665,8 @@ def main():
     else:
         if a.dims or a.type:
             die("--dims / --type describe a --volume; without one the issue's volume is generated (--size)")
-        if a.size < 16 or a.size > 1024:
-            die(f"--size {a.size}: must be in [16, 1024]")
+        if a.size < 16 or a.size > 512:
+            die(f"--size {a.size}: must be in [16, 512]")
         path = os.path.join(a.out, f"peers-shell-{a.size}-{a.noise}-seed{a.seed}.raw")
         print(f"peers: generating the issue's volume ({a.size}^3 float32, {a.noise} noise, seed {a.seed}) into {path}", file=sys.stderr)
         make_volume(path, a.size, a.seed, a.noise)
