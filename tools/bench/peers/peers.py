@@ -669,7 +669,10 @@ def main():
             die(f"--size {a.size}: must be in [16, 512]")
         path = os.path.join(a.out, f"peers-shell-{a.size}-{a.noise}-seed{a.seed}.raw")
         print(f"peers: generating the issue's volume ({a.size}^3 float32, {a.noise} noise, seed {a.seed}) into {path}", file=sys.stderr)
-        make_volume(path, a.size, a.seed, a.noise)
+        try:
+            make_volume(path, a.size, a.seed, a.noise)
+        except OSError as e:
+            die(f"could not write the generated volume {path}: {e}")
         spec = {"kind": "raw", "path": path, "dims": [a.size] * 3, "type": "f32", "endian": "little", "spacing": [1.0, 1.0, 1.0]}
         label = f"generated: thin spherical shell (r 0.40, ~1.5 voxels), eight Gaussian blobs, 6% white noise ({'uniform in [-0.06, 0.06]' if a.noise == 'uniform' else 'Gaussian, sigma 0.06'}), clipped to [0, 1], {a.size}^3 float32, seed {a.seed}"
     if a.spacing and min(a.spacing) <= 0:
@@ -705,6 +708,8 @@ def main():
             code = peers(a, spec, label, dims, spacing)
     except Fail as e:
         die(str(e))
+    except OSError as e:
+        die(f"{e} (writing into {a.out})")
     sys.exit(code)
 
 
