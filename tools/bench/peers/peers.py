@@ -811,7 +811,7 @@ def peers(a, spec, label, dims, spacing):
                f"|d coverage| <= {BOUNDS['voltex']['coverage']}, |d mean| <= {BOUNDS['voltex']['mean']} a channel; peers (other "
                f"shading models) |d coverage| <= {BOUNDS['peer']['coverage']}, |d mean| <= {BOUNDS['peer']['mean']}.")
     out.append("")
-    out.append("| run | median (min-max) ms | load at start (1 min, busy share) | coverage | mean RGB | d coverage | max d mean | agrees |")
+    out.append("| run | median (min-max) ms | load at start (1 min, busy share), at end | coverage | mean RGB | d coverage | max d mean | agrees |")
     out.append("|---|---|---|---|---|---|---|---|")
     bad = []
     for (key, col), r in results.items():
@@ -825,7 +825,7 @@ def peers(a, spec, label, dims, spacing):
             if not ok:
                 bad.append(f"{key}-{col}")
         st = r["stats"]
-        out.append(f"| {key} {col} | {r['median']:.1f} ({r['min']:.1f}-{r['max']:.1f}) | {r['load']['load1']:.2f}, {r['load']['busy']:.2f} | "
+        out.append(f"| {key} {col} | {r['median']:.1f} ({r['min']:.1f}-{r['max']:.1f}) | {r['load']['load1']:.2f}, {r['load']['busy']:.2f}; {r['load_end']:.2f} | "
                    f"{st['coverage']:.3f} | {' '.join('%.3f' % m for m in st['mean'])} | {dcs} | {dms} | {ag} |")
     out.append("")
     out.append(f"Images, scenes and logs: {shown(a.out)}/ (one PNG per run).")
@@ -860,6 +860,7 @@ def profile(a, spec, label, dims, spacing):
         sets = [s.format(**subs) for s in sets]
         r = run_voltex(spec, mode, accel, a, name, sets)
         r["load"] = load
+        r["load_end"] = os.getloadavg()[0]  # the start was idle; a rise here means company
         r["spr"] = voltex_samples(a, name, sets)
         driver = r["driver"]
         rows.append((what, r))
@@ -877,14 +878,14 @@ def profile(a, spec, label, dims, spacing):
     base_spr = rows[0][1]["spr"]["mean"] * rows[0][1]["spr"]["rays"]
     out += ["Samples per ray come from the ray caster's counter in one separate, untimed frame; they and the "
             "fragment invocations are counts, independent of the clock and of the load.", "",
-            "| change from the base | submit-to-fence median (min-max) ms | time vs base | GPU passes (median ms) | fragment invocations | samples per ray: mean (max), rays | samples vs base | load at start |",
+            "| change from the base | submit-to-fence median (min-max) ms | time vs base | GPU passes (median ms) | fragment invocations | samples per ray: mean (max), rays | samples vs base | load at start, at end |",
             "|---|---|---|---|---|---|---|---|"]
     for what, r in rows:
         passes = ", ".join(f"{n} {t}" for n, t in r["passes"])
         spr = r["spr"]
         out.append(f"| {what} | {r['median']:.1f} ({r['min']:.1f}-{r['max']:.1f}) | {r['median'] / base:.2f}x | {passes} | {r['fragments']} | "
                    f"{spr['mean']:.1f} ({spr['max']}), {spr['rays']} | {spr['mean'] * spr['rays'] / base_spr:.2f}x | "
-                   f"{r['load']['load1']:.2f}{'' if r['load']['idle'] else ' (under load)'} |")
+                   f"{r['load']['load1']:.2f}{'' if r['load']['idle'] else ' (under load)'}, {r['load_end']:.2f} |")
     text = "\n".join(out) + "\n"
     with open(os.path.join(a.out, "profile.md"), "w") as f:
         f.write(text)
