@@ -244,17 +244,17 @@ pub const CHOICES: &[Choice] = &[
     Choice {
         key: "light.azimuth",
         group: "light",
-        widget: Widget::Float { min: -90.0, max: 90.0, log: false },
+        widget: Widget::Float { min: -180.0, max: 180.0, log: false },
         get: |s| light_angles(s).0,
-        set: |s, v| set_light_angles(s, v.clamp(-90.0, 90.0), light_angles(s).1),
+        set: |s, v| set_light_angles(s, v.clamp(-180.0, 180.0), light_angles(s).1),
         switching: false,
     },
     Choice {
         key: "light.elevation",
         group: "light",
-        widget: Widget::Float { min: -89.0, max: 89.0, log: false },
+        widget: Widget::Float { min: -90.0, max: 90.0, log: false },
         get: |s| light_angles(s).1,
-        set: |s, v| set_light_angles(s, light_angles(s).0, v.clamp(-89.0, 89.0)),
+        set: |s, v| set_light_angles(s, light_angles(s).0, v.clamp(-90.0, 90.0)),
         switching: false,
     },
     Choice {

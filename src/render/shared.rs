@@ -540,10 +540,10 @@ impl Shared {
         self.box_half
     }
 
-    /// Re-upload the tables built from the TF (the TF itself, the pre-integration table) from
-    /// `prep`, into the images made for `scene`'s classification (same sizes): no new image,
-    /// descriptor or pipeline. TF skipping's distance map is built from the TF by a compute
-    /// pass with its own resources: refused there (build a new renderer).
+    /// Re-upload the tables built from the TF (the TF itself, the pre-integration table and
+    /// weights) from `prep`, into the images made for `scene`'s classification (same sizes):
+    /// no new image, descriptor or pipeline. TF skipping's distance map is built again by its
+    /// compute passes, into its own buffer.
     pub fn update_tf(
         &mut self,
         ctx: &Context,

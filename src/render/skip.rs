@@ -1,8 +1,9 @@
 //! TF-driven empty-space skipping: the compute passes of glsl/skip.comp over the CPU block
 //! grid of scalar ranges (src/volume/blocks.rs). Pass 0 marks the blocks the classification
 //! can make visible, passes 1-3 build their Chebyshev distance map separably; the ray caster
-//! reads it as a storage buffer (glsl/lib/skip.glsl). Rebuilt with the renderer, that is
-//! whenever the classification or the TF changes; the build is timed with timestamps.
+//! reads it as a storage buffer (glsl/lib/skip.glsl). Built with the renderer, and again into
+//! the same buffer when the TF alone changes (`SkipMap::rebuild`, the demo's TF editor); the
+//! build is timed with timestamps.
 
 use super::Resource;
 use crate::scene::{Classification, Prepared, Scene};

@@ -67,8 +67,11 @@ fn precomputed(v: &Values) -> bool {
     v.choice("noise") != "local"
 }
 
-/// Largest 3D texture file accepted: its RGBA32F block is 16 bytes a voxel (64 MiB here).
+/// Largest 3D texture file accepted: its RGBA32F block is 16 bytes a voxel (64 MiB here),
+/// and at most MAX_FILE_EDGE texels an axis (within every device's 3D image limit that
+/// voltex meets elsewhere).
 pub const MAX_FILE_VOXELS: usize = 1 << 22;
+pub const MAX_FILE_EDGE: usize = 1024;
 
 const BLOCK: &str = "bump_block";
 const PERM: &str = "bump_perm";
@@ -189,16 +192,18 @@ fn check(v: &Values) -> Result<(), (&'static str, String)> {
         (true, None) => {
             Err(("path", "noise = \"file\" needs `path`, a NIfTI or NRRD volume relative to the scene".into()))
         }
-        (false, Some(_)) => Err(("path", "a path is read only with noise = \"file\"".into())),
+        (false, Some(_)) => {
+            Err(("path", "a path is read only with noise = \"file\": remove `path` or set noise = \"file\"".into()))
+        }
         (true, Some(p)) => {
             let (dims, _) = crate::volume::io::probe_file(p).map_err(|e| ("path", e.to_string()))?;
             let voxels: usize = dims.iter().product();
-            if voxels > MAX_FILE_VOXELS {
+            if voxels > MAX_FILE_VOXELS || dims.iter().any(|&n| n > MAX_FILE_EDGE) {
                 return Err((
                     "path",
                     format!(
-                        "{} is {}x{}x{} voxels; a bump texture may have at most {MAX_FILE_VOXELS} (its block holds 16 \
-                         bytes a voxel): resample it smaller",
+                        "{} is {}x{}x{} voxels; a bump texture may have at most {MAX_FILE_VOXELS}, at most \
+                         {MAX_FILE_EDGE} an axis (its block holds 16 bytes a voxel): resample it smaller",
                         p.display(),
                         dims[0],
                         dims[1],
@@ -206,7 +211,9 @@ fn check(v: &Values) -> Result<(), (&'static str, String)> {
                     ),
                 ));
             }
-            crate::volume::io::load_file(p).map(|_| ()).map_err(|e| ("path", e.to_string()))
+            // The header only: check runs at every validation (keys, the demo's panel); the
+            // voxels are decoded once, when the block is built.
+            Ok(())
         }
         (false, None) => Ok(()),
     }
