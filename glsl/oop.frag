@@ -15,6 +15,7 @@
 #include "lib/volume.glsl"
 #include "lib/classify.glsl"
 #include "lib/sample.glsl"
+#include "lib/ray.glsl"
 
 layout(location = 0) in vec3 v_world;
 layout(location = 0) out vec4 out_color;
@@ -23,15 +24,26 @@ vec3 tex_coord(vec3 p) {
     return (p - P.box_min) / box_extent();
 }
 
+bool outside_box(vec3 tc) {
+    return any(lessThan(tc, vec3(0.0))) || any(greaterThan(tc, vec3(1.0)));
+}
+
 void main() {
     vec3 tc = tex_coord(v_world);
 #if CLIP_NONE
-    if (any(lessThan(tc, vec3(0.0))) || any(greaterThan(tc, vec3(1.0)))) discard;
+    if (outside_box(tc)) discard;
 #endif
     // The view vector of the ray through this fragment.
     // (Selected without a branch on the uniform: see lib/ray.glsl.)
     vec3 view = mix(-P.forward, normalize(P.eye - v_world), step(0.5, P.perspective));
     float dt = P.step;
+    // Jittering (accel.jitter): the sample moves along its own ray to the parallel plane a
+    // hashed fraction of a step behind the slice, so each pixel's slice hits shift by its own
+    // fraction (the rings where slices cut a surface become noise); one pushed out of the box
+    // is dropped. Twin: SlicePlanes::ray_hits_shifted in src/scene/camera.rs.
+    vec3 p = v_world - view * (P.jitter * pixel_jitter(uvec2(gl_FragCoord.xy)) * dt / dot(-view, P.forward));
+    tc = tex_coord(p);
+    if (P.jitter > 0.5 && outside_box(tc)) discard;
 
 #if CLASSIFY_POST
     vec4 c = classify_sample(fetch(tc), tc, view, half_vector(P.light_dir, view));
@@ -51,7 +63,7 @@ void main() {
 #elif CLASSIFY_PRE || CLASSIFY_MULTI_ISO
     // The slab from this slice to one step behind it along the view direction (the second
     // texture coordinate set of Figs 3.22, 3.27).
-    vec3 tcb = tex_coord(v_world + P.forward * dt);
+    vec3 tcb = tex_coord(p + P.forward * dt);
     vec4 vf = fetch(tc);
     vec4 vb = fetch(tcb);
 #if CLASSIFY_PRE

@@ -8,10 +8,17 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+/// The corpus's working folder, emptied once per run: under cargo's target/tmp, so that runs
+/// do not pile up 15 MB each in the system's temporary folder.
 fn dir() -> PathBuf {
-    let d = std::env::temp_dir().join(format!("voltex-bad-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    static DIR: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    DIR.get_or_init(|| {
+        let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("bad-inputs");
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    })
+    .clone()
 }
 
 struct Outcome {

@@ -1,9 +1,8 @@
-//! Jittering (`accel.jitter`, IOS and IOM): each pixel's ray starts a hashed fraction of a
-//! step in.
+//! Jittering (`accel.jitter`): each pixel's ray starts a hashed fraction of a step in (IOS,
+//! IOM), or each of its slice samples moves that fraction of a step behind its slice (OOP).
 //! The GPU and the f64 reference use the same hash, so they still agree; jitter changes the
 //! image (it is not a no-op); against a converged render it trades structured error (the
-//! rings of regular sampling) for noise without raising the error much; OOP refuses it by
-//! name.
+//! rings of regular sampling) for noise without raising the error much.
 
 mod common;
 use common::*;
@@ -27,7 +26,8 @@ fn spiky(jitter: bool, technique: &str, class: &str) -> String {
 #[test]
 fn jittered_rays_match_the_reference_on_every_classification() {
     with_gpu(|ctx, sh| {
-        for (technique, class) in ["post", "pre", "iso", "multi-iso"].into_iter().flat_map(|c| [("ios", c), ("iom", c)])
+        for (technique, class) in
+            ["post", "pre", "iso", "multi-iso"].into_iter().flat_map(|c| [("ios", c), ("iom", c), ("oop", c)])
         {
             let mut t = text(true, technique, class);
             if class == "multi-iso" {
@@ -44,31 +44,53 @@ fn jittered_rays_match_the_reference_on_every_classification() {
 #[test]
 fn jitter_changes_the_image_and_keeps_the_error_to_a_converged_render_close() {
     with_gpu(|ctx, sh| {
-        // Through the spiky TF, regular sampling leaves rings.
-        let plain = parse(&spiky(false, "ios", "post"), "plain", None, &[]).unwrap();
-        let jit = parse(&spiky(true, "ios", "post"), "jitter", None, &[]).unwrap();
-        let mut conv = plain.clone();
-        conv.samples = 1024;
-        let (pp, pj, pc) =
-            (Prepared::new(&plain).unwrap(), Prepared::new(&jit).unwrap(), Prepared::new(&conv).unwrap());
-        let (a, b) = (gpu_render(ctx, sh, &plain, &pp).image, gpu_render(ctx, sh, &jit, &pj).image);
-        let moved = a.error(&b, VISIBLE);
-        assert!(moved.rmse > 1e-3, "jitter must move the samples: {moved}");
-        // The reference sees the same hash: against its jittered render the GPU's is exact
-        // to float32, against its regular one it is as far as the jitter moved it.
-        let (right, wrong) = (b.error(&reference(&jit, &pj), VISIBLE), b.error(&reference(&plain, &pp), VISIBLE));
-        assert!(right.rmse * 20.0 < wrong.rmse, "the twin's jitter must be the GPU's: {right} vs {wrong}");
-        let converged = reference(&conv, &pc);
-        let (ea, eb) = (a.error(&converged, VISIBLE), b.error(&converged, VISIBLE));
-        eprintln!("against 1024 samples: regular {ea}\njittered {eb}");
-        assert!(eb.rmse < 2.0 * ea.rmse, "jitter trades structure for noise, not for much more error: {eb} vs {ea}");
+        for technique in ["ios", "oop"] {
+            // Through the spiky TF, regular sampling leaves rings.
+            let plain = parse(&spiky(false, technique, "post"), "plain", None, &[]).unwrap();
+            let jit = parse(&spiky(true, technique, "post"), "jitter", None, &[]).unwrap();
+            let mut conv = plain.clone();
+            conv.samples = 1024;
+            conv.technique = voltex::scene::Technique::Ios;
+            let (pp, pj, pc) =
+                (Prepared::new(&plain).unwrap(), Prepared::new(&jit).unwrap(), Prepared::new(&conv).unwrap());
+            let (a, b) = (gpu_render(ctx, sh, &plain, &pp).image, gpu_render(ctx, sh, &jit, &pj).image);
+            let moved = a.error(&b, VISIBLE);
+            assert!(moved.rmse > 1e-3, "{technique}: jitter must move the samples: {moved}");
+            // The reference sees the same hash: against its jittered render the GPU's is exact
+            // to float32, against its regular one it is as far as the jitter moved it.
+            let (right, wrong) = (b.error(&reference(&jit, &pj), VISIBLE), b.error(&reference(&plain, &pp), VISIBLE));
+            assert!(
+                right.rmse * 20.0 < wrong.rmse,
+                "{technique}: the twin's jitter must be the GPU's: {right} vs {wrong}"
+            );
+            let converged = reference(&conv, &pc);
+            let (ea, eb) = (a.error(&converged, VISIBLE), b.error(&converged, VISIBLE));
+            eprintln!("{technique} against 1024 samples: regular {ea}\njittered {eb}");
+            assert!(
+                eb.rmse < 2.0 * ea.rmse,
+                "{technique}: jitter trades structure for noise, not for much more error: {eb} vs {ea}"
+            );
+        }
     });
 }
 
+/// OOP's shifted samples follow each fragment's own ray under perspective (a wide field of
+/// view, so that a shift taken along the view direction instead of the ray would show), and
+/// every clipping mode drops the samples a shift pushes out of the box alike.
 #[test]
-fn oop_refuses_jitter_by_name() {
-    let e = parse(&text(true, "oop", "post"), "t", None, &[]).unwrap_err();
-    assert_eq!(e.key.as_deref(), Some("accel.jitter"), "{e}");
+fn oop_jitter_in_perspective_and_every_clipping_mode() {
+    with_gpu(|ctx, sh| {
+        for clip in ["cpu", "planes", "none"] {
+            for projection in ["orthographic", "perspective"] {
+                let t = spiky(true, "oop", "post").replace(
+                    "[camera]\n",
+                    &format!("[camera]\nprojection = \"{projection}\"\nfov = 100\ndistance = 1.0\n"),
+                ) + &format!("[oop]\nclip = \"{clip}\"\n");
+                let s = parse(&t, "oop-jitter", None, &[]).unwrap_or_else(|e| panic!("{e}"));
+                check_against_reference(ctx, sh, &s, Tolerance { rmse: 2e-3, max_abs: 0.05, pct_over: 1.0 }, 0.02);
+            }
+        }
+    });
 }
 
 /// IOM's passes sample where IOS's single pass does, jittered or not.

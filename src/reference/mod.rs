@@ -317,11 +317,14 @@ impl Setup<'_> {
         // ray (from an integer count); OOP where the ray meets its view-aligned slices.
         // Slabs: IOS between consecutive samples; OOP from a slice to one step behind it
         // along the view direction (its second texture coordinate set, Fig 3.22).
+        // Jittering: the same hashed fraction of a step as glsl/lib/ray.glsl's.
+        let j = if s.accel.jitter { crate::scene::camera::pixel_jitter(px, py) } else { 0.0 };
         let points: Vec<DVec3> = match s.technique {
-            Technique::Oop => self.planes.ray_hits(&self.frame, o, d, t0, t1).into_iter().map(|t| o + d * t).collect(),
+            Technique::Oop => {
+                self.planes.ray_hits_shifted(&self.frame, o, d, t0, t1, j).into_iter().map(|t| o + d * t).collect()
+            }
             _ => {
-                // Jittering: the same hashed start as glsl/ios.frag, in float32 as there.
-                let j = if s.accel.jitter { crate::scene::camera::pixel_jitter(px, py) } else { 0.0 };
+                // IOS and IOM start the ray j steps in (glsl/ios.frag, glsl/iom_setup.frag).
                 let ts = t0 + j * self.step;
                 let n = if ts <= t1 {
                     (((t1 - ts) / self.step).floor() as u64 + 1).min(s.max_samples_per_ray() as u64)

@@ -171,6 +171,15 @@ impl SlicePlanes {
 
     /// Ray parameters where a ray meets the planes within [t0, t1], front to back.
     pub fn ray_hits(&self, frame: &Frame, o: DVec3, d: DVec3, t0: f64, t1: f64) -> Vec<f64> {
+        self.ray_hits_shifted(frame, o, d, t0, t1, 0.0)
+    }
+
+    /// OOP's jittered samples (`accel.jitter`): each fragment a slice draws inside the box
+    /// samples the parallel plane a fraction `j` of a step behind it along its own ray (twin
+    /// of glsl/oop.frag), so every pixel's slice hits move by its own hashed fraction and the
+    /// rings where slices cut a surface become noise. A shifted sample outside the box is
+    /// dropped; the slice in front of the box draws no fragment, so no sample is gained there.
+    pub fn ray_hits_shifted(&self, frame: &Frame, o: DVec3, d: DVec3, t0: f64, t1: f64, j: f64) -> Vec<f64> {
         let cos = d.dot(frame.forward);
         if cos <= 1e-12 {
             return Vec::new();
@@ -183,6 +192,8 @@ impl SlicePlanes {
             .filter(|&k| self.depth(k) > near)
             .map(|k| (self.depth(k) - base) / cos)
             .filter(|t| *t >= t0 && *t <= t1)
+            .map(|t| t + j * self.step / cos)
+            .filter(|t| *t <= t1)
             .collect()
     }
 }

@@ -116,7 +116,7 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
         "off | tf (IOS: TF-driven empty-space skipping; mip / minip: blocks that cannot beat the running extremum)",
     ),
     ("accel.skip_block", "voxels per block edge of the skipping grid"),
-    ("accel.jitter", "IOS, IOM: start each pixel's ray a hashed fraction of a step in (rings become noise)"),
+    ("accel.jitter", "start each pixel's ray a hashed fraction of a step in (OOP: each slice sample moves it behind its slice); rings become noise"),
     ("oop", "object-order proxy slices"),
     ("oop.clip", "cpu | planes | none"),
     ("oop.iso_test", "discard | alpha (iso)"),

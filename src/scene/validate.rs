@@ -398,14 +398,6 @@ impl Scene {
                 .to_lowercase(),
             ));
         }
-        if self.accel.jitter && self.technique == Technique::Oop {
-            return Err(invalid(
-                "accel.jitter",
-                "jittering moves each pixel's ray start, and OOP samples on view-aligned slices every pixel shares: \
-                 use technique = \"ios\" or \"iom\", or jitter = false"
-                    .to_string(),
-            ));
-        }
         if self.accel.skipping == Skipping::Tf {
             if self.technique != Technique::Ios {
                 return Err(invalid(

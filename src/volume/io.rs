@@ -539,20 +539,30 @@ fn detached_path(file: &Path, df: &str, opts: LoadOptions) -> Result<PathBuf, Lo
     if opts.allow_external_data {
         return Ok(p);
     }
+    // An absolute path or a `..` step is refused as written, before the file system is
+    // asked anything about it (whether it exists outside the folder is none of our business).
+    let refuse = |to: String| {
+        err(
+            file,
+            "data file",
+            format!(
+                "`{df}` {to}, outside the header's folder {}; move the data beside the header, \
+                 or set `allow_external_data = true` in [dataset] if you trust this header",
+                dir.display()
+            ),
+        )
+    };
+    let escapes = Path::new(df).components().any(|c| {
+        matches!(c, std::path::Component::ParentDir | std::path::Component::RootDir | std::path::Component::Prefix(_))
+    });
+    if escapes {
+        return Err(refuse("names a path by `..` or from the root".into()));
+    }
     let real_dir =
         std::fs::canonicalize(&dir).map_err(|e| err(file, "data file", format!("{}: {e}", dir.display())))?;
     let real = std::fs::canonicalize(&p).map_err(|e| err(file, "data file", format!("{}: {e}", p.display())))?;
     if !real.starts_with(&real_dir) {
-        return Err(err(
-            file,
-            "data file",
-            format!(
-                "`{df}` resolves to {}, outside the header's folder {}; move the data beside the header, \
-                 or set `allow_external_data = true` in [dataset] if you trust this header",
-                real.display(),
-                real_dir.display()
-            ),
-        ));
+        return Err(refuse(format!("resolves to {}", real.display())));
     }
     Ok(real)
 }

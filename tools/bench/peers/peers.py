@@ -507,6 +507,9 @@ def run_worker(a, kind, mapper, mode, spec, name):
     return d
 
 
+# voltex's scalar-only texture with gradients computed where a sample is lit.
+OTF = 'gradient="on-the-fly"'
+
 # Rows of the table: (key, label, kind, how, columns)
 ROWS = [
     ("vtk-fixed", "VTK FixedPoint CPU ray caster (ERT and space leaping built in)", "vtk", "fixed", ["lit", "unlit"]),
@@ -515,6 +518,12 @@ ROWS = [
     ("voltex-plain", "voltex IOS plain (no ERT)", "voltex", {}, ["lit", "unlit", "iso"]),
     ("voltex-ert", "voltex IOS, ERT 0.98", "voltex", {"ert": 0.98}, ["lit", "unlit"]),
     ("voltex-skip", "voltex IOS, ERT 0.98 + TF skipping", "voltex", {"ert": 0.98, "skipping": "tf"}, ["lit", "unlit", "iso"]),
+    # The issue's first step: a scalar-only texture (R16, a quarter of RGBA16's bytes) with the
+    # gradient computed where a sample is lit (the hit, for iso), as pygfx does.
+    ("voltex-otf", "voltex IOS, scalar-only texture, gradient where lit (`gradient = \"on-the-fly\"`)", "voltex",
+     {"sets": [OTF]}, ["lit", "iso"]),
+    ("voltex-otf-skip", "voltex IOS, scalar-only + gradient where lit, ERT 0.98 + TF skipping", "voltex",
+     {"ert": 0.98, "skipping": "tf", "sets": [OTF]}, ["lit", "iso"]),
 ]
 
 # The profile (--profile): voltex lit composite, plain, one piece removed or changed at a time.
@@ -530,6 +539,8 @@ PROFILE = [
     ("volume_precision unorm8 (half the texel bytes)", "lit", {}, ["volume_precision=\"unorm8\""]),
     ("first-hit iso 0.5, plain", "iso", {}, []),
     ("first-hit iso 0.5 + TF skipping", "iso", {"skipping": "tf"}, []),
+    ("scalar-only texture, gradient where lit (on the fly)", "lit", {}, [OTF]),
+    ("first-hit iso 0.5, scalar-only texture, gradient at the hit", "iso", {}, [OTF]),
 ]
 
 
@@ -601,7 +612,7 @@ def main():
     ap.add_argument("--idle-load", type=float, default=0.3, help="idle: 1-minute load average below this per core (default 0.3)")
     ap.add_argument("--idle-wait", type=float, default=900, help="seconds to wait for an idle machine before each renderer (default 900)")
     ap.add_argument("--allow-load", action="store_true", help="measure anyway when the machine stays busy; such figures are labelled as taken under load")
-    ap.add_argument("--only", help="comma-separated rows to run (vtk-fixed, vtk-gpu, pygfx, voltex-plain, voltex-ert, voltex-skip)")
+    ap.add_argument("--only", help="comma-separated rows to run (vtk-fixed, vtk-gpu, pygfx, voltex-plain, voltex-ert, voltex-skip, voltex-otf, voltex-otf-skip)")
     ap.add_argument("--profile", action="store_true", help="instead of the peers: where voltex's time goes, one scene key changed at a time")
     ap.add_argument("--out", default=os.path.join(ROOT, "target", "peers"), help="folder for the volume, scenes, images, logs and report.md (default target/peers)")
     ap.add_argument("--voltex", default=os.path.join(ROOT, "target", "release", "voltex"), help="the voltex binary")
@@ -753,7 +764,7 @@ def peers(a, spec, label, dims, spacing):
                 break
             print(f"peers: {name} (load {load['load1']:.2f})", file=sys.stderr)
             if kind == "voltex":
-                r = run_voltex(spec, col, how, a, name)
+                r = run_voltex(spec, col, how, a, name, how.get("sets", ()))
                 drivers["voltex"] = r["driver"]
             else:
                 r = run_worker(a, kind, how, col, spec, name)
@@ -796,6 +807,11 @@ def peers(a, spec, label, dims, spacing):
     ratio(("voltex-skip", "unlit"), ("vtk-fixed", "unlit"), 0.5, "voltex unlit composite, ERT + skipping / VTK FixedPoint unshaded")
     ratio(("voltex-plain", "iso"), ("pygfx", "iso"), 0.5, "voltex iso plain / pygfx iso")
     ratio(("voltex-skip", "iso"), ("pygfx", "iso"), 0.25, "voltex iso + skipping / pygfx iso")
+    ratio(("voltex-otf-skip", "lit"), ("vtk-fixed", "lit"), 0.5,
+          "voltex lit composite, scalar-only + gradient where lit, ERT + skipping / VTK FixedPoint shaded")
+    ratio(("voltex-otf", "iso"), ("pygfx", "iso"), 0.5, "voltex iso, scalar-only + gradient at the hit / pygfx iso")
+    ratio(("voltex-otf-skip", "iso"), ("pygfx", "iso"), 0.25,
+          "voltex iso, scalar-only + gradient at the hit, skipping / pygfx iso")
     out.append("")
     out.append("Every figure against VTK FixedPoint of its column (composite) or pygfx (iso):")
     out.append("")
