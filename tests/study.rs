@@ -76,6 +76,36 @@ fn a_tiny_sweep_writes_consistent_outputs() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// A cost study (`reference = "none"`): no f64 reference is rendered, the error columns are
+/// empty rather than zero, and the report fits time against each work axis.
+#[test]
+fn a_cost_study_has_no_error_columns_and_fits_time_against_work() {
+    let dir = std::env::temp_dir().join(format!("voltex-study-cost-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let text = "[study]\nname = \"c\"\nframes = 1\nwarmup = 0\nmax_load = 1000.0\nreference = \"none\"\n\
+                [base]\ntf = \"bucky\"\n[base.viewport]\nwidth = 32\nheight = 32\n\
+                [axes]\ndataset = [{ kind = \"bucky\", size = 12 }, { kind = \"bucky\", size = 16 }]\n\
+                viewport = [{ width = 24, height = 24 }, { width = 32, height = 32 }]\nsamples = [16, 32]\n";
+    let study = sweep::Study::parse(text, "c.toml", None).unwrap();
+    let outcome = with_gpu(|ctx, sh| sweep::run(ctx, sh, &study, &dir, true, |_, _, _| {}).unwrap());
+    report::write_all(&outcome, "c", &dir).unwrap();
+    assert_eq!(outcome.rows.len(), 8);
+    for r in &outcome.rows {
+        assert!(r.frame_ms.is_some(), "{}", r.note);
+        assert!(r.rmse.is_none() && r.diff_image.is_none(), "no reference, no error: {:?}", r.config);
+        // IOS counts its own samples.
+        assert!(r.samples_per_ray_max.is_some_and(|m| m > 0));
+    }
+    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    assert!(md.contains("## Cost against work") && md.contains("reference = \"none\""), "{md}");
+    // Two settings of each other axis pair: 4 lines per work axis.
+    let cost = md.split("## Cost against work").nth(1).unwrap().split("## Plots").next().unwrap();
+    for axis in ["| dataset |", "| samples |", "| viewport |"] {
+        assert_eq!(cost.matches(axis).count(), 4, "{axis} in\n{cost}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn malformed_studies_are_clear_errors() {
     use voltex::study::StudyError;

@@ -10,6 +10,11 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
+/// `v` with `digits` decimals, or "-" where there is none (a cost study's error).
+fn fixed(v: Option<f64>, digits: usize) -> String {
+    v.map_or_else(|| "-".into(), |v| format!("{v:.digits$}"))
+}
+
 fn opt<T: std::fmt::Display>(v: Option<T>) -> String {
     v.map(|v| v.to_string()).unwrap_or_default()
 }
@@ -169,6 +174,10 @@ pub fn markdown(o: &Outcome, name: &str, plots: &[(String, Result<(), StudyError
                 }
             ) + &converged_filter(&o.settings),
             super::sweep::ReferenceKind::Same => "the f64 reference in each technique's own sampling".to_string(),
+            super::sweep::ReferenceKind::None =>
+                "none (a cost study: `reference = \"none\"` measures time and counts only, so the error \
+                 columns are empty; OOP and IOM, whose samples per ray come from the reference, show none)"
+                    .to_string(),
         },
         o.settings.frames,
         o.settings.warmup
@@ -185,7 +194,7 @@ pub fn markdown(o: &Outcome, name: &str, plots: &[(String, Result<(), StudyError
                 let frag: Option<u64> = r.passes.iter().map(|p| p.fragment_invocations).sum();
                 let _ = writeln!(
                     s,
-                    "| {} | {} | {:.2} ({:.2}-{:.2}, {:.2}) | {:.2} | {} | {:.1} ({}) | {:.1} ({:.0}%) | {:.5} | {:.5} | {:.1} | {:.4} | {:.2} | {} |",
+                    "| {} | {} | {:.2} ({:.2}-{:.2}, {:.2}) | {:.2} | {} | {} | {:.1} ({:.0}%) | {} | {} | {} | {} | {} | {} |",
                     r.index,
                     if r.config.is_empty() { "base".into() } else { r.config.join(" ") },
                     f.median,
@@ -194,15 +203,17 @@ pub fn markdown(o: &Outcome, name: &str, plots: &[(String, Result<(), StudyError
                     f.iqr,
                     r.cpu_submit_ms.map(|c| c.median).unwrap_or(0.0),
                     opt(frag),
-                    r.samples_per_ray_mean.unwrap_or(0.0),
-                    opt(r.samples_per_ray_max),
+                    match (r.samples_per_ray_mean, r.samples_per_ray_max) {
+                        (Some(m), Some(x)) => format!("{m:.1} ({x})"),
+                        _ => "-".into(),
+                    },
                     r.msamples_per_s.unwrap_or(0.0),
                     100.0 * r.fraction_of_ceiling.unwrap_or(0.0),
-                    r.rmse.unwrap_or(0.0),
-                    r.rmse_same_sampling.unwrap_or(0.0),
-                    r.psnr_db.unwrap_or(0.0),
-                    r.max_abs.unwrap_or(0.0),
-                    r.pct_over.unwrap_or(0.0),
+                    fixed(r.rmse, 5),
+                    fixed(r.rmse_same_sampling, 5),
+                    fixed(r.psnr_db, 1),
+                    fixed(r.max_abs, 4),
+                    fixed(r.pct_over, 2),
                     r.diff_image.clone().map(|d| format!("[{d}]({d})")).unwrap_or_default()
                 );
             }
@@ -211,6 +222,7 @@ pub fn markdown(o: &Outcome, name: &str, plots: &[(String, Result<(), StudyError
             }
         }
     }
+    let _ = write!(s, "{}", super::slopes::markdown(&measured));
     let _ = writeln!(s, "\n## Plots\n");
     for (p, r) in plots {
         match r {

@@ -61,6 +61,9 @@ pub struct Settings {
 pub enum ReferenceKind {
     Converged,
     Same,
+    /// No f64 reference: a cost study (time and counts against work) has no error to report,
+    /// and at 1024^2 and 1024 samples the references would cost more than the study.
+    None,
 }
 
 impl Default for Settings {
@@ -387,7 +390,7 @@ fn measure(
     out_dir: &Path,
     index: usize,
     cache: &mut Cache,
-) -> Result<(Row, ImageError), StudyError> {
+) -> Result<Row, StudyError> {
     let prep = Prepared::new(scene)?;
     let (timed, counted) = timed_and_counted(scene);
     let mut r = Renderer::new(ctx, shaders, &timed, &prep)?;
@@ -421,13 +424,108 @@ fn measure(
     if let Some(p) = last.image.first_non_finite() {
         return Err(StudyError::NonFinite { what: "the output", at: p });
     }
-    if let Some(why) = crate::reference::missing_twin(scene, &prep) {
+    let errors = match s.reference {
+        ReferenceKind::None => None,
+        _ => Some(errors(scene, &prep, last, s, out_dir, index, cache)?),
+    };
+    // The counting frame: rendered once, after the timed ones, and never timed.
+    let counting = match &counted {
+        Some(c) => {
+            let counting = |source| StudyError::RenderStep { step: "counting frame", source };
+            let mut rc = Renderer::new(ctx, shaders, c, &prep).map_err(counting)?;
+            let f = rc.render(ctx, c);
+            rc.destroy(ctx);
+            Some(f.map_err(counting)?)
+        }
+        None => None,
+    };
+    let (counts, rays) = match counting.as_ref().and_then(|f| f.sample_counts.as_ref().map(|c| (f, c))) {
+        // The GPU's counts over the rays that entered the volume (the pass's occlusion count).
+        Some((f, c)) => (Some(c.clone()), f.passes.first().and_then(|p| p.occlusion_samples)),
+        // OOP and IOM: the reference's count in their sampling model (none without a reference).
+        None => (errors.as_ref().map(|(_, _, _, samples)| samples.clone()), None),
+    };
+    let (spr_mean, spr_max) = counts.as_ref().map(|c| crate::frame::sample_count_stats(c, rays)).unwrap_or((0.0, 0));
+    // The ceiling depends on the volume texture, the view and the samples, not on the
+    // technique or classification.
+    let ceiling_key = {
+        let mut c = scene.clone();
+        c.technique = crate::scene::Technique::Ios;
+        c.effects.clear();
+        format!("{:?}|{:?}|{}|{}", c.dataset, c.camera, c.samples, c.viewport.width * 100000 + c.viewport.height)
+            + &format!("{:?}", c.encoding())
+    };
+    if !cache.ceiling.contains_key(&ceiling_key) {
+        let (rate, _) = crate::study::ceiling::fetch_ceiling(ctx, shaders, scene, &prep, s.frames)?;
+        cache.ceiling.insert(ceiling_key.clone(), rate);
+    }
+    let ceiling = cache.ceiling[&ceiling_key];
+    let frame_median = Stats::of(&frames.iter().map(|f| f.gpu_ms()).collect::<Vec<_>>()).median.max(1e-6);
+    let rate = counts.as_ref().map(|c| c.iter().map(|&n| n as f64).sum::<f64>() / (frame_median * 1e-3));
+    let passes = (0..last.passes.len())
+        .map(|i| PassRow {
+            name: last.passes[i].name.clone(),
+            gpu_ms: Stats::of(&frames.iter().map(|f| f.passes[i].gpu_ms).collect::<Vec<_>>()),
+            fragment_invocations: last.passes[i].fragment_invocations,
+            occlusion_samples: last.passes[i].occlusion_samples,
+        })
+        .collect();
+    let (e, e_same, diff_name) = match errors {
+        Some((e, e_same, d, _)) => (Some(e), Some(e_same), Some(d)),
+        None => (None, None, None),
+    };
+    Ok(Row {
+        index,
+        config: Vec::new(),
+        technique: name(scene.technique),
+        classification: name(scene.classification),
+        dataset: {
+            let [x, y, z] = scene.dataset.dims();
+            format!("{} {x}x{y}x{z}", name(scene.dataset.kind))
+        },
+        viewport: format!("{}x{}", scene.width(), scene.height()),
+        samples: scene.samples,
+        precision: name(scene.precision),
+        frame_ms: Some(Stats::of(&frames.iter().map(|f| f.gpu_ms()).collect::<Vec<_>>())),
+        cpu_submit_ms: Some(Stats::of(&frames.iter().map(|f| f.cpu_submit_ms).collect::<Vec<_>>())),
+        passes,
+        samples_per_ray_mean: (spr_max > 0).then_some(spr_mean),
+        samples_per_ray_max: (spr_max > 0).then_some(spr_max),
+        rmse: e.as_ref().map(|e| e.rmse),
+        rmse_same_sampling: e_same.as_ref().map(|e| e.rmse),
+        psnr_db: e.as_ref().map(|e| e.psnr_db),
+        max_abs: e.as_ref().map(|e| e.max_abs),
+        pct_over: e.as_ref().map(|e| e.pct_over),
+        rmse_covered: e.as_ref().map(|e| e.rmse_covered),
+        pct_over_covered: e.as_ref().map(|e| e.pct_over_covered),
+        repeats,
+        msamples_per_s: rate.map(|r| r * 1e-6),
+        ceiling_msamples_per_s: Some(ceiling * 1e-6),
+        fraction_of_ceiling: rate.map(|r| r / ceiling),
+        diff_image: diff_name,
+        note: String::new(),
+    })
+}
+
+/// The error of `last` against the study's reference and against the f64 reference in the
+/// technique's own sampling, its difference image's name, and that reference's sample counts.
+#[allow(clippy::too_many_arguments)]
+fn errors(
+    scene: &Scene,
+    prep: &Prepared,
+    last: &crate::render::FrameResult,
+    s: &Settings,
+    out_dir: &Path,
+    index: usize,
+    cache: &mut Cache,
+) -> Result<(ImageError, ImageError, String, Vec<u32>), StudyError> {
+    if let Some(why) = crate::reference::missing_twin(scene, prep) {
         return Err(StudyError::NoTwin(why));
     }
-    let reference = crate::reference::render(scene, &prep);
+    let reference = crate::reference::render(scene, prep);
     let same = RgbaImage::from_f64(reference.width, reference.height, &reference.rgba);
     let ref_img = match s.reference {
-        ReferenceKind::Same => same.clone(),
+        ReferenceKind::Same | ReferenceKind::None => same.clone(),
         ReferenceKind::Converged => {
             let mut c = converged_scene(scene, s.converged_samples, s.converge_effects);
             if let Some(r) = s.converged_reconstruction {
@@ -452,79 +550,7 @@ fn measure(
     let diff_path = out_dir.join(&diff_name);
     save_difference(&last.image, &ref_img, &diff_path)
         .map_err(|source| StudyError::DifferenceImage { path: diff_path, source })?;
-    // The counting frame: rendered once, after the timed ones, and never timed.
-    let counting = match &counted {
-        Some(c) => {
-            let counting = |source| StudyError::RenderStep { step: "counting frame", source };
-            let mut rc = Renderer::new(ctx, shaders, c, &prep).map_err(counting)?;
-            let f = rc.render(ctx, c);
-            rc.destroy(ctx);
-            Some(f.map_err(counting)?)
-        }
-        None => None,
-    };
-    let (counts, rays) = match counting.as_ref().and_then(|f| f.sample_counts.as_ref().map(|c| (f, c))) {
-        // The GPU's counts over the rays that entered the volume (the pass's occlusion count).
-        Some((f, c)) => (c.clone(), f.passes.first().and_then(|p| p.occlusion_samples)),
-        None => (reference.samples.clone(), None),
-    };
-    let (spr_mean, spr_max) = crate::frame::sample_count_stats(&counts, rays);
-    // The ceiling depends on the volume texture, the view and the samples, not on the
-    // technique or classification.
-    let ceiling_key = {
-        let mut c = scene.clone();
-        c.technique = crate::scene::Technique::Ios;
-        c.effects.clear();
-        format!("{:?}|{:?}|{}|{}", c.dataset, c.camera, c.samples, c.viewport.width * 100000 + c.viewport.height)
-            + &format!("{:?}", c.encoding())
-    };
-    if !cache.ceiling.contains_key(&ceiling_key) {
-        let (rate, _) = crate::study::ceiling::fetch_ceiling(ctx, shaders, scene, &prep, s.frames)?;
-        cache.ceiling.insert(ceiling_key.clone(), rate);
-    }
-    let ceiling = cache.ceiling[&ceiling_key];
-    let frame_median = Stats::of(&frames.iter().map(|f| f.gpu_ms()).collect::<Vec<_>>()).median.max(1e-6);
-    let rate = counts.iter().map(|&n| n as f64).sum::<f64>() / (frame_median * 1e-3);
-    let passes = (0..last.passes.len())
-        .map(|i| PassRow {
-            name: last.passes[i].name.clone(),
-            gpu_ms: Stats::of(&frames.iter().map(|f| f.passes[i].gpu_ms).collect::<Vec<_>>()),
-            fragment_invocations: last.passes[i].fragment_invocations,
-            occlusion_samples: last.passes[i].occlusion_samples,
-        })
-        .collect();
-    let row = Row {
-        index,
-        config: Vec::new(),
-        technique: name(scene.technique),
-        classification: name(scene.classification),
-        dataset: {
-            let [x, y, z] = scene.dataset.dims();
-            format!("{} {x}x{y}x{z}", name(scene.dataset.kind))
-        },
-        viewport: format!("{}x{}", scene.width(), scene.height()),
-        samples: scene.samples,
-        precision: name(scene.precision),
-        frame_ms: Some(Stats::of(&frames.iter().map(|f| f.gpu_ms()).collect::<Vec<_>>())),
-        cpu_submit_ms: Some(Stats::of(&frames.iter().map(|f| f.cpu_submit_ms).collect::<Vec<_>>())),
-        passes,
-        samples_per_ray_mean: (spr_max > 0).then_some(spr_mean),
-        samples_per_ray_max: (spr_max > 0).then_some(spr_max),
-        rmse: Some(e.rmse),
-        rmse_same_sampling: Some(e_same.rmse),
-        psnr_db: Some(e.psnr_db),
-        max_abs: Some(e.max_abs),
-        pct_over: Some(e.pct_over),
-        rmse_covered: Some(e.rmse_covered),
-        pct_over_covered: Some(e.pct_over_covered),
-        repeats,
-        msamples_per_s: Some(rate * 1e-6),
-        ceiling_msamples_per_s: Some(ceiling * 1e-6),
-        fraction_of_ceiling: Some(rate / ceiling),
-        diff_image: Some(diff_name),
-        note: String::new(),
-    };
-    Ok((row, e))
+    Ok((e, e_same, diff_name, reference.samples))
 }
 
 /// The difference image with an error key: |GPU - reference| (largest channel) through a
@@ -629,7 +655,7 @@ pub fn run(
                 format!("not applicable: {}{}", e.key.map(|k| k + ": ").unwrap_or_default(), e.message),
             ),
             Ok(scene) => match measure(ctx, shaders, &scene, &study.settings, out_dir, i, &mut cache) {
-                Ok((row, _)) => row,
+                Ok(row) => row,
                 Err(e) => not_applicable(i, format!("failed: {e}")),
             },
         };
@@ -687,7 +713,7 @@ pub fn repeated_configurations(study: &Study, configs: &[Vec<String>]) -> Vec<Op
         .collect()
 }
 
-fn not_applicable(index: usize, note: String) -> Row {
+pub(crate) fn not_applicable(index: usize, note: String) -> Row {
     Row {
         index,
         config: Vec::new(),
