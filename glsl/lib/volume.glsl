@@ -3,9 +3,14 @@
 // VOLUME_REMAPPED: the normal was stored as n * 0.5 + 0.5 in a UNORM texture.
 // RECONSTRUCTION (thesis Sect. 2.2; absent: trilinear) picks the filter of `reconstruct`,
 // every volume read of every technique; GRADIENT_ON_THE_FLY computes the gradient from it
-// where a sample is lit, with no gradient stored (Sect. 2.4.1). Twin: src/volume/filter.rs
-// and the reference's `Setup::scalar` / `Setup::gradient`.
+// where a sample is lit, with no gradient stored (Sect. 2.4.1); GRADIENT_SEPARATE reads a
+// stored gradient from its own texture where a sample is lit, the volume texture holding the
+// scalar alone (gradient_storage = "separate": fewer channels fetched per sample). Twin:
+// src/volume/filter.rs and the reference's `Setup::scalar` / `Setup::gradient`.
 layout(set = 0, binding = B_VOLUME) uniform sampler3D volume_tex;
+#if GRADIENT_SEPARATE
+layout(set = 0, binding = B_GRADIENT) uniform sampler3D gradient_tex;  // rgb: the normal (remapped in UNORM)
+#endif
 
 #define RECON_NEAREST 0
 #define RECON_TRILINEAR 1
@@ -149,12 +154,16 @@ vec3 gradient_on_the_fly(vec3 tc) {
 vec3 texel_gradient(vec4 v, vec3 tc) {
 #if GRADIENT_ON_THE_FLY
     return gradient_on_the_fly(tc);
+#elif GRADIENT_SEPARATE && GRADIENT_REMAPPED
+    return texture(gradient_tex, tc).rgb * 2.0 - 1.0;
+#elif GRADIENT_SEPARATE
+    return texture(gradient_tex, tc).rgb;
 #else
     return stored_gradient(v);
 #endif
 }
 
-#if VOLUME_GRADIENT || GRADIENT_ON_THE_FLY
+#if VOLUME_GRADIENT || GRADIENT_ON_THE_FLY || GRADIENT_SEPARATE
 // Outward surface normal from a fetched texel: minus the interpolated gradient normal
 // (the thesis's `voxel.xyz * 2.0 - 1.0`), or the view vector where the gradient vanishes,
 // so that flat regions never normalise a zero vector.

@@ -5,7 +5,8 @@
 //! `ParamDef`s) in the same way. Plain logic.
 
 use crate::scene::{
-    Classification, GradientEstimator, Leaping, PreintLighting, Reconstruction, Scene, Skipping, Technique,
+    Classification, GradientEstimator, GradientStorage, Leaping, PreintLighting, Reconstruction, Scene, Skipping,
+    Technique,
 };
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -85,6 +86,7 @@ fn set_light_angles(s: &mut Scene, azimuth: f64, elevation: f64) {
 
 const RECONSTRUCTIONS: [Reconstruction; 3] =
     [Reconstruction::Nearest, Reconstruction::Trilinear, Reconstruction::Tricubic];
+const GRADIENT_STORAGE: [GradientStorage; 2] = [GradientStorage::Interleaved, GradientStorage::Separate];
 const GRADIENTS: [GradientEstimator; 3] =
     [GradientEstimator::Central, GradientEstimator::Sobel, GradientEstimator::OnTheFly];
 const PREINT_LIGHTING: [PreintLighting; 2] = [PreintLighting::Centre, PreintLighting::Weighted];
@@ -159,6 +161,14 @@ pub const CHOICES: &[Choice] = &[
         widget: Widget::Options(&["central", "sobel", "on-the-fly"]),
         get: |s| idx(&GRADIENTS, s.gradient),
         set: |s, v| s.gradient = pick(&GRADIENTS, v),
+        switching: false,
+    },
+    Choice {
+        key: "gradient_storage",
+        group: "rendering",
+        widget: Widget::Options(&["interleaved", "separate"]),
+        get: |s| idx(&GRADIENT_STORAGE, s.gradient_storage),
+        set: |s, v| s.gradient_storage = pick(&GRADIENT_STORAGE, v),
         switching: false,
     },
     Choice {

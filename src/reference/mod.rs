@@ -58,6 +58,9 @@ struct Setup<'a> {
     kernel: Kernel,
     /// The gradient is computed from the reconstruction where a sample is lit.
     on_the_fly: bool,
+    /// `gradient_storage = "separate"`: the stored gradient is read at the lit point itself
+    /// (twin of GRADIENT_SEPARATE), not blended from the slab's ends.
+    separate: bool,
 }
 
 /// The reconstruction kernel a scene names (twin of the RECONSTRUCTION define).
@@ -165,15 +168,16 @@ impl Setup<'_> {
     }
 
     /// The gradient between two fetches at weight w (at ray position p = pf + (pb - pf) w):
-    /// the stored gradients mixed, as the GPU mixes texels, or on the fly where the volume is
-    /// read for p.
+    /// the stored gradients mixed, as the GPU mixes texels, or, on the fly or with a separate
+    /// gradient texture, the gradient at p itself (where the volume is read for p).
     fn gradient_between(&self, ff: &Fetched, fb: &Fetched, w: f64, p: DVec3) -> DVec3 {
-        if self.on_the_fly {
+        if self.on_the_fly || self.separate {
             let mut q = p;
             for e in &self.effects {
                 q = e.twin.position(q, self.time);
             }
-            return self.gradient_on_the_fly(self.tc(q));
+            // `gradient` computes on the fly or filters the stored normals at q.
+            return self.gradient(self.tc(q));
         }
         self.gradient_at(ff) * (1.0 - w) + self.gradient_at(fb) * w
     }
@@ -520,6 +524,7 @@ pub fn render_with(scene: &Scene, prep: &Prepared, instances: Vec<effects::Insta
         solid,
         kernel: kernel(scene),
         on_the_fly: scene.gradient_on_the_fly(),
+        separate: scene.gradient_separate(),
         scene,
         field: &prep.field,
         normals: prep.normals.as_deref(),

@@ -21,10 +21,12 @@ pub const LEAP_LUT: u32 = 8;
 /// TF skipping's distance map and the samples-per-ray counters (storage buffers).
 pub const SKIP_DISTANCE: u32 = 6;
 pub const SAMPLE_COUNTS: u32 = 7;
+/// The gradient texture of `gradient_storage = "separate"`.
+pub const GRADIENT: u32 = 9;
 /// The first effect-owned texture; the others follow.
-pub const FIRST_EFFECT_TEXTURE: u32 = 9;
+pub const FIRST_EFFECT_TEXTURE: u32 = 10;
 
-const NAMED: [(&str, u32); 9] = [
+const NAMED: [(&str, u32); 10] = [
     ("B_PARAMS", PARAMS),
     ("B_VOLUME", VOLUME),
     ("B_TABLE", TABLE),
@@ -34,6 +36,7 @@ const NAMED: [(&str, u32); 9] = [
     ("B_LEAP_LUT", LEAP_LUT),
     ("B_SKIP_DISTANCE", SKIP_DISTANCE),
     ("B_SAMPLE_COUNTS", SAMPLE_COUNTS),
+    ("B_GRADIENT", GRADIENT),
 ];
 
 /// The text of `generated/bindings.glsl`.

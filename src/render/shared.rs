@@ -27,6 +27,11 @@ pub fn volume_format(p: Precision, gradient: bool) -> vk::Format {
     }
 }
 
+/// The gradient texture of `gradient_storage = "separate"`: RGBA at the volume's precision.
+fn gradient_resource(p: Precision, extent: [u32; 3]) -> Resource {
+    image_resource("gradient", vk::ImageType::TYPE_3D, volume_format(p, true), extent)
+}
+
 pub fn image_resource(name: &str, ty: vk::ImageType, format: vk::Format, extent: [u32; 3]) -> Resource {
     Resource {
         name: name.into(),
@@ -172,6 +177,9 @@ pub fn planned_resources(scene: &Scene) -> Vec<Resource> {
         volume_format(enc.precision, enc.gradient),
         [nx as u32, ny as u32, nz as u32],
     )];
+    if scene.gradient_separate() {
+        out.push(gradient_resource(scene.volume_precision, [nx as u32, ny as u32, nz as u32]));
+    }
     for t in table_specs(scene) {
         out.push(image_resource(t.name, t.ty, t.format, t.extent));
     }
@@ -263,6 +271,8 @@ pub struct Shared {
     volume: Image,
     volume_sampler: vk::Sampler,
     tables: Vec<Table>,
+    /// How many of `tables` are the classification's (`table_specs`), which come first.
+    spec_tables: usize,
     ubo: Buffer,
     effect_ubo: Option<Buffer>,
     /// The opacity-correction ratio the tables were built for.
@@ -309,6 +319,28 @@ impl Shared {
         volume.upload(ctx, &texture::pack(&prep.field, prep.normals.as_deref(), enc))?;
         resources.push(Resource::image("volume", &volume));
         let volume_sampler = ctx.guard(sampler(ctx, vk::Filter::LINEAR)?);
+        // gradient_storage = "separate": the normals in a texture of their own, read only
+        // where a sample is lit (its binding joins the tables' below).
+        let gradient = ctx.guard(match (scene.gradient_separate(), prep.normals.as_deref()) {
+            (true, Some(normals)) => {
+                let g = Image::new(
+                    ctx,
+                    "gradient",
+                    vk::ImageType::TYPE_3D,
+                    volume_format(enc.precision, true),
+                    vk::Extent3D { width: nx as u32, height: ny as u32, depth: nz as u32 },
+                    vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+                )?;
+                let g = ctx.guard(g);
+                g.upload(ctx, &texture::pack_gradient(normals, enc.precision))?;
+                resources.push(Resource::image("gradient", &g));
+                Some(g.into_inner())
+            }
+            (true, None) => {
+                return Err(VkError::Setup("a separate gradient texture needs the prepared normals".into()))
+            }
+            _ => None,
+        });
 
         // The classification's tables, and only those.
         let mut tables = ctx.guard(Vec::new());
@@ -383,6 +415,11 @@ impl Shared {
             };
             let sampler = sampler_with(ctx, filter, wrap)?;
             tables.push(Table { binding: bindings::FIRST_EFFECT_TEXTURE + k as u32, image: img.into_inner(), sampler });
+        }
+        if gradient.is_some() {
+            let sampler = sampler(ctx, vk::Filter::LINEAR)?;
+            let image = gradient.into_inner().expect("checked");
+            tables.push(Table { binding: bindings::GRADIENT, image, sampler });
         }
         let skip = ctx.guard(match scene.accel.skipping {
             crate::scene::Skipping::Tf => Some(super::skip::build(ctx, shaders, scene, prep, &mut resources)?),
@@ -521,6 +558,7 @@ impl Shared {
             descriptor_pool: descriptor_pool.into_inner(),
             volume: volume.into_inner(),
             volume_sampler: volume_sampler.into_inner(),
+            spec_tables: table_specs(scene).len(),
             tables: tables.into_inner(),
             ubo: ubo.into_inner(),
             effect_ubo: effect_ubo.into_inner(),
@@ -555,8 +593,10 @@ impl Shared {
         if let Some(skip) = self.skip.as_mut() {
             skip.rebuild(ctx, shaders, scene, prep)?;
         }
+        // The classification's tables come first; the effects' textures and the gradient
+        // texture follow them and do not depend on the TF.
         let specs = table_specs(scene);
-        if specs.len() != self.tables.len() {
+        if specs.len() != self.spec_tables {
             return Err(VkError::Setup("the scene's tables changed: build a new renderer".into()));
         }
         for (spec, table) in specs.iter().zip(&self.tables) {

@@ -25,6 +25,9 @@ pub fn classification_defines(fs: Variant, scene: &Scene) -> Variant {
     if scene.gradient_on_the_fly() {
         fs = fs.define("GRADIENT_ON_THE_FLY", 1);
     }
+    if scene.gradient_separate() {
+        fs = fs.define("GRADIENT_SEPARATE", 1).define("GRADIENT_REMAPPED", enc.precision.remapped() as u32);
+    }
     fs = match scene.classification {
         Classification::Post => fs.define("CLASSIFY_POST", 1).define("LIGHTING", scene.lighting as u32),
         Classification::Iso => fs.define("CLASSIFY_ISO", 1),

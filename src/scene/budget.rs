@@ -62,6 +62,10 @@ pub fn estimate(scene: &Scene, dims: [usize; 3], ty: VoxelType) -> Estimate {
     // device such as lavapipe).
     let texels = n * scene.encoding().texel_bytes() as u64;
     parts.push(("texels, staging and texture", 3 * texels));
+    if scene.gradient_separate() {
+        let g = n * 4 * scene.volume_precision.bytes() as u64;
+        parts.push(("gradient texels, staging and texture", 3 * g));
+    }
     if scene.classification == Classification::Pre {
         let t = scene.preint_size as u64;
         parts.push(("pre-integration table", 16 * t * t * 2));

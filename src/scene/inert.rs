@@ -129,6 +129,12 @@ pub fn inert_keys(scene: &Scene) -> Vec<Inert> {
     if !scene.needs_gradient() {
         add("gradient", "this scene lights nothing (lighting = false, no effect reads the gradient)".into());
     }
+    if !scene.stores_gradient() {
+        add(
+            "gradient_storage",
+            "no gradient is stored (nothing is lit, or gradient = \"on-the-fly\" computes it in the shader)".into(),
+        );
+    }
 
     // Classification options.
     if c.is_projection() {

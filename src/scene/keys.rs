@@ -50,6 +50,11 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
         "lighting's gradient: central (6 neighbours, Eq 2.9) | sobel (26, Eq 2.10), both stored | on-the-fly \
          (from the reconstruction in the shader, no gradient texture)",
     ),
+    (
+        "gradient_storage",
+        "interleaved (normal RGB + scalar A, every channel fetched at every sample) | separate (a scalar \
+         texture, and the gradient's own texture fetched only where a sample is lit; trilinear only)",
+    ),
     ("count_samples", "IOS: count samples per ray (voltex render --samples-out)"),
     ("background", "colour the PNG is composited over"),
     ("time", "scene time, seconds: every effect stage reads it (animation, 4D noise)"),
@@ -172,6 +177,7 @@ pub fn full_scene() -> Scene {
         cubic_b: d.cubic_b,
         cubic_c: d.cubic_c,
         gradient: d.gradient,
+        gradient_storage: d.gradient_storage,
         count_samples: d.count_samples,
         background: d.background,
         dataset,

@@ -72,6 +72,9 @@ pub struct Scene {
     pub cubic_c: f64,
     /// Gradient estimator: central, sobel (both pre-computed) or on-the-fly (Sect. 2.4.1).
     pub gradient: GradientEstimator,
+    /// Where a pre-computed gradient lives: interleaved with the scalar (RGBA) or in its own
+    /// texture, fetched only where a sample is lit.
+    pub gradient_storage: GradientStorage,
     /// IOS: also count the samples each ray evaluates (thesis Fig 3.11), read back with the
     /// image (`voltex render --samples-out`; the study's work counter).
     pub count_samples: bool,
@@ -112,6 +115,7 @@ impl Default for Scene {
             cubic_b: 1.0 / 3.0,
             cubic_c: 1.0 / 3.0,
             gradient: GradientEstimator::Central,
+            gradient_storage: GradientStorage::Interleaved,
             count_samples: false,
             background: [0.0; 3],
             dataset: DatasetDesc::synthetic(DatasetKind::Hydrogen, 64),
@@ -184,7 +188,13 @@ impl Scene {
     }
 
     pub fn encoding(&self) -> Encoding {
-        Encoding { precision: self.volume_precision, gradient: self.stores_gradient() }
+        Encoding { precision: self.volume_precision, gradient: self.stores_gradient() && !self.gradient_separate() }
+    }
+
+    /// Whether the pre-computed gradient has a texture of its own (`gradient_storage =
+    /// "separate"`): the volume texture is then the scalar alone.
+    pub fn gradient_separate(&self) -> bool {
+        self.stores_gradient() && self.gradient_storage == GradientStorage::Separate
     }
 
     /// Whether the volume texture stores the gradient: the scene needs one and it is

@@ -450,6 +450,18 @@ pub enum Reconstruction {
     Tricubic,
 }
 
+/// Where a pre-computed gradient is stored (issue 21: fewer channels fetched per sample).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum GradientStorage {
+    /// The thesis's layout (Sect. 3.4): the normal in RGB and the scalar in A of one texel,
+    /// all four channels fetched at every sample.
+    Interleaved,
+    /// A single-channel scalar texture fetched at every sample and an RGBA gradient texture
+    /// of the same precision fetched only where a sample is lit (the hit, for iso).
+    Separate,
+}
+
 /// Where the lighting's gradient comes from (thesis Sect. 2.4.1).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]

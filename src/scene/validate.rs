@@ -169,6 +169,18 @@ impl Scene {
                 ));
             }
         }
+        if self.gradient_separate() && self.reconstruction != Reconstruction::Trilinear {
+            return Err(invalid(
+                "gradient_storage",
+                format!(
+                    "\"separate\" samples the gradient texture with the trilinear filter, and {:?} reconstructs \
+                     the interleaved gradient with its own: use gradient_storage = \"interleaved\" or \
+                     reconstruction = \"trilinear\"",
+                    self.reconstruction
+                )
+                .to_lowercase(),
+            ));
+        }
         if self.reconstruction == Reconstruction::Tricubic {
             // The cubic's 4-voxel support (and its overshoot where C > 0) reaches past what the
             // block ranges and the voxel-mask distance field bound.

@@ -7,6 +7,8 @@
 //! - `Float32`: RGBA32F, the signed normal stored as is, scalar in A.
 //! - When a scene needs no gradient (unlit post-classification), only the scalar is stored in
 //!   a single-channel texture of the same precision (R8, R16, R32F): a quarter of the memory.
+//! - `gradient_storage = "separate"`: the scalar alone as above, and the normals in an RGBA
+//!   texture of their own (`pack_gradient`), which the shader reads only where it lights.
 
 use super::Field;
 use serde::{Deserialize, Serialize};
@@ -84,6 +86,19 @@ pub fn pack(field: &Field, normals: Option<&[[f32; 3]]>, enc: Encoding) -> Vec<u
         for s in &field.values {
             push(&mut out, p, *s);
         }
+    }
+    out
+}
+
+/// The gradient texture of `gradient_storage = "separate"`: RGBA texels, the normal as the
+/// interleaved layout stores it (remapped in UNORM), A unused (0), x fastest.
+pub fn pack_gradient(normals: &[[f32; 3]], p: Precision) -> Vec<u8> {
+    let mut out = Vec::with_capacity(normals.len() * 4 * p.bytes());
+    for n in normals {
+        for c in n {
+            push(&mut out, p, if p.remapped() { c * 0.5 + 0.5 } else { *c });
+        }
+        push(&mut out, p, 0.0);
     }
     out
 }

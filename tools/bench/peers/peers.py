@@ -509,6 +509,8 @@ def run_worker(a, kind, mapper, mode, spec, name):
 
 # voltex's scalar-only texture with gradients computed where a sample is lit.
 OTF = 'gradient="on-the-fly"'
+# voltex's scalar texture with the stored gradient in a texture of its own, read where lit.
+SEP = 'gradient_storage="separate"'
 
 # Rows of the table: (key, label, kind, how, columns)
 ROWS = [
@@ -524,6 +526,11 @@ ROWS = [
      {"sets": [OTF]}, ["lit", "iso"]),
     ("voltex-otf-skip", "voltex IOS, scalar-only + gradient where lit, ERT 0.98 + TF skipping", "voltex",
      {"ert": 0.98, "skipping": "tf", "sets": [OTF]}, ["lit", "iso"]),
+    # A stored gradient in its own texture, read only where a sample is lit.
+    ("voltex-sep", "voltex IOS, scalar texture + stored gradient read where lit (`gradient_storage = \"separate\"`)",
+     "voltex", {"sets": [SEP]}, ["lit", "iso"]),
+    ("voltex-sep-skip", "voltex IOS, scalar texture + stored gradient where lit, ERT 0.98 + TF skipping", "voltex",
+     {"ert": 0.98, "skipping": "tf", "sets": [SEP]}, ["lit", "iso"]),
 ]
 
 # The profile (--profile): voltex lit composite, plain, one piece removed or changed at a time.
@@ -541,6 +548,8 @@ PROFILE = [
     ("first-hit iso 0.5 + TF skipping", "iso", {"skipping": "tf"}, []),
     ("scalar-only texture, gradient where lit (on the fly)", "lit", {}, [OTF]),
     ("first-hit iso 0.5, scalar-only texture, gradient at the hit", "iso", {}, [OTF]),
+    ("stored gradient in its own texture, read where lit", "lit", {}, [SEP]),
+    ("first-hit iso 0.5, stored gradient in its own texture, read at the hit", "iso", {}, [SEP]),
 ]
 
 
@@ -612,7 +621,7 @@ def main():
     ap.add_argument("--idle-load", type=float, default=0.3, help="idle: 1-minute load average below this per core (default 0.3)")
     ap.add_argument("--idle-wait", type=float, default=900, help="seconds to wait for an idle machine before each renderer (default 900)")
     ap.add_argument("--allow-load", action="store_true", help="measure anyway when the machine stays busy; such figures are labelled as taken under load")
-    ap.add_argument("--only", help="comma-separated rows to run (vtk-fixed, vtk-gpu, pygfx, voltex-plain, voltex-ert, voltex-skip, voltex-otf, voltex-otf-skip)")
+    ap.add_argument("--only", help="comma-separated rows to run (vtk-fixed, vtk-gpu, pygfx, voltex-plain, voltex-ert, voltex-skip, voltex-otf, voltex-otf-skip, voltex-sep, voltex-sep-skip)")
     ap.add_argument("--profile", action="store_true", help="instead of the peers: where voltex's time goes, one scene key changed at a time")
     ap.add_argument("--out", default=os.path.join(ROOT, "target", "peers"), help="folder for the volume, scenes, images, logs and report.md (default target/peers)")
     ap.add_argument("--voltex", default=os.path.join(ROOT, "target", "release", "voltex"), help="the voltex binary")
@@ -810,6 +819,9 @@ def peers(a, spec, label, dims, spacing):
     ratio(("voltex-otf-skip", "lit"), ("vtk-fixed", "lit"), 0.5,
           "voltex lit composite, scalar-only + gradient where lit, ERT + skipping / VTK FixedPoint shaded")
     ratio(("voltex-otf", "iso"), ("pygfx", "iso"), 0.5, "voltex iso, scalar-only + gradient at the hit / pygfx iso")
+    ratio(("voltex-sep-skip", "lit"), ("vtk-fixed", "lit"), 0.5,
+          "voltex lit composite, separate gradient texture, ERT + skipping / VTK FixedPoint shaded")
+    ratio(("voltex-sep", "iso"), ("pygfx", "iso"), 0.5, "voltex iso, separate gradient texture / pygfx iso")
     ratio(("voltex-otf-skip", "iso"), ("pygfx", "iso"), 0.25,
           "voltex iso, scalar-only + gradient at the hit, skipping / pygfx iso")
     out.append("")

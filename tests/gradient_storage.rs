@@ -1,0 +1,95 @@
+//! `gradient_storage = "separate"` (issue 21: fewer channels fetched per sample, gradients
+//! only where a sample is visible): a single-channel scalar texture read at every sample and
+//! the pre-computed normals in an RGBA texture of their own, read only where a sample is lit.
+//! The stored values and the trilinear filter are the interleaved layout's, so where a sample
+//! is lit at a fetch (post, iso) the image is the interleaved one's to float32 rounding on
+//! every technique. A slab (pre-integration, lit at its centre) reads the gradient at the lit
+//! point itself, where the interleaved layout blends its two ends' texels: a small, stated
+//! difference, and the f64 twin does the same.
+//!
+//! Tolerances: post and iso, separate against interleaved RMSE <= 1e-5 and max <= 1e-3
+//! (measured: 0 on lavapipe); pre RMSE <= 1e-3, max <= 0.02 (measured: RMSE 2.7e-4 to 3.6e-4);
+//! against the reference, the bounds of tests/reconstruction.rs. A deliberate break (the
+//! normal read without undoing the UNORM remap) fails them.
+
+mod common;
+use common::*;
+use voltex::scene::{file, Prepared, Scene};
+
+const POST: Tolerance = Tolerance { rmse: 5e-4, max_abs: 0.02, pct_over: 0.1 };
+const PRE: Tolerance = Tolerance { rmse: 1e-2, max_abs: 0.4, pct_over: 5.0 };
+
+/// The lit BuckyBall at a rotated view, 64^2.
+fn scene(technique: &str, class: &str, keys: &str) -> Scene {
+    let text = format!(
+        "technique = \"{technique}\"\nclassification = \"{class}\"\nsamples = 96\niso = 0.4\ntf = \"bucky\"\n\
+         lighting = true\n{keys}\n[dataset]\nkind = \"bucky\"\nsize = 32\n[viewport]\nwidth = 64\nheight = 64\n\
+         [camera]\nyaw = 30\npitch = 20\n[light]\nspecular = 0.5\n"
+    );
+    file::parse(&text, "gradient storage test", None, &[]).unwrap_or_else(|e| panic!("{e}"))
+}
+
+#[test]
+fn separate_storage_draws_the_interleaved_image_on_every_technique() {
+    with_gpu(|ctx, sh| {
+        for technique in ["ios", "oop", "iom"] {
+            for class in ["post", "iso", "pre"] {
+                for precision in ["unorm16", "unorm8"] {
+                    let keys = format!("volume_precision = \"{precision}\"");
+                    let a = scene(technique, class, &keys);
+                    let b = scene(technique, class, &format!("{keys}\ngradient_storage = \"separate\""));
+                    assert!(b.gradient_separate() && !b.encoding().gradient, "{technique} {class}");
+                    let ia = gpu_render(ctx, sh, &a, &Prepared::new(&a).unwrap()).image;
+                    let ib = gpu_render(ctx, sh, &b, &Prepared::new(&b).unwrap()).image;
+                    assert!(ib.first_non_finite().is_none());
+                    let e = ib.error(&ia, VISIBLE);
+                    eprintln!("{technique} {class} {precision}: separate vs interleaved {e}");
+                    let (rmse, max) = if class == "pre" { (1e-3, 0.02) } else { (1e-5, 1e-3) };
+                    assert!(e.rmse <= rmse && e.max_abs <= max, "{technique} {class} {precision}: {e}");
+                    assert!(ia.coverage() > 0.05, "the view must show the surface");
+                }
+                let s = scene(technique, class, "gradient_storage = \"separate\"");
+                let tol = match class {
+                    "iso" => ISO_TOL,
+                    "pre" => PRE,
+                    _ => POST,
+                };
+                check_against_reference(ctx, sh, &s, tol, 0.05);
+            }
+        }
+    });
+}
+
+#[test]
+fn the_volume_texture_holds_the_scalar_alone_and_the_gradient_its_own_texture() {
+    with_gpu(|ctx, sh| {
+        let (inter, _) = built(ctx, sh, &scene("ios", "post", ""));
+        let (sep, fs) = built(ctx, sh, &scene("ios", "post", "gradient_storage = \"separate\""));
+        let kind =
+            |rs: &[voltex::render::Resource], name: &str| rs.iter().find(|r| r.name == name).map(|r| r.kind.clone());
+        assert!(kind(&inter, "volume").unwrap().contains("R16G16B16A16_UNORM"));
+        assert!(kind(&inter, "gradient").is_none());
+        assert!(kind(&sep, "volume").unwrap().ends_with("R16_UNORM"), "{:?}", kind(&sep, "volume"));
+        assert!(kind(&sep, "gradient").unwrap().contains("R16G16B16A16_UNORM"));
+        assert!(spirv_contains(&fs, "gradient_tex"), "the shader reads the gradient texture");
+    });
+}
+
+#[test]
+fn separate_storage_is_refused_with_other_filters_and_inert_without_a_stored_gradient() {
+    for filter in ["nearest", "tricubic"] {
+        let text = format!(
+            "lighting = true\ngradient_storage = \"separate\"\nreconstruction = \"{filter}\"\n[dataset]\nkind = \"bucky\"\n"
+        );
+        let e = file::parse(&text, "t", None, &[]).unwrap_err();
+        assert_eq!(e.key.as_deref(), Some("gradient_storage"), "{e}");
+        assert!(e.message.contains("reconstruction = \"trilinear\""), "{e}");
+    }
+    for keys in ["lighting = false", "lighting = true\ngradient = \"on-the-fly\""] {
+        let text = format!("{keys}\ngradient_storage = \"separate\"\n[dataset]\nkind = \"bucky\"\n");
+        let s = file::parse(&text, "t", None, &[]).unwrap();
+        assert!(!s.gradient_separate());
+        let inert = voltex::scene::inert::inert_keys(&s);
+        assert!(inert.iter().any(|i| i.key == "gradient_storage"), "{keys}: {inert:?}");
+    }
+}
