@@ -6,7 +6,11 @@
 // depth. Slab classifications refetch the sample before the pass's first (one extra fetch
 // per pass; within a pass the back sample is reused). BACK_TO_FRONT (iso, multi-iso): the
 // thesis's order within a pass, Figs 3.37 and 3.38. CLASSIFY_MIP carries the running
-// extremum instead of a colour (resolved by glsl/mip_resolve.frag).
+// extremum instead of a colour (resolved by glsl/mip_resolve.frag). With TF skipping or
+// distance leaping (src/render/iom.rs) this shader is unchanged: the intermediate pass turns
+// it off by depth for a ray whose next pass has only empty samples (Sect. 3.4.5's "empty space
+// leaping ... by adapting the intermediate passes", Sect. 3.4.7's "turning off the main
+// passes by setting the z buffer"), and the early-z test culls it.
 layout(early_fragment_tests) in;
 #include "lib/params.glsl"
 #include "lib/ray.glsl"
@@ -26,14 +30,11 @@ void main() {
     vec4 entry = texelFetch(entry_tex, px, 0);
     vec4 ray = texelFetch(ray_tex, px, 0);
     vec4 acc = PASS.index == 0u ? vec4(0.0) : texelFetch(acc_tex, px, 0);
-    // Jittering: the set-up pass shortened the ray by the pixel's fraction of a step.
-    vec3 e = (entry.w > 0.5 ? entry.xyz : P.eye) + ray.xyz * (P.jitter * pixel_jitter(uvec2(gl_FragCoord.xy)));
     uint n = ray_samples(ray);
     uint i0 = PASS.index * PASS.steps;
     uint i1 = min(i0 + PASS.steps, n);
-    vec3 ext = box_extent();
-    vec3 tc0 = (e - P.box_min) / ext;
-    vec3 dtc = ray.xyz / ext;
+    vec3 tc0, dtc;
+    iom_sample_grid(entry, ray, uvec2(gl_FragCoord.xy), tc0, dtc);
     vec3 view = length(ray.xyz) > 0.0 ? -normalize(ray.xyz) : -P.forward;
 
 #if CLASSIFY_POST

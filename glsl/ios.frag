@@ -39,26 +39,7 @@
 
 layout(location = 0) out vec4 out_color;
 
-#if LEAPING
-// Distance-field leaping (thesis Sect. 3.2.4): the samples to advance from tc, the free
-// distance (less the safety margin) rounded down to whole samples (Fig 3.9), so the samples
-// that are taken lie on the same grid as without leaping. Eq 3.3 takes the larger of leap
-// and step; Eq 3.4 (P.leap_threshold) leaps only where more than a voxel is free. The
-// distance is to the iso-surface, or to a hypertexture's soft region (Sect. 4.3.6: leap up
-// to r_o, never into it).
-uint leap_samples(vec3 tc, float dt) {
-#if LEAP_LUT
-    // The same rule precomputed per distance bin, looked up at the bin below.
-    float d_ = texture(leap_tex, tc).r;
-    return uint(texelFetch(leap_lut, clamp(int(d_ * P.leap_lut_bins), 0, textureSize(leap_lut, 0) - 1), 0).r);
-#else
-    float free_dist = texture(leap_tex, tc).r - P.leap_margin;
-    float k = floor(free_dist / dt);
-    bool leap = k > 1.0 && (P.leap_threshold < 0.5 || free_dist > P.leap_voxel);
-    return leap ? uint(k) : 1u;
-#endif
-}
-#endif
+// LEAPING: leap_samples (lib/leap.glsl, included by lib/classify.glsl).
 
 void main() {
     vec2 viewport = vec2(P.width, P.height);

@@ -6,14 +6,8 @@ vec2 table_uv(float sf, float sb) {
     return vec2(sf, sb) * (255.0 / 256.0) + 0.5 / 256.0;
 }
 
-#if LEAPING
-layout(set = 0, binding = B_LEAP_DISTANCE) uniform sampler3D leap_tex;  // world distance to the iso-surface's voxels
-#endif
-#if LEAP_LUT
-// The thesis's precomputed leap: whole samples to leap per distance bin (src/scene/mod.rs
-// leap_table); P.leap_lut_bins bins per world unit.
-layout(set = 0, binding = B_LEAP_LUT) uniform sampler1D leap_lut;
-#endif
+// Distance-field leaping's textures and leap rule.
+#include "lib/leap.glsl"
 
 #if CLASSIFY_POST || CLASSIFY_MIP
 #include "lib/opacity.glsl"

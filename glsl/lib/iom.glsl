@@ -12,3 +12,15 @@ layout(push_constant) uniform Pass {
 uint ray_samples(vec4 ray) {
     return ray.a < 0.0 ? 0u : min(uint(floor(ray.a / P.step)) + 1u, P.max_samples);
 }
+
+// The pixel's sample grid in volume texture coordinates: sample i lies at tc0 + i * dtc.
+// Jittering: the set-up pass shortened the ray by the pixel's fraction of a step, the start
+// moves by it here. The main and the intermediate passes both call this, so the samples the
+// intermediate pass tests for empty space are the very ones the main pass would take. Needs
+// lib/ray.glsl (pixel_jitter).
+void iom_sample_grid(vec4 entry, vec4 ray, uvec2 px, out vec3 tc0, out vec3 dtc) {
+    vec3 e = (entry.w > 0.5 ? entry.xyz : P.eye) + ray.xyz * (P.jitter * pixel_jitter(px));
+    vec3 ext = P.box_max - P.box_min;
+    tc0 = (e - P.box_min) / ext;
+    dtc = ray.xyz / ext;
+}

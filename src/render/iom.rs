@@ -17,6 +17,21 @@
 //!    running extremum (Eq 2.21) instead of a colour; this pass reads it from the result
 //!    target and writes the TF's colour into the other one, which becomes the result.
 //!
+//! Empty-space culling (`accel.skipping = "tf"`, `accel.leaping = "distance"`; thesis Sects
+//! 3.4.5, 3.4.7: "empty space leaping ... by adapting the intermediate passes", "turning off
+//! the main passes by setting the z buffer accordingly with the intermediate pass shader"):
+//! the intermediate pass also culls a live ray from the next main pass when every sample that
+//! pass would take lies in empty space (glsl/iom_intermediate.frag), so the image is the one
+//! without culling. Depth then holds three states, rewritten at every intermediate pass
+//! (compare ALWAYS; the thesis: the decision "must be continually computed"): DEPTH_DONE
+//! (finished), DEPTH_CULLED (skip the next pass) and DEPTH_RUN. The main passes draw at the
+//! constant depth DEPTH_MAIN (viewport depth range [z, z]; DEPTH_CULLED <= DEPTH_MAIN <
+//! DEPTH_RUN) and keep their early-z test. A main pass's occlusion count then misses the
+//! culled rays, so a `live k` draw after each intermediate pass (depth-only, DEPTH_LIVE
+//! between DEPTH_DONE and DEPTH_CULLED, test LESS, no writes, glsl/iom_live.frag) counts the
+//! unfinished rays, and that count stops the frame instead. Without culling nothing of this
+//! is recorded: plain IOM's passes are today's.
+//!
 //! A precise occlusion query around each main pass counts the rays still alive. With
 //! `iom.stop = "host"` reading it stalls the CPU, so it is read every `iom.query_every`
 //! passes (one submission each); the frame stops at the first main pass with no live ray, or
@@ -41,6 +56,22 @@ use gpu_allocator::MemoryLocation;
 const RAY_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
 const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
 
+/// Empty-space culling's depth states (see the module docs): each is exact in D32 and the
+/// comparisons between them (LESS) have a wide margin.
+const DEPTH_DONE: f32 = 0.0;
+const DEPTH_LIVE: f32 = 0.25;
+const DEPTH_CULLED: f32 = 0.5;
+const DEPTH_MAIN: f32 = 0.75;
+/// The depth target's clear value (the first main pass clears it).
+const DEPTH_RUN: f32 = 1.0;
+
+/// Empty-space culling in the intermediate passes: TF skipping or distance leaping on IOM.
+pub fn culls(scene: &Scene) -> bool {
+    scene.technique == crate::scene::Technique::Iom
+        && (scene.accel.skipping == crate::scene::Skipping::Tf
+            || scene.accel.leaping == crate::scene::Leaping::Distance)
+}
+
 pub fn acc_format(p: BlendPrecision) -> vk::Format {
     match p {
         BlendPrecision::Rgba16f => vk::Format::R16G16B16A16_SFLOAT,
@@ -48,8 +79,9 @@ pub fn acc_format(p: BlendPrecision) -> vk::Format {
     }
 }
 
-/// The four pipelines' shader variants: entry, exit, main, intermediate.
-pub fn variants(scene: &Scene) -> [(Variant, Variant); 4] {
+/// The pipelines' shader variants: entry, exit, main, intermediate, and with empty-space
+/// culling the live-ray count.
+pub fn variants(scene: &Scene) -> Vec<(Variant, Variant)> {
     let vs = Variant::new("proxy_box.vert", Stage::Vertex).define("WORLD_OUT", 1);
     // The marching passes read the ray state by pixel, not the box position.
     let vs_plain = Variant::new("proxy_box.vert", Stage::Vertex);
@@ -61,17 +93,49 @@ pub fn variants(scene: &Scene) -> [(Variant, Variant); 4] {
     if scene.classification == crate::scene::Classification::Iso {
         inter = inter.define("CLASSIFY_ISO", 1);
     }
-    [
+    let culling = culls(scene);
+    if culling {
+        use crate::scene::Classification::{MultiIso, Pre};
+        let f = |z: f32| format!("{z:.2}");
+        inter = inter
+            .define("IOM_CULL", 1)
+            .define("IOM_DEPTH_DONE", f(DEPTH_DONE))
+            .define("IOM_DEPTH_CULLED", f(DEPTH_CULLED))
+            .define("IOM_DEPTH_RUN", f(DEPTH_RUN))
+            .define("SKIPPING", (scene.accel.skipping == crate::scene::Skipping::Tf) as u32);
+        if matches!(scene.classification, Pre | MultiIso) {
+            inter = inter.define(if scene.classification == Pre { "CLASSIFY_PRE" } else { "CLASSIFY_MULTI_ISO" }, 1);
+        }
+        if scene.accel.leaping == crate::scene::Leaping::Distance {
+            inter = inter.define("LEAPING", 1).define("LEAP_LUT", scene.accel.leap_lut as u32);
+        }
+    }
+    let mut v = vec![
         (vs.clone(), Variant::new("iom_setup.frag", Stage::Fragment).define("ENTRY", 1)),
         (vs.clone(), Variant::new("iom_setup.frag", Stage::Fragment).define("EXIT", 1)),
         (vs_plain.clone(), main),
-        (vs_plain, inter),
-    ]
+        (vs_plain.clone(), inter),
+    ];
+    if culling {
+        v.push((vs_plain, Variant::new("iom_live.frag", Stage::Fragment)));
+    }
+    v
 }
 
-/// The index of the first main pass that found no live ray.
-fn first_empty_main(passes: &[crate::vk::PassResult]) -> Option<usize> {
-    passes.iter().filter(|p| p.name.starts_with("main")).position(|p| p.occlusion_samples == Some(0))
+/// The index of the first pass named `prefix` ("main", or with culling "live") that counted
+/// no live ray.
+fn first_empty(passes: &[crate::vk::PassResult], prefix: &str) -> Option<usize> {
+    passes.iter().filter(|p| p.name.starts_with(prefix)).position(|p| p.occlusion_samples == Some(0))
+}
+
+/// The passes whose occlusion count stops the frame: the main passes, or with empty-space
+/// culling the live-ray counts (a main pass does not see the rays it culled).
+fn stop_prefix(culling: bool) -> &'static str {
+    if culling {
+        "live"
+    } else {
+        "main"
+    }
 }
 
 /// The hard cap on main passes.
@@ -112,6 +176,9 @@ pub fn plan(scene: &Scene) -> Plan {
         resources.push(Resource::buffer("live-ray predicates", 4 * max_passes(scene) as u64));
     }
     let mut passes = vec!["entry", "exit", "main k", "intermediate k"];
+    if culls(scene) {
+        passes.push("live k");
+    }
     if scene.classification.is_projection() {
         passes.push("resolve");
     }
@@ -122,8 +189,11 @@ pub struct IomRenderer {
     pub variants: Vec<Variant>,
     pub shared: Shared,
     layout: vk::PipelineLayout,
-    /// Entry, exit, main, intermediate, and for MIP / MinIP the resolve pass.
+    /// Entry, exit, main, intermediate, then the live-ray count (empty-space culling) or the
+    /// resolve pass (MIP / MinIP), whose indices follow.
     pipelines: Vec<vk::Pipeline>,
+    live_pipeline: Option<usize>,
+    resolve_pipeline: Option<usize>,
     set_layout: vk::DescriptorSetLayout,
     pool: vk::DescriptorPool,
     /// Set 1 for the exit pass (entry points), and for reading accumulation A or B.
@@ -296,6 +366,7 @@ impl IomRenderer {
         };
 
         let v = variants(scene);
+        let culling = culls(scene);
         let layouts = [shared.set_layout, *set_layout];
         let opacity_identity = shared.opacity_identity();
         let desc = |cull, format, depth| PipelineDesc {
@@ -314,16 +385,28 @@ impl IomRenderer {
             desc(vk::CullModeFlags::FRONT, RAY_FORMAT, None),
             // Main: back faces cover every ray, also with the eye inside; depth tested, not written.
             desc(vk::CullModeFlags::FRONT, acc_format, Some((vk::CompareOp::LESS, false))),
-            // Intermediate: depth tested and written (gl_FragDepth = 0 for finished rays).
-            desc(vk::CullModeFlags::FRONT, acc_format, Some((vk::CompareOp::LESS, true))),
+            // Intermediate: depth tested and written (gl_FragDepth = 0 for finished rays). With
+            // culling every ray's depth state is rewritten at every pass: ALWAYS.
+            desc(
+                vk::CullModeFlags::FRONT,
+                acc_format,
+                Some((if culling { vk::CompareOp::ALWAYS } else { vk::CompareOp::LESS }, true)),
+            ),
         ];
+        // Culling's live-ray count: depth only, tested LESS at DEPTH_LIVE, nothing written.
+        let live_desc = desc(vk::CullModeFlags::FRONT, vk::Format::UNDEFINED, Some((vk::CompareOp::LESS, false)));
         // MIP / MinIP: the resolve pass writes the TF's colour over the box's back faces.
         let resolve = resolve_variants(scene);
         let mut pairs: Vec<(&(Variant, Variant), &PipelineDesc)> = v.iter().zip(&descs).collect();
+        let live_pipeline = v.get(4).map(|live| {
+            pairs.push((live, &live_desc));
+            pairs.len() - 1
+        });
         let resolve_desc = desc(vk::CullModeFlags::FRONT, acc_format, None);
-        if let Some(r) = &resolve {
+        let resolve_pipeline = resolve.as_ref().map(|r| {
             pairs.push((r, &resolve_desc));
-        }
+            pairs.len() - 1
+        });
         let mut pipelines = ctx.guard(Vec::new());
         let mut layout = ctx.guard(vk::PipelineLayout::null());
         for (k, (pair, d)) in pairs.into_iter().enumerate() {
@@ -336,13 +419,15 @@ impl IomRenderer {
                 l.destroy(ctx);
             }
         }
-        let queries = PassQueries::new(ctx, 3 + 2 * max_passes(scene))?;
+        let queries = PassQueries::new(ctx, 3 + (2 + culling as u32) * max_passes(scene))?;
         let variants = all_variants(scene);
         Ok(Self {
             variants,
             shared: shared.into_inner(),
             layout: layout.into_inner(),
             pipelines: pipelines.into_inner(),
+            live_pipeline,
+            resolve_pipeline,
             set_layout: set_layout.into_inner(),
             pool: pool.into_inner(),
             set_exit: sets[0],
@@ -397,6 +482,11 @@ impl IomRenderer {
     /// given (CLEAR to 1 on the first main pass, LOAD after).
     fn begin(&self, ctx: &Context, cmd: vk::CommandBuffer, color: &Image, clear: bool, depth: Option<bool>) {
         pipeline::begin_rendering_with(ctx, cmd, color, clear, depth.map(|c| (&self.depth, c)));
+    }
+
+    /// The targets' extent.
+    fn extent(&self) -> vk::Extent2D {
+        vk::Extent2D { width: self.depth.extent.width, height: self.depth.extent.height }
     }
 
     fn end(ctx: &Context, cmd: vk::CommandBuffer) {
@@ -533,7 +623,7 @@ impl IomRenderer {
                 for p in start..batch_end {
                     let (out, inp) = ((p % 2) as usize, ((p + 1) % 2) as usize);
                     // Conditional stop: main and intermediate pass p draw only if main pass
-                    // p - 1 had a live ray.
+                    // p - 1 had a live ray (with culling: live-ray count p - 1).
                     let predicated = conditional.filter(|_| p > 0);
                     if let Some((buffer, ext)) = predicated {
                         let info =
@@ -547,6 +637,10 @@ impl IomRenderer {
                     let q_main = queries.begin(ctx, cmd, &format!("main {p}"));
                     let q = q_main;
                     this.begin(ctx, cmd, &this.acc[out], false, Some(p == 0));
+                    if this.live_pipeline.is_some() {
+                        // Culling: at DEPTH_MAIN, culled by DEPTH_CULLED and DEPTH_DONE.
+                        pipeline::set_constant_depth(ctx, cmd, this.extent(), Some(DEPTH_MAIN));
+                    }
                     this.draw_box(ctx, cmd, 2, Some(this.set_read[inp]), p, steps);
                     Self::end(ctx, cmd);
                     queries.end(ctx, cmd, q);
@@ -562,13 +656,28 @@ impl IomRenderer {
                     queries.end(ctx, cmd, q);
                     transition(ctx, cmd, &this.acc[inp], ATTACH, READ);
                     this.depth_barrier(ctx, cmd, false);
+                    // Culling: count the rays the intermediate pass left unfinished.
+                    let q_stop = match this.live_pipeline {
+                        Some(live) => {
+                            let q = queries.begin(ctx, cmd, &format!("live {p}"));
+                            pipeline::begin_depth_only(ctx, cmd, &this.depth);
+                            pipeline::set_constant_depth(ctx, cmd, this.extent(), Some(DEPTH_LIVE));
+                            this.draw_box(ctx, cmd, live, None, p, steps);
+                            Self::end(ctx, cmd);
+                            queries.end(ctx, cmd, q);
+                            this.depth_barrier(ctx, cmd, false);
+                            q
+                        }
+                        None => q_main,
+                    };
                     if let Some((buffer, ext)) = conditional {
                         if predicated.is_some() {
                             // SAFETY: matches the begin above, outside rendering.
                             unsafe { (ext.fp().cmd_end_conditional_rendering_ext)(cmd) };
                         }
-                        // Main pass p's live-ray count becomes pass p + 1's predicate.
-                        queries.copy_occlusion(ctx, cmd, q_main, buffer, 4 * p as u64);
+                        // Main pass p's live-ray count (with culling: live-ray count p) becomes
+                        // pass p + 1's predicate.
+                        queries.copy_occlusion(ctx, cmd, q_stop, buffer, 4 * p as u64);
                         let m = [vk::MemoryBarrier2::default()
                             .src_stage_mask(vk::PipelineStageFlags2::COPY)
                             .src_access_mask(vk::AccessFlags2::TRANSFER_WRITE)
@@ -585,14 +694,18 @@ impl IomRenderer {
             *last_out = ((batch_end - 1) % 2) as usize;
             *pass = batch_end;
             let results = queries.results(ctx)?;
+            let prefix = stop_prefix(self.live_pipeline.is_some());
             if conditional.is_some() {
                 // The first main pass with no live ray holds the result (the intermediate pass
-                // before it copied every finished ray there); later passes drew nothing.
-                *last_out = first_empty_main(&results).unwrap_or(cap as usize - 1) % 2;
+                // before it copied every finished ray there); later passes drew nothing. With
+                // culling, after live-ray count k = 0 both targets hold every ray's result
+                // (intermediate pass k copied each into the other).
+                *last_out = first_empty(&results, prefix).unwrap_or(cap as usize - 1) % 2;
                 return Ok(());
             }
-            // Rays alive at the start of the last main pass of the batch.
-            let alive = results.iter().rev().find(|r| r.name.starts_with("main")).and_then(|r| r.occlusion_samples);
+            // Rays alive at the start of the last main pass of the batch (with culling: after
+            // its intermediate pass).
+            let alive = results.iter().rev().find(|r| r.name.starts_with(prefix)).and_then(|r| r.occlusion_samples);
             if alive == Some(0) || *pass >= cap {
                 return Ok(());
             }
@@ -609,17 +722,17 @@ impl IomRenderer {
     ) -> Result<FrameResult, VkError> {
         // MIP / MinIP: the resolve pass reads the extremum from the result and writes the TF's
         // colour into the other target, which becomes the result.
-        let resolve = self.pipelines.len() > 4;
-        let last_out = if resolve { 1 - last_out } else { last_out };
+        let resolve = self.resolve_pipeline;
+        let last_out = if resolve.is_some() { 1 - last_out } else { last_out };
         self.last_out = last_out;
         let (result, readback) = (&self.acc[last_out], &self.readback);
         let mut queries = self.queries.take().expect("queries are returned after each frame");
         let outcome = ctx.submit_and_wait(|cmd| {
-            if resolve {
+            if let Some(resolve) = resolve {
                 transition(ctx, cmd, result, READ, ATTACH);
                 let q = queries.begin(ctx, cmd, "resolve");
                 self.begin(ctx, cmd, result, true, None);
-                self.draw_box(ctx, cmd, 4, Some(self.set_read[1 - last_out]), 0, 0);
+                self.draw_box(ctx, cmd, resolve, Some(self.set_read[1 - last_out]), 0, 0);
                 Self::end(ctx, cmd);
                 queries.end(ctx, cmd, q);
                 transition(ctx, cmd, result, ATTACH, READ);
@@ -658,7 +771,7 @@ impl IomRenderer {
         if self.predicates.is_some() {
             // Conditional stop: name the passes whose draws the predicate discarded (their
             // barriers, load and store still ran, and their time is the price of not waiting).
-            let q = first_empty_main(&passes).unwrap_or(usize::MAX);
+            let q = first_empty(&passes, stop_prefix(self.live_pipeline.is_some())).unwrap_or(usize::MAX);
             for p in &mut passes {
                 let index = p.name.rsplit(' ').next().and_then(|n| n.parse::<usize>().ok());
                 if index.is_some_and(|i| i > q) {

@@ -14,6 +14,8 @@ pub struct PipelineDesc {
     pub blend_ops: Option<(vk::BlendOp, vk::BlendOp)>,
     /// A vertex buffer of `vec3` positions with this stride, or none (gl_VertexIndex).
     pub vertex_stride: Option<u32>,
+    /// The colour attachment's format; UNDEFINED for a pipeline with no colour attachment
+    /// (a depth-tested count draw, IOM's live-ray count).
     pub format: vk::Format,
     /// A D32_SFLOAT depth attachment: (compare op, depth writes).
     pub depth: Option<(vk::CompareOp, bool)>,
@@ -86,12 +88,13 @@ pub unsafe fn build_pipeline(
             .dst_alpha_blend_factor(dst)
             .alpha_blend_op(alpha_op);
     }
-    let attachments = [attachment];
-    let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(&attachments);
+    let colorless = desc.format == vk::Format::UNDEFINED;
+    let attachments: &[vk::PipelineColorBlendAttachmentState] = if colorless { &[] } else { &[attachment] };
+    let blend = vk::PipelineColorBlendStateCreateInfo::default().attachments(attachments);
     let dynamic_states = [vk::DynamicState::VIEWPORT, vk::DynamicState::SCISSOR];
     let dynamic = vk::PipelineDynamicStateCreateInfo::default().dynamic_states(&dynamic_states);
-    let formats = [desc.format];
-    let mut rendering = vk::PipelineRenderingCreateInfo::default().color_attachment_formats(&formats);
+    let formats: &[vk::Format] = if colorless { &[] } else { &[desc.format] };
+    let mut rendering = vk::PipelineRenderingCreateInfo::default().color_attachment_formats(formats);
     let depth_state = match desc.depth {
         Some((op, write)) => {
             rendering = rendering.depth_attachment_format(vk::Format::D32_SFLOAT);
@@ -227,4 +230,36 @@ pub fn begin_rendering_cleared(
         ctx.device.cmd_set_viewport(cmd, 0, &[viewport]);
         ctx.device.cmd_set_scissor(cmd, 0, &[vk::Rect2D { offset: vk::Offset2D::default(), extent }]);
     }
+}
+
+/// Begin dynamic rendering into the D32 `depth` target alone (loaded, stored), viewport and
+/// scissor covering it: for a draw that only tests depth.
+pub fn begin_depth_only(ctx: &Context, cmd: vk::CommandBuffer, depth: &Image) {
+    let extent = vk::Extent2D { width: depth.extent.width, height: depth.extent.height };
+    let depth_info = vk::RenderingAttachmentInfo::default()
+        .image_view(depth.view)
+        .image_layout(vk::ImageLayout::DEPTH_ATTACHMENT_OPTIMAL)
+        .load_op(vk::AttachmentLoadOp::LOAD)
+        .store_op(vk::AttachmentStoreOp::STORE);
+    let rendering = vk::RenderingInfo::default()
+        .render_area(vk::Rect2D { offset: vk::Offset2D::default(), extent })
+        .layer_count(1)
+        .depth_attachment(&depth_info);
+    // SAFETY: recording; the depth attachment is in DEPTH_ATTACHMENT_OPTIMAL.
+    unsafe {
+        ctx.device.cmd_begin_rendering(cmd, &rendering);
+        ctx.device.cmd_set_scissor(cmd, 0, &[vk::Rect2D { offset: vk::Offset2D::default(), extent }]);
+    }
+    set_constant_depth(ctx, cmd, extent, None);
+}
+
+/// Set the viewport over `extent`; with `Some(z)` its depth range is [z, z], so every
+/// fragment the draws that follow rasterise has depth z exactly (clipping is unchanged: the
+/// range maps depth after the clip test).
+pub fn set_constant_depth(ctx: &Context, cmd: vk::CommandBuffer, extent: vk::Extent2D, z: Option<f32>) {
+    let (min_depth, max_depth) = z.map_or((0.0, 1.0), |z| (z, z));
+    let viewport =
+        vk::Viewport { x: 0.0, y: 0.0, width: extent.width as f32, height: extent.height as f32, min_depth, max_depth };
+    // SAFETY: recording inside a rendering instance; the viewport is dynamic state.
+    unsafe { ctx.device.cmd_set_viewport(cmd, 0, &[viewport]) };
 }

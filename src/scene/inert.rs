@@ -87,7 +87,8 @@ pub fn inert_keys(scene: &Scene) -> Vec<Inert> {
             ),
         );
     }
-    let leaps = t == Technique::Ios && scene.leap_level().is_some();
+    let leaps =
+        (t == Technique::Ios && scene.leap_level().is_some()) || (t == Technique::Iom && c == Classification::Iso);
     if !leaps && t == Technique::Ios && c == Classification::Post && super::effects::density_effect(scene).is_some() {
         add(
             "accel.leaping",
@@ -99,7 +100,8 @@ pub fn inert_keys(scene: &Scene) -> Vec<Inert> {
         add(
             "accel.leaping",
             format!(
-                "distance leaping is for IOS iso-surfaces or an effect's post-classified density, not {} {}",
+                "distance leaping is for IOS and IOM iso-surfaces or an effect's post-classified density (IOS), \
+                 not {} {}",
                 tech(t),
                 class(c)
             ),
@@ -110,8 +112,8 @@ pub fn inert_keys(scene: &Scene) -> Vec<Inert> {
             add(key, "distance leaping is off (accel.leaping = \"off\")".into());
         }
     }
-    if t != Technique::Ios {
-        add("accel.skipping", format!("TF skipping is built for IOS, not {}", tech(t)));
+    if t == Technique::Oop {
+        add("accel.skipping", format!("TF skipping is built for ray casting (IOS, IOM), not {}", tech(t)));
     }
     if scene.accel.skipping == Skipping::Off {
         add("accel.skip_block", "TF skipping is off (accel.skipping = \"off\")".into());

@@ -373,14 +373,19 @@ impl Scene {
         if self.classification.is_projection() {
             self.validate_projection()?;
         }
-        if self.accel.leaping == Leaping::Distance
-            && (self.technique != Technique::Ios || !(self.classification == Classification::Iso || leap_post))
-        {
+        // IOM leaps in its intermediate passes, culling a main pass whose samples are all free
+        // (Sect. 3.4.7): exact for a first-hit iso-surface (src/render/iom.rs).
+        let leap_ok = match self.technique {
+            Technique::Ios => self.classification == Classification::Iso || leap_post,
+            Technique::Iom => self.classification == Classification::Iso,
+            Technique::Oop => false,
+        };
+        if self.accel.leaping == Leaping::Distance && !leap_ok {
             return Err(invalid(
                 "accel.leaping",
                 format!(
                     "distance leaping is for iso-surfaces (or an effect's density region, post-classified or \
-                     iso) ray cast by IOS, not {:?} with {:?}",
+                     iso) ray cast by IOS, or iso-surfaces ray cast by IOM, not {:?} with {:?}",
                     self.technique, self.classification
                 )
                 .to_lowercase(),
@@ -407,10 +412,26 @@ impl Scene {
             ));
         }
         if self.accel.skipping == Skipping::Tf {
-            if self.technique != Technique::Ios {
+            if self.technique == Technique::Oop {
                 return Err(invalid(
                     "accel.skipping",
-                    format!("TF skipping is built for IOS ray casting, not {:?}", self.technique).to_lowercase(),
+                    "TF skipping is built for ray casting (IOS, IOM), not oop: use technique = \"ios\" or \"iom\", \
+                     or accel.skipping = \"off\""
+                        .into(),
+                ));
+            }
+            if self.technique == Technique::Iom && self.classification.is_projection() {
+                // IOM culls a pass only where it composites nothing; a MIP block is empty only
+                // relative to the running extremum, which the intermediate pass does not test.
+                return Err(invalid(
+                    "accel.skipping",
+                    format!(
+                        "TF skipping on IOM culls passes of empty space, and {:?} has none (a block is skippable \
+                         only against the running extremum): use technique = \"ios\" (which skips blocks that \
+                         cannot beat it) or accel.skipping = \"off\"",
+                        self.classification
+                    )
+                    .to_lowercase(),
                 ));
             }
             if self.classification == Classification::MultiIso && self.multi_iso == MultiIsoLookup::Table {

@@ -1,0 +1,38 @@
+// Distance-field leaping (thesis Sect. 3.2.4): the distance texture, the thesis's leap table,
+// and the samples to advance from a sample. Shared by IOS (in the ray loop, glsl/ios.frag)
+// and IOM (in the intermediate pass, Sects 3.4.5 and 3.4.7: a main pass whose samples all lie
+// within the free distance is turned off by depth). Needs lib/params.glsl.
+#ifndef LEAP_GLSL
+#define LEAP_GLSL
+#if LEAPING
+layout(set = 0, binding = B_LEAP_DISTANCE) uniform sampler3D leap_tex;  // world distance to the iso-surface's voxels
+#endif
+#if LEAP_LUT
+// The thesis's precomputed leap: whole samples to leap per distance bin (src/scene/mod.rs
+// leap_table); P.leap_lut_bins bins per world unit.
+layout(set = 0, binding = B_LEAP_LUT) uniform sampler1D leap_lut;
+#endif
+
+#if LEAPING
+// The samples to advance from tc, the free distance (less the safety margin) rounded down to
+// whole samples (Fig 3.9), so the samples that are taken lie on the same grid as without
+// leaping. Eq 3.3 takes the larger of leap and step; Eq 3.4 (P.leap_threshold) leaps only
+// where more than a voxel is free. The distance is to the iso-surface, or to a hypertexture's
+// soft region (Sect. 4.3.6: leap up to r_o, never into it). A result k > 1 says that every
+// point closer to tc than k steps is free: the samples i .. i + k - 1 (i the sample at tc, at
+// distance 0) hold no hit (the margin covers the gap between the voxel mask the distances are
+// built from and the trilinear surface, src/scene/mod.rs leap_margin).
+uint leap_samples(vec3 tc, float dt) {
+#if LEAP_LUT
+    // The same rule precomputed per distance bin, looked up at the bin below.
+    float d_ = texture(leap_tex, tc).r;
+    return uint(texelFetch(leap_lut, clamp(int(d_ * P.leap_lut_bins), 0, textureSize(leap_lut, 0) - 1), 0).r);
+#else
+    float free_dist = texture(leap_tex, tc).r - P.leap_margin;
+    float k = floor(free_dist / dt);
+    bool leap = k > 1.0 && (P.leap_threshold < 0.5 || free_dist > P.leap_voxel);
+    return leap ? uint(k) : 1u;
+#endif
+}
+#endif
+#endif
