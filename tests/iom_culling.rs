@@ -119,6 +119,16 @@ fn tf_skipping_never_changes_the_image() {
             p.extend(["camera.projection=perspective", "camera.distance=1.3", "iom.steps=16"]);
             same_with_and_without(ctx, sh, BUCKY, &p, &skip);
         }
+        // Coarse sampling and 2-voxel blocks: a pass's samples straddle a block face so often
+        // that a test dropping any one of them shows.
+        for class in ["post", "iso", "pre"] {
+            let c = format!("classification={class}");
+            for (base, samples) in [(SPIKY, "samples=48"), (STEPS, "samples=24"), (BUCKY, "samples=32")] {
+                for steps in ["iom.steps=2", "iom.steps=3"] {
+                    same_with_and_without(ctx, sh, base, &[&c, samples, "accel.skip_block=2", steps], &skip);
+                }
+            }
+        }
         // ERT off, half-float ping-pong targets, jittered starts, one sample a pass.
         same_with_and_without(ctx, sh, SPIKY, &["accel.ert=1", "precision=rgba16f", "accel.skip_block=2"], &skip);
         same_with_and_without(ctx, sh, SPIKY, &["accel.jitter=true", "iom.steps=1", "iom.query_every=3"], &skip);
@@ -142,6 +152,18 @@ fn distance_leaping_never_changes_the_image() {
                 assert!(with < without, "{rule} {lut}: leaping must cull main passes: {without} -> {with}");
                 same_with_and_without(ctx, sh, SPIKY, &["classification=iso", &r, "iom.steps=4"], &leap);
                 same_with_and_without(ctx, sh, STEPS, &["classification=iso", &r], &leap);
+            }
+        }
+        // Coarse sampling, short passes: a pass's last sample is often its first hit.
+        for steps in ["iom.steps=2", "iom.steps=3", "iom.steps=1"] {
+            for (base, samples) in [(BUCKY, "samples=32"), (STEPS, "samples=24")] {
+                same_with_and_without(
+                    ctx,
+                    sh,
+                    base,
+                    &["classification=iso", samples, steps],
+                    &["accel.leaping=distance"],
+                );
             }
         }
         // Perspective from close by, back to front, and leaping with skipping.
