@@ -24,7 +24,7 @@ Controls:
   t                    next TF preset
   - / =                TF opacity scale / 1.25, * 1.25
   r                    toggle early ray termination (0.98 <-> off)
-  l                    toggle distance-field leaping (IOS iso)
+  l                    toggle distance-field leaping (IOS, IOM iso)
   v                    toggle orthographic / perspective
   0                    reset the view (camera and light of the scene as loaded)
   space / k            pause / resume the scene time (a scene with effects plays it, thesis 4.4)

@@ -108,12 +108,18 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
     ("light.shininess", "specular exponent"),
     ("accel", "accelerations"),
     ("accel.ert", "early ray termination threshold (1 disables; OOP, mip and minip have none)"),
-    ("accel.leaping", "off | distance (distance-field leaping, IOS iso)"),
+    (
+        "accel.leaping",
+        "off | distance (distance-field leaping: IOS iso in the ray loop; IOM iso culls the main passes whose \
+         samples are all free)",
+    ),
     ("accel.leap_rule", "max (Eq 3.3) | threshold (Eq 3.4)"),
     ("accel.leap_lut", "the thesis's precomputed 1D leap table instead of shader arithmetic"),
     (
         "accel.skipping",
-        "off | tf (IOS: TF-driven empty-space skipping; mip / minip: blocks that cannot beat the running extremum)",
+        "off | tf (TF-driven empty-space skipping: IOS jumps over empty blocks, mip / minip over blocks that \
+         cannot beat the running extremum; IOM culls the main passes whose samples are all empty, not for mip / \
+         minip)",
     ),
     ("accel.skip_block", "voxels per block edge of the skipping grid"),
     ("accel.jitter", "IOS, IOM: start each pixel's ray a hashed fraction of a step in (rings become noise)"),

@@ -405,13 +405,15 @@ pub struct Accel {
     /// Early ray termination: stop once accumulated opacity exceeds this (thesis: 0.98).
     /// 1.0 or more disables it.
     pub ert: f64,
-    /// Empty-space leaping: "off" or "distance" (iso-surfaces with IOS).
+    /// Empty-space leaping: "off" or "distance" (iso-surfaces with IOS or IOM, an effect's
+    /// density with IOS).
     pub leaping: Leaping,
     pub leap_rule: LeapRule,
     /// Distance leaping through the thesis's precomputed 1D leap table (distance -> whole
     /// samples to leap, conservative) instead of in-shader arithmetic.
     pub leap_lut: bool,
-    /// Transfer-function-driven skipping: "off" or "tf" (IOS, any classification).
+    /// Transfer-function-driven skipping: "off" or "tf" (IOS, any classification; IOM, all
+    /// but mip and minip).
     pub skipping: Skipping,
     /// Voxels per block edge of the skipping grid.
     pub skip_block: u32,

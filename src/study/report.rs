@@ -14,6 +14,11 @@ fn opt<T: std::fmt::Display>(v: Option<T>) -> String {
     v.map(|v| v.to_string()).unwrap_or_default()
 }
 
+/// A Markdown cell: the value, or "-" where none was measured.
+fn dash<T: std::fmt::Display>(v: Option<T>) -> String {
+    v.map(|v| v.to_string()).unwrap_or_else(|| "-".into())
+}
+
 pub fn csv(o: &Outcome) -> String {
     let mut s = String::from(
         "index,config,technique,classification,dataset,viewport,samples,precision,frame_ms_median,frame_ms_min,frame_ms_max,frame_ms_iqr,cpu_submit_ms_median,fragment_invocations,occlusion_samples,samples_per_ray_mean,samples_per_ray_max,rmse,rmse_same_sampling,psnr_db,max_abs,pct_over,rmse_covered,pct_over_covered,repeats,msamples_per_s,ceiling_msamples_per_s,fraction_of_ceiling,diff_image,note\n",
@@ -136,7 +141,8 @@ pub fn markdown(o: &Outcome, name: &str, plots: &[(String, Result<(), StudyError
          time from submit to fence. The work counters do not depend on the clock: fragment-shader invocations \
          (pipeline statistics), occlusion samples, and samples per ray (IOS: the ray caster's own count, \
          which sees early termination, leaping and skipping; OOP and IOM: the f64 reference's count in the \
-         same sampling model). Samples per second are reported against a ceiling: the device's trilinear fetch \
+         same sampling model; IOM with TF skipping or leaping, whose culled passes that model does not follow: \
+         not counted). Samples per second are reported against a ceiling: the device's trilinear fetch \
          throughput for the same volume, view and samples, measured by a plain IOS march with no \
          classification. Error is against the f64 CPU reference at the same viewport: RMSE, PSNR, max \
          absolute error, and the share of pixels off by more than 2/255; difference images carry a key \
@@ -185,7 +191,7 @@ pub fn markdown(o: &Outcome, name: &str, plots: &[(String, Result<(), StudyError
                 let frag: Option<u64> = r.passes.iter().map(|p| p.fragment_invocations).sum();
                 let _ = writeln!(
                     s,
-                    "| {} | {} | {:.2} ({:.2}-{:.2}, {:.2}) | {:.2} | {} | {:.1} ({}) | {:.1} ({:.0}%) | {:.5} | {:.5} | {:.1} | {:.4} | {:.2} | {} |",
+                    "| {} | {} | {:.2} ({:.2}-{:.2}, {:.2}) | {:.2} | {} | {} ({}) | {} ({}) | {:.5} | {:.5} | {:.1} | {:.4} | {:.2} | {} |",
                     r.index,
                     if r.config.is_empty() { "base".into() } else { r.config.join(" ") },
                     f.median,
@@ -194,10 +200,10 @@ pub fn markdown(o: &Outcome, name: &str, plots: &[(String, Result<(), StudyError
                     f.iqr,
                     r.cpu_submit_ms.map(|c| c.median).unwrap_or(0.0),
                     opt(frag),
-                    r.samples_per_ray_mean.unwrap_or(0.0),
-                    opt(r.samples_per_ray_max),
-                    r.msamples_per_s.unwrap_or(0.0),
-                    100.0 * r.fraction_of_ceiling.unwrap_or(0.0),
+                    dash(r.samples_per_ray_mean.map(|v| format!("{v:.1}"))),
+                    dash(r.samples_per_ray_max),
+                    dash(r.msamples_per_s.map(|v| format!("{v:.1}"))),
+                    dash(r.fraction_of_ceiling.map(|v| format!("{:.0}%", 100.0 * v))),
                     r.rmse.unwrap_or(0.0),
                     r.rmse_same_sampling.unwrap_or(0.0),
                     r.psnr_db.unwrap_or(0.0),

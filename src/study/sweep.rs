@@ -365,7 +365,17 @@ pub fn converged_scene(scene: &Scene, samples: u32, converge_effects: bool) -> S
 /// without the sample counter (a storage write per ray and a counter per sample would be in
 /// the timings of IOS alone); IOS counts the samples each ray takes itself (Fig 3.11, seeing
 /// leaping and skipping) in a separate frame with the counter compiled in. The other
-/// techniques have no counter: their samples per ray are the reference's model.
+/// techniques have no counter: their samples per ray are the reference's model, except IOM
+/// with TF skipping or distance leaping, whose culled passes the model does not follow (it
+/// models neither IOM's pass-wise skipping nor its leaping, which IOS's in-loop leaping is
+/// not): those rows report no samples (`counts_samples`).
+/// Whether a study row can report the scene's samples per ray: IOS counts them, OOP and plain
+/// IOM sample as the reference's model does; IOM culling passes (src/render/iom.rs) takes
+/// fewer than the model says for skipping and more for leaping, so it claims none.
+pub fn counts_samples(scene: &Scene) -> bool {
+    !crate::render::iom::culls(scene)
+}
+
 pub fn timed_and_counted(scene: &Scene) -> (Scene, Option<Scene>) {
     let timed = Scene { count_samples: false, ..scene.clone() };
     let counted =
@@ -468,6 +478,8 @@ fn measure(
         Some((f, c)) => (c.clone(), f.passes.first().and_then(|p| p.occlusion_samples)),
         None => (reference.samples.clone(), None),
     };
+    let counted = counts_samples(scene);
+    let counts = if counted { counts } else { Vec::new() };
     let (spr_mean, spr_max) = crate::frame::sample_count_stats(&counts, rays);
     // The ceiling depends on the volume texture, the view and the samples, not on the
     // technique or classification.
@@ -518,11 +530,17 @@ fn measure(
         rmse_covered: Some(e.rmse_covered),
         pct_over_covered: Some(e.pct_over_covered),
         repeats,
-        msamples_per_s: Some(rate * 1e-6),
+        msamples_per_s: counted.then_some(rate * 1e-6),
         ceiling_msamples_per_s: Some(ceiling * 1e-6),
-        fraction_of_ceiling: Some(rate / ceiling),
+        fraction_of_ceiling: counted.then_some(rate / ceiling),
         diff_image: Some(diff_name),
-        note: String::new(),
+        note: if counted {
+            String::new()
+        } else {
+            "IOM culls passes (TF skipping or leaping): samples per ray not counted, as the reference's model \
+             does not follow the culled passes"
+                .into()
+        },
     };
     Ok((row, e))
 }
@@ -796,5 +814,21 @@ mod tests {
         let e = Study::parse("[axes]\nsamples = []\n", "t", None).unwrap_err();
         assert!(matches!(&e, StudyError::AxisEmpty { key, .. } if key == "samples"), "{e:?}");
         assert!(e.to_string().contains("axes.samples is empty"), "{e}");
+    }
+
+    /// IOM culling passes (TF skipping, distance leaping) samples what the reference's model
+    /// does not follow: its rows claim no samples; every other row counts them.
+    #[test]
+    fn iom_culling_passes_claims_no_samples() {
+        use crate::scene::{Leaping, Skipping, Technique};
+        let mut s = Scene { technique: Technique::Iom, ..Scene::default() };
+        assert!(counts_samples(&s));
+        s.accel.skipping = Skipping::Tf;
+        assert!(!counts_samples(&s));
+        s.accel.skipping = Skipping::Off;
+        s.accel.leaping = Leaping::Distance;
+        assert!(!counts_samples(&s));
+        s.technique = Technique::Ios;
+        assert!(counts_samples(&s), "IOS counts its own samples, leaps included");
     }
 }
