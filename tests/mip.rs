@@ -227,8 +227,14 @@ fn classification_mip_is_a_study_axis() {
     let outcome = with_gpu(|ctx, sh| sweep::run(ctx, sh, &study, &dir, true, |_, _, _| {}).unwrap());
     for r in &outcome.rows {
         let skipping = r.config.iter().any(|c| c.starts_with("accel.skipping") && c.contains("tf"));
-        let applicable = r.technique == "ios" || !skipping;
+        // IOM culls passes with TF skipping for post (not for a projection); OOP never skips.
+        let applicable = r.technique == "ios" || !skipping || (r.technique == "iom" && r.classification == "post");
         assert_eq!(r.frame_ms.is_some(), applicable, "{} {} {:?}: {}", r.technique, r.classification, r.config, r.note);
+        if r.technique == "iom" && skipping && applicable {
+            // Its culled passes are not in the reference's sampling model: no samples claimed.
+            assert!(r.samples_per_ray_mean.is_none() && r.msamples_per_s.is_none(), "{:?}", r.config);
+            assert!(r.note.contains("not counted"), "{}", r.note);
+        }
         if applicable && r.classification != "post" {
             let rmse = r.rmse.unwrap();
             assert!(
