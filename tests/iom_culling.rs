@@ -282,3 +282,30 @@ fn what_culling_cannot_do_exactly_is_refused() {
         scene(SPIKY, &set);
     }
 }
+
+/// A TF edit in place (the demo's TF editor) rebuilds the skip map that IOM's intermediate
+/// passes read: the edited renderer draws what a new one does, and the edit shows.
+#[test]
+fn a_tf_edit_in_place_rebuilds_the_map_the_intermediate_pass_reads() {
+    with_gpu(|ctx, sh| {
+        let old = scene(SPIKY, &["accel.skipping=tf"]);
+        let new = scene(SPIKY, &["accel.skipping=tf", "tf=hydrogen"]);
+        let mut prep = Prepared::new(&old).unwrap();
+        let mut r = voltex::render::Renderer::new(ctx, sh, &old, &prep).unwrap();
+        let before = r.render(ctx, &old).unwrap().image;
+        prep.with_tf(&new, voltex::classify::TransferFunction::load("hydrogen").unwrap()).unwrap();
+        r.update_tf(ctx, sh, &new, &prep).unwrap();
+        let after = r.render(ctx, &new).unwrap().image;
+        r.destroy(ctx);
+        let fresh = gpu_render(ctx, sh, &new, &Prepared::new(&new).unwrap()).image;
+        assert!(
+            after.data == fresh.data,
+            "the edited renderer differs from a new one: {}",
+            after.error(&fresh, VISIBLE)
+        );
+        let plain = scene(SPIKY, &["tf=hydrogen"]);
+        let unculled = gpu_render(ctx, sh, &plain, &Prepared::new(&plain).unwrap()).image;
+        assert!(after.data == unculled.data, "and from IOM without skipping");
+        assert!(before.error(&fresh, VISIBLE).rmse > 1e-3, "the TF change must show");
+    });
+}
