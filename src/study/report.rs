@@ -10,13 +10,13 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
-fn opt<T: std::fmt::Display>(v: Option<T>) -> String {
-    v.map(|v| v.to_string()).unwrap_or_default()
+/// `v` with `digits` decimals, or "-" where there is none (a cost study's error).
+fn fixed(v: Option<f64>, digits: usize) -> String {
+    v.map_or_else(|| "-".into(), |v| format!("{v:.digits$}"))
 }
 
-/// A Markdown cell: the value, or "-" where none was measured.
-fn dash<T: std::fmt::Display>(v: Option<T>) -> String {
-    v.map(|v| v.to_string()).unwrap_or_else(|| "-".into())
+fn opt<T: std::fmt::Display>(v: Option<T>) -> String {
+    v.map(|v| v.to_string()).unwrap_or_default()
 }
 
 pub fn csv(o: &Outcome) -> String {
@@ -175,6 +175,10 @@ pub fn markdown(o: &Outcome, name: &str, plots: &[(String, Result<(), StudyError
                 }
             ) + &converged_filter(&o.settings),
             super::sweep::ReferenceKind::Same => "the f64 reference in each technique's own sampling".to_string(),
+            super::sweep::ReferenceKind::None =>
+                "none (a cost study: `reference = \"none\"` measures time and counts only, so the error \
+                 columns are empty; OOP and IOM, whose samples per ray come from the reference, show none)"
+                    .to_string(),
         },
         o.settings.frames,
         o.settings.warmup
@@ -191,7 +195,7 @@ pub fn markdown(o: &Outcome, name: &str, plots: &[(String, Result<(), StudyError
                 let frag: Option<u64> = r.passes.iter().map(|p| p.fragment_invocations).sum();
                 let _ = writeln!(
                     s,
-                    "| {} | {} | {:.2} ({:.2}-{:.2}, {:.2}) | {:.2} | {} | {} ({}) | {} ({}) | {:.5} | {:.5} | {:.1} | {:.4} | {:.2} | {} |",
+                    "| {} | {} | {:.2} ({:.2}-{:.2}, {:.2}) | {:.2} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
                     r.index,
                     if r.config.is_empty() { "base".into() } else { r.config.join(" ") },
                     f.median,
@@ -200,15 +204,19 @@ pub fn markdown(o: &Outcome, name: &str, plots: &[(String, Result<(), StudyError
                     f.iqr,
                     r.cpu_submit_ms.map(|c| c.median).unwrap_or(0.0),
                     opt(frag),
-                    dash(r.samples_per_ray_mean.map(|v| format!("{v:.1}"))),
-                    dash(r.samples_per_ray_max),
-                    dash(r.msamples_per_s.map(|v| format!("{v:.1}"))),
-                    dash(r.fraction_of_ceiling.map(|v| format!("{:.0}%", 100.0 * v))),
-                    r.rmse.unwrap_or(0.0),
-                    r.rmse_same_sampling.unwrap_or(0.0),
-                    r.psnr_db.unwrap_or(0.0),
-                    r.max_abs.unwrap_or(0.0),
-                    r.pct_over.unwrap_or(0.0),
+                    match (r.samples_per_ray_mean, r.samples_per_ray_max) {
+                        (Some(m), Some(x)) => format!("{m:.1} ({x})"),
+                        _ => "-".into(),
+                    },
+                    match (r.msamples_per_s, r.fraction_of_ceiling) {
+                        (Some(m), Some(f)) => format!("{m:.1} ({:.0}%)", 100.0 * f),
+                        _ => "-".into(),
+                    },
+                    fixed(r.rmse, 5),
+                    fixed(r.rmse_same_sampling, 5),
+                    fixed(r.psnr_db, 1),
+                    fixed(r.max_abs, 4),
+                    fixed(r.pct_over, 2),
                     r.diff_image.clone().map(|d| format!("[{d}]({d})")).unwrap_or_default()
                 );
             }
@@ -217,6 +225,7 @@ pub fn markdown(o: &Outcome, name: &str, plots: &[(String, Result<(), StudyError
             }
         }
     }
+    let _ = write!(s, "{}", super::slopes::markdown(&measured));
     let _ = writeln!(s, "\n## Plots\n");
     for (p, r) in plots {
         match r {
