@@ -141,7 +141,8 @@ pub fn markdown(o: &Outcome, name: &str, plots: &[(String, Result<(), StudyError
          time from submit to fence. The work counters do not depend on the clock: fragment-shader invocations \
          (pipeline statistics), occlusion samples, and samples per ray (IOS: the ray caster's own count, \
          which sees early termination, leaping and skipping; OOP and IOM: the f64 reference's count in the \
-         same sampling model). Samples per second are reported against a ceiling: the device's trilinear fetch \
+         same sampling model; IOM with TF skipping or leaping, whose culled passes that model does not follow: \
+         not counted). Samples per second are reported against a ceiling: the device's trilinear fetch \
          throughput for the same volume, view and samples, measured by a plain IOS march with no \
          classification. Error is against the f64 CPU reference at the same viewport: RMSE, PSNR, max \
          absolute error, and the share of pixels off by more than 2/255; difference images carry a key \
@@ -194,7 +195,7 @@ pub fn markdown(o: &Outcome, name: &str, plots: &[(String, Result<(), StudyError
                 let frag: Option<u64> = r.passes.iter().map(|p| p.fragment_invocations).sum();
                 let _ = writeln!(
                     s,
-                    "| {} | {} | {:.2} ({:.2}-{:.2}, {:.2}) | {:.2} | {} | {} | {:.1} ({:.0}%) | {} | {} | {} | {} | {} | {} |",
+                    "| {} | {} | {:.2} ({:.2}-{:.2}, {:.2}) | {:.2} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
                     r.index,
                     if r.config.is_empty() { "base".into() } else { r.config.join(" ") },
                     f.median,
@@ -207,8 +208,10 @@ pub fn markdown(o: &Outcome, name: &str, plots: &[(String, Result<(), StudyError
                         (Some(m), Some(x)) => format!("{m:.1} ({x})"),
                         _ => "-".into(),
                     },
-                    r.msamples_per_s.unwrap_or(0.0),
-                    100.0 * r.fraction_of_ceiling.unwrap_or(0.0),
+                    match (r.msamples_per_s, r.fraction_of_ceiling) {
+                        (Some(m), Some(f)) => format!("{m:.1} ({:.0}%)", 100.0 * f),
+                        _ => "-".into(),
+                    },
                     fixed(r.rmse, 5),
                     fixed(r.rmse_same_sampling, 5),
                     fixed(r.psnr_db, 1),

@@ -368,12 +368,22 @@ pub fn converged_scene(scene: &Scene, samples: u32, converge_effects: bool) -> S
 /// without the sample counter (a storage write per ray and a counter per sample would be in
 /// the timings of IOS alone); IOS counts the samples each ray takes itself (Fig 3.11, seeing
 /// leaping and skipping) in a separate frame with the counter compiled in. The other
-/// techniques have no counter: their samples per ray are the reference's model.
+/// techniques have no counter: their samples per ray are the reference's model, except IOM
+/// with TF skipping or distance leaping, whose culled passes the model does not follow
+/// (`counts_samples`): those rows report no samples.
 pub fn timed_and_counted(scene: &Scene) -> (Scene, Option<Scene>) {
     let timed = Scene { count_samples: false, ..scene.clone() };
     let counted =
         (scene.technique == crate::scene::Technique::Ios).then(|| Scene { count_samples: true, ..scene.clone() });
     (timed, counted)
+}
+
+/// Whether a study row can report the scene's samples per ray: IOS counts them, OOP and plain
+/// IOM sample as the reference's model does; IOM culling passes (src/render/iom.rs) takes
+/// fewer than the model says with TF skipping (the model does not skip) and more with leaping
+/// (the model leaps within the pass, IOM only culls whole passes), so it claims none.
+pub fn counts_samples(scene: &Scene) -> bool {
+    !crate::render::iom::culls(scene)
 }
 
 #[derive(Default)]
@@ -442,8 +452,9 @@ fn measure(
     let (counts, rays) = match counting.as_ref().and_then(|f| f.sample_counts.as_ref().map(|c| (f, c))) {
         // The GPU's counts over the rays that entered the volume (the pass's occlusion count).
         Some((f, c)) => (Some(c.clone()), f.passes.first().and_then(|p| p.occlusion_samples)),
-        // OOP and IOM: the reference's count in their sampling model (none without a reference).
-        None => (errors.as_ref().map(|(_, _, _, samples)| samples.clone()), None),
+        // OOP and IOM: the reference's count in their sampling model (none without a reference,
+        // nor for IOM culling passes).
+        None => (errors.as_ref().filter(|_| counts_samples(scene)).map(|(_, _, _, samples)| samples.clone()), None),
     };
     let (spr_mean, spr_max) = counts.as_ref().map(|c| crate::frame::sample_count_stats(c, rays)).unwrap_or((0.0, 0));
     // The ceiling depends on the volume texture, the view and the samples, not on the
@@ -503,7 +514,13 @@ fn measure(
         ceiling_msamples_per_s: Some(ceiling * 1e-6),
         fraction_of_ceiling: rate.map(|r| r / ceiling),
         diff_image: diff_name,
-        note: String::new(),
+        note: if counts_samples(scene) {
+            String::new()
+        } else {
+            "IOM culls passes (TF skipping or leaping): samples per ray not counted, as the reference's model \
+             does not follow the culled passes"
+                .into()
+        },
     })
 }
 
@@ -822,5 +839,21 @@ mod tests {
         let e = Study::parse("[axes]\nsamples = []\n", "t", None).unwrap_err();
         assert!(matches!(&e, StudyError::AxisEmpty { key, .. } if key == "samples"), "{e:?}");
         assert!(e.to_string().contains("axes.samples is empty"), "{e}");
+    }
+
+    /// IOM culling passes (TF skipping, distance leaping) samples what the reference's model
+    /// does not follow: its rows claim no samples; every other row counts them.
+    #[test]
+    fn iom_culling_passes_claims_no_samples() {
+        use crate::scene::{Leaping, Skipping, Technique};
+        let mut s = Scene { technique: Technique::Iom, ..Scene::default() };
+        assert!(counts_samples(&s));
+        s.accel.skipping = Skipping::Tf;
+        assert!(!counts_samples(&s));
+        s.accel.skipping = Skipping::Off;
+        s.accel.leaping = Leaping::Distance;
+        assert!(!counts_samples(&s));
+        s.technique = Technique::Ios;
+        assert!(counts_samples(&s), "IOS counts its own samples, leaps included");
     }
 }
