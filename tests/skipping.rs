@@ -159,22 +159,7 @@ fn an_over_eager_skip_map_is_caught() {
         let b = scene(SPIKY, &["accel.skipping=tf", "accel.skip_block=4"]);
         let pa = Prepared::new(&a).unwrap();
         let mut pb = Prepared::new(&b).unwrap();
-        let f = &pb.field;
-        let g = pb.blocks.as_mut().unwrap();
-        let [gx, gy, _] = g.dims;
-        for (i, r) in g.ranges.iter_mut().enumerate() {
-            let b = [i % gx, (i / gx) % gy, i / (gx * gy)];
-            let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
-            for z in b[2] * 4..((b[2] + 1) * 4).min(f.dims[2]) {
-                for y in b[1] * 4..((b[1] + 1) * 4).min(f.dims[1]) {
-                    for x in b[0] * 4..((b[0] + 1) * 4).min(f.dims[0]) {
-                        lo = lo.min(f.at(x, y, z));
-                        hi = hi.max(f.at(x, y, z));
-                    }
-                }
-            }
-            *r = [lo, hi];
-        }
+        ranges_without_overlap(&mut pb, 4);
         let e = gpu_render(ctx, sh, &b, &pb).image.error(&gpu_render(ctx, sh, &a, &pa).image, VISIBLE);
         eprintln!("no overlap: {e}");
         assert!(e.max_abs > 0.05, "block ranges without their overlap must break the image: {e}");

@@ -138,3 +138,25 @@ pub fn built(ctx: &Context, sh: &ShaderCompiler, s: &Scene) -> (Vec<voltex::rend
     r.destroy(ctx);
     (resources, fs.to_vec())
 }
+
+/// An over-eager skip map, for the tests that must catch one: TF skipping's block ranges
+/// recomputed over each `edge`^3 block alone, without the one-voxel overlap that trilinear
+/// samples near a block face read.
+pub fn ranges_without_overlap(prep: &mut Prepared, edge: usize) {
+    let f = &prep.field;
+    let g = prep.blocks.as_mut().expect("a scene with TF skipping");
+    let [gx, gy, _] = g.dims;
+    for (i, r) in g.ranges.iter_mut().enumerate() {
+        let b = [i % gx, (i / gx) % gy, i / (gx * gy)];
+        let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+        for z in b[2] * edge..((b[2] + 1) * edge).min(f.dims[2]) {
+            for y in b[1] * edge..((b[1] + 1) * edge).min(f.dims[1]) {
+                for x in b[0] * edge..((b[0] + 1) * edge).min(f.dims[0]) {
+                    lo = lo.min(f.at(x, y, z));
+                    hi = hi.max(f.at(x, y, z));
+                }
+            }
+        }
+        *r = [lo, hi];
+    }
+}
