@@ -4,7 +4,6 @@
 //! texels. The builders (src/render/) turn a declaration into an image and a sampler; the
 //! bindings follow from the order of the declarations.
 
-use std::collections::HashMap;
 use std::sync::{Arc, Mutex, OnceLock};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -145,24 +144,82 @@ impl TextureData {
     }
 }
 
-type Cache = Mutex<HashMap<String, Arc<TextureData>>>;
+/// The cache's budget in texel bytes. Past it, the textures no one else holds are dropped,
+/// least recently used first: a slider drag in the demo builds one texture per value, and
+/// they used to pile up for the life of the process.
+const CACHE_BYTES: usize = 256 << 20;
+
+/// Cached textures, least recently used first.
+type Cache = Mutex<Vec<(String, Arc<TextureData>)>>;
 
 /// Build a texture once per process for the same key (the effect's kind, the declaration
 /// and the values the texels depend on): the study and the demo rebuild renderers often.
 pub fn cached(key: String, build: impl FnOnce() -> TextureData) -> Arc<TextureData> {
     static CACHE: OnceLock<Cache> = OnceLock::new();
-    let cache = CACHE.get_or_init(Cache::default);
-    if let Some(t) = cache.lock().unwrap().get(&key) {
-        return t.clone();
+    cached_in(CACHE.get_or_init(Cache::default), CACHE_BYTES, key, build)
+}
+
+fn cached_in(cache: &Cache, budget: usize, key: String, build: impl FnOnce() -> TextureData) -> Arc<TextureData> {
+    {
+        let mut c = cache.lock().unwrap();
+        if let Some(i) = c.iter().position(|(k, _)| *k == key) {
+            let hit = c.remove(i);
+            let t = hit.1.clone();
+            c.push(hit);
+            return t;
+        }
     }
     let t = Arc::new(build());
-    cache.lock().unwrap().insert(key, t.clone());
+    let mut c = cache.lock().unwrap();
+    c.push((key, t.clone()));
+    let bytes = |c: &[(String, Arc<TextureData>)]| c.iter().map(|(_, t)| t.texels.len() * 4).sum::<usize>();
+    while bytes(&c) > budget {
+        // The oldest texture only the cache holds (a renderer's own stays until it drops it).
+        match c.iter().position(|(_, t)| Arc::strong_count(t) == 1) {
+            Some(i) => {
+                c.remove(i);
+            }
+            None => break,
+        }
+    }
     t
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn of(n: usize, v: f32) -> TextureData {
+        let mut t = line(Wrap::ClampToEdge);
+        t.texels = vec![v; n];
+        t
+    }
+
+    #[test]
+    fn the_cache_drops_unheld_textures_past_its_budget_least_recent_first() {
+        let cache = Cache::default();
+        let budget = 3 * 4 * 100; // three textures of 100 texels
+        let mut builds = 0;
+        let get = |key: &str, builds: &mut i32| {
+            cached_in(&cache, budget, key.into(), || {
+                *builds += 1;
+                of(100, 1.0)
+            })
+        };
+        let held = get("a", &mut builds);
+        for k in ["b", "c", "d", "e"] {
+            get(k, &mut builds);
+        }
+        assert_eq!(builds, 5);
+        // "a" is held by its renderer: kept. "b" and "c" were the least recent unheld: gone.
+        get("a", &mut builds);
+        get("e", &mut builds);
+        assert_eq!(builds, 5, "held and recent textures are served from the cache");
+        get("b", &mut builds);
+        assert_eq!(builds, 6, "an evicted texture is built again");
+        assert!(cache.lock().unwrap().iter().map(|(_, t)| t.texels.len() * 4).sum::<usize>() <= budget);
+        drop(held);
+    }
 
     fn line(wrap: Wrap) -> TextureData {
         TextureData {
