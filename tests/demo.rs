@@ -53,6 +53,11 @@ fn demo(x: &Xvfb, args: &[&str]) -> (bool, String) {
     (out.status.success(), text)
 }
 
+/// Run the `voltex` binary with `args` (the renders the demo's images are checked against).
+fn voltex(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_voltex")).args(args).env("XDG_RUNTIME_DIR", "/tmp").output().expect("voltex")
+}
+
 fn rgb(path: &Path) -> (u32, u32, Vec<u8>) {
     let img = image::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display())).to_rgb8();
     (img.width(), img.height(), img.into_raw())
@@ -90,11 +95,7 @@ fn demo_presents_while_switching_techniques_with_no_validation_errors() {
     let scene = tmp("printed.toml");
     std::fs::write(&scene, toml).unwrap();
     let png = tmp("printed.png");
-    let out = Command::new(env!("CARGO_BIN_EXE_voltex"))
-        .args(["render", scene.to_str().unwrap(), "-o", png.to_str().unwrap(), "--validation", "on"])
-        .env("XDG_RUNTIME_DIR", "/tmp")
-        .output()
-        .unwrap();
+    let out = voltex(&["render", scene.to_str().unwrap(), "-o", png.to_str().unwrap(), "--validation", "on"]);
     assert!(out.status.success(), "{}\n{toml}", String::from_utf8_lossy(&out.stderr));
     assert_same_8bit("printed scene", &(w, h, px), &rgb(&png));
 }
@@ -124,11 +125,7 @@ fn presented_image_equals_voltex_render() {
         let mut rargs = vec!["render", "-o", png.to_str().unwrap(), "--validation", "on"];
         rargs.extend(SMALL);
         rargs.extend(["--set", &set]);
-        let out = Command::new(env!("CARGO_BIN_EXE_voltex"))
-            .args(&rargs)
-            .env("XDG_RUNTIME_DIR", "/tmp")
-            .output()
-            .expect("voltex render");
+        let out = voltex(&rargs);
         assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
         assert_same_8bit(technique, &rgb(&shot), &rgb(&png));
     }
@@ -162,11 +159,7 @@ fn the_demo_plays_pauses_and_steps_an_animated_scene() {
     let scene = tmp("stepped.toml");
     std::fs::write(&scene, toml).unwrap();
     let png = tmp("stepped-render.png");
-    let out = Command::new(env!("CARGO_BIN_EXE_voltex"))
-        .args(["render", scene.to_str().unwrap(), "-o", png.to_str().unwrap(), "--validation", "on"])
-        .env("XDG_RUNTIME_DIR", "/tmp")
-        .output()
-        .unwrap();
+    let out = voltex(&["render", scene.to_str().unwrap(), "-o", png.to_str().unwrap(), "--validation", "on"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     assert_same_8bit("stepped explosion", &rgb(&shot), &rgb(&png));
     // Playing: the printed time is past the start, and the title's line says so.
@@ -291,22 +284,14 @@ fn a_scripted_panel_session_saves_a_scene_voltex_render_reproduces() {
     assert!(toml.contains("panel-session.tf"), "{toml}");
     assert!(toml.contains("technique = \"oop\"") && toml.contains("strength = 0.25"), "{toml}");
     let png = tmp("panel-session-render.png");
-    let out = Command::new(env!("CARGO_BIN_EXE_voltex"))
-        .args(["render", saved.to_str().unwrap(), "-o", png.to_str().unwrap(), "--validation", "on"])
-        .env("XDG_RUNTIME_DIR", "/tmp")
-        .output()
-        .unwrap();
+    let out = voltex(&["render", saved.to_str().unwrap(), "-o", png.to_str().unwrap(), "--validation", "on"]);
     assert!(out.status.success(), "{}\n{toml}", String::from_utf8_lossy(&out.stderr));
     let demo_img = rgb(&shot);
     assert_same_8bit("saved scene", &demo_img, &rgb(&png));
     // Without the edit (the preset the scene started from) the image differs: the saved TF
     // carries the edit.
     let preset = tmp("panel-session-preset.png");
-    let out = Command::new(env!("CARGO_BIN_EXE_voltex"))
-        .args(["render", saved.to_str().unwrap(), "-o", preset.to_str().unwrap(), "--set", "tf=hydrogen"])
-        .env("XDG_RUNTIME_DIR", "/tmp")
-        .output()
-        .unwrap();
+    let out = voltex(&["render", saved.to_str().unwrap(), "-o", preset.to_str().unwrap(), "--set", "tf=hydrogen"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let other = rgb(&preset);
     let differ = demo_img.2.iter().zip(&other.2).filter(|(a, b)| a.abs_diff(**b) > 2).count();

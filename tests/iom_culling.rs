@@ -190,14 +190,12 @@ fn distance_leaping_never_changes_the_image() {
 #[test]
 fn an_over_eager_skip_map_or_distance_field_is_caught() {
     with_gpu(|ctx, sh| {
-        let a = scene(SPIKY, &[]);
-        let b = scene(SPIKY, &["accel.skipping=tf", "accel.skip_block=4"]);
-        let pa = Prepared::new(&a).unwrap();
-        let mut pb = Prepared::new(&b).unwrap();
-        ranges_without_overlap(&mut pb, 4);
-        let e = gpu_render(ctx, sh, &b, &pb).image.error(&gpu_render(ctx, sh, &a, &pa).image, VISIBLE);
-        eprintln!("no overlap: {e}");
-        assert!(e.max_abs > 0.05, "block ranges without their overlap must break the image: {e}");
+        assert_over_eager_skip_map_breaks(
+            ctx,
+            sh,
+            &scene(SPIKY, &[]),
+            &scene(SPIKY, &["accel.skipping=tf", "accel.skip_block=4"]),
+        );
 
         let a = scene(BUCKY, &["classification=iso"]);
         let b = scene(BUCKY, &["classification=iso", "accel.leaping=distance"]);

@@ -155,14 +155,12 @@ fn sample_counts_agree_with_the_reference() {
 #[test]
 fn an_over_eager_skip_map_is_caught() {
     with_gpu(|ctx, sh| {
-        let a = scene(SPIKY, &[]);
-        let b = scene(SPIKY, &["accel.skipping=tf", "accel.skip_block=4"]);
-        let pa = Prepared::new(&a).unwrap();
-        let mut pb = Prepared::new(&b).unwrap();
-        ranges_without_overlap(&mut pb, 4);
-        let e = gpu_render(ctx, sh, &b, &pb).image.error(&gpu_render(ctx, sh, &a, &pa).image, VISIBLE);
-        eprintln!("no overlap: {e}");
-        assert!(e.max_abs > 0.05, "block ranges without their overlap must break the image: {e}");
+        assert_over_eager_skip_map_breaks(
+            ctx,
+            sh,
+            &scene(SPIKY, &[]),
+            &scene(SPIKY, &["accel.skipping=tf", "accel.skip_block=4"]),
+        );
     });
 }
 

@@ -160,3 +160,15 @@ pub fn ranges_without_overlap(prep: &mut Prepared, edge: usize) {
         *r = [lo, hi];
     }
 }
+
+/// An over-eager skip map (`ranges_without_overlap`, 4-voxel blocks) must break the image:
+/// `skipping` (TF skipping with `accel.skip_block = 4`) against `plain`, the same scene
+/// without it.
+pub fn assert_over_eager_skip_map_breaks(ctx: &Context, sh: &ShaderCompiler, plain: &Scene, skipping: &Scene) {
+    let pa = Prepared::new(plain).unwrap();
+    let mut pb = Prepared::new(skipping).unwrap();
+    ranges_without_overlap(&mut pb, 4);
+    let e = gpu_render(ctx, sh, skipping, &pb).image.error(&gpu_render(ctx, sh, plain, &pa).image, VISIBLE);
+    eprintln!("no overlap: {e}");
+    assert!(e.max_abs > 0.05, "block ranges without their overlap must break the image: {e}");
+}
