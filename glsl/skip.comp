@@ -67,10 +67,19 @@ void main() {
     uvec3 p = uvec3(id % g.x, (id / g.x) % g.y, id / (g.x * g.y));
     uint stride = axis == 0u ? 1u : (axis == 1u ? g.x : g.x * g.y);
     uint base = id - p[axis] * stride;
+    // The minimum over the line, searched outward from p: a block r away gives at least r,
+    // so the search ends once r reaches the best found. The same minimum as the whole line's,
+    // in time proportional to the distance found (a full scan made a 64^3 grid of 4^3 blocks
+    // 14x slower to build than the 32^3 grid of 8^3).
     uint best = CAP;
-    for (uint q = 0u; q < g[axis]; ++q) {
-        uint along = uint(abs(int(q) - int(p[axis])));
-        best = min(best, max(along, src[base + q * stride]));
+    int pa = int(p[axis]);
+    int n = int(g[axis]);
+    for (int r = 0; r < n && uint(r) < best; ++r) {
+        int lo = pa - r;
+        int hi = pa + r;
+        if (lo < 0 && hi >= n) break;
+        if (lo >= 0) best = min(best, max(uint(r), src[base + uint(lo) * stride]));
+        if (hi < n) best = min(best, max(uint(r), src[base + uint(hi) * stride]));
     }
     dst[id] = best;
 }
