@@ -415,7 +415,9 @@ pub struct Accel {
     /// Transfer-function-driven skipping: "off" or "tf" (IOS, any classification; IOM, all
     /// but mip and minip).
     pub skipping: Skipping,
-    /// Voxels per block edge of the skipping grid.
+    /// Voxels per block edge of the skipping grid. Default 4: against 8 it took 0.83-0.99x
+    /// the time on four volumes, lit composite and first-hit iso
+    /// (assets/evidence/where-the-time-goes.md); 2 and 3 gained no more on three of them.
     pub skip_block: u32,
     /// Jittering (IOS): each pixel's ray starts a hashed fraction of a step in (the same hash
     /// in the reference), which turns the wood-grain rings of regular sampling into noise.
@@ -430,7 +432,7 @@ impl Default for Accel {
             leap_rule: LeapRule::Max,
             leap_lut: false,
             skipping: Skipping::Off,
-            skip_block: 8,
+            skip_block: 4,
             jitter: false,
         }
     }

@@ -179,8 +179,8 @@ fn main() {
         &[
             ("plain (no ERT, no skipping)", with(&bar, &["accel.ert=1"])),
             ("ERT 0.98", bar.clone()),
-            ("ERT 0.98 + TF skipping (8^3 blocks)", with(&bar, &["accel.skipping=tf"])),
-            ("ERT 0.98 + TF skipping (4^3 blocks)", with(&bar, &["accel.skipping=tf", "accel.skip_block=4"])),
+            ("ERT 0.98 + TF skipping (8^3 blocks)", with(&bar, &["accel.skipping=tf", "accel.skip_block=8"])),
+            ("ERT 0.98 + TF skipping (4^3 blocks, the default)", with(&bar, &["accel.skipping=tf"])),
             ("ERT 0.98 + TF skipping (16^3 blocks)", with(&bar, &["accel.skipping=tf", "accel.skip_block=16"])),
         ],
     );

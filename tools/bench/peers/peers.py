@@ -79,7 +79,8 @@ def make_volume(path, size, seed, noise):
     noise "uniform": uniform in [-0.06, 0.06], so empty space stays below the TF's 0.15 and
     TF skipping has empty blocks to skip (what the issue's figures imply: skipping halves its
     lit composite time). "gaussian": sigma 0.06, which crosses 0.15 in 0.6% of the voxels,
-    i.e. in practically every 8^3 block, so TF skipping finds nothing to skip."""
+    i.e. in every 8^3 block and 84% of the 4^3 blocks (the default), so TF skipping finds
+    little to skip."""
     import numpy as np
 
     rng = np.random.default_rng(seed)
