@@ -65,7 +65,7 @@ void main() {
     // (the sum keeps the fetches from being optimised away; it never reaches the image).
     float sum = 0.0;
     for (uint i = 0u; i < n; ++i) {
-        sum += SCALAR(texture(volume_tex, tc0 + float(i) * dtc));
+        sum += SCALAR(texture(volume_tex, VTC(tc0 + float(i) * dtc)));
     }
     out_color = vec4(sum * 1e-30, 0.0, 0.0, 0.0);
 #elif CLASSIFY_POST

@@ -8,6 +8,16 @@
 // scalar alone (gradient_storage = "separate": fewer channels fetched per sample). Twin:
 // src/volume/filter.rs and the reference's `Setup::scalar` / `Setup::gradient`.
 layout(set = 0, binding = B_VOLUME) uniform sampler3D volume_tex;
+
+// VOLUME_AXES_ZYX (volume_layout, src/volume/texture.rs Axes): the texture holds voxel
+// (x, y, z) at texel (z, y, x), so that a ray marching along z walks along texel rows.
+// VTC maps a volume coordinate, index or size to the texture's and back (its own inverse);
+// every read below goes through it, so callers speak volume coordinates only.
+#if VOLUME_AXES_ZYX
+#define VTC(c) ((c).zyx)
+#else
+#define VTC(c) (c)
+#endif
 #if GRADIENT_SEPARATE
 layout(set = 0, binding = B_GRADIENT) uniform sampler3D gradient_tex;  // rgb: the normal (remapped in UNORM)
 #endif
@@ -37,7 +47,9 @@ float mn_kernel(float t) {
 
 // The texel at texture coordinate tc through the scene's reconstruction filter, every
 // channel alike (a stored gradient is filtered with the scalar), clamp-to-edge addressing.
-vec4 reconstruct(vec3 tc) {
+vec4 reconstruct(vec3 tc_volume) {
+    // From here on, the texture's own coordinates (VTC).
+    vec3 tc = VTC(tc_volume);
 #if RECONSTRUCTION == RECON_NEAREST
     // Eq 2.3: the nearest voxel, V(floor(x + 0.5)) in voxel coordinates x = tc n - 0.5.
     ivec3 n = textureSize(volume_tex, 0);
@@ -125,15 +137,15 @@ vec3 stored_gradient(vec4 texel) {
 // anisotropic spacing is honoured). Costs six reconstructions; computed only where a sample
 // is lit (the hit, for iso-surfaces).
 vec3 gradient_on_the_fly(vec3 tc) {
-    vec3 n = vec3(textureSize(volume_tex, 0));
+    vec3 n = vec3(VTC(textureSize(volume_tex, 0)));
     vec3 h = 1.0 / n;
 #if RECONSTRUCTION == RECON_NEAREST
     // Nearest is piecewise constant: one voxel either side is the neighbouring voxel, taken by
     // index. (tc +- h) n would land exactly on a cell boundary wherever tc does, as the first
     // sample of every ray on the box face does, and float rounding would pick the voxel.
-    ivec3 m = textureSize(volume_tex, 0);
+    ivec3 m = VTC(textureSize(volume_tex, 0));
     ivec3 i = clamp(ivec3(floor(tc * n)), ivec3(0), m - 1);
-#define NEAREST_AT(o) SCALAR(texelFetch(volume_tex, clamp(i + (o), ivec3(0), m - 1), 0))
+#define NEAREST_AT(o) SCALAR(texelFetch(volume_tex, VTC(clamp(i + (o), ivec3(0), m - 1)), 0))
     vec3 d = vec3(NEAREST_AT(ivec3(1, 0, 0)) - NEAREST_AT(ivec3(-1, 0, 0)),
                   NEAREST_AT(ivec3(0, 1, 0)) - NEAREST_AT(ivec3(0, -1, 0)),
                   NEAREST_AT(ivec3(0, 0, 1)) - NEAREST_AT(ivec3(0, 0, -1)));
@@ -155,9 +167,9 @@ vec3 texel_gradient(vec4 v, vec3 tc) {
 #if GRADIENT_ON_THE_FLY
     return gradient_on_the_fly(tc);
 #elif GRADIENT_SEPARATE && GRADIENT_REMAPPED
-    return texture(gradient_tex, tc).rgb * 2.0 - 1.0;
+    return texture(gradient_tex, VTC(tc)).rgb * 2.0 - 1.0;
 #elif GRADIENT_SEPARATE
-    return texture(gradient_tex, tc).rgb;
+    return texture(gradient_tex, VTC(tc)).rgb;
 #else
     return stored_gradient(v);
 #endif

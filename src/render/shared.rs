@@ -170,7 +170,7 @@ fn table_texels(name: &str, prep: &Prepared) -> Vec<u8> {
 /// The shared resources of a scene, as `voltex check` lists them (in creation order).
 pub fn planned_resources(scene: &Scene) -> Vec<Resource> {
     let enc = scene.encoding();
-    let [nx, ny, nz] = scene.dataset.dims();
+    let [nx, ny, nz] = enc.axes.extent(scene.dataset.dims());
     let mut out = vec![image_resource(
         "volume",
         vk::ImageType::TYPE_3D,
@@ -307,13 +307,16 @@ impl Shared {
                 "volume {nx}x{ny}x{nz} exceeds this device's maxImageDimension3D {max_dim}"
             )));
         }
+        // The texture's extent in its axis order (`volume_layout`).
+        let [tx, ty, tz] = enc.axes.extent(prep.field.dims);
+        let extent = vk::Extent3D { width: tx as u32, height: ty as u32, depth: tz as u32 };
         // Every object is guarded until `Self` owns it: an error on the way releases them.
         let volume = ctx.guard(Image::new(
             ctx,
             "volume",
             vk::ImageType::TYPE_3D,
             volume_format(enc.precision, enc.gradient),
-            vk::Extent3D { width: nx as u32, height: ny as u32, depth: nz as u32 },
+            extent,
             vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
         )?);
         volume.upload(ctx, &texture::pack(&prep.field, prep.normals.as_deref(), enc))?;
@@ -328,11 +331,11 @@ impl Shared {
                     "gradient",
                     vk::ImageType::TYPE_3D,
                     volume_format(enc.precision, true),
-                    vk::Extent3D { width: nx as u32, height: ny as u32, depth: nz as u32 },
+                    extent,
                     vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
                 )?;
                 let g = ctx.guard(g);
-                g.upload(ctx, &texture::pack_gradient(normals, enc.precision))?;
+                g.upload(ctx, &texture::pack_gradient(normals, prep.field.dims, enc.precision, enc.axes))?;
                 resources.push(Resource::image("gradient", &g));
                 Some(g.into_inner())
             }

@@ -10,7 +10,8 @@ pub fn classification_defines(fs: Variant, scene: &Scene) -> Variant {
     let enc = scene.encoding();
     let mut fs = fs
         .define("VOLUME_GRADIENT", enc.gradient as u32)
-        .define("VOLUME_REMAPPED", (enc.gradient && enc.precision.remapped()) as u32);
+        .define("VOLUME_REMAPPED", (enc.gradient && enc.precision.remapped()) as u32)
+        .define("VOLUME_AXES_ZYX", (enc.axes == crate::volume::texture::Axes::Zyx) as u32);
     // Reconstruction and gradient estimator (lib/volume.glsl); the defaults (trilinear,
     // a stored gradient) add no define, so their shaders are today's.
     fs = match scene.reconstruction {

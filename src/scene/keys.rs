@@ -55,6 +55,11 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
         "interleaved (normal RGB + scalar A, every channel fetched at every sample) | separate (a scalar \
          texture, and the gradient's own texture fetched only where a sample is lit; trilinear only)",
     ),
+    (
+        "volume_layout",
+        "memory order of the volume texture's axes: auto (zyx where the camera looks mainly along z) | xyz | zyx; \
+         the image is the same",
+    ),
     ("count_samples", "IOS: count samples per ray (voltex render --samples-out)"),
     ("background", "colour the PNG is composited over"),
     ("time", "scene time, seconds: every effect stage reads it (animation, 4D noise)"),
@@ -184,6 +189,7 @@ pub fn full_scene() -> Scene {
         cubic_c: d.cubic_c,
         gradient: d.gradient,
         gradient_storage: d.gradient_storage,
+        volume_layout: d.volume_layout,
         count_samples: d.count_samples,
         background: d.background,
         dataset,

@@ -21,7 +21,7 @@ use crate::classify::iso::{IsoSurface, IsoTables};
 use crate::classify::preint::{self, PreTable};
 use crate::classify::TransferFunction;
 use crate::volume::raw::{self, Endian, RawSpec};
-use crate::volume::texture::{Encoding, Precision};
+use crate::volume::texture::{Axes, Encoding, Precision};
 use crate::volume::{gradient, synth, Field, Volume, VoxelType, Window};
 pub use camera::{Camera, Projection};
 pub use effects::EffectSpec;
@@ -75,6 +75,8 @@ pub struct Scene {
     /// Where a pre-computed gradient lives: interleaved with the scalar (RGBA) or in its own
     /// texture, fetched only where a sample is lit.
     pub gradient_storage: GradientStorage,
+    /// Memory order of the volume texture's axes: auto (from the camera), xyz or zyx.
+    pub volume_layout: VolumeLayout,
     /// IOS: also count the samples each ray evaluates (thesis Fig 3.11), read back with the
     /// image (`voltex render --samples-out`; the study's work counter).
     pub count_samples: bool,
@@ -116,6 +118,7 @@ impl Default for Scene {
             cubic_c: 1.0 / 3.0,
             gradient: GradientEstimator::Central,
             gradient_storage: GradientStorage::Interleaved,
+            volume_layout: VolumeLayout::Auto,
             count_samples: false,
             background: [0.0; 3],
             dataset: DatasetDesc::synthetic(DatasetKind::Hydrogen, 64),
@@ -188,7 +191,31 @@ impl Scene {
     }
 
     pub fn encoding(&self) -> Encoding {
-        Encoding { precision: self.volume_precision, gradient: self.stores_gradient() && !self.gradient_separate() }
+        Encoding {
+            precision: self.volume_precision,
+            gradient: self.stores_gradient() && !self.gradient_separate(),
+            axes: self.volume_axes(),
+        }
+    }
+
+    /// The volume texture's axis order `volume_layout` resolves to. Auto: x and z exchanged
+    /// where the camera looks mainly along z, so that rays walk along texel rows rather than
+    /// from slice to slice (measured on lavapipe: a march along z took 1.3-1.6x the time of
+    /// one along x or y; assets/evidence/where-the-time-goes.md). A template camera keeps xyz.
+    pub fn volume_axes(&self) -> Axes {
+        match self.volume_layout {
+            VolumeLayout::Xyz => Axes::Xyz,
+            VolumeLayout::Zyx => Axes::Zyx,
+            VolumeLayout::Auto if self.camera.template.is_some() => Axes::Xyz,
+            VolumeLayout::Auto => {
+                let f = self.camera.frame(self.width(), self.height()).forward;
+                if f.z.abs() > f.x.abs().max(f.y.abs()) {
+                    Axes::Zyx
+                } else {
+                    Axes::Xyz
+                }
+            }
+        }
     }
 
     /// Whether the pre-computed gradient has a texture of its own (`gradient_storage =

@@ -454,6 +454,21 @@ pub enum Reconstruction {
     Tricubic,
 }
 
+/// The memory order of the volume texture's axes (issue 21: what lavapipe rewards). The
+/// image and every sample are the same in either; only the access pattern differs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum VolumeLayout {
+    /// `xyz` where the view's main axis is x or y, `zyx` where it is z, from the scene's
+    /// camera when the renderer is built (a demo orbit keeps the layout it started with).
+    Auto,
+    /// The volume as stored: x fastest, z slowest. A ray marching along z steps a whole
+    /// slice of texels per sample.
+    Xyz,
+    /// x and z exchanged in the texture: a ray marching along z walks along rows.
+    Zyx,
+}
+
 /// Where a pre-computed gradient is stored (issue 21: fewer channels fetched per sample).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]

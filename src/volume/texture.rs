@@ -43,10 +43,40 @@ impl Precision {
     }
 }
 
+/// The memory order of the texture's axes. Zyx exchanges x and z: texel (i, j, k) of the
+/// texture holds voxel (k, j, i), so the texture is nz x ny x nx, its x fastest.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Axes {
+    Xyz,
+    Zyx,
+}
+
+impl Axes {
+    /// The texture's extent for a volume of `dims` voxels (x, y, z).
+    pub fn extent(self, [x, y, z]: [usize; 3]) -> [usize; 3] {
+        match self {
+            Axes::Xyz => [x, y, z],
+            Axes::Zyx => [z, y, x],
+        }
+    }
+
+    /// The voxel indices (x fastest in the volume) in the texture's memory order.
+    fn order(self, [nx, ny, nz]: [usize; 3]) -> Box<dyn Iterator<Item = usize>> {
+        match self {
+            Axes::Xyz => Box::new(0..nx * ny * nz),
+            // Texture x runs over voxel z, texture z over voxel x.
+            Axes::Zyx => Box::new(
+                (0..nx).flat_map(move |x| (0..ny).flat_map(move |y| (0..nz).map(move |z| x + nx * (y + ny * z)))),
+            ),
+        }
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct Encoding {
     pub precision: Precision,
     pub gradient: bool,
+    pub axes: Axes,
 }
 
 impl Encoding {
@@ -70,34 +100,37 @@ fn push(out: &mut Vec<u8>, p: Precision, v: f32) {
     }
 }
 
-/// Tightly packed texels, x fastest. `normals` must be given when `enc.gradient`.
+/// Tightly packed texels in `enc.axes` order, the texture's x fastest. `normals` must be
+/// given when `enc.gradient`; a normal keeps its world components in either order.
 pub fn pack(field: &Field, normals: Option<&[[f32; 3]]>, enc: Encoding) -> Vec<u8> {
     let mut out = Vec::with_capacity(field.values.len() * enc.texel_bytes());
     let p = enc.precision;
     if enc.gradient {
         let normals = normals.expect("gradient encoding needs normals");
-        for (s, n) in field.values.iter().zip(normals) {
-            for c in n {
-                push(&mut out, p, if p.remapped() { c * 0.5 + 0.5 } else { *c });
-            }
-            push(&mut out, p, *s);
+        for i in enc.axes.order(field.dims) {
+            push_normal(&mut out, p, normals[i]);
+            push(&mut out, p, field.values[i]);
         }
     } else {
-        for s in &field.values {
-            push(&mut out, p, *s);
+        for i in enc.axes.order(field.dims) {
+            push(&mut out, p, field.values[i]);
         }
     }
     out
 }
 
+fn push_normal(out: &mut Vec<u8>, p: Precision, n: [f32; 3]) {
+    for c in n {
+        push(out, p, if p.remapped() { c * 0.5 + 0.5 } else { c });
+    }
+}
+
 /// The gradient texture of `gradient_storage = "separate"`: RGBA texels, the normal as the
-/// interleaved layout stores it (remapped in UNORM), A unused (0), x fastest.
-pub fn pack_gradient(normals: &[[f32; 3]], p: Precision) -> Vec<u8> {
+/// interleaved layout stores it (remapped in UNORM), A unused (0), in `axes` order.
+pub fn pack_gradient(normals: &[[f32; 3]], dims: [usize; 3], p: Precision, axes: Axes) -> Vec<u8> {
     let mut out = Vec::with_capacity(normals.len() * 4 * p.bytes());
-    for n in normals {
-        for c in n {
-            push(&mut out, p, if p.remapped() { c * 0.5 + 0.5 } else { *c });
-        }
+    for i in axes.order(dims) {
+        push_normal(&mut out, p, normals[i]);
         push(&mut out, p, 0.0);
     }
     out
@@ -110,5 +143,59 @@ pub fn quantize(v: f32, p: Precision) -> f32 {
         Precision::Unorm8 => (v.clamp(0.0, 1.0) * 255.0).round() / 255.0,
         Precision::Unorm16 => (v.clamp(0.0, 1.0) * 65535.0).round() / 65535.0,
         Precision::Float32 => v,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 3 x 2 x 4 field whose voxel (x, y, z) holds x + 10 y + 100 z (over 1000, to fit
+    /// unorm), its normal (x, y, z) / 8.
+    fn field() -> (Field, Vec<[f32; 3]>) {
+        let dims = [3, 2, 4];
+        let mut values = Vec::new();
+        let mut normals = Vec::new();
+        for z in 0..4 {
+            for y in 0..2 {
+                for x in 0..3 {
+                    values.push((x + 10 * y + 100 * z) as f32 / 1000.0);
+                    normals.push([x as f32 / 8.0, y as f32 / 8.0, z as f32 / 8.0]);
+                }
+            }
+        }
+        (Field { dims, spacing: [1.0; 3], values }, normals)
+    }
+
+    fn floats(bytes: &[u8]) -> Vec<f32> {
+        bytes.chunks(4).map(|c| f32::from_le_bytes(c.try_into().unwrap())).collect()
+    }
+
+    #[test]
+    fn zyx_puts_voxel_x_y_z_at_texel_z_y_x_and_keeps_the_normal_world_ordered() {
+        let (f, n) = field();
+        assert_eq!(Axes::Zyx.extent(f.dims), [4, 2, 3]);
+        let enc = Encoding { precision: Precision::Float32, gradient: true, axes: Axes::Zyx };
+        let t = floats(&pack(&f, Some(&n), enc));
+        // Texel (i, j, k) of the 4 x 2 x 3 texture, i fastest.
+        for k in 0..3 {
+            for j in 0..2 {
+                for i in 0..4 {
+                    let texel = &t[4 * (i + 4 * (j + 2 * k))..][..4];
+                    let (x, y, z) = (k, j, i);
+                    assert_eq!(texel[3], (x + 10 * y + 100 * z) as f32 / 1000.0, "texel {i} {j} {k}");
+                    assert_eq!(&texel[..3], &[x as f32 / 8.0, y as f32 / 8.0, z as f32 / 8.0]);
+                }
+            }
+        }
+        let g = floats(&pack_gradient(&n, f.dims, Precision::Float32, Axes::Zyx));
+        assert_eq!(&g[4 * (1 + 4 * (1 + 2 * 2))..][..4], &[2.0 / 8.0, 1.0 / 8.0, 1.0 / 8.0, 0.0]);
+    }
+
+    #[test]
+    fn xyz_is_the_stored_order() {
+        let (f, _) = field();
+        let enc = Encoding { precision: Precision::Float32, gradient: false, axes: Axes::Xyz };
+        assert_eq!(floats(&pack(&f, None, enc)), f.values);
     }
 }
