@@ -460,7 +460,8 @@ pub enum Reconstruction {
 #[serde(rename_all = "lowercase")]
 pub enum VolumeLayout {
     /// `xyz` where the view's main axis is x or y, `zyx` where it is z, from the scene's
-    /// camera when the renderer is built (a demo orbit keeps the layout it started with).
+    /// camera when the renderer is built (a demo orbit keeps its renderer's layout until a
+    /// change of another key rebuilds the renderer).
     Auto,
     /// The volume as stored: x fastest, z slowest. A ray marching along z steps a whole
     /// slice of texels per sample.
