@@ -69,8 +69,8 @@ void main() {
     uint base = id - p[axis] * stride;
     // The minimum over the line, searched outward from p: a block r away gives at least r,
     // so the search ends once r reaches the best found. The same minimum as the whole line's,
-    // in time proportional to the distance found (a full scan made a 64^3 grid of 4^3 blocks
-    // 14x slower to build than the 32^3 grid of 8^3).
+    // in time proportional to the distance found (idle, on a 256^3 volume's 64^3 grid of 4^3
+    // blocks: 115-181 ms against the full scan's 373-402; assets/evidence/where-the-time-goes.md).
     uint best = CAP;
     int pa = int(p[axis]);
     int n = int(g[axis]);
