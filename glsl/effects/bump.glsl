@@ -24,7 +24,11 @@ float bump_field(vec3 q) {
 // The field's gradient at q: from the pre-computed block (RGB) or central differences.
 vec3 bump_gradient(vec3 q) {
 #if BUMP_NOISE_PRECOMPUTED || BUMP_NOISE_FILE
-    return texture(bump_block, q / E.bump.cells).rgb;
+    // MIRRORED_REPEAT reads the block reflected in odd tiles, f(2k - u): there the gradient's
+    // component along that axis changes sign (texture::mirrored_sign in the twin).
+    vec3 u = q / E.bump.cells;
+    vec3 odd = mod(floor(u), 2.0);
+    return texture(bump_block, u).rgb * (1.0 - 2.0 * odd);
 #else
     const float H = 1.0 / 64.0;
     vec3 e = vec3(H, 0.0, 0.0);

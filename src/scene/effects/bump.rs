@@ -4,7 +4,8 @@
 //! sees the bumped normal on every technique and lit classification. V is the outward
 //! normal of the noise field (minus its gradient), times `strength`: from a pre-computed
 //! block holding the noise gradient in RGB (built by central differences in f64 at the texel
-//! centres, mirrored repeat, trilinear) or from central differences of local noise in the
+//! centres, mirrored repeat, trilinear, each component's sign flipped in the tiles that
+//! mirror its axis) or from central differences of local noise in the
 //! shader; or any 3D texture (`noise = "file"`: a NIfTI or NRRD volume at `path`, normalised
 //! to [0, 1] over its range, its gradient by central differences per lattice unit, read
 //! through the same pre-computed route: `cells` lattice cells over the file's extent,
@@ -219,6 +220,14 @@ fn check(v: &Values) -> Result<(), (&'static str, String)> {
     }
 }
 
+/// The block's gradient at normalised coordinate u: the filtered RGB, each component's sign
+/// flipped in the tiles that mirror its axis (the block holds the field reflected there).
+fn block_gradient(b: &TextureData, u: DVec3) -> DVec3 {
+    let t = b.sample(u.to_array());
+    let s = texture::mirrored_sign;
+    DVec3::new(t[0] * s(u.x), t[1] * s(u.y), t[2] * s(u.z))
+}
+
 struct Bump {
     block: Option<Arc<TextureData>>,
     octaves: u32,
@@ -232,10 +241,7 @@ impl Twin for Bump {
     fn normal(&self, n: DVec3, x: &SampleCtx) -> DVec3 {
         let q = x.p * self.scale;
         let g = match &self.block {
-            Some(b) => {
-                let t = b.sample((q / self.cells).to_array());
-                DVec3::new(t[0], t[1], t[2])
-            }
+            Some(b) => block_gradient(b, q / self.cells),
             None => gradient(q, self.octaves),
         };
         // Eq 5.19 with V the outward noise normal, minus the gradient, scaled.
@@ -280,3 +286,45 @@ pub const DEF: EffectDef = EffectDef {
     converged: &[("noise", "local")],
     twin,
 };
+
+#[cfg(test)]
+mod tests {
+    use super::super::Value;
+    use super::*;
+
+    #[test]
+    fn the_block_gradient_is_the_slope_of_the_mirrored_field_in_every_tile() {
+        let mut v = Values(PARAMS.iter().map(|p| (p.name, p.default_value())).collect());
+        let mut set = |name: &str, value: Value| v.0.iter_mut().find(|(n, _)| *n == name).unwrap().1 = value;
+        set("block_size", Value::Int(32));
+        set("cells", Value::Float(4.0));
+        let decl = &textures(&v)[0];
+        let b = build_texture(decl, &v);
+        let cells = v.float("cells");
+        // The field in the alpha channel, read through the same mirrored sampler: its slope
+        // per lattice unit by central differences over a quarter texel.
+        let h = 0.25 / 32.0;
+        let field = |u: DVec3| b.sample(u.to_array())[3];
+        let mut checked = 0;
+        for i in 0..27 {
+            // A point in each tile of [-1, 2)^3, a third of the way in (off the seams).
+            let tile = DVec3::new((i % 3) as f64 - 1.0, (i / 3 % 3) as f64 - 1.0, (i / 9) as f64 - 1.0);
+            for f in [0.31, 0.57, 0.78] {
+                let u = tile + DVec3::new(f, 1.0 - f, 0.25 + 0.5 * f);
+                let slope = DVec3::new(
+                    field(u + DVec3::X * h) - field(u - DVec3::X * h),
+                    field(u + DVec3::Y * h) - field(u - DVec3::Y * h),
+                    field(u + DVec3::Z * h) - field(u - DVec3::Z * h),
+                ) / (2.0 * h * cells);
+                let g = block_gradient(&b, u);
+                if slope.length() < 0.2 {
+                    continue;
+                }
+                checked += 1;
+                let cos = g.dot(slope) / (g.length() * slope.length());
+                assert!(cos > 0.9, "tile {tile}, u {u}: gradient {g} against the field's slope {slope} (cos {cos})");
+            }
+        }
+        assert!(checked >= 60, "only {checked} points had a slope to compare");
+    }
+}

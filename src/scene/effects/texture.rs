@@ -28,6 +28,18 @@ pub enum Wrap {
     MirroredRepeat,
 }
 
+/// The sign a derivative takes in the tile of MIRRORED_REPEAT that holds the normalised
+/// coordinate `s` (thesis Sect. 4.1.1): +1 in even tiles (..., [-2, -1), [0, 1), [2, 3), ...)
+/// and -1 in the odd ones, where the block is read reflected, f(2k - s). A block that stores
+/// a gradient must flip that component there; the fetch alone returns the unreflected one.
+pub fn mirrored_sign(s: f64) -> f64 {
+    if s.floor().rem_euclid(2.0) == 1.0 {
+        -1.0
+    } else {
+        1.0
+    }
+}
+
 /// A texture an effect owns, as its shader names it.
 #[derive(Clone, Debug, PartialEq, Eq, Hash)]
 pub struct TextureDecl {
@@ -251,5 +263,19 @@ mod tests {
             assert!((m.sample([-d, 0.0, 0.0])[0] - m.sample([d, 0.0, 0.0])[0]).abs() < 1e-12);
         }
         assert_eq!(m.sample([1.0, 0.0, 0.0])[0], 3.0);
+    }
+
+    #[test]
+    fn the_mirrored_sign_is_the_slope_of_the_mirrored_fetch() {
+        // The line holds 0, 1, 2, 3: slope +1 texel a texel where it is read forwards.
+        let m = line(Wrap::MirroredRepeat);
+        for s in [-2.7, -1.6, -1.3, -0.6, -0.3, 0.3, 0.6, 1.3, 1.6, 2.3, 2.6, 3.4, 5.3] {
+            let h = 1e-3;
+            let slope = (m.sample([s + h, 0.0, 0.0])[0] - m.sample([s - h, 0.0, 0.0])[0]) / (2.0 * h) / 4.0;
+            assert!((slope - mirrored_sign(s)).abs() < 1e-9, "at {s}: slope {slope}, sign {}", mirrored_sign(s));
+        }
+        assert_eq!(mirrored_sign(1.0), -1.0, "a tile owns its lower edge");
+        assert_eq!(mirrored_sign(-1.0), -1.0);
+        assert_eq!(mirrored_sign(2.0), 1.0);
     }
 }
