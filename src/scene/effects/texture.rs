@@ -24,7 +24,8 @@ pub enum Filter {
 pub enum Wrap {
     ClampToEdge,
     Repeat,
-    /// Thesis Sect. 4.1.1: a noise block repeated without a border seam.
+    /// Thesis Sect. 4.1.1: a noise block repeated without a border seam in its values (their
+    /// derivative across an edge mirrors: see [`mirrored_sign`]).
     MirroredRepeat,
 }
 
