@@ -18,6 +18,16 @@
 // SKIPPING jumps over empty blocks to a later index on the same grid (lib/skip.glsl), so
 // the samples that are taken are exactly those taken without it; SAMPLE_COUNT records how
 // many each ray evaluated (Fig 3.11).
+// Trips of TRIP samples (post and first-hit iso, see IN_TRIPS below): the plain
+// march takes four samples a trip and tests for the ray's end once a trip. On llvmpipe that
+// takes 0.80-0.93x the time (assets/evidence/where-the-time-goes.md, section 9). The bare
+// fetch march (FETCH_CEILING) does not gain from it, so the saving is not the loop test
+// alone: four independent fetch-and-classify chains per trip, and a guard in place of the
+// per-sample `continue`, are what changed. The samples, their order and the image are
+// those of one sample a trip; a trip's samples past the ray's end (n, early termination,
+// the hit) are fetched and discarded, never composited or counted. Leaping and skipping
+// keep one sample a trip: a trip reaching into empty space classifies samples they would
+// pass over, which measured slower on the peers volume.
 #include "lib/params.glsl"
 #include "lib/ray.glsl"
 #include "lib/volume.glsl"
@@ -38,6 +48,20 @@
 #endif
 
 layout(location = 0) out vec4 out_color;
+
+// Which marches go in trips: a sample heavy enough to be costly to write out four times
+// (effect stages, the on-the-fly gradient, the cubic filters) keeps one sample a trip. Four
+// copies of it more than double lavapipe's compile time (a hypertexture, tricubic, with the
+// on-the-fly gradient: 3.7 s to 8.5 s), and its own work dwarfs what a trip saves.
+#if LEAPING || SKIPPING || HAS_STAGE_POSITION || HAS_STAGE_DENSITY || HAS_SURFACE_STAGE || \
+    GRADIENT_ON_THE_FLY || RECONSTRUCTION == RECON_TRICUBIC || RECONSTRUCTION == RECON_BSPLINE
+#define IN_TRIPS 0
+#else
+#define IN_TRIPS 1
+#endif
+
+// The samples of a trip: the taps below are written out four times, once per sample.
+#define TRIP 4u
 
 // LEAPING: leap_samples (lib/leap.glsl, included by lib/classify.glsl).
 
@@ -72,6 +96,7 @@ void main() {
     vec4 acc = vec4(0.0);
     // A ray's view and light are constant: the half vector is hoisted out of the loop.
     vec3 half_vec = half_vector(P.light_dir, view);
+#if !IN_TRIPS
     for (uint i = 0u; i < n; ++i) {
         SKIP_SAMPLE(i)
         vec3 tc = tc0 + float(i) * dtc;
@@ -90,12 +115,33 @@ void main() {
         acc.a += w;
         if (acc.a > P.ert) break;
     }
+#else
+    // Sample i + k of a trip, composited front to back (Eq 2.19) while the ray lives: the
+    // sample that takes the opacity past P.ert is the last composited (Fig 3.39).
+#define POST_TAP(k) { \
+        uint ik = i + (k); \
+        vec3 tc = tc0 + float(ik) * dtc; \
+        vec4 c = classify_sample(fetch(tc), tc, view, half_vec); \
+        if (ik < n && acc.a <= P.ert) { \
+            COUNT_SAMPLE(); \
+            if (c.a > 0.0) { \
+                float w = (1.0 - acc.a) * c.a; \
+                acc.rgb += w * c.rgb; \
+                acc.a += w; \
+            } \
+        } }
+    for (uint i = 0u; i < n; i += TRIP) {
+        POST_TAP(0u) POST_TAP(1u) POST_TAP(2u) POST_TAP(3u)
+        if (acc.a > P.ert) break;
+    }
+#endif
     out_color = acc;
 #elif CLASSIFY_ISO
     bool hit = false;
     vec4 texel = vec4(0.0);
     vec3 tc = tc0;
     uint i = 0u;
+#if !IN_TRIPS
     while (i < n) {
 #if SKIPPING
         uint j_ = skip_to(i, tc0, dtc);
@@ -117,6 +163,27 @@ void main() {
         i += 1u;
 #endif
     }
+#else
+    for (; i < n; i += TRIP) {
+        // A trip's four samples; the first of them at or above the iso-value is the hit.
+        vec4 s0 = fetch(tc0 + float(i) * dtc);
+        vec4 s1 = fetch(tc0 + float(i + 1u) * dtc);
+        vec4 s2 = fetch(tc0 + float(i + 2u) * dtc);
+        vec4 s3 = fetch(tc0 + float(i + 3u) * dtc);
+        bvec4 h = bvec4(iso_hit(s0), iso_hit(s1) && i + 1u < n, iso_hit(s2) && i + 2u < n,
+                        iso_hit(s3) && i + 3u < n);
+        if (any(h)) {
+            uint k = h.x ? 0u : h.y ? 1u : h.z ? 2u : 3u;
+            texel = h.x ? s0 : h.y ? s1 : h.z ? s2 : s3;
+            i += k;
+            tc = tc0 + float(i) * dtc;
+            hit = true;
+            COUNT_SAMPLES(k + 1u);
+            break;
+        }
+        COUNT_SAMPLES(min(TRIP, n - i));
+    }
+#endif
     if (hit) {
         out_color = vec4(shade_iso(texel, tc, view).rgb, 1.0);
     }

@@ -60,9 +60,11 @@ uint skip_extremum(uint i, vec3 tc0, vec3 dtc, float d) {
 layout(std430, set = 0, binding = B_SAMPLE_COUNTS) writeonly buffer SampleCounts { uint sample_counts[]; };
 uint samples_taken = 0u;
 #define COUNT_SAMPLE() samples_taken += 1u
+#define COUNT_SAMPLES(k) samples_taken += (k)
 #define STORE_SAMPLE_COUNT() \
     sample_counts[uint(gl_FragCoord.y) * P.width + uint(gl_FragCoord.x)] = samples_taken
 #else
 #define COUNT_SAMPLE()
+#define COUNT_SAMPLES(k)
 #define STORE_SAMPLE_COUNT()
 #endif
