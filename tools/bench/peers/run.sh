@@ -33,9 +33,14 @@ if [ "$(cat "$stamp" 2>/dev/null)" != "${pkgs[*]}" ]; then
     echo "${pkgs[*]}" > "$stamp"
 fi
 
-voltex="${VOLTEX:-$root/target/release/voltex}"
-if [ ! -x "$voltex" ]; then
-    echo "peers: building the release voltex" >&2
+# The checkout's own voltex, built if anything changed since the last build (cargo decides;
+# the shaders are embedded, so a binary from before a shader edit would time old shaders
+# under the new commit's name). VOLTEX names another binary, used as it is.
+if [ -n "${VOLTEX:-}" ]; then
+    voltex="$VOLTEX"
+else
+    voltex="$root/target/release/voltex"
+    echo "peers: building the release voltex (a no-op when it is up to date)" >&2
     (cd "$root" && cargo build --release --quiet --bin voltex) \
         || { echo "peers: error: cargo build --release failed" >&2; exit 2; }
 fi
