@@ -3,8 +3,8 @@
 # ray caster and voltex's IOS, on one volume, TF, view and step, each timed on an idle machine.
 #
 # Installs VTK and pygfx from PyPI into a local virtual environment (target/peers-venv,
-# ignored by git; never a dependency of the crate), builds the release voltex if it is
-# missing, then runs tools/bench/peers/peers.py with every argument given here.
+# ignored by git; never a dependency of the crate), builds the release voltex (cargo
+# rebuilds it only if something changed), then runs tools/bench/peers/peers.py with every argument given here.
 #
 #   bash tools/bench/peers/run.sh                       # the 256^3 volume, 512^2
 #   bash tools/bench/peers/run.sh --size 64 --viewport 128 --allow-load   # proof of function
