@@ -619,6 +619,8 @@ def main():
     ap.add_argument("--viewport", type=int, nargs="+", default=[512], metavar="N", help="W [H] pixels (default 512)")
     ap.add_argument("--samples", type=int, help="samples across the largest axis (default: its voxel count, one-voxel steps)")
     ap.add_argument("--frames", type=int, default=10, help="timed frames per renderer, after one untimed (default 10)")
+    ap.add_argument("--rounds", type=int, default=1, help="run every renderer this many times, each round in the reverse order of the one before; "
+                    "figures are the median of the rounds' medians, and a ratio meets its goal only if it does in every round (default 1)")
     ap.add_argument("--idle-load", type=float, default=0.3, help="idle: 1-minute load average below this per core (default 0.3)")
     ap.add_argument("--idle-wait", type=float, default=900, help="seconds to wait for an idle machine before each renderer (default 900)")
     ap.add_argument("--allow-load", action="store_true", help="measure anyway when the machine stays busy; such figures are labelled as taken under load")
@@ -635,6 +637,8 @@ def main():
     a = ap.parse_args()
     if len(a.viewport) > 2:
         die("--viewport takes W or W H")
+    if a.rounds < 1:
+        die(f"--rounds {a.rounds}: give at least 1")
     a.width = a.viewport[0]
     a.height = a.viewport[-1]
 
@@ -749,6 +753,9 @@ def header(a, label, dims, spacing, drivers, title):
             f"- figures: wall time per frame, median of {a.frames} after one untimed frame (voltex: its submit-to-fence median of "
             f"{a.frames + 1} frames, its first included, as `voltex render --frames {a.frames + 1}` prints it); "
             "VTK: Render() + WaitForCompletion(); pygfx: canvas.draw() (includes the read-back)",
+            f"- rounds: {a.rounds}" + ("" if a.rounds == 1 else
+                " (every renderer once a round, each round in the reverse order of the one before; a figure is the median of "
+                "its rounds' medians, a ratio is given for each round and meets its goal only if it does in every round)"),
             f"- idle: each renderer started once the 1-minute load average was below {a.idle_load} per core ({a.idle_load * (os.cpu_count() or 1):.2f}) "
             f"and the CPUs were busy less than {a.idle_load:.0%} of the 2 s before; "
             "the load at each start is in the detail table", ""]
@@ -760,10 +767,10 @@ def peers(a, spec, label, dims, spacing):
     results = {}
     drivers = {}
     stopped = None
-    for key, rowlabel, kind, how, cols in ROWS:
-        if only and key not in only:
-            continue
-        for col in cols:
+    jobs = [(key, kind, how, col) for key, _, kind, how, cols in ROWS if not only or key in only for col in cols]
+    rounds = {}  # (key, col) -> that run's result in each round so far
+    for rnd in range(a.rounds):
+        for key, kind, how, col in (jobs if rnd % 2 == 0 else jobs[::-1]):
             name = f"{key}-{col}"
             if stopped:
                 break
@@ -772,7 +779,7 @@ def peers(a, spec, label, dims, spacing):
             except Fail as e:
                 stopped = str(e)  # report what was measured, then fail
                 break
-            print(f"peers: {name} (load {load['load1']:.2f})", file=sys.stderr)
+            print(f"peers: {name} (load {load['load1']:.2f}, round {rnd + 1} of {a.rounds})", file=sys.stderr)
             if kind == "voltex":
                 r = run_voltex(spec, col, how, a, name, how.get("sets", ()))
                 drivers["voltex"] = r["driver"]
@@ -781,9 +788,21 @@ def peers(a, spec, label, dims, spacing):
                 drivers["VTK" if kind == "vtk" else "pygfx"] = f"{r['version']}; {r['driver']}"
             r["load"] = load
             r["load_end"] = os.getloadavg()[0]
-            results[(key, col)] = r
+            rounds.setdefault((key, col), []).append(r)
             print(f"peers: {name}: {r['median']:.1f} ms (min {r['min']:.1f}, max {r['max']:.1f}), coverage "
                   f"{r['stats']['coverage']:.3f}, mean {['%.3f' % m for m in r['stats']['mean']]}", file=sys.stderr)
+    # A run over its rounds: the median of their medians, the extremes of their frames, the
+    # first round's image, idle only if every round started idle.
+    for k, rs in rounds.items():
+        r = dict(rs[0])
+        r["rounds"] = [x["median"] for x in rs]
+        r["median"] = statistics.median(r["rounds"])
+        r["min"] = min(x["min"] for x in rs)
+        r["max"] = max(x["max"] for x in rs)
+        r["load"] = {"load1": max(x["load"]["load1"] for x in rs), "busy": max(x["load"]["busy"] for x in rs),
+                     "idle": all(x["load"]["idle"] for x in rs)}
+        r["load_end"] = max(x["load_end"] for x in rs)
+        results[k] = r
 
     under_load = any(not r["load"]["idle"] for r in results.values())
     title = "voltex against its peers (tools/bench/peers)"
@@ -805,11 +824,16 @@ def peers(a, spec, label, dims, spacing):
     def ratio(num, den, goal, what):
         if num in results and den in results:
             x = results[num]["median"] / results[den]["median"]
+            # Round by round: the two runs of one round are the closest in time.
+            each = [n / d for n, d in zip(results[num]["rounds"], results[den]["rounds"])]
             if results[num]["load"]["idle"] and results[den]["load"]["idle"]:
-                verdict = "meets" if x <= goal else "misses"
+                verdict = "meets" if max(each) <= goal else "misses"
+                if len(each) > 1 and verdict == "misses" and min(each) <= goal:
+                    verdict = "misses (meets in some rounds only)"
             else:
                 verdict = "taken under load, no verdict"
-            out.append(f"- {what}: {x:.2f}x (goal <= {goal}x: {verdict})")
+            per = "" if len(each) == 1 else f", rounds {', '.join(f'{e:.2f}' for e in each)}"
+            out.append(f"- {what}: {x:.2f}x{per} (goal <= {goal}x: {verdict})")
 
     out.append("Ratios (the issue's goals):")
     out.append("")
@@ -840,8 +864,8 @@ def peers(a, spec, label, dims, spacing):
                f"|d coverage| <= {BOUNDS['voltex']['coverage']}, |d mean| <= {BOUNDS['voltex']['mean']} a channel; peers (other "
                f"shading models) |d coverage| <= {BOUNDS['peer']['coverage']}, |d mean| <= {BOUNDS['peer']['mean']}.")
     out.append("")
-    out.append("| run | median (min-max) ms | load at start (1 min, busy share), at end | coverage | mean RGB | d coverage | max d mean | agrees |")
-    out.append("|---|---|---|---|---|---|---|---|")
+    out.append("| run | median (min-max) ms | rounds' medians ms | load at start (1 min, busy share), at end | coverage | mean RGB | d coverage | max d mean | agrees |")
+    out.append("|---|---|---|---|---|---|---|---|---|")
     bad = []
     for (key, col), r in results.items():
         ref = results.get(("voltex-plain", col))
@@ -854,7 +878,7 @@ def peers(a, spec, label, dims, spacing):
             if not ok:
                 bad.append(f"{key}-{col}")
         st = r["stats"]
-        out.append(f"| {key} {col} | {r['median']:.1f} ({r['min']:.1f}-{r['max']:.1f}) | {r['load']['load1']:.2f}, {r['load']['busy']:.2f}; {r['load_end']:.2f} | "
+        out.append(f"| {key} {col} | {r['median']:.1f} ({r['min']:.1f}-{r['max']:.1f}) | {', '.join(f'{m:.1f}' for m in r['rounds'])} | {r['load']['load1']:.2f}, {r['load']['busy']:.2f}; {r['load_end']:.2f} | "
                    f"{st['coverage']:.3f} | {' '.join('%.3f' % m for m in st['mean'])} | {dcs} | {dms} | {ag} |")
     out.append("")
     out.append(f"Images, scenes and logs: {shown(a.out)}/ (one PNG per run).")
