@@ -20,7 +20,7 @@
 // many each ray evaluated (Fig 3.11).
 // Trips of TRIP samples (post and first-hit iso, see IN_TRIPS below): the plain
 // march takes four samples a trip and tests for the ray's end once a trip. On llvmpipe that
-// takes 0.80-0.93x the time (assets/evidence/where-the-time-goes.md, section 9). The bare
+// takes 0.79-0.97x the time (assets/evidence/where-the-time-goes.md, section 9). The bare
 // fetch march (FETCH_CEILING) does not gain from it, so the saving is not the loop test
 // alone: four independent fetch-and-classify chains per trip, and a guard in place of the
 // per-sample `continue`, are what changed. The samples, their order and the image are
@@ -52,7 +52,7 @@ layout(location = 0) out vec4 out_color;
 // Which marches go in trips: a sample heavy enough to be costly to write out four times
 // (effect stages, the on-the-fly gradient, the cubic filters) keeps one sample a trip. Four
 // copies of it more than double lavapipe's compile time (a hypertexture, tricubic, with the
-// on-the-fly gradient: 3.7 s to 8.5 s), and its own work dwarfs what a trip saves.
+// on-the-fly gradient: 3.7 s to 8.5 s); what trips would save there was not measured.
 #if LEAPING || SKIPPING || HAS_STAGE_POSITION || HAS_STAGE_DENSITY || HAS_SURFACE_STAGE || \
     GRADIENT_ON_THE_FLY || RECONSTRUCTION == RECON_TRICUBIC || RECONSTRUCTION == RECON_BSPLINE
 #define IN_TRIPS 0
