@@ -17,7 +17,11 @@
 // long rays do not drift (the thesis's `rayPos += direction` is the letter we depart from).
 // SKIPPING jumps over empty blocks to a later index on the same grid (lib/skip.glsl), so
 // the samples that are taken are exactly those taken without it; SAMPLE_COUNT records how
-// many each ray evaluated (Fig 3.11).
+// many each ray evaluated (Fig 3.11). A ray crosses all the empty boxes ahead of it, and
+// first-hit iso with LEAPING all its leaps, in an inner loop of look-ups before its next
+// sample: on llvmpipe the lanes of a SIMD group then sample together, where one box or leap
+// a loop trip held every lane's sampling back (assets/evidence/where-the-time-goes.md,
+// section 10).
 // Trips of TRIP samples (post and first-hit iso, see IN_TRIPS below): the plain
 // march takes four samples a trip and tests for the ray's end once a trip. On llvmpipe that
 // takes 0.79-0.97x the time (assets/evidence/where-the-time-goes.md, section 9). The bare
@@ -36,12 +40,14 @@
 #include "lib/skip.glsl"
 
 #if SKIPPING
-// Sample i is in an empty box: continue the loop at the first sample that may leave it.
-#define SKIP_SAMPLE(i) { uint j_ = skip_to(i, tc0, dtc); if (j_ != i) { i = j_ - 1u; continue; } }
-// Slab i (samples i - 1, i) and those after it lie in an empty box: continue at the first
-// slab whose back sample may leave it, re-fetching its front sample.
-#define SKIP_SLAB(i) { uint j_ = skip_to(i - 1u, tc0, dtc); if (j_ > i) { i = j_ - 1u; refetch = true; continue; } \
-    if (refetch) { vf = fetch(tc0 + float(i - 1u) * dtc); COUNT_SAMPLE(); refetch = false; } }
+// Sample i is in an empty box: continue at the first sample that may be occupied, crossing
+// every empty box on the way before the next sample (lib/skip.glsl skip_empty).
+#define SKIP_SAMPLE(i) { i = skip_empty(i, n, tc0, dtc); if (i >= n) break; }
+// Slab i (samples i - 1, i) and those after it lie in empty boxes: continue at the first
+// slab whose back sample may leave them (lib/skip.glsl skip_empty_slabs), re-fetching its
+// front sample.
+#define SKIP_SLAB(i) { uint j_ = skip_empty_slabs(i, n, tc0, dtc); if (j_ != i) { i = j_; if (i >= n) break; \
+    vf = fetch(tc0 + float(i - 1u) * dtc); COUNT_SAMPLE(); } }
 #else
 #define SKIP_SAMPLE(i)
 #define SKIP_SLAB(i)
@@ -144,11 +150,17 @@ void main() {
 #if !IN_TRIPS
     while (i < n) {
 #if SKIPPING
-        uint j_ = skip_to(i, tc0, dtc);
-        if (j_ != i) {
-            i = j_;
-            continue;
+        i = skip_empty(i, n, tc0, dtc);
+        if (i >= n) break;
+#endif
+#if LEAPING
+        // Leap from landing to landing on the distance texture alone: where it gives k > 1,
+        // sample i holds no hit (lib/leap.glsl), so its volume fetch is not needed.
+        for (uint k_ = leap_samples(tc0 + float(i) * dtc, dt); k_ > 1u && i < n;
+             k_ = leap_samples(tc0 + float(i) * dtc, dt)) {
+            i += k_;
         }
+        if (i >= n) break;
 #endif
         tc = tc0 + float(i) * dtc;
         texel = fetch(tc);
@@ -157,11 +169,7 @@ void main() {
             hit = true;
             break;
         }
-#if LEAPING
-        i += leap_samples(tc, dt);
-#else
         i += 1u;
-#endif
     }
 #else
     for (; i < n; i += TRIP) {
@@ -191,7 +199,6 @@ void main() {
     vec4 acc = vec4(0.0);
     vec4 vf = fetch(tc0);
     COUNT_SAMPLE();
-    bool refetch = false;
     for (uint i = 1u; i < n; ++i) {
         SKIP_SLAB(i)
         vec3 tcf = tc0 + float(i - 1u) * dtc;

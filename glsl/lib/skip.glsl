@@ -30,6 +30,33 @@ uint skip_to(uint i, vec3 tc0, vec3 dtc) {
     return uint(max(ceil(exit_i - 0.01), float(i + 1u)));
 }
 
+// The first sample index >= i that may be occupied, or n or more when the ray leaves through
+// empty boxes only: skip_to followed from box to box. Each turn moves i forward by at least
+// one sample, so it ends. A ray caster calls it in a loop of its own before it samples, so
+// that on SIMD hardware (llvmpipe's 8 lanes) a lane crossing empty boxes does not hold the
+// group's sampling back one box at a time: every lane arrives at an occupied sample, then
+// all sample together.
+uint skip_empty(uint i, uint n, vec3 tc0, vec3 dtc) {
+    while (i < n) {
+        uint j = skip_to(i, tc0, dtc);
+        if (j == i) break;
+        i = j;
+    }
+    return i;
+}
+
+// skip_empty for slabs (pre-integration, multi-iso): the first slab index >= i (slab i joins
+// samples i - 1 and i, i >= 1) whose back sample may leave the empty box around its front
+// sample, or n or more.
+uint skip_empty_slabs(uint i, uint n, vec3 tc0, vec3 dtc) {
+    while (i < n) {
+        uint j = skip_to(i - 1u, tc0, dtc);
+        if (j <= i) break;
+        i = j;
+    }
+    return i;
+}
+
 #if CLASSIFY_MIP
 // MIP / MinIP (lib/mip.glsl): the map holds each block's maximum + margin (minimum - margin
 // for MIP_MIN) as float bits. Where that cannot beat the running extremum d, no sample in

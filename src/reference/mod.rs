@@ -403,12 +403,19 @@ impl Setup<'_> {
                 let mut i = 0usize;
                 while i < points.len() {
                     let p = points[i];
+                    // A landing where the distance field proves that no hit is near is
+                    // passed without a volume fetch (glsl/ios.frag).
+                    let k = self.leap_samples(p);
+                    if k > 1 {
+                        i += k;
+                        continue;
+                    }
                     taken += 1;
                     let f = self.fetch(p);
                     if f.s >= iso {
                         return (self.shade_iso(&f, v), taken);
                     }
-                    i += self.leap_samples(p);
+                    i += 1;
                 }
             }
             Classification::Iso => {
