@@ -2,8 +2,9 @@
 //! one; with skipping on, images equal the images without it (skips land on the same sample
 //! grid and pass only samples that contribute nothing) on thin features in value space,
 //! grazing views, anisotropic volumes and iso-values at voxel values, for every
-//! classification; the GPU's samples-per-ray counts agree with the reference's model and
-//! fall with skipping; and an over-eager skip map is caught.
+//! classification; the GPU's samples-per-ray counts agree with the reference's model, with
+//! and without skipping (and with leaping), and fall with skipping; and an over-eager skip
+//! map is caught.
 
 mod common;
 use common::*;
@@ -141,6 +142,58 @@ fn sample_counts_agree_with_the_reference() {
             let exact = off.iter().filter(|d| **d == 0).count() as f64 / off.len() as f64;
             let far = off.iter().filter(|d| d.abs() > 1).count();
             eprintln!("{set:?}: {:.2}% of rays exact", 100.0 * exact);
+            assert!(
+                exact > 0.98 && far <= off.len() / 200,
+                "{set:?}: {:.2}% exact, {far} off by more than 1",
+                100.0 * exact
+            );
+        }
+    });
+}
+
+/// With skipping (and first-hit iso with leaping): the GPU's counts agree with the
+/// reference's model of the samples a skipping ray caster takes, box to box (`SkipBoxes` on
+/// the GPU's own map). The images cannot show a skip or leap that lands a sample late inside
+/// the margins of the boxes and distances (that sample is transparent, or holds no hit), so
+/// the counts are what pin the landing.
+#[test]
+fn skipping_sample_counts_agree_with_the_reference() {
+    with_gpu(|ctx, sh| {
+        let cases: [(&str, Vec<&str>); 6] = [
+            (SPIKY, vec![]),
+            (SPIKY, vec!["classification=iso", "iso=0.5"]),
+            (SPIKY, vec!["classification=pre", "accel.ert=1"]),
+            (STEPS, vec!["classification=multi-iso", "isos=[{value = 0.33333333333333331, front = [1, 1, 1]}]"]),
+            (BUCKY, vec!["classification=iso", "iso=0.4", "accel.leaping=distance", "camera.yaw=20"]),
+            (BUCKY, vec!["classification=iso", "iso=0.4", "accel.leaping=distance", "accel.skipping=off"]),
+        ];
+        for (base, set) in cases {
+            let mut set = set.clone();
+            if !set.contains(&"accel.skipping=off") {
+                set.push("accel.skipping=tf");
+            }
+            let mut s = scene(base, &set);
+            s.count_samples = true;
+            let p = Prepared::new(&s).unwrap();
+            let f = gpu_render(ctx, sh, &s, &p);
+            let gpu = f.sample_counts.unwrap();
+            let r = match s.accel.skipping {
+                voltex::scene::Skipping::Tf => {
+                    let rd = Renderer::new(ctx, sh, &s, &p).unwrap();
+                    let m = rd.shared().skip.as_ref().expect("a skip map");
+                    let (host, grid, edge) = (m.host.clone(), m.grid, m.block as f64);
+                    rd.destroy(ctx);
+                    let boxes = voltex::reference::SkipBoxes { dist: &host, grid, edge };
+                    voltex::reference::render_skipping(&s, &p, boxes)
+                }
+                _ => voltex::reference::render(&s, &p),
+            };
+            let off: Vec<i64> = gpu.iter().zip(&r.samples).map(|(&g, &c)| g as i64 - c as i64).collect();
+            let exact = off.iter().filter(|d| **d == 0).count() as f64 / off.len() as f64;
+            let far = off.iter().filter(|d| d.abs() > 1).count();
+            let taken: u64 = gpu.iter().map(|&n| n as u64).sum();
+            eprintln!("{set:?}: {:.2}% of rays exact, {taken} samples", 100.0 * exact);
+            assert!(taken > 0, "{set:?}: no samples taken");
             assert!(
                 exact > 0.98 && far <= off.len() / 200,
                 "{set:?}: {:.2}% exact, {far} off by more than 1",

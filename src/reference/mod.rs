@@ -61,6 +61,19 @@ struct Setup<'a> {
     /// `gradient_storage = "separate"`: the stored gradient is read at the lit point itself
     /// (twin of GRADIENT_SEPARATE), not blended from the slab's ends.
     separate: bool,
+    /// TF skipping's empty boxes, modelled only where a caller gives them
+    /// (`render_skipping`): the samples the ray caster then takes, for its counts.
+    skip: Option<SkipBoxes<'a>>,
+}
+
+/// TF skipping's empty boxes as the IOS ray caster reads them (glsl/lib/skip.glsl): each
+/// block's Chebyshev distance, in blocks, to the nearest occupied one, on a grid of `grid`
+/// blocks of `edge` voxels a side, x fastest.
+#[derive(Clone, Copy, Debug)]
+pub struct SkipBoxes<'a> {
+    pub dist: &'a [u32],
+    pub grid: [u32; 3],
+    pub edge: f64,
 }
 
 /// The reconstruction kernel a scene names (twin of the RECONSTRUCTION define).
@@ -309,6 +322,64 @@ impl Setup<'_> {
         self.solid_sample(pf + (pb - pf) * w, ff.s + (fb.s - ff.s) * w, g, v)
     }
 
+    /// Twin of lib/skip.glsl skip_to: the first sample index >= i that may lie outside the
+    /// empty box around sample i (i itself where its block is occupied, or without a skip
+    /// model); tc0 and dtc are the ray's first sample and step in texture coordinates.
+    fn skip_to(&self, i: usize, tc0: DVec3, dtc: DVec3) -> usize {
+        let Some(b) = self.skip else { return i };
+        let [nx, ny, nz] = self.field.dims;
+        let dims = DVec3::new(nx as f64, ny as f64, nz as f64);
+        let u = (tc0 + dtc * i as f64) * dims;
+        let g = b.grid;
+        let blk = [0, 1, 2].map(|a| ((u[a] / b.edge).floor().max(0.0) as u32).min(g[a] - 1));
+        let d = b.dist[(blk[0] + g[0] * (blk[1] + g[1] * blk[2])) as usize];
+        if d == 0 {
+            return i;
+        }
+        let mut exit = f64::INFINITY;
+        for a in 0..3 {
+            let lo = (blk[a] as f64 - (d - 1) as f64) * b.edge / dims[a];
+            let hi = (blk[a] as f64 + d as f64) * b.edge / dims[a];
+            let s = if dtc[a].abs() < 1e-20 { 1e-20 } else { dtc[a] };
+            exit = exit.min(((lo - tc0[a]) / s).max((hi - tc0[a]) / s));
+        }
+        (exit - 0.01).ceil().max((i + 1) as f64) as usize
+    }
+
+    /// Twin of lib/skip.glsl skip_empty: skip_to followed from box to box, up to n.
+    fn skip_empty(&self, mut i: usize, n: usize, tc0: DVec3, dtc: DVec3) -> usize {
+        while i < n {
+            let j = self.skip_to(i, tc0, dtc);
+            if j == i {
+                break;
+            }
+            i = j;
+        }
+        i
+    }
+
+    /// Twin of glsl/ios.frag SKIP_SLAB: slab k joins samples k and k + 1 (the GPU's slab
+    /// k + 1). Moves k past the slabs that lie in empty boxes, counting the front sample
+    /// fetched again after a skip; false when the ray ends in them.
+    fn next_slab(&self, k: &mut usize, slabs: usize, tc0: DVec3, dtc: DVec3, taken: &mut u32) -> bool {
+        let mut i = *k + 1;
+        while i <= slabs {
+            let j = self.skip_to(i - 1, tc0, dtc);
+            if j <= i {
+                break;
+            }
+            i = j;
+        }
+        if i != *k + 1 {
+            if i > slabs {
+                return false;
+            }
+            *taken += 1;
+        }
+        *k = i - 1;
+        true
+    }
+
     fn ray(&self, px: u32, py: u32) -> ([f64; 4], u32) {
         let s = self.scene;
         let (o, d) = self.frame.ray(px, py, s.width(), s.height());
@@ -338,6 +409,10 @@ impl Setup<'_> {
                 (0..n).map(|i| o + d * (ts + i as f64 * self.step)).collect()
             }
         };
+        // IOS's sample grid in texture coordinates, for the skip model.
+        let ext = self.bmax - self.bmin;
+        let tc0 = (o + d * (t0 + j * self.step) - self.bmin) / ext;
+        let dtc = d * self.step / ext;
         let slabs: Vec<(DVec3, DVec3)> = match s.technique {
             Technique::Oop => points.iter().map(|p| (*p, *p + self.frame.forward * self.step)).collect(),
             _ => points.windows(2).map(|w| (w[0], w[1])).collect(),
@@ -377,6 +452,10 @@ impl Setup<'_> {
             Classification::Post => {
                 let mut i = 0usize;
                 while i < points.len() {
+                    i = self.skip_empty(i, points.len(), tc0, dtc);
+                    if i >= points.len() {
+                        break;
+                    }
                     let p = points[i];
                     i += 1;
                     taken += 1;
@@ -402,14 +481,23 @@ impl Setup<'_> {
             Classification::Iso if self.leap.is_some() => {
                 let mut i = 0usize;
                 while i < points.len() {
-                    let p = points[i];
-                    // A landing where the distance field proves that no hit is near is
-                    // passed without a volume fetch (glsl/ios.frag).
-                    let k = self.leap_samples(p);
-                    if k > 1 {
-                        i += k;
-                        continue;
+                    i = self.skip_empty(i, points.len(), tc0, dtc);
+                    if i >= points.len() {
+                        break;
                     }
+                    // Landings where the distance field proves that no hit is near are
+                    // passed without a volume fetch (glsl/ios.frag), until one is not.
+                    loop {
+                        let k = self.leap_samples(points[i]);
+                        if k <= 1 {
+                            break;
+                        }
+                        i += k;
+                        if i >= points.len() {
+                            return (acc, taken);
+                        }
+                    }
+                    let p = points[i];
                     taken += 1;
                     let f = self.fetch(p);
                     if f.s >= iso {
@@ -419,7 +507,14 @@ impl Setup<'_> {
                 }
             }
             Classification::Iso => {
-                for &p in &points {
+                let mut i = 0usize;
+                while i < points.len() {
+                    i = self.skip_empty(i, points.len(), tc0, dtc);
+                    if i >= points.len() {
+                        break;
+                    }
+                    let p = points[i];
+                    i += 1;
                     taken += 1;
                     let f = self.fetch(p);
                     if f.s >= iso {
@@ -432,7 +527,13 @@ impl Setup<'_> {
                 // it, instead of the GPU's 256^2 table; lit and textured at the slab centre
                 // on its colour divided by its opacity, then associated again.
                 taken = 1;
-                for &(pf, pb) in &slabs {
+                let mut k = 0usize;
+                while k < slabs.len() {
+                    if !self.next_slab(&mut k, slabs.len(), tc0, dtc, &mut taken) {
+                        break;
+                    }
+                    let (pf, pb) = slabs[k];
+                    k += 1;
                     taken += 1;
                     let (ff, fb) = (self.fetch(pf), self.fetch(pb));
                     if self.is_solid(&ff) || self.is_solid(&fb) {
@@ -464,7 +565,13 @@ impl Setup<'_> {
             Classification::MultiIso => {
                 // Exact crossings (Eq 3.7 on the exact scalars).
                 taken = 1;
-                for &(pf, pb) in &slabs {
+                let mut k = 0usize;
+                while k < slabs.len() {
+                    if !self.next_slab(&mut k, slabs.len(), tc0, dtc, &mut taken) {
+                        break;
+                    }
+                    let (pf, pb) = slabs[k];
+                    k += 1;
                     taken += 1;
                     let (ff, fb) = (self.fetch(pf), self.fetch(pb));
                     if let Some(x) = iso::first_crossing(&self.isos, ff.s, fb.s) {
@@ -523,11 +630,23 @@ pub fn render(scene: &Scene, prep: &Prepared) -> Image {
 /// Render `scene` with these effect twins in place of the scene's own (a test's deliberately
 /// broken twin must fail the comparison the right one passes).
 pub fn render_with(scene: &Scene, prep: &Prepared, instances: Vec<effects::Instance>) -> Image {
+    render_setup(scene, prep, instances, None)
+}
+
+/// Render `scene` (IOS) as its ray caster samples with TF skipping on these empty boxes: the
+/// same image as without them where the boxes are right, and the samples per ray that the
+/// GPU's counter should show (Fig 3.11).
+pub fn render_skipping(scene: &Scene, prep: &Prepared, boxes: SkipBoxes) -> Image {
+    render_setup(scene, prep, effects::instances(scene, &prep.effect_textures), Some(boxes))
+}
+
+fn render_setup(scene: &Scene, prep: &Prepared, instances: Vec<effects::Instance>, skip: Option<SkipBoxes>) -> Image {
     let e = prep.field.box_extent();
     let half = DVec3::new(e[0], e[1], e[2]) * 0.5;
     let frame = scene.camera.frame(scene.width(), scene.height());
     let solid = instances.iter().find_map(|e| e.twin.solid());
     let setup = Setup {
+        skip,
         solid,
         kernel: kernel(scene),
         on_the_fly: scene.gradient_on_the_fly(),
