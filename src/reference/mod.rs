@@ -358,26 +358,35 @@ impl Setup<'_> {
         i
     }
 
-    /// Twin of glsl/ios.frag SKIP_SLAB: slab k joins samples k and k + 1 (the GPU's slab
-    /// k + 1). Moves k past the slabs that lie in empty boxes, counting the front sample
-    /// fetched again after a skip; false when the ray ends in them.
-    fn next_slab(&self, k: &mut usize, slabs: usize, tc0: DVec3, dtc: DVec3, taken: &mut u32) -> bool {
+    /// The next slab the ray caster evaluates from slab k on (slab k joins samples k and
+    /// k + 1, the GPU's slab k + 1), counting its back sample: twin of glsl/ios.frag
+    /// SKIP_SLAB, which passes the slabs in empty boxes and fetches the front sample again
+    /// after a skip (counted too). None when the ray ends.
+    fn next_slab(
+        &self,
+        slabs: &[(DVec3, DVec3)],
+        k: &mut usize,
+        tc0: DVec3,
+        dtc: DVec3,
+        taken: &mut u32,
+    ) -> Option<(DVec3, DVec3)> {
         let mut i = *k + 1;
-        while i <= slabs {
+        while i <= slabs.len() {
             let j = self.skip_to(i - 1, tc0, dtc);
             if j <= i {
                 break;
             }
             i = j;
         }
+        if i > slabs.len() {
+            return None;
+        }
         if i != *k + 1 {
-            if i > slabs {
-                return false;
-            }
             *taken += 1;
         }
-        *k = i - 1;
-        true
+        *k = i;
+        *taken += 1;
+        Some(slabs[i - 1])
     }
 
     fn ray(&self, px: u32, py: u32) -> ([f64; 4], u32) {
@@ -478,15 +487,16 @@ impl Setup<'_> {
                     }
                 }
             }
-            Classification::Iso if self.leap.is_some() => {
+            Classification::Iso => {
                 let mut i = 0usize;
                 while i < points.len() {
                     i = self.skip_empty(i, points.len(), tc0, dtc);
                     if i >= points.len() {
                         break;
                     }
-                    // Landings where the distance field proves that no hit is near are
-                    // passed without a volume fetch (glsl/ios.frag), until one is not.
+                    // Leaping: landings where the distance field proves that no hit is near
+                    // are passed without a volume fetch (glsl/ios.frag), until one is not.
+                    // Without leaping, leap_samples is 1.
                     loop {
                         let k = self.leap_samples(points[i]);
                         if k <= 1 {
@@ -506,35 +516,13 @@ impl Setup<'_> {
                     i += 1;
                 }
             }
-            Classification::Iso => {
-                let mut i = 0usize;
-                while i < points.len() {
-                    i = self.skip_empty(i, points.len(), tc0, dtc);
-                    if i >= points.len() {
-                        break;
-                    }
-                    let p = points[i];
-                    i += 1;
-                    taken += 1;
-                    let f = self.fetch(p);
-                    if f.s >= iso {
-                        return (self.shade_iso(&f, v), taken);
-                    }
-                }
-            }
             Classification::Pre => {
                 // The exact slab integral (Eq 3.5) of each slab, with the scalar linear along
                 // it, instead of the GPU's 256^2 table; lit and textured at the slab centre
                 // on its colour divided by its opacity, then associated again.
                 taken = 1;
                 let mut k = 0usize;
-                while k < slabs.len() {
-                    if !self.next_slab(&mut k, slabs.len(), tc0, dtc, &mut taken) {
-                        break;
-                    }
-                    let (pf, pb) = slabs[k];
-                    k += 1;
-                    taken += 1;
+                while let Some((pf, pb)) = self.next_slab(&slabs, &mut k, tc0, dtc, &mut taken) {
                     let (ff, fb) = (self.fetch(pf), self.fetch(pb));
                     if self.is_solid(&ff) || self.is_solid(&fb) {
                         composite(self.solid_slab(&ff, &fb, pf, pb, v));
@@ -566,13 +554,7 @@ impl Setup<'_> {
                 // Exact crossings (Eq 3.7 on the exact scalars).
                 taken = 1;
                 let mut k = 0usize;
-                while k < slabs.len() {
-                    if !self.next_slab(&mut k, slabs.len(), tc0, dtc, &mut taken) {
-                        break;
-                    }
-                    let (pf, pb) = slabs[k];
-                    k += 1;
-                    taken += 1;
+                while let Some((pf, pb)) = self.next_slab(&slabs, &mut k, tc0, dtc, &mut taken) {
                     let (ff, fb) = (self.fetch(pf), self.fetch(pb));
                     if let Some(x) = iso::first_crossing(&self.isos, ff.s, fb.s) {
                         let surf = &self.isos[x.index];
