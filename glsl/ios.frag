@@ -17,7 +17,8 @@
 // long rays do not drift (the thesis's `rayPos += direction` is the letter we depart from).
 // SKIPPING jumps over empty blocks to a later index on the same grid (lib/skip.glsl), so
 // the samples that are taken are exactly those taken without it; SAMPLE_COUNT records how
-// many each ray evaluated (Fig 3.11). A ray crosses all the empty boxes ahead of it, and
+// many each ray evaluated (Fig 3.11; with LEAPING, iso counts the volume fetches: a landing
+// passed on the distance texture alone is not a sample). A ray crosses all the empty boxes ahead of it, and
 // first-hit iso with LEAPING all its leaps, in an inner loop of look-ups before its next
 // sample: on llvmpipe the lanes of a SIMD group then sample together, where one box or leap
 // a loop trip held every lane's sampling back (assets/evidence/where-the-time-goes.md,
@@ -149,16 +150,27 @@ void main() {
     uint i = 0u;
 #if !IN_TRIPS
     while (i < n) {
+#if SKIPPING || LEAPING
+        // Empty boxes and leaps, crossed by look-ups alone before the next sample; with both,
+        // until neither moves (a leap may land in an empty box).
+        for (;;) {
 #if SKIPPING
-        i = skip_empty(i, n, tc0, dtc);
-        if (i >= n) break;
+            i = skip_empty(i, n, tc0, dtc);
 #endif
+            uint i_ = i;
 #if LEAPING
-        // Leap from landing to landing on the distance texture alone: where it gives k > 1,
-        // sample i holds no hit (lib/leap.glsl), so its volume fetch is not needed.
-        for (uint k_ = leap_samples(tc0 + float(i) * dtc, dt); k_ > 1u && i < n;
-             k_ = leap_samples(tc0 + float(i) * dtc, dt)) {
-            i += k_;
+            // Leap from landing to landing on the distance texture alone: where it gives
+            // k > 1, sample i holds no hit (lib/leap.glsl), so its volume fetch is not needed.
+            for (uint k_ = leap_samples(tc0 + float(i) * dtc, dt); k_ > 1u && i < n;
+                 k_ = leap_samples(tc0 + float(i) * dtc, dt)) {
+                i += k_;
+            }
+#endif
+#if SKIPPING && LEAPING
+            if (i == i_ || i >= n) break;
+#else
+            break;
+#endif
         }
         if (i >= n) break;
 #endif

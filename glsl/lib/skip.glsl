@@ -39,7 +39,7 @@ uint skip_to(uint i, vec3 tc0, vec3 dtc) {
 uint skip_empty(uint i, uint n, vec3 tc0, vec3 dtc) {
     while (i < n) {
         uint j = skip_to(i, tc0, dtc);
-        if (j == i) break;
+        if (j <= i) break;
         i = j;
     }
     return i;

@@ -488,23 +488,31 @@ impl Setup<'_> {
                 }
             }
             Classification::Iso => {
+                let n = points.len();
                 let mut i = 0usize;
-                while i < points.len() {
-                    i = self.skip_empty(i, points.len(), tc0, dtc);
-                    if i >= points.len() {
-                        break;
-                    }
-                    // Leaping: landings where the distance field proves that no hit is near
-                    // are passed without a volume fetch (glsl/ios.frag), until one is not.
-                    // Without leaping, leap_samples is 1.
+                'ray: while i < n {
+                    // Empty boxes and leaps crossed by look-ups alone, until neither moves
+                    // (glsl/ios.frag): leaping passes the landings where the distance field
+                    // proves that no hit is near without a volume fetch. Without a skip model
+                    // skip_empty does nothing; without leaping leap_samples is 1.
                     loop {
-                        let k = self.leap_samples(points[i]);
-                        if k <= 1 {
-                            break;
+                        i = self.skip_empty(i, n, tc0, dtc);
+                        if i >= n {
+                            break 'ray;
                         }
-                        i += k;
-                        if i >= points.len() {
-                            return (acc, taken);
+                        let i0 = i;
+                        loop {
+                            let k = self.leap_samples(points[i]);
+                            if k <= 1 {
+                                break;
+                            }
+                            i += k;
+                            if i >= n {
+                                break 'ray;
+                            }
+                        }
+                        if i == i0 {
+                            break;
                         }
                     }
                     let p = points[i];
