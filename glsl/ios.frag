@@ -17,12 +17,12 @@
 // long rays do not drift (the thesis's `rayPos += direction` is the letter we depart from).
 // SKIPPING jumps over empty blocks to a later index on the same grid (lib/skip.glsl), so
 // the samples that are taken are exactly those taken without it; SAMPLE_COUNT records how
-// many each ray evaluated (Fig 3.11; with LEAPING, iso counts the volume fetches: a landing
-// passed on the distance texture alone is not a sample). A ray crosses all the empty boxes ahead of it, and
-// first-hit iso with LEAPING all its leaps, in an inner loop of look-ups before its next
-// sample: on llvmpipe the lanes of a SIMD group then sample together, where one box or leap
-// a loop trip held every lane's sampling back (assets/evidence/where-the-time-goes.md,
-// section 10).
+// many each ray evaluated (Fig 3.11; with LEAPING, iso counts the volume fetches: a
+// landing passed on the distance texture alone is not a sample). A ray crosses all the
+// empty boxes ahead of it, and first-hit iso with LEAPING all its leaps, in an inner loop
+// of look-ups before its next sample: on llvmpipe the lanes of a SIMD group then sample
+// together, where one box or leap a loop trip held every lane's sampling back
+// (assets/evidence/where-the-time-goes.md, section 10).
 // Trips of TRIP samples (post and first-hit iso, see IN_TRIPS below): the plain
 // march takes four samples a trip and tests for the ray's end once a trip. On llvmpipe that
 // takes 0.79-0.97x the time (assets/evidence/where-the-time-goes.md, section 9). The bare
@@ -43,11 +43,11 @@
 #if SKIPPING
 // Sample i is in an empty box: continue at the first sample that may be occupied, crossing
 // every empty box on the way before the next sample (lib/skip.glsl skip_empty).
-#define SKIP_SAMPLE(i) { i = skip_empty(i, n, tc0, dtc); if (i >= n) break; }
+#define SKIP_SAMPLE(i) { i = skip_empty(i, n, 0u, tc0, dtc); if (i >= n) break; }
 // Slab i (samples i - 1, i) and those after it lie in empty boxes: continue at the first
-// slab whose back sample may leave them (lib/skip.glsl skip_empty_slabs), re-fetching its
-// front sample.
-#define SKIP_SLAB(i) { uint j_ = skip_empty_slabs(i, n, tc0, dtc); if (j_ != i) { i = j_; if (i >= n) break; \
+// slab whose back sample may leave them (lib/skip.glsl skip_empty), re-fetching its front
+// sample.
+#define SKIP_SLAB(i) { uint j_ = skip_empty(i, n, 1u, tc0, dtc); if (j_ != i) { i = j_; if (i >= n) break; \
     vf = fetch(tc0 + float(i - 1u) * dtc); COUNT_SAMPLE(); } }
 #else
 #define SKIP_SAMPLE(i)
@@ -155,9 +155,11 @@ void main() {
         // until neither moves (a leap may land in an empty box).
         for (;;) {
 #if SKIPPING
-            i = skip_empty(i, n, tc0, dtc);
+            i = skip_empty(i, n, 0u, tc0, dtc);
 #endif
+#if SKIPPING && LEAPING
             uint i_ = i;
+#endif
 #if LEAPING
             // Leap from landing to landing on the distance texture alone: where it gives
             // k > 1, sample i holds no hit (lib/leap.glsl), so its volume fetch is not needed.

@@ -35,22 +35,11 @@ uint skip_to(uint i, vec3 tc0, vec3 dtc) {
 // one sample, so it ends. A ray caster calls it in a loop of its own before it samples, so
 // that on SIMD hardware (llvmpipe's 8 lanes) a lane crossing empty boxes does not hold the
 // group's sampling back one box at a time: every lane arrives at an occupied sample, then
-// all sample together.
-uint skip_empty(uint i, uint n, vec3 tc0, vec3 dtc) {
+// all sample together. back = 1 for slabs (pre-integration, multi-iso): slab i joins
+// samples i - 1 and i (i >= 1), and the box is the one around its front sample.
+uint skip_empty(uint i, uint n, uint back, vec3 tc0, vec3 dtc) {
     while (i < n) {
-        uint j = skip_to(i, tc0, dtc);
-        if (j <= i) break;
-        i = j;
-    }
-    return i;
-}
-
-// skip_empty for slabs (pre-integration, multi-iso): the first slab index >= i (slab i joins
-// samples i - 1 and i, i >= 1) whose back sample may leave the empty box around its front
-// sample, or n or more.
-uint skip_empty_slabs(uint i, uint n, vec3 tc0, vec3 dtc) {
-    while (i < n) {
-        uint j = skip_to(i - 1u, tc0, dtc);
+        uint j = skip_to(i - back, tc0, dtc);
         if (j <= i) break;
         i = j;
     }

@@ -346,11 +346,12 @@ impl Setup<'_> {
         (exit - 0.01).ceil().max((i + 1) as f64) as usize
     }
 
-    /// Twin of lib/skip.glsl skip_empty: skip_to followed from box to box, up to n.
-    fn skip_empty(&self, mut i: usize, n: usize, tc0: DVec3, dtc: DVec3) -> usize {
+    /// Twin of lib/skip.glsl skip_empty: skip_to followed from box to box, up to n; back = 1
+    /// for slabs (slab i joins samples i - 1 and i, the box the one around its front).
+    fn skip_empty(&self, mut i: usize, n: usize, back: usize, tc0: DVec3, dtc: DVec3) -> usize {
         while i < n {
-            let j = self.skip_to(i, tc0, dtc);
-            if j == i {
+            let j = self.skip_to(i - back, tc0, dtc);
+            if j <= i {
                 break;
             }
             i = j;
@@ -370,14 +371,7 @@ impl Setup<'_> {
         dtc: DVec3,
         taken: &mut u32,
     ) -> Option<(DVec3, DVec3)> {
-        let mut i = *k + 1;
-        while i <= slabs.len() {
-            let j = self.skip_to(i - 1, tc0, dtc);
-            if j <= i {
-                break;
-            }
-            i = j;
-        }
+        let i = self.skip_empty(*k + 1, slabs.len() + 1, 1, tc0, dtc);
         if i > slabs.len() {
             return None;
         }
@@ -461,7 +455,7 @@ impl Setup<'_> {
             Classification::Post => {
                 let mut i = 0usize;
                 while i < points.len() {
-                    i = self.skip_empty(i, points.len(), tc0, dtc);
+                    i = self.skip_empty(i, points.len(), 0, tc0, dtc);
                     if i >= points.len() {
                         break;
                     }
@@ -496,7 +490,7 @@ impl Setup<'_> {
                     // proves that no hit is near without a volume fetch. Without a skip model
                     // skip_empty does nothing; without leaping leap_samples is 1.
                     loop {
-                        i = self.skip_empty(i, n, tc0, dtc);
+                        i = self.skip_empty(i, n, 0, tc0, dtc);
                         if i >= n {
                             break 'ray;
                         }
