@@ -44,10 +44,13 @@ const uint IOM_CULL_LOOKUPS = 4u;
 // skip map's empty box around sample j, lib/skip.glsl skip_to; the distance field's free
 // ball around it, lib/leap.glsl leap_samples) and continues at j'.
 bool empty_until(uint j, uint i1, vec3 tc0, vec3 dtc) {
+#if SKIPPING
+    SkipRay sray = skip_ray(tc0, dtc);
+#endif
     for (uint k = 0u; k < IOM_CULL_LOOKUPS && j < i1; ++k) {
         uint next = j;
 #if SKIPPING
-        next = skip_to(j, tc0, dtc);
+        next = skip_to(j, sray);
 #endif
 #if LEAPING
         if (next == j) {

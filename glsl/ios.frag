@@ -43,11 +43,11 @@
 #if SKIPPING
 // Sample i is in an empty box: continue at the first sample that may be occupied, crossing
 // every empty box on the way before the next sample (lib/skip.glsl skip_empty).
-#define SKIP_SAMPLE(i) { i = skip_empty(i, n, 0u, tc0, dtc); if (i >= n) break; }
+#define SKIP_SAMPLE(i) { i = skip_empty(i, n, 0u, sray); if (i >= n) break; }
 // Slab i (samples i - 1, i) and those after it lie in empty boxes: continue at the first
 // slab whose back sample may leave them (lib/skip.glsl skip_empty), re-fetching its front
 // sample.
-#define SKIP_SLAB(i) { uint j_ = skip_empty(i, n, 1u, tc0, dtc); if (j_ != i) { i = j_; if (i >= n) break; \
+#define SKIP_SLAB(i) { uint j_ = skip_empty(i, n, 1u, sray); if (j_ != i) { i = j_; if (i >= n) break; \
     vf = fetch(tc0 + float(i - 1u) * dtc); COUNT_SAMPLE(); } }
 #else
 #define SKIP_SAMPLE(i)
@@ -90,6 +90,9 @@ void main() {
     vec3 tc0 = (o + d * t_start - P.box_min) / ext;
     vec3 dtc = d * dt / ext;
     vec3 view = -d;
+#if SKIPPING
+    SkipRay sray = skip_ray(tc0, dtc);
+#endif
 
 #if FETCH_CEILING
     // The study's throughput ceiling: a plain march of every sample with no classification
@@ -155,7 +158,7 @@ void main() {
         // until neither moves (a leap may land in an empty box).
         for (;;) {
 #if SKIPPING
-            i = skip_empty(i, n, 0u, tc0, dtc);
+            i = skip_empty(i, n, 0u, sray);
 #endif
 #if SKIPPING && LEAPING
             uint i_ = i;
@@ -233,7 +236,7 @@ void main() {
     COUNT_SAMPLE();
     for (uint i = 1u; i < n; ++i) {
 #if SKIPPING
-        uint j_ = skip_extremum(i, tc0, dtc, m);
+        uint j_ = skip_extremum(i, sray, m);
         if (j_ != i) {
             i = j_ - 1u;
             continue;

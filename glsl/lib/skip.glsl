@@ -8,26 +8,66 @@
 #endif
 
 #if SKIPPING
-// Chebyshev distance, in blocks, from each block to the nearest occupied one (glsl/skip.comp).
-layout(std430, set = 0, binding = B_SKIP_DISTANCE) readonly buffer SkipDistance { uint skip_dist[]; };
+// Chebyshev distance, in blocks, from each block to the nearest occupied one (glsl/skip.comp),
+// texel (x, y, z) for block (x, y, z), read by texelFetch. A texture and not the storage buffer
+// the passes write: on lavapipe a storage-buffer read at a per-lane index took a quarter of a
+// skipping frame (assets/evidence/where-the-time-goes.md, section 11).
+layout(set = 0, binding = B_SKIP_DISTANCE) uniform usampler3D skip_tex;
+
+// A ray in the map's block units: sample i lies at b0 + i * db, inv is the reciprocal step per
+// axis (a huge positive value along an axis the ray runs parallel to), side 1 along an axis
+// the ray runs up, 0 down. Made once a ray (skip_ray), so that a look-up and a box's exit
+// take no division: on llvmpipe every branch of a look-up is executed for the whole SIMD
+// group, the exit of an occupied sample's box included.
+struct SkipRay {
+    vec3 b0;
+    vec3 db;
+    vec3 inv;
+    vec3 side;
+};
+
+// The ray whose sample i lies at texture coordinate tc0 + i * dtc.
+SkipRay skip_ray(vec3 tc0, vec3 dtc) {
+    vec3 scale = P.vol_dims / P.skip_block;
+    SkipRay r;
+    r.b0 = tc0 * scale;
+    r.db = dtc * scale;
+    bvec3 parallel = lessThan(abs(r.db), vec3(1e-20));
+    r.inv = mix(1.0 / r.db, vec3(1e30), parallel);
+    r.side = max(vec3(greaterThanEqual(r.db, vec3(0.0))), vec3(parallel));
+    return r;
+}
+
+// The block of sample k (clamped to the grid) and its map entry.
+ivec3 skip_block(uint k, SkipRay r) {
+    return clamp(ivec3(floor(r.b0 + float(int(k)) * r.db)), ivec3(0), ivec3(P.skip_grid) - 1);
+}
+
+uint skip_entry(ivec3 b) {
+    return texelFetch(skip_tex, b, 0).r;
+}
+
+// The first sample index after k that may lie outside the box of blocks b - lo .. b + hi
+// (per axis, lo and hi >= 0) which holds sample k: where the ray leaves the box through the
+// face it runs toward, rounded to the sample grid, never past it (the 0.01 absorbs float
+// rounding: the jump lands at or before the first sample outside).
+uint box_exit(uint k, SkipRay r, ivec3 b, float lo, float hi) {
+    vec3 face = vec3(b) + mix(vec3(-lo), vec3(hi + 1.0), r.side);
+    vec3 t = (face - r.b0) * r.inv;
+    float exit_k = min(min(t.x, t.y), t.z);
+    // Capped where float32 still counts samples exactly (a huge exit along a near-parallel
+    // axis would overflow the signed conversion, one instruction where the unsigned is many).
+    return uint(int(max(min(ceil(exit_k - 0.01), 16777216.0), float(int(k + 1u)))));
+}
 
 // The first sample index >= i that may lie outside the empty box around sample i: i itself
 // when sample i's block is occupied. With distance d, every block within d - 1 of sample i's
-// block is empty, so the ray may jump to where it leaves that box, rounded to the sample grid
-// (never past it: the jump lands at or before the first sample outside).
-uint skip_to(uint i, vec3 tc0, vec3 dtc) {
-    vec3 u = (tc0 + float(i) * dtc) * P.vol_dims;
-    float edge = P.skip_block;
-    uvec3 g = uvec3(P.skip_grid);
-    uvec3 b = min(uvec3(max(floor(u / edge), vec3(0.0))), g - 1u);
-    uint d = skip_dist[b.x + g.x * (b.y + g.y * b.z)];
+// block is empty, so the ray may jump to where it leaves that box.
+uint skip_to(uint i, SkipRay r) {
+    ivec3 b = skip_block(i, r);
+    uint d = skip_entry(b);
     if (d == 0u) return i;
-    vec3 lo = (vec3(b) - float(d - 1u)) * edge / P.vol_dims;
-    vec3 hi = (vec3(b) + float(d)) * edge / P.vol_dims;
-    vec3 safe = mix(dtc, vec3(1e-20), lessThan(abs(dtc), vec3(1e-20)));
-    vec3 t_exit = max((lo - tc0) / safe, (hi - tc0) / safe);
-    float exit_i = min(min(t_exit.x, t_exit.y), t_exit.z);
-    return uint(max(ceil(exit_i - 0.01), float(i + 1u)));
+    return box_exit(i, r, b, float(d - 1u), float(d - 1u));
 }
 
 // The first sample index >= i that may be occupied, or n or more when the ray leaves through
@@ -37,9 +77,9 @@ uint skip_to(uint i, vec3 tc0, vec3 dtc) {
 // group's sampling back one box at a time: every lane arrives at an occupied sample, then
 // all sample together. back = 1 for slabs (pre-integration, multi-iso): slab i joins
 // samples i - 1 and i (i >= 1), and the box is the one around its front sample.
-uint skip_empty(uint i, uint n, uint back, vec3 tc0, vec3 dtc) {
+uint skip_empty(uint i, uint n, uint back, SkipRay r) {
     while (i < n) {
-        uint j = skip_to(i - back, tc0, dtc);
+        uint j = skip_to(i - back, r);
         if (j <= i) break;
         i = j;
     }
@@ -51,23 +91,15 @@ uint skip_empty(uint i, uint n, uint back, vec3 tc0, vec3 dtc) {
 // for MIP_MIN) as float bits. Where that cannot beat the running extremum d, no sample in
 // the block can change d (Eq 2.21), so the ray continues at the first sample that may leave
 // the block: the samples that can change d are exactly those taken without skipping.
-uint skip_extremum(uint i, vec3 tc0, vec3 dtc, float d) {
-    vec3 u = (tc0 + float(i) * dtc) * P.vol_dims;
-    float edge = P.skip_block;
-    uvec3 g = uvec3(P.skip_grid);
-    uvec3 b = min(uvec3(max(floor(u / edge), vec3(0.0))), g - 1u);
-    float e = uintBitsToFloat(skip_dist[b.x + g.x * (b.y + g.y * b.z)]);
+uint skip_extremum(uint i, SkipRay r, float d) {
+    ivec3 b = skip_block(i, r);
+    float e = uintBitsToFloat(skip_entry(b));
 #if MIP_MIN
     if (e < d) return i;
 #else
     if (e > d) return i;
 #endif
-    vec3 lo = vec3(b) * edge / P.vol_dims;
-    vec3 hi = (vec3(b) + 1.0) * edge / P.vol_dims;
-    vec3 safe = mix(dtc, vec3(1e-20), lessThan(abs(dtc), vec3(1e-20)));
-    vec3 t_exit = max((lo - tc0) / safe, (hi - tc0) / safe);
-    float exit_i = min(min(t_exit.x, t_exit.y), t_exit.z);
-    return uint(max(ceil(exit_i - 0.01), float(i + 1u)));
+    return box_exit(i, r, b, 0.0, 0.0);
 }
 #endif
 #endif

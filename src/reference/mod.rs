@@ -324,26 +324,32 @@ impl Setup<'_> {
 
     /// Twin of lib/skip.glsl skip_to: the first sample index >= i that may lie outside the
     /// empty box around sample i (i itself where its block is occupied, or without a skip
-    /// model); tc0 and dtc are the ray's first sample and step in texture coordinates.
+    /// model); tc0 and dtc are the ray's first sample and step in texture coordinates. As in
+    /// the shader, the ray is taken to the map's block units (`skip_ray`) and leaves the box
+    /// through the face it runs toward (`box_exit`).
     fn skip_to(&self, i: usize, tc0: DVec3, dtc: DVec3) -> usize {
         let Some(b) = self.skip else { return i };
         let [nx, ny, nz] = self.field.dims;
-        let dims = DVec3::new(nx as f64, ny as f64, nz as f64);
-        let u = (tc0 + dtc * i as f64) * dims;
+        let scale = DVec3::new(nx as f64, ny as f64, nz as f64) / b.edge;
+        let (b0, db) = (tc0 * scale, dtc * scale);
         let g = b.grid;
-        let blk = [0, 1, 2].map(|a| ((u[a] / b.edge).floor().max(0.0) as u32).min(g[a] - 1));
+        let u = b0 + db * i as f64;
+        let blk = [0, 1, 2].map(|a| (u[a].floor().max(0.0) as u32).min(g[a] - 1));
         let d = b.dist[(blk[0] + g[0] * (blk[1] + g[1] * blk[2])) as usize];
         if d == 0 {
             return i;
         }
         let mut exit = f64::INFINITY;
         for a in 0..3 {
-            let lo = (blk[a] as f64 - (d - 1) as f64) * b.edge / dims[a];
-            let hi = (blk[a] as f64 + d as f64) * b.edge / dims[a];
-            let s = if dtc[a].abs() < 1e-20 { 1e-20 } else { dtc[a] };
-            exit = exit.min(((lo - tc0[a]) / s).max((hi - tc0[a]) / s));
+            // An axis the ray runs parallel to never bounds the box's exit.
+            if db[a].abs() < 1e-20 {
+                continue;
+            }
+            let face = if db[a] >= 0.0 { blk[a] as f64 + d as f64 } else { blk[a] as f64 - (d - 1) as f64 };
+            exit = exit.min((face - b0[a]) / db[a]);
         }
-        (exit - 0.01).ceil().max((i + 1) as f64) as usize
+        // Capped where float32 still counts samples exactly, as the shader's int conversion needs.
+        (exit - 0.01).ceil().min(16_777_216.0).max((i + 1) as f64) as usize
     }
 
     /// Twin of lib/skip.glsl skip_empty: skip_to followed from box to box, up to n; back = 1

@@ -18,7 +18,8 @@ pub const ISO_COLOR: u32 = 4;
 /// Distance-field leaping: the distance texture and the leap table.
 pub const LEAP_DISTANCE: u32 = 5;
 pub const LEAP_LUT: u32 = 8;
-/// TF skipping's distance map and the samples-per-ray counters (storage buffers).
+/// TF skipping's distance map (a 3D R32_UINT texture) and the samples-per-ray counters (a
+/// storage buffer).
 pub const SKIP_DISTANCE: u32 = 6;
 pub const SAMPLE_COUNTS: u32 = 7;
 /// The gradient texture of `gradient_storage = "separate"`.

@@ -282,7 +282,7 @@ pub struct Shared {
     /// Leaping: safety margin, one voxel (world units), rule (0: Eq 3.3, 1: Eq 3.4).
     leap: [f32; 4],
     vol_dims: [f32; 4],
-    /// TF skipping: the distance map (binding 6) and its build times.
+    /// TF skipping: the distance map (its texture at binding 6) and its build times.
     pub skip: Option<super::skip::SkipMap>,
     /// Samples per ray (binding 7), host-visible, cleared every frame.
     pub sample_counts: Option<Buffer>,
@@ -472,13 +472,16 @@ impl Shared {
             );
         }
 
-        let storage: Vec<(u32, &Buffer)> = [
-            (bindings::SKIP_DISTANCE, skip.as_ref().map(|s| &s.distances)),
-            (bindings::SAMPLE_COUNTS, sample_counts.as_ref()),
-        ]
-        .into_iter()
-        .filter_map(|(b, buf)| buf.map(|buf| (b, buf)))
-        .collect();
+        // TF skipping's distance map: a texture the ray caster reads by texelFetch.
+        if skip.is_some() {
+            bindings.push(
+                stage(vk::ShaderStageFlags::FRAGMENT)
+                    .binding(bindings::SKIP_DISTANCE)
+                    .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER),
+            );
+        }
+        let storage: Vec<(u32, &Buffer)> =
+            sample_counts.as_ref().map(|b| (bindings::SAMPLE_COUNTS, b)).into_iter().collect();
         for (b, _) in &storage {
             bindings.push(
                 stage(vk::ShaderStageFlags::FRAGMENT).binding(*b).descriptor_type(vk::DescriptorType::STORAGE_BUFFER),
@@ -495,9 +498,9 @@ impl Shared {
                 vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 2 },
                 vk::DescriptorPoolSize {
                     ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-                    descriptor_count: 1 + tables.len() as u32,
+                    descriptor_count: 2 + tables.len() as u32,
                 },
-                vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 2 },
+                vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 1 },
             ];
             let pool = ctx.guard(ctx.device.create_descriptor_pool(
                 &vk::DescriptorPoolCreateInfo::default().max_sets(1).pool_sizes(&sizes),
@@ -517,6 +520,7 @@ impl Shared {
             };
             let vol_info = image_info(*volume_sampler, volume.view);
             let table_infos: Vec<_> = tables.iter().map(|t| image_info(t.sampler, t.image.view)).collect();
+            let skip_info = skip.as_ref().map(|s| image_info(s.sampler, s.texture.view));
             let effect_info =
                 effect_ubo.as_ref().map(|b| [vk::DescriptorBufferInfo { buffer: b.raw, offset: 0, range: b.size }]);
             let write =
@@ -530,6 +534,10 @@ impl Shared {
             }
             if let Some(info) = &effect_info {
                 writes.push(write(bindings::EFFECT_PARAMS, vk::DescriptorType::UNIFORM_BUFFER).buffer_info(info));
+            }
+            if let Some(info) = &skip_info {
+                writes
+                    .push(write(bindings::SKIP_DISTANCE, vk::DescriptorType::COMBINED_IMAGE_SAMPLER).image_info(info));
             }
 
             let storage_infos: Vec<_> = storage

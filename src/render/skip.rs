@@ -1,14 +1,17 @@
 //! TF-driven empty-space skipping: the compute passes of glsl/skip.comp over the CPU block
 //! grid of scalar ranges (src/volume/blocks.rs). Pass 0 marks the blocks the classification
-//! can make visible, passes 1-3 build their Chebyshev distance map separably; the ray caster
-//! reads it as a storage buffer (glsl/lib/skip.glsl). Built with the renderer, and again into
-//! the same buffer when the TF alone changes (`SkipMap::rebuild`, the demo's TF editor); the
-//! build is timed with timestamps.
+//! can make visible, passes 1-3 build their Chebyshev distance map separably into a storage
+//! buffer, which is then copied into a 3D R32_UINT texture that the ray caster reads with
+//! texelFetch (glsl/lib/skip.glsl): on lavapipe a storage-buffer read at a per-lane index cost
+//! a quarter of a skipping frame, a texel fetch a small part of that
+//! (assets/evidence/where-the-time-goes.md, section 11). Built with the renderer, and again
+//! into the same buffer and texture when the TF alone changes (`SkipMap::rebuild`, the demo's
+//! TF editor); the build is timed with timestamps.
 
 use super::Resource;
 use crate::scene::{Classification, Prepared, Scene};
-use crate::vk::memory::record_host_read;
-use crate::vk::{Buffer, Context, Destroy, ShaderCompiler, Stage, Variant, VkError};
+use crate::vk::memory::{barrier, color_layers, record_host_read};
+use crate::vk::{Buffer, Context, Destroy, Image, ShaderCompiler, Stage, Variant, VkError};
 use ash::vk;
 use gpu_allocator::MemoryLocation;
 
@@ -17,8 +20,12 @@ pub const CAP: u32 = 255;
 
 /// What the build made and how long it took.
 pub struct SkipMap {
-    /// Chebyshev distances in blocks, x fastest (binding 6 of the shared set).
+    /// Chebyshev distances in blocks, x fastest, as the passes wrote them.
     pub distances: Buffer,
+    /// The same distances in a 3D R32_UINT texture of the grid's size, which the ray caster
+    /// reads (binding 6 of the shared set, with `sampler`).
+    pub texture: Image,
+    pub sampler: vk::Sampler,
     pub grid: [u32; 3],
     pub block: u32,
     /// The same distances, read back once after the build (reports and tests).
@@ -37,6 +44,8 @@ impl SkipMap {
 
 impl Destroy for SkipMap {
     fn destroy(self, ctx: &Context) {
+        self.sampler.destroy(ctx);
+        self.texture.destroy(ctx);
         self.distances.destroy(ctx);
     }
 }
@@ -102,9 +111,15 @@ pub fn occupancy(scene: &Scene, prep: &Prepared) -> Vec<bool> {
         .collect()
 }
 
+/// The map's texel format: one distance (or a projection's extremum, as float bits) a block.
+pub const FORMAT: vk::Format = vk::Format::R32_UINT;
+
 pub fn resources(scene: &Scene) -> Vec<Resource> {
-    let [x, y, z] = scene.dataset.dims().map(|n| n.div_ceil(scene.accel.skip_block as usize) as u64);
-    vec![Resource::buffer("skip distances (storage)", 4 * x * y * z)]
+    let [x, y, z] = scene.dataset.dims().map(|n| n.div_ceil(scene.accel.skip_block as usize) as u32);
+    vec![
+        Resource::buffer("skip distances (storage)", 4 * x as u64 * y as u64 * z as u64),
+        super::shared::image_resource("skip distances", vk::ImageType::TYPE_3D, FORMAT, [x, y, z]),
+    ]
 }
 
 pub fn build(
@@ -120,14 +135,34 @@ pub fn build(
     // Guarded: destroyed on an error of the passes.
     let distances = ctx.guard(Buffer::new(ctx, "skip distances", 4 * cells, usage, MemoryLocation::GpuOnly)?);
     resources.push(Resource::buffer("skip distances (storage)", distances.size));
-    let (build_gpu_ms, build_cpu_ms, host) = run(ctx, shaders, scene, prep, &distances)?;
     let [gx, gy, gz] = grid.dims.map(|v| v as u32);
-    let distances = distances.into_inner();
-    Ok(SkipMap { distances, grid: [gx, gy, gz], block: grid.block as u32, host, build_gpu_ms, build_cpu_ms })
+    let texture = ctx.guard(Image::new(
+        ctx,
+        "skip distances",
+        vk::ImageType::TYPE_3D,
+        FORMAT,
+        vk::Extent3D { width: gx, height: gy, depth: gz },
+        vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
+    )?);
+    resources.push(Resource::image("skip distances", &texture));
+    // Read by texelFetch only; an integer texture is never filtered.
+    let sampler = ctx.guard(super::shared::sampler(ctx, vk::Filter::NEAREST)?);
+    let (build_gpu_ms, build_cpu_ms, host) = run(ctx, shaders, scene, prep, &distances, &texture)?;
+    let (distances, texture, sampler) = (distances.into_inner(), texture.into_inner(), sampler.into_inner());
+    Ok(SkipMap {
+        distances,
+        texture,
+        sampler,
+        grid: [gx, gy, gz],
+        block: grid.block as u32,
+        host,
+        build_gpu_ms,
+        build_cpu_ms,
+    })
 }
 
 impl SkipMap {
-    /// The map again for a new TF (`Prepared::with_tf`), into the same buffer, so that the
+    /// The map again for a new TF (`Prepared::with_tf`), into the same buffer and texture, so that the
     /// descriptor sets that bind it stay valid: what a TF edit in the demo does. The caller
     /// has waited for the frames that read it.
     pub fn rebuild(
@@ -137,20 +172,22 @@ impl SkipMap {
         scene: &Scene,
         prep: &Prepared,
     ) -> Result<(), VkError> {
-        let (gpu_ms, cpu_ms, host) = run(ctx, shaders, scene, prep, &self.distances)?;
+        let (gpu_ms, cpu_ms, host) = run(ctx, shaders, scene, prep, &self.distances, &self.texture)?;
         (self.build_gpu_ms, self.build_cpu_ms, self.host) = (gpu_ms, cpu_ms, host);
         Ok(())
     }
 }
 
 /// The passes of glsl/skip.comp over the block grid for the scene's TF and rule, into
-/// `distances`: (GPU ms, CPU ms, the distances read back).
+/// `distances`, copied into `texture` (left in SHADER_READ_ONLY_OPTIMAL): (GPU ms, CPU ms,
+/// the distances read back).
 fn run(
     ctx: &Context,
     shaders: &ShaderCompiler,
     scene: &Scene,
     prep: &Prepared,
     distances: &Buffer,
+    texture: &Image,
 ) -> Result<(f64, f64, Vec<u32>), VkError> {
     let grid = prep.blocks.as_ref().expect("Prepared builds the block grid for skipping");
     let [gx, gy, gz] = grid.dims.map(|v| v as u32);
@@ -281,6 +318,42 @@ fn run(
                     &[vk::BufferCopy { src_offset: 0, dst_offset: 0, size: 4 * cells }],
                 );
                 record_host_read(ctx, cmd, &readback);
+                // The ray caster's copy: the texture's old contents (a rebuild's) are discarded.
+                barrier(
+                    ctx,
+                    cmd,
+                    texture.raw,
+                    (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE, vk::ImageLayout::UNDEFINED),
+                    (
+                        vk::PipelineStageFlags2::COPY,
+                        vk::AccessFlags2::TRANSFER_WRITE,
+                        vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                    ),
+                );
+                let region =
+                    vk::BufferImageCopy::default().image_subresource(color_layers()).image_extent(texture.extent);
+                d.cmd_copy_buffer_to_image(
+                    cmd,
+                    distances.raw,
+                    texture.raw,
+                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                    &[region],
+                );
+                barrier(
+                    ctx,
+                    cmd,
+                    texture.raw,
+                    (
+                        vk::PipelineStageFlags2::COPY,
+                        vk::AccessFlags2::TRANSFER_WRITE,
+                        vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                    ),
+                    (
+                        vk::PipelineStageFlags2::FRAGMENT_SHADER,
+                        vk::AccessFlags2::SHADER_SAMPLED_READ,
+                        vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                    ),
+                );
             });
             let cpu_ms = cpu_ms?;
             let mut ts = [0u64; 2];

@@ -94,7 +94,7 @@ pub fn texel_size(format: vk::Format) -> u64 {
     match format {
         vk::Format::R8_UNORM => 1,
         vk::Format::R16_UNORM | vk::Format::R16_SFLOAT => 2,
-        vk::Format::R32_SFLOAT | vk::Format::R8G8B8A8_UNORM | vk::Format::D32_SFLOAT => 4,
+        vk::Format::R32_SFLOAT | vk::Format::R32_UINT | vk::Format::R8G8B8A8_UNORM | vk::Format::D32_SFLOAT => 4,
         vk::Format::R16G16B16A16_UNORM | vk::Format::R16G16B16A16_SFLOAT | vk::Format::R32G32_SFLOAT => 8,
         vk::Format::R32G32B32A32_SFLOAT => 16,
         other => panic!("texel_size: format {other:?} is not used by voltex"),
