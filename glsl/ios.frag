@@ -44,14 +44,8 @@
 // Sample i is in an empty box: continue at the first sample that may be occupied, crossing
 // every empty box on the way before the next sample (lib/skip.glsl skip_empty).
 #define SKIP_SAMPLE(i) { i = skip_empty(i, n, 0u, sray); if (i >= n) break; }
-// Slab i (samples i - 1, i) and those after it lie in empty boxes: continue at the first
-// slab whose back sample may leave them (lib/skip.glsl skip_empty), re-fetching its front
-// sample.
-#define SKIP_SLAB(i) { uint j_ = skip_empty(i, n, 1u, sray); if (j_ != i) { i = j_; if (i >= n) break; \
-    vf = fetch(tc0 + float(i - 1u) * dtc); COUNT_SAMPLE(); } }
 #else
 #define SKIP_SAMPLE(i)
-#define SKIP_SLAB(i)
 #endif
 
 layout(location = 0) out vec4 out_color;
@@ -216,8 +210,8 @@ void main() {
     vec4 acc = vec4(0.0);
     vec4 vf = fetch(tc0);
     COUNT_SAMPLE();
+#if !SKIPPING
     for (uint i = 1u; i < n; ++i) {
-        SKIP_SLAB(i)
         vec3 tcf = tc0 + float(i - 1u) * dtc;
         vec3 tcb = tc0 + float(i) * dtc;
         vec4 vb = fetch(tcb);
@@ -226,6 +220,33 @@ void main() {
         if (acc.a > P.ert) break;
         vf = vb;
     }
+#else
+    // One volume fetch a loop trip. Where slab i (samples i - 1, i) and those after it lie
+    // in empty boxes (lib/skip.glsl skip_empty), the ray continues at the first slab j that
+    // may leave them, and the next trip fetches its front sample j - 1 and composites
+    // nothing (front false). On llvmpipe a branch is executed for the whole SIMD group
+    // whether it is taken or not, so a re-fetch of the front sample inside the trip cost
+    // every slab a second fetch (where-the-time-goes.md, section 11).
+    bool front = true;  // vf holds sample i - 1
+    for (uint i = 1u; i < n;) {
+        uint j_ = skip_empty(front ? i : n, n, 1u, sray);
+        if (front && j_ != i) {
+            if (j_ >= n) break;
+            i = j_ - 1u;
+            front = false;
+        }
+        vec3 tcb = tc0 + float(i) * dtc;
+        vec4 vb = fetch(tcb);
+        COUNT_SAMPLE();
+        if (front) {
+            composite_slab(acc, vf, vb, tc0 + float(i - 1u) * dtc, tcb, view);
+            if (acc.a > P.ert) break;
+        }
+        vf = vb;
+        front = true;
+        i += 1u;
+    }
+#endif
     out_color = acc;
 #elif CLASSIFY_MIP
     // MIP / MinIP (Eq 2.21, lib/mip.glsl): the running extremum of the samples' scalars in a
@@ -236,6 +257,8 @@ void main() {
     COUNT_SAMPLE();
     for (uint i = 1u; i < n; ++i) {
 #if SKIPPING
+        // One block a trip: chained as skip_empty chains boxes, MIP measured 1.05-1.10x
+        // slower and MinIP 0.95-0.97x on the CT (where-the-time-goes.md, section 11).
         uint j_ = skip_extremum(i, sray, m);
         if (j_ != i) {
             i = j_ - 1u;
