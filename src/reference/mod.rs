@@ -366,9 +366,9 @@ impl Setup<'_> {
     }
 
     /// The next slab the ray caster evaluates from slab k on (slab k joins samples k and
-    /// k + 1, the GPU's slab k + 1), counting its back sample: twin of glsl/ios.frag
-    /// SKIP_SLAB, which passes the slabs in empty boxes and fetches the front sample again
-    /// after a skip (counted too). None when the ray ends.
+    /// k + 1, the GPU's slab k + 1), counting its back sample: twin of glsl/ios.frag's
+    /// skipping slab loop, which passes the slabs in empty boxes and, after a skip, fetches
+    /// the front sample again in a trip of its own (counted too). None when the ray ends.
     fn next_slab(
         &self,
         slabs: &[(DVec3, DVec3)],
