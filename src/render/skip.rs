@@ -10,7 +10,7 @@
 
 use super::Resource;
 use crate::scene::{Classification, Prepared, Scene};
-use crate::vk::memory::{barrier, color_layers, record_host_read};
+use crate::vk::memory::record_host_read;
 use crate::vk::{Buffer, Context, Destroy, Image, ShaderCompiler, Stage, Variant, VkError};
 use ash::vk;
 use gpu_allocator::MemoryLocation;
@@ -319,41 +319,7 @@ fn run(
                 );
                 record_host_read(ctx, cmd, &readback);
                 // The ray caster's copy: the texture's old contents (a rebuild's) are discarded.
-                barrier(
-                    ctx,
-                    cmd,
-                    texture.raw,
-                    (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE, vk::ImageLayout::UNDEFINED),
-                    (
-                        vk::PipelineStageFlags2::COPY,
-                        vk::AccessFlags2::TRANSFER_WRITE,
-                        vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    ),
-                );
-                let region =
-                    vk::BufferImageCopy::default().image_subresource(color_layers()).image_extent(texture.extent);
-                d.cmd_copy_buffer_to_image(
-                    cmd,
-                    distances.raw,
-                    texture.raw,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    &[region],
-                );
-                barrier(
-                    ctx,
-                    cmd,
-                    texture.raw,
-                    (
-                        vk::PipelineStageFlags2::COPY,
-                        vk::AccessFlags2::TRANSFER_WRITE,
-                        vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    ),
-                    (
-                        vk::PipelineStageFlags2::FRAGMENT_SHADER,
-                        vk::AccessFlags2::SHADER_SAMPLED_READ,
-                        vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-                    ),
-                );
+                texture.record_copy_from(ctx, cmd, distances.raw);
             });
             let cpu_ms = cpu_ms?;
             let mut ts = [0u64; 2];

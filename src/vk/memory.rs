@@ -182,6 +182,35 @@ impl Image {
         }
     }
 
+    /// Record: discard the image's contents (UNDEFINED -> TRANSFER_DST), copy tightly packed
+    /// texels from `src` into it, and leave it in SHADER_READ_ONLY_OPTIMAL for the fragment
+    /// and compute shaders' sampled reads.
+    pub fn record_copy_from(&self, ctx: &Context, cmd: vk::CommandBuffer, src: vk::Buffer) {
+        barrier(
+            ctx,
+            cmd,
+            self.raw,
+            (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE, vk::ImageLayout::UNDEFINED),
+            (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_WRITE, vk::ImageLayout::TRANSFER_DST_OPTIMAL),
+        );
+        let region = vk::BufferImageCopy::default().image_subresource(color_layers()).image_extent(self.extent);
+        // SAFETY: the caller's buffer holds the image's texels; both are alive while recorded.
+        unsafe {
+            ctx.device.cmd_copy_buffer_to_image(cmd, src, self.raw, vk::ImageLayout::TRANSFER_DST_OPTIMAL, &[region])
+        };
+        barrier(
+            ctx,
+            cmd,
+            self.raw,
+            (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_WRITE, vk::ImageLayout::TRANSFER_DST_OPTIMAL),
+            (
+                vk::PipelineStageFlags2::FRAGMENT_SHADER | vk::PipelineStageFlags2::COMPUTE_SHADER,
+                vk::AccessFlags2::SHADER_SAMPLED_READ,
+                vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+            ),
+        );
+    }
+
     /// Upload tightly packed texels and leave the image in SHADER_READ_ONLY_OPTIMAL.
     pub fn upload(&self, ctx: &Context, texels: &[u8]) -> Result<(), VkError> {
         assert_eq!(texels.len() as u64, self.bytes, "upload size does not match the image");
@@ -193,45 +222,7 @@ impl Image {
             MemoryLocation::CpuToGpu,
         )?;
         staging.write(texels);
-        let result = ctx.submit_and_wait(|cmd| {
-            barrier(
-                ctx,
-                cmd,
-                self.raw,
-                (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE, vk::ImageLayout::UNDEFINED),
-                (
-                    vk::PipelineStageFlags2::COPY,
-                    vk::AccessFlags2::TRANSFER_WRITE,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                ),
-            );
-            let region = vk::BufferImageCopy::default().image_subresource(color_layers()).image_extent(self.extent);
-            // SAFETY: the staging buffer and the image are alive and sized for the copy.
-            unsafe {
-                ctx.device.cmd_copy_buffer_to_image(
-                    cmd,
-                    staging.raw,
-                    self.raw,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    &[region],
-                )
-            };
-            barrier(
-                ctx,
-                cmd,
-                self.raw,
-                (
-                    vk::PipelineStageFlags2::COPY,
-                    vk::AccessFlags2::TRANSFER_WRITE,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                ),
-                (
-                    vk::PipelineStageFlags2::FRAGMENT_SHADER | vk::PipelineStageFlags2::COMPUTE_SHADER,
-                    vk::AccessFlags2::SHADER_SAMPLED_READ,
-                    vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-                ),
-            );
-        });
+        let result = ctx.submit_and_wait(|cmd| self.record_copy_from(ctx, cmd, staging.raw));
         staging.destroy(ctx);
         result.map(|_| ())
     }
