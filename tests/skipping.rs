@@ -251,7 +251,7 @@ fn skipping_is_validated_and_planned() {
 }
 
 /// A TF edit in place (the demo's TF editor: `Prepared::with_tf`, `Renderer::update_tf`)
-/// rebuilds the skip map into its buffer: the image is the one a new renderer with the new
+/// rebuilds the skip map into its buffer and texture: the image is the one a new renderer with the new
 /// TF draws, and it differs from the old TF's (the map really changed: a shell the old TF
 /// skipped is visible under the new one).
 #[test]

@@ -341,12 +341,13 @@ impl Setup<'_> {
         }
         let mut exit = f64::INFINITY;
         for a in 0..3 {
-            // An axis the ray runs parallel to never bounds the box's exit.
-            if db[a].abs() < 1e-20 {
-                continue;
-            }
-            let face = if db[a] >= 0.0 { blk[a] as f64 + d as f64 } else { blk[a] as f64 - (d - 1) as f64 };
-            exit = exit.min((face - b0[a]) / db[a]);
+            // Along an axis the ray runs parallel to, the shader's reciprocal step is 1e30 and
+            // its side the upper face.
+            let parallel = db[a].abs() < 1e-20;
+            let up = parallel || db[a] >= 0.0;
+            let face = if up { blk[a] as f64 + d as f64 } else { blk[a] as f64 - (d - 1) as f64 };
+            let inv = if parallel { 1e30 } else { 1.0 / db[a] };
+            exit = exit.min((face - b0[a]) * inv);
         }
         // Capped where float32 still counts samples exactly, as the shader's int conversion needs.
         (exit - 0.01).ceil().min(16_777_216.0).max((i + 1) as f64) as usize

@@ -592,7 +592,7 @@ impl Shared {
     /// Re-upload the tables built from the TF (the TF itself, the pre-integration table and
     /// weights) from `prep`, into the images made for `scene`'s classification (same sizes):
     /// no new image, descriptor or pipeline. TF skipping's distance map is built again by its
-    /// compute passes, into its own buffer.
+    /// compute passes, into its own buffer and texture.
     pub fn update_tf(
         &mut self,
         ctx: &Context,
@@ -600,7 +600,8 @@ impl Shared {
         scene: &Scene,
         prep: &Prepared,
     ) -> Result<(), VkError> {
-        // TF skipping's distance map depends on the TF: its passes again, into its buffer.
+        // TF skipping's distance map depends on the TF: its passes again, into its buffer
+        // and texture.
         if let Some(skip) = self.skip.as_mut() {
             skip.rebuild(ctx, shaders, scene, prep)?;
         }

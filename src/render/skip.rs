@@ -30,7 +30,8 @@ pub struct SkipMap {
     pub block: u32,
     /// The same distances, read back once after the build (reports and tests).
     pub host: Vec<u32>,
-    /// GPU time of the four passes, from timestamps.
+    /// GPU time of the four passes, from timestamps (the copies after them, into the
+    /// readback and the texture, are not in it; `build_cpu_ms` covers them).
     pub build_gpu_ms: f64,
     /// CPU time from submit to fence for the build.
     pub build_cpu_ms: f64,
