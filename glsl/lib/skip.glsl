@@ -47,12 +47,12 @@ uint skip_entry(ivec3 b) {
     return texelFetch(skip_tex, b, 0).r;
 }
 
-// The first sample index after k that may lie outside the box of blocks b - lo .. b + hi
-// (per axis, lo and hi >= 0) which holds sample k: where the ray leaves the box through the
-// face it runs toward, rounded to the sample grid, never past it (the 0.01 absorbs float
-// rounding: the jump lands at or before the first sample outside).
-uint box_exit(uint k, SkipRay r, ivec3 b, float lo, float hi) {
-    vec3 face = vec3(b) + mix(vec3(-lo), vec3(hi + 1.0), r.side);
+// The first sample index after k that may lie outside the box of blocks b - radius ..
+// b + radius per axis which holds sample k: where the ray leaves the box through the face it
+// runs toward, rounded to the sample grid, never past it (the 0.01 absorbs float rounding:
+// the jump lands at or before the first sample outside).
+uint box_exit(uint k, SkipRay r, ivec3 b, float radius) {
+    vec3 face = vec3(b) + mix(vec3(-radius), vec3(radius + 1.0), r.side);
     vec3 t = (face - r.b0) * r.inv;
     float exit_k = min(min(t.x, t.y), t.z);
     // Capped where float32 still counts samples exactly (a huge exit along a near-parallel
@@ -67,7 +67,7 @@ uint skip_to(uint i, SkipRay r) {
     ivec3 b = skip_block(i, r);
     uint d = skip_entry(b);
     if (d == 0u) return i;
-    return box_exit(i, r, b, float(d - 1u), float(d - 1u));
+    return box_exit(i, r, b, float(d - 1u));
 }
 
 // The first sample index >= i that may be occupied, or n or more when the ray leaves through
@@ -99,7 +99,7 @@ uint skip_extremum(uint i, SkipRay r, float d) {
 #else
     if (e > d) return i;
 #endif
-    return box_exit(i, r, b, 0.0, 0.0);
+    return box_exit(i, r, b, 0.0);
 }
 #endif
 #endif
