@@ -63,6 +63,50 @@ fn post_lit_perspective_rotated() {
     });
 }
 
+/// Eq 3.9's specular power both ways: a whole exponent compiled into the pipelines
+/// (exponentiation by squaring, glsl/lib/lighting.glsl `specular_power`) and a fractional one
+/// through pow with the uniform, against the reference's powf, with a strong specular term.
+/// The renderer says which way it took.
+#[test]
+fn specular_power_whole_and_fractional() {
+    with_gpu(|ctx, sh| {
+        for (m, whole) in [(24.0, 24), (7.0, 7), (1024.0, 1024), (1.0, 1), (20.5, 0)] {
+            let mut s = scene(DatasetDesc::synthetic(DatasetKind::Hydrogen, 48), Classification::Post, "hydrogen");
+            s.light.specular = 0.9;
+            s.light.shininess = m;
+            let prep = Prepared::new(&s).unwrap();
+            let r = voltex::render::Renderer::new(ctx, sh, &s, &prep).unwrap();
+            assert_eq!(r.shared().shininess_whole(), whole, "shininess {m}");
+            r.destroy(ctx);
+            eprint!("shininess {m}: ");
+            check_against_reference(ctx, sh, &s, POST, 0.2);
+        }
+    });
+}
+
+/// A renderer whose pipelines hold a whole exponent refuses a frame at another one (the image
+/// would be wrong) and says what to do; one built for a fractional exponent takes any.
+#[test]
+fn a_compiled_specular_exponent_refuses_another() {
+    with_gpu(|ctx, sh| {
+        let mut s = scene(DatasetDesc::synthetic(DatasetKind::Bucky, 32), Classification::Post, "bucky");
+        s.viewport = Viewport { width: 32, height: 32 };
+        let prep = Prepared::new(&s).unwrap();
+        let mut r = voltex::render::Renderer::new(ctx, sh, &s, &prep).unwrap();
+        r.render(ctx, &s).unwrap();
+        s.light.shininess = 30.0;
+        let Err(e) = r.render(ctx, &s) else { panic!("a frame at another compiled exponent must be refused") };
+        let e = e.to_string();
+        assert!(e.contains("light.shininess") && e.contains("build a new renderer"), "{e}");
+        r.destroy(ctx);
+        s.light.shininess = 20.5;
+        let mut r = voltex::render::Renderer::new(ctx, sh, &s, &prep).unwrap();
+        s.light.shininess = 30.0;
+        r.render(ctx, &s).unwrap();
+        r.destroy(ctx);
+    });
+}
+
 #[test]
 fn iso_orthographic_rotated() {
     with_gpu(|ctx, sh| {

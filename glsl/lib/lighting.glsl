@@ -7,11 +7,34 @@ vec3 half_vector(vec3 l, vec3 v) {
     return dot(hs, hs) > 1e-24 ? normalize(hs) : vec3(0.0);
 }
 
+// Fragment specialisation constant 1 (src/render/pipeline.rs): the specular exponent m of
+// Eq 3.9 where the renderer compiles it in (a whole number, 1..=1024), else 0 and m is the
+// uniform P.shininess.
+layout(constant_id = 1) const uint SHININESS_WHOLE = 0u;
+
+// (N.H)^m of Eq 3.9 for nh in [0, 1]. On llvmpipe pow is exp2(m log2 x), two polynomial
+// approximations at every lit sample (the plain lit march took 0.85-0.94x the time without
+// them; assets/evidence/where-the-time-goes.md, section 12). A whole m known when the
+// pipeline is built is exponentiation by squaring, written out bit by bit: every condition
+// is a constant once specialised, so only the multiplications m needs remain (five for
+// m = 24), whatever the driver unrolls.
+#define SPECULAR_BIT(k) \
+    if ((SHININESS_WHOLE & (1u << (k))) != 0u) r *= b; \
+    b *= b;
+float specular_power(float nh) {
+    if (SHININESS_WHOLE == 0u) return nh > 0.0 ? pow(nh, P.shininess) : 0.0;
+    float r = 1.0;
+    float b = nh;
+    SPECULAR_BIT(0) SPECULAR_BIT(1) SPECULAR_BIT(2) SPECULAR_BIT(3) SPECULAR_BIT(4) SPECULAR_BIT(5)
+    SPECULAR_BIT(6) SPECULAR_BIT(7) SPECULAR_BIT(8) SPECULAR_BIT(9) SPECULAR_BIT(10)
+    return r;
+}
+
 // (N.L, specular term) for normal n, light l and half vector h.
 vec2 blinn_phong_terms_h(vec3 n, vec3 l, vec3 h) {
     float nl = max(dot(n, l), 0.0);
     float nh = max(dot(n, h), 0.0);
-    return vec2(nl, nh > 0.0 ? P.specular * pow(nh, P.shininess) : 0.0);
+    return vec2(nl, P.specular * specular_power(nh));
 }
 
 // (N.L, specular term) for normal n, light l, view v.

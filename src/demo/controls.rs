@@ -6,6 +6,7 @@
 
 use crate::classify::iso::IsoSurface;
 use crate::classify::tf::PRESETS;
+use crate::render::shared::shininess_whole;
 use crate::scene::camera::Projection;
 use crate::scene::{effects, Classification, EffectSpec, Leaping, Scene, Technique};
 
@@ -229,11 +230,17 @@ pub fn zoom(scene: &mut Scene, notches: f64) {
 
 /// Whether going from `old` to `new` needs a new renderer (tables, shader variants or
 /// resources differ), or only new uniforms (camera, light and the scene time, which moves
-/// the effects' keys: keys never name what needs a new renderer).
+/// the effects' keys: keys never name what needs a new renderer). A whole specular exponent
+/// is compiled into the pipelines (`render::shared::shininess_whole`), so a change of it
+/// needs a new renderer unless both are fractional.
 pub fn needs_rebuild(old: &Scene, new: &Scene) -> bool {
     let mut a = old.clone();
     a.camera = new.camera.clone();
     a.light = new.light.clone();
+    let (from, to) = (old.light.shininess, new.light.shininess);
+    if from != to && (shininess_whole(from) != 0 || shininess_whole(to) != 0) {
+        return true;
+    }
     a.time = new.time;
     uniform_params_of(&mut a, new);
     a != *new
@@ -410,6 +417,17 @@ mod tests {
         assert!(!needs_rebuild(&s, &o));
         let later = Scene { time: 2.5, ..s.clone() };
         assert!(!needs_rebuild(&s, &later), "the scene time is a uniform");
+        // A whole specular exponent is compiled into the pipelines; fractional ones stay a
+        // uniform.
+        let with = |m: f64| {
+            let mut n = s.clone();
+            n.light.shininess = m;
+            n
+        };
+        assert!(needs_rebuild(&with(24.0), &with(30.0)));
+        assert!(needs_rebuild(&with(20.5), &with(24.0)));
+        assert!(needs_rebuild(&with(24.0), &with(20.5)));
+        assert!(!needs_rebuild(&with(20.5), &with(21.25)));
         for k in ["Space", "k"] {
             assert_eq!(key(&s, &s, k), Outcome::Command(Command::PlayPause));
         }

@@ -368,7 +368,7 @@ impl IomRenderer {
         let v = variants(scene);
         let culling = culls(scene);
         let layouts = [shared.set_layout, *set_layout];
-        let opacity_identity = shared.opacity_identity();
+        let (opacity_identity, shininess_whole) = (shared.opacity_identity(), shared.shininess_whole());
         let desc = |cull, format, depth| PipelineDesc {
             cull,
             blend: None,
@@ -377,6 +377,7 @@ impl IomRenderer {
             format,
             depth,
             opacity_identity,
+            shininess_whole,
         };
         let descs = [
             // Pass 1: front faces (back faces culled) -> entry points.

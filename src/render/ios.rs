@@ -99,6 +99,7 @@ impl IosRenderer {
             format: TARGET_FORMAT,
             depth: None,
             opacity_identity: shared.opacity_identity(),
+            shininess_whole: shared.shininess_whole(),
         };
         let pass = SinglePass::new(ctx, shaders, scene, shared, &mut resources, "ios target", &variants, &desc)?;
         Ok(Self { variants, pass, resources })

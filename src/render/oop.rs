@@ -266,6 +266,7 @@ impl MipSlices {
             format,
             depth: None,
             opacity_identity: shared.opacity_identity(),
+            shininess_whole: shared.shininess_whole(),
         };
         let (layout, pipeline) = super::pipeline::pipeline_for(ctx, shaders, slices, shared.set_layout, &desc)?;
         Ok(Self {
@@ -330,6 +331,7 @@ impl OopRenderer {
             format,
             depth: None,
             opacity_identity: shared.opacity_identity(),
+            shininess_whole: shared.shininess_whole(),
         };
         let all = all_variants(scene);
         let (pass, mip) = match resolve_variants(scene) {

@@ -22,6 +22,9 @@ pub struct PipelineDesc {
     /// Fragment specialisation constant 0 (glsl/lib/opacity.glsl): the step equals the
     /// reference step, so opacity correction (Eq 2.20) is the identity and is compiled out.
     pub opacity_identity: bool,
+    /// Fragment specialisation constant 1 (glsl/lib/lighting.glsl): the specular exponent
+    /// where it is compiled in (`Shared::shininess_whole`), 0 where it stays a uniform.
+    pub shininess_whole: u32,
 }
 
 /// A graphics pipeline for dynamic rendering into one colour attachment, viewport and
@@ -36,8 +39,11 @@ pub unsafe fn build_pipeline(
     fs: vk::ShaderModule,
     desc: &PipelineDesc,
 ) -> Result<vk::Pipeline, VkError> {
-    let constants = [desc.opacity_identity as u32];
-    let entries = [vk::SpecializationMapEntry { constant_id: 0, offset: 0, size: 4 }];
+    let constants = [desc.opacity_identity as u32, desc.shininess_whole];
+    let entries = [
+        vk::SpecializationMapEntry { constant_id: 0, offset: 0, size: 4 },
+        vk::SpecializationMapEntry { constant_id: 1, offset: 4, size: 4 },
+    ];
     let spec = vk::SpecializationInfo::default().map_entries(&entries).data(bytes_of_u32(&constants));
     let stages = [
         vk::PipelineShaderStageCreateInfo::default().stage(vk::ShaderStageFlags::VERTEX).module(vs).name(c"main"),

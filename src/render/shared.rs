@@ -277,6 +277,8 @@ pub struct Shared {
     effect_ubo: Option<Buffer>,
     /// The opacity-correction ratio the tables were built for.
     table_ratio: f64,
+    /// `shininess_whole` of the scene built for.
+    shininess_whole: u32,
     box_half: [f64; 3],
     reference_step: f64,
     /// Leaping: safety margin, one voxel (world units), rule (0: Eq 3.3, 1: Eq 3.4).
@@ -288,6 +290,18 @@ pub struct Shared {
     pub sample_counts: Option<Buffer>,
     /// What was created, in order.
     pub resources: Vec<Resource>,
+}
+
+/// The specular exponent compiled into the pipelines (fragment specialisation constant 1,
+/// glsl/lib/lighting.glsl): `shininess` where it is a whole number in 1..=1024, which
+/// exponentiation by squaring evaluates in a few multiplications where pow costs two
+/// polynomial approximations a sample on llvmpipe; 0 otherwise (pow with the uniform).
+pub fn shininess_whole(shininess: f64) -> u32 {
+    if shininess.fract() == 0.0 && (1.0..=1024.0).contains(&shininess) {
+        shininess as u32
+    } else {
+        0
+    }
 }
 
 impl Shared {
@@ -574,6 +588,7 @@ impl Shared {
             ubo: ubo.into_inner(),
             effect_ubo: effect_ubo.into_inner(),
             table_ratio: scene.step() / prep.field.reference_step(),
+            shininess_whole: shininess_whole(scene.light.shininess),
             box_half: e.map(|v| v * 0.5),
             reference_step: prep.field.reference_step(),
             resources,
@@ -583,6 +598,12 @@ impl Shared {
     /// Whether the step is the reference step, so that Eq 2.20 is the identity.
     pub fn opacity_identity(&self) -> bool {
         (self.table_ratio - 1.0).abs() < 1e-9
+    }
+
+    /// The specular exponent the pipelines compile in (glsl/lib/lighting.glsl
+    /// `specular_power`), or 0 where they read it as a uniform.
+    pub fn shininess_whole(&self) -> u32 {
+        self.shininess_whole
     }
 
     pub fn box_half(&self) -> [f64; 3] {
@@ -619,8 +640,15 @@ impl Shared {
         Ok(())
     }
 
-    /// Write this frame's parameters. Refuses a step ratio the tables were not built for.
+    /// Write this frame's parameters. Refuses a step ratio the tables were not built for, and
+    /// a specular exponent other than the one compiled into the pipelines.
     pub fn update(&mut self, scene: &Scene) -> Result<(), VkError> {
+        if self.shininess_whole != 0 && scene.light.shininess != self.shininess_whole as f64 {
+            return Err(VkError::Setup(format!(
+                "light.shininess changed from the scene the pipelines were built for ({} -> {}): build a new renderer",
+                self.shininess_whole, scene.light.shininess
+            )));
+        }
         let ratio = scene.step() / self.reference_step;
         if !self.tables.is_empty() && (ratio - self.table_ratio).abs() > 1e-12 * ratio {
             return Err(VkError::Setup(format!(
