@@ -13,11 +13,11 @@ vec3 half_vector(vec3 l, vec3 v) {
 layout(constant_id = 1) const uint SHININESS_WHOLE = 0u;
 
 // (N.H)^m of Eq 3.9 for nh in [0, 1]. On llvmpipe pow is exp2(m log2 x), two polynomial
-// approximations at every lit sample (the plain lit march took 0.85-0.94x the time without
-// them; assets/evidence/where-the-time-goes.md, section 12). A whole m known when the
-// pipeline is built is exponentiation by squaring, written out bit by bit: every condition
-// is a constant once specialised, so only the multiplications m needs remain (five for
-// m = 24), whatever the driver unrolls.
+// approximations at every lit sample: without them the plain lit march took 0.88x the time,
+// the lit rows with ERT and skipping 0.90-0.96x (assets/evidence/where-the-time-goes.md,
+// section 12). A whole m known when the pipeline is built is exponentiation by squaring,
+// written out bit by bit: every condition is a constant once specialised, so only the
+// multiplications m needs remain (five for m = 24), whatever the driver unrolls.
 #define SPECULAR_BIT(k) \
     if ((SHININESS_WHOLE & (1u << (k))) != 0u) r *= b; \
     b *= b;
