@@ -216,7 +216,8 @@ fn help_lists_the_controls() {
 /// A scripted session with the panel (issue #22): the panel opens, a TF point is moved (the
 /// TF's tables re-uploaded in place, no new renderer), the technique and an effect
 /// parameter change through the panel's own calls, the view is dragged (interactive quality,
-/// then full quality once released), the scene is saved and the panel hidden; validation on,
+/// then full quality once released), the specular exponent changes (a new renderer, the
+/// prepared volume kept), the scene is saved and the panel hidden; validation on,
 /// 0 errors. The saved scene (with its edited TF beside it) renders with `voltex render` to
 /// the same image as the demo's last, full-quality frame, and the edited TF is in it: the
 /// same scene with the preset TF renders differently.
@@ -237,6 +238,7 @@ fn a_scripted_panel_session_saves_a_scene_voltex_render_reproduces() {
         "12:drag=40/0",
         "13:s",
         "14:release",
+        "16:set=light.shininess/30",
         "17:save-scene",
         "18:g",
     ]
@@ -255,13 +257,15 @@ fn a_scripted_panel_session_saves_a_scene_voltex_render_reproduces() {
         "technique oop",
         "effect depth-cue",
         "depth-cue.strength 0/strength/0.25",
+        "light.shininess 30",
         "panel hidden",
     ] {
         assert!(text.contains(what), "the demo never said `{what}`:\n{text}");
     }
     // The TF edit re-uploaded the tables: 1 TF update in place, and the rebuilds are the
-    // technique and the effect (its parameter is a uniform: no rebuild).
-    assert!(text.contains("2 renderer rebuilds, 1 TF updates in place"), "{text}");
+    // technique, the effect (its parameter is a uniform: no rebuild) and the specular
+    // exponent (a whole one is compiled into the pipelines).
+    assert!(text.contains("3 renderer rebuilds, 1 TF updates in place"), "{text}");
     // The drag switched to an interactive level (a 1 ms budget: the coarsest) and back.
     assert!(text.contains("quality: interactive level"), "{text}");
     let back = text.find("quality: full").expect("back to full quality after the release");

@@ -389,26 +389,36 @@ impl App {
         Ok(())
     }
 
-    /// A new renderer for `scene`; the old one is kept when this fails.
+    /// A new renderer for `scene`; the old one is kept when this fails. Where only the light
+    /// changed (a whole specular exponent is compiled into the pipelines), the prepared
+    /// volume and tables are kept: nothing on the CPU depends on the light.
     fn rebuild(&mut self, scene: &Scene) -> Result<()> {
         self.settle()?;
+        let light_only = Scene { light: scene.light.clone(), ..self.scene.clone() } == *scene;
         let gpu = self.gpu.as_mut().ok_or(DemoError::NoGpu)?;
-        let mut prep =
-            if scene.dataset == self.scene.dataset { gpu.prep.rederive(scene)? } else { Prepared::new(scene)? };
-        if self.tf_edited {
-            prep.with_tf(scene, self.tf.to_tf())?;
-        }
-        let renderer = Renderer::new(&gpu.ctx, &gpu.shaders, scene, &prep)?;
+        let prep = if light_only {
+            None
+        } else {
+            let mut prep =
+                if scene.dataset == self.scene.dataset { gpu.prep.rederive(scene)? } else { Prepared::new(scene)? };
+            if self.tf_edited {
+                prep.with_tf(scene, self.tf.to_tf())?;
+            }
+            Some(prep)
+        };
+        let renderer = Renderer::new(&gpu.ctx, &gpu.shaders, scene, prep.as_ref().unwrap_or(&gpu.prep))?;
         if let Some(old) = gpu.renderer.replace(renderer) {
             // Waits for its pending frame, whose numbers are dropped with the old settings.
             old.destroy(&gpu.ctx);
         }
         gpu.drop_reduced();
         self.budget.forget();
-        if scene.dataset != self.scene.dataset {
-            self.ui.histogram = tf_edit::log_histogram(&prep.field.values, 128);
+        if let Some(prep) = prep {
+            if scene.dataset != self.scene.dataset {
+                self.ui.histogram = tf_edit::log_histogram(&prep.field.values, 128);
+            }
+            gpu.prep = prep;
         }
-        gpu.prep = prep;
         self.report.rebuilds += 1;
         Ok(())
     }
