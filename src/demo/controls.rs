@@ -6,7 +6,7 @@
 
 use crate::classify::iso::IsoSurface;
 use crate::classify::tf::PRESETS;
-use crate::render::shared::shininess_whole;
+use crate::render::shared::shininess_needs_new_pipelines;
 use crate::scene::camera::Projection;
 use crate::scene::{effects, Classification, EffectSpec, Leaping, Scene, Technique};
 
@@ -230,17 +230,15 @@ pub fn zoom(scene: &mut Scene, notches: f64) {
 
 /// Whether going from `old` to `new` needs a new renderer (tables, shader variants or
 /// resources differ), or only new uniforms (camera, light and the scene time, which moves
-/// the effects' keys: keys never name what needs a new renderer). A whole specular exponent
-/// is compiled into the pipelines (`render::shared::shininess_whole`), so a change of it
-/// needs a new renderer unless both are fractional.
+/// the effects' keys: keys never name what needs a new renderer), except a specular exponent
+/// the renderer compiles into its pipelines (`render::shared::shininess_needs_new_pipelines`).
 pub fn needs_rebuild(old: &Scene, new: &Scene) -> bool {
+    if shininess_needs_new_pipelines(old.light.shininess, new.light.shininess) {
+        return true;
+    }
     let mut a = old.clone();
     a.camera = new.camera.clone();
     a.light = new.light.clone();
-    let (from, to) = (old.light.shininess, new.light.shininess);
-    if from != to && (shininess_whole(from) != 0 || shininess_whole(to) != 0) {
-        return true;
-    }
     a.time = new.time;
     uniform_params_of(&mut a, new);
     a != *new

@@ -304,6 +304,13 @@ pub fn shininess_whole(shininess: f64) -> u32 {
     }
 }
 
+/// Whether a change of the specular exponent from `from` to `to` wants pipelines of its own:
+/// yes unless both are fractional (a renderer with a compiled exponent refuses another one,
+/// and one with pow takes a whole exponent only at pow's cost).
+pub fn shininess_needs_new_pipelines(from: f64, to: f64) -> bool {
+    from != to && (shininess_whole(from) != 0 || shininess_whole(to) != 0)
+}
+
 impl Shared {
     pub fn new(
         ctx: &Context,
