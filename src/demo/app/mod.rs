@@ -22,6 +22,10 @@
 //! `budget.rs` to fit `--interactive-ms`, with a second renderer built for that level and
 //! blitted scaled; when the input stops, the full-quality renderer presents again.
 
+mod frame;
+mod save;
+mod script;
+
 use super::budget::{self, Budget, LEVELS};
 use super::clock::Clock;
 use super::controls::{self, Command, Outcome};
@@ -37,7 +41,7 @@ use crate::vk::{
     Context, ContextOptions, DeviceChoice, Presented, Presenter, ShaderCompiler, Sources, Validation, VkError,
 };
 use raw_window_handle::{HasDisplayHandle, HasWindowHandle};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 use winit::application::ApplicationHandler;
@@ -639,139 +643,6 @@ impl App {
         }
     }
 
-    fn scene_path(&self) -> PathBuf {
-        self.opts.save_scene.clone().unwrap_or_else(|| PathBuf::from("voltex-demo-scene.toml"))
-    }
-
-    /// Write the edited TF beside the scene file: `NAME.tf` for `NAME.toml`.
-    fn save_tf(&mut self) -> Result<PathBuf> {
-        let path = self.scene_path().with_extension("tf");
-        std::fs::write(&path, self.tf.to_text()).map_err(|source| DemoError::Save { path: path.clone(), source })?;
-        Ok(path)
-    }
-
-    /// The scene as `voltex render` must read it to reproduce what is presented: the edited
-    /// TF written beside the scene file (when `write_tf`) and named by its full path, and the
-    /// dataset and TF files as full paths (the saved file may sit in another folder).
-    fn saved_form(&mut self, write_tf: bool) -> Result<Scene> {
-        let mut s = self.scene.clone();
-        let full = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
-        if self.tf_edited && write_tf {
-            let tf = self.save_tf()?;
-            s.tf = full(&tf).to_string_lossy().into_owned();
-        } else if !crate::classify::tf::PRESETS.iter().any(|(n, _)| *n == s.tf) {
-            s.tf = full(Path::new(&s.tf)).to_string_lossy().into_owned();
-        }
-        if let Some(p) = &s.dataset.path {
-            s.dataset.path = Some(full(p));
-        }
-        Ok(s)
-    }
-
-    fn save(&mut self) -> Result<PathBuf> {
-        let scene = self.saved_form(true)?;
-        let path = self.scene_path();
-        let text = format!(
-            "# saved by voltex-demo: `voltex render {}` reproduces it\n{}",
-            path.display(),
-            file::to_toml(&scene)
-        );
-        std::fs::write(&path, text).map_err(|source| DemoError::Save { path: path.clone(), source })?;
-        self.report.saved_scenes.push(path.clone());
-        Ok(path)
-    }
-
-    /// A scripted action of `--keys` (`controls::VERBS`): the same calls the panel and the
-    /// mouse make.
-    fn scripted(&mut self, event_loop: &ActiveEventLoop, token: &str) {
-        let (verb, args) = token.split_once('=').unwrap_or((token, ""));
-        let a: Vec<&str> = args.split('/').collect();
-        let num = |i: usize| a.get(i).and_then(|v| v.parse::<f64>().ok()).filter(|v| v.is_finite());
-        let idx = |i: usize| a.get(i).and_then(|v| v.parse::<usize>().ok());
-        let bad = || println!("--keys: `{token}` does not apply here");
-        match verb {
-            "set" => match (a.first(), a.get(1)) {
-                (Some(k), Some(v)) => match super::choices::set_by_name(&self.scene, k, v) {
-                    Some(s) => {
-                        let switching = super::choices::find(k).is_some_and(|c| c.switching);
-                        self.action(event_loop, Action::Scene(Box::new(s), format!("{k} {v}"), switching));
-                    }
-                    None => bad(),
-                },
-                _ => bad(),
-            },
-            "param" => {
-                let (Some(i), Some(name)) = (idx(0), a.get(1)) else { return bad() };
-                let Some(spec) = self.scene.effects.get(i) else { return bad() };
-                let value = match a.len() {
-                    3 => num(2).map(toml::Value::Float),
-                    5 => match (num(2), num(3), num(4)) {
-                        (Some(r), Some(g), Some(b)) => Some(toml::Value::Array(vec![r.into(), g.into(), b.into()])),
-                        _ => None,
-                    },
-                    _ => None,
-                };
-                let Some(value) = value else { return bad() };
-                let mut s = self.scene.clone();
-                let what = format!("{}.{name} {args}", spec.kind);
-                s.effects[i].params.insert(name.to_string(), value);
-                self.action(event_loop, Action::Scene(Box::new(s), what, false));
-            }
-            "tf-add" | "tf-move" | "tf-del" => {
-                let mut t = self.tf.clone();
-                let ok = match verb {
-                    "tf-add" => num(0).zip(num(1)).map(|(s, al)| t.add(s, al)).is_some(),
-                    "tf-move" => match (idx(0), num(1), num(2)) {
-                        (Some(i), Some(s), Some(al)) => t.move_point(i, s, al).is_some(),
-                        _ => false,
-                    },
-                    _ => idx(0).is_some_and(|i| t.remove(i)),
-                };
-                if ok {
-                    println!("[frame {}] {token}", self.report.frames);
-                    self.action(event_loop, Action::Tf(t, false));
-                } else {
-                    bad()
-                }
-            }
-            "preset" => self.action(event_loop, Action::Preset(args.to_string())),
-            "drag" => match (num(0), num(1)) {
-                (Some(dx), Some(dy)) => {
-                    controls::orbit(&mut self.scene, dx, dy);
-                    self.scripted_hold = true;
-                }
-                _ => bad(),
-            },
-            "release" => {
-                self.scripted_hold = false;
-                self.released = Some(Instant::now());
-            }
-            "ui-mouse" => {
-                let (Some(x), Some(y), Some(what)) = (num(0), num(1), a.get(2)) else { return bad() };
-                let pos = egui::pos2(x as f32, y as f32);
-                let button = |pressed| egui::Event::PointerButton {
-                    pos,
-                    button: egui::PointerButton::Primary,
-                    pressed,
-                    modifiers: egui::Modifiers::default(),
-                };
-                let events = match *what {
-                    "move" => vec![egui::Event::PointerMoved(pos)],
-                    "press" => vec![egui::Event::PointerMoved(pos), button(true)],
-                    "release" => vec![egui::Event::PointerMoved(pos), button(false)],
-                    _ => return bad(),
-                };
-                match self.ui.input.as_mut() {
-                    Some(state) if self.ui.open => state.egui_input_mut().events.extend(events),
-                    _ => println!("--keys: `{token}`: the panel is not shown"),
-                }
-            }
-            "save-scene" => self.action(event_loop, Action::SaveScene),
-            "save-tf" => self.action(event_loop, Action::SaveTf),
-            _ => bad(),
-        }
-    }
-
     fn settings(&self) -> String {
         let s = &self.scene;
         let effects: Vec<&str> = s.effects.iter().map(|e| e.kind.as_str()).collect();
@@ -841,169 +712,6 @@ impl App {
         let mut actions = Vec::new();
         let out = self.ui.egui.run_ui(raw, |ui| actions = panel.ui(ui.ctx(), &view));
         Some((out, actions))
-    }
-
-    fn draw(&mut self, event_loop: &ActiveEventLoop) -> Result<()> {
-        // The clock first, then the keys of this frame: a scripted pause at frame n stops the
-        // time that frame n renders.
-        let now = Instant::now();
-        let elapsed = self.last_frame.map(|l| (now - l).as_secs_f64()).unwrap_or(0.0);
-        self.last_frame = Some(now);
-        if crate::scene::effects::animated(&self.scene) {
-            self.clock.advance(elapsed);
-            self.scene.time = self.clock.time;
-        }
-        let due: Vec<String> =
-            self.opts.keys.iter().filter(|(f, _)| *f == self.report.frames).map(|(_, k)| k.clone()).collect();
-        for k in due {
-            println!("[frame {}] key {k}", self.report.frames);
-            if controls::KEYS.contains(&k.as_str()) {
-                self.key(event_loop, &k);
-            } else {
-                self.scripted(event_loop, &k);
-            }
-        }
-        let last = self.opts.frames.is_some_and(|n| self.report.frames + 1 >= n);
-        let shot = match (&self.pending_shot, last, &self.opts.screenshot) {
-            (Some(p), _, _) => Some(p.clone()),
-            (None, true, Some(p)) => Some(p.clone()),
-            _ => None,
-        };
-        // The panel before the frame: what it asks for applies to this frame's scene.
-        let canvas_before = self.ui.panel.tf_canvas;
-        let mut panel = self.run_panel();
-        if let Some(r) = self.ui.panel.tf_canvas.filter(|r| Some(*r) != canvas_before) {
-            // Where a script aims `ui-mouse` at the TF editor (egui sizes a window over its
-            // first frames: the last line holds).
-            println!(
-                "[frame {}] panel: TF editor canvas at {:.0},{:.0} to {:.0},{:.0} (points)",
-                self.report.frames, r.min.x, r.min.y, r.max.x, r.max.y
-            );
-        }
-        if let Some((out, actions)) = panel.as_mut() {
-            if let (Some(state), Some(w)) = (self.ui.input.as_mut(), self.window.as_ref()) {
-                state.handle_platform_output(w, std::mem::take(&mut out.platform_output));
-            }
-            for a in std::mem::take(actions) {
-                self.action(event_loop, a);
-            }
-        }
-        // Interactive frames are never at full quality (level 0), even when it fits.
-        let level = if self.interacting() { self.budget.level().max(1) } else { 0 };
-        if level != self.presented_level {
-            let s = self.reduced_scene(level);
-            if level == 0 {
-                println!(
-                    "[frame {}] quality: full ({}x{}, {} samples)",
-                    self.report.frames,
-                    s.width(),
-                    s.height(),
-                    s.samples
-                );
-            } else {
-                println!(
-                    "[frame {}] quality: interactive level {level} ({}x{}, {} samples, budget {} ms)",
-                    self.report.frames,
-                    s.width(),
-                    s.height(),
-                    s.samples,
-                    self.budget.target_ms
-                );
-            }
-        }
-        let reduced = (level > 0).then(|| self.reduced_scene(level));
-        let frame_scene = reduced.clone().unwrap_or_else(|| self.scene.clone());
-        {
-            let gpu = self.gpu.as_mut().ok_or(DemoError::NoGpu)?;
-            if let Some(p) = gpu.presenter.as_ref() {
-                p.wait(&gpu.ctx)?;
-            }
-        }
-        self.settle()?;
-        let gpu = self.gpu.as_mut().ok_or(DemoError::NoGpu)?;
-        if level > 0 && !gpu.reduced.iter().any(|r| r.level == level) {
-            let renderer = Renderer::new(&gpu.ctx, &gpu.shaders, &frame_scene, &gpu.prep)?;
-            gpu.reduced.push(Reduced { level, renderer, warm: false });
-        }
-        let renderer = match level {
-            0 => gpu.renderer.as_mut(),
-            l => gpu.reduced.iter_mut().find(|r| r.level == l).map(|r| &mut r.renderer),
-        };
-        let (Some(renderer), Some(presenter)) = (renderer, gpu.presenter.as_mut()) else {
-            if let Some((mut out, _)) = panel {
-                out.textures_delta.clear();
-            }
-            return Ok(());
-        };
-        renderer.submit(&gpu.ctx, &frame_scene)?;
-        self.in_flight = true;
-        self.flight_level = level;
-        let (target, layout) = renderer.output();
-        let bg = self.scene.background.map(|c| c as f32);
-        let presented = match (panel, gpu.overlay.as_mut()) {
-            (Some((mut out, _)), Some(overlay)) => {
-                let ppp = out.pixels_per_point;
-                let prims = self.ui.egui.tessellate(std::mem::take(&mut out.shapes), ppp);
-                overlay.upload(&gpu.ctx, &mut out.textures_delta)?;
-                let mut record = |cmd, extent| overlay.record(cmd, extent, ppp, &prims);
-                presenter.present(&gpu.ctx, target, layout, bg, shot.is_some(), Some(&mut record))?
-            }
-            (panel, _) => {
-                if let Some((mut out, _)) = panel {
-                    out.textures_delta.clear();
-                }
-                presenter.present(&gpu.ctx, target, layout, bg, shot.is_some(), None)?
-            }
-        };
-        match presented {
-            Presented::Skipped => return Ok(()),
-            Presented::Shown { capture } => {
-                if let (Some(path), Some((w, h, rgba))) = (shot, capture) {
-                    let rgb: Vec<u8> = rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect();
-                    if let Err(source) = image::save_buffer(&path, &rgb, w, h, image::ExtendedColorType::Rgb8) {
-                        return Err(DemoError::Screenshot { path, source });
-                    }
-                    println!(
-                        "screenshot: {} ({w}x{h}, read back from the swapchain image, {})",
-                        path.display(),
-                        if level == 0 { "full quality".to_string() } else { format!("interactive level {level}") }
-                    );
-                    self.report.screenshots.push(path);
-                    self.pending_shot = None;
-                }
-            }
-        }
-        if level > 0 {
-            self.report.interactive_frames += 1;
-            if let Some(t) = self.last_interactive {
-                self.report.interactive_intervals.push(t.elapsed().as_secs_f64() * 1e3);
-            }
-            self.last_interactive = Some(Instant::now());
-        } else {
-            self.last_interactive = None;
-            if self.presented_level > 0 {
-                if let Some(t) = self.released.take() {
-                    println!(
-                        "[frame {}] full quality submitted and presented {:.0} ms after the input stopped",
-                        self.report.frames,
-                        t.elapsed().as_secs_f64() * 1e3
-                    );
-                }
-            }
-        }
-        self.presented_level = level;
-        self.report.frames += 1;
-        if let Some(w) = &self.window {
-            w.set_title(&format!("voltex-demo | {} | {}", self.settings(), self.stats.summary()));
-        }
-        if self.last_print.elapsed() >= self.opts.print_every || last {
-            self.last_print = Instant::now();
-            println!("[frame {}] {} | {}", self.report.frames, self.settings(), self.stats.summary());
-        }
-        if last {
-            event_loop.exit();
-        }
-        Ok(())
     }
 }
 
