@@ -159,8 +159,10 @@ fn sample_counts_agree_with_the_reference() {
 #[test]
 fn skipping_sample_counts_agree_with_the_reference() {
     with_gpu(|ctx, sh| {
-        let cases: [(&str, Vec<&str>); 6] = [
+        let cases: [(&str, Vec<&str>); 8] = [
             (SPIKY, vec![]),
+            (SPIKY, vec!["classification=mip"]),
+            (SPIKY, vec!["classification=minip", "camera.yaw=75"]),
             (SPIKY, vec!["classification=iso", "iso=0.5"]),
             (SPIKY, vec!["classification=pre", "accel.ert=1"]),
             (STEPS, vec!["classification=multi-iso", "isos=[{value = 0.33333333333333331, front = [1, 1, 1]}]"]),

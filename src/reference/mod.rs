@@ -68,7 +68,8 @@ struct Setup<'a> {
 
 /// TF skipping's empty boxes as the IOS ray caster reads them (glsl/lib/skip.glsl): each
 /// block's Chebyshev distance, in blocks, to the nearest occupied one, on a grid of `grid`
-/// blocks of `edge` voxels a side, x fastest.
+/// blocks of `edge` voxels a side, x fastest. For MIP and MinIP the entries are each block's
+/// maximum + margin (minimum - margin) as float bits (`skip_extremum`).
 #[derive(Clone, Copy, Debug)]
 pub struct SkipBoxes<'a> {
     pub dist: &'a [u32],
@@ -322,6 +323,36 @@ impl Setup<'_> {
         self.solid_sample(pf + (pb - pf) * w, ff.s + (fb.s - ff.s) * w, g, v)
     }
 
+    /// Twin of lib/skip.glsl skip_ray and skip_block: the ray in the map's block units (sample
+    /// i at b0 + i db) and the block of sample i, clamped to the grid, with its map entry.
+    fn skip_block(&self, b: SkipBoxes, i: usize, tc0: DVec3, dtc: DVec3) -> (DVec3, DVec3, [u32; 3], u32) {
+        let [nx, ny, nz] = self.field.dims;
+        let scale = DVec3::new(nx as f64, ny as f64, nz as f64) / b.edge;
+        let (b0, db) = (tc0 * scale, dtc * scale);
+        let g = b.grid;
+        let u = b0 + db * i as f64;
+        let blk = [0, 1, 2].map(|a| (u[a].floor().max(0.0) as u32).min(g[a] - 1));
+        (b0, db, blk, b.dist[(blk[0] + g[0] * (blk[1] + g[1] * blk[2])) as usize])
+    }
+
+    /// Twin of lib/skip.glsl box_exit: the first sample index after i that may lie outside the
+    /// box of blocks blk - radius .. blk + radius, where the ray leaves it through the face it
+    /// runs toward, rounded to the sample grid and never past it.
+    fn box_exit(i: usize, b0: DVec3, db: DVec3, blk: [u32; 3], radius: f64) -> usize {
+        let mut exit = f64::INFINITY;
+        for a in 0..3 {
+            // Along an axis the ray runs parallel to, the shader's reciprocal step is 1e30 and
+            // its side the upper face.
+            let parallel = db[a].abs() < 1e-20;
+            let up = parallel || db[a] >= 0.0;
+            let face = if up { blk[a] as f64 + radius + 1.0 } else { blk[a] as f64 - radius };
+            let inv = if parallel { 1e30 } else { 1.0 / db[a] };
+            exit = exit.min((face - b0[a]) * inv);
+        }
+        // Capped where float32 still counts samples exactly, as the shader's int conversion needs.
+        (exit - 0.01).ceil().min(16_777_216.0).max((i + 1) as f64) as usize
+    }
+
     /// Twin of lib/skip.glsl skip_to: the first sample index >= i that may lie outside the
     /// empty box around sample i (i itself where its block is occupied, or without a skip
     /// model); tc0 and dtc are the ray's first sample and step in texture coordinates. As in
@@ -329,28 +360,25 @@ impl Setup<'_> {
     /// through the face it runs toward (`box_exit`).
     fn skip_to(&self, i: usize, tc0: DVec3, dtc: DVec3) -> usize {
         let Some(b) = self.skip else { return i };
-        let [nx, ny, nz] = self.field.dims;
-        let scale = DVec3::new(nx as f64, ny as f64, nz as f64) / b.edge;
-        let (b0, db) = (tc0 * scale, dtc * scale);
-        let g = b.grid;
-        let u = b0 + db * i as f64;
-        let blk = [0, 1, 2].map(|a| (u[a].floor().max(0.0) as u32).min(g[a] - 1));
-        let d = b.dist[(blk[0] + g[0] * (blk[1] + g[1] * blk[2])) as usize];
+        let (b0, db, blk, d) = self.skip_block(b, i, tc0, dtc);
         if d == 0 {
             return i;
         }
-        let mut exit = f64::INFINITY;
-        for a in 0..3 {
-            // Along an axis the ray runs parallel to, the shader's reciprocal step is 1e30 and
-            // its side the upper face.
-            let parallel = db[a].abs() < 1e-20;
-            let up = parallel || db[a] >= 0.0;
-            let face = if up { blk[a] as f64 + d as f64 } else { blk[a] as f64 - (d - 1) as f64 };
-            let inv = if parallel { 1e30 } else { 1.0 / db[a] };
-            exit = exit.min((face - b0[a]) * inv);
+        Self::box_exit(i, b0, db, blk, (d - 1) as f64)
+    }
+
+    /// Twin of lib/skip.glsl skip_extremum (MIP, MinIP): where the map's entry for sample i's
+    /// block (its maximum + margin, or minimum - margin, as float bits) cannot beat the running
+    /// extremum m, the first sample that may leave the block; else i (also without a model).
+    fn skip_extremum(&self, i: usize, tc0: DVec3, dtc: DVec3, m: f64, min: bool) -> usize {
+        let Some(b) = self.skip else { return i };
+        let (b0, db, blk, bits) = self.skip_block(b, i, tc0, dtc);
+        // The GPU compares in float32: the running extremum as it holds it.
+        let (e, m) = (f32::from_bits(bits), m as f32);
+        if (min && e < m) || (!min && e > m) {
+            return i;
         }
-        // Capped where float32 still counts samples exactly, as the shader's int conversion needs.
-        (exit - 0.01).ceil().min(16_777_216.0).max((i + 1) as f64) as usize
+        Self::box_exit(i, b0, db, blk, 0.0)
     }
 
     /// Twin of lib/skip.glsl skip_empty: skip_to followed from box to box, up to n; back = 1
@@ -447,12 +475,23 @@ impl Setup<'_> {
             Classification::Mip | Classification::Minip => {
                 // Eq 2.21 over the technique's own sample positions (above), then the TF at
                 // the extremum with its own alpha, associated (twin of glsl/lib/mip.glsl).
+                // With a skip model, the blocks that cannot beat the running extremum are
+                // passed as glsl/ios.frag passes them, one block a trip (skip_extremum).
                 let min = s.classification == Classification::Minip;
                 let mut d: Option<f64> = None;
-                for &p in &points {
+                let mut i = 0usize;
+                while i < points.len() {
+                    if let Some(m) = d {
+                        let j = self.skip_extremum(i, tc0, dtc, m, min);
+                        if j != i {
+                            i = j;
+                            continue;
+                        }
+                    }
                     taken += 1;
-                    let x = self.fetch(p).s;
+                    let x = self.fetch(points[i]).s;
                     d = Some(d.map_or(x, |d| if min { d.min(x) } else { d.max(x) }));
+                    i += 1;
                 }
                 if let Some(d) = d {
                     let c = self.tf.lookup(d);
