@@ -1,8 +1,9 @@
 //! One frame of the demo (the module comment of `app` describes it): the clock and the
-//! scripted keys of the frame, the choice of quality level, submit and collect, the blit, the
-//! panel, present and screenshot.
+//! scripted keys of the frame, the panel's layout, the choice of quality level, the previous
+//! frame collected and this one submitted, the blit, the panel drawn, present and screenshot.
 
 use super::*;
+use crate::vk::Presented;
 
 impl App {
     pub(super) fn draw(&mut self, event_loop: &ActiveEventLoop) -> Result<()> {

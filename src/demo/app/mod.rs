@@ -37,9 +37,7 @@ use super::tf_edit::{self, TfPoints};
 use crate::render::Renderer;
 use crate::scene::{file, PrepareError, Prepared, Scene};
 use crate::vk::context::MessageCounter;
-use crate::vk::{
-    Context, ContextOptions, DeviceChoice, Presented, Presenter, ShaderCompiler, Sources, Validation, VkError,
-};
+use crate::vk::{Context, ContextOptions, DeviceChoice, Presenter, ShaderCompiler, Sources, Validation, VkError};
 use raw_window_handle::{HasDisplayHandle, HasWindowHandle};
 use std::path::PathBuf;
 use std::sync::Arc;

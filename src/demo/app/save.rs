@@ -1,12 +1,14 @@
-//! Saving from the demo (`s` and the panel's buttons): the scene as `voltex render` reads it
-//! to reproduce what is presented, and an edited TF beside it.
+//! Saving from the demo (the panel's Save buttons and the `--keys` verbs `save-scene` and
+//! `save-tf`; `p` prints the saved form): the scene as `voltex render` reads it to reproduce
+//! what is presented, and an edited TF beside it.
 
 use super::{App, DemoError, Result};
 use crate::scene::{file, Scene};
 use std::path::{Path, PathBuf};
 
 impl App {
-    pub(super) fn scene_path(&self) -> PathBuf {
+    /// Where the scene is saved: `--save-scene`, or voltex-demo-scene.toml.
+    fn scene_path(&self) -> PathBuf {
         self.opts.save_scene.clone().unwrap_or_else(|| PathBuf::from("voltex-demo-scene.toml"))
     }
 
