@@ -14,6 +14,16 @@ layout(set = 0, binding = B_LEAP_LUT) uniform sampler1D leap_lut;
 #endif
 
 #if LEAPING
+// The world distance stored at the voxel nearest to tc (Eq 2.3's nearest neighbour, one
+// texel read): src/scene/mod.rs leap_margin covers the half voxel diagonal from tc to that
+// voxel's centre. On llvmpipe one texel costs less than the trilinear filter's eight, for
+// the same leaps. The texture holds one distance per voxel of the field, so its size is
+// P.vol_dims: a textureSize query at every look-up measured a fifth of the frame
+// (where-the-time-goes.md, section 14).
+float leap_distance(vec3 tc) {
+    return texelFetch(leap_tex, clamp(ivec3(tc * P.vol_dims), ivec3(0), ivec3(P.vol_dims) - 1), 0).r;
+}
+
 // The samples to advance from tc, the free distance (less the safety margin) rounded down to
 // whole samples (Fig 3.9), so the samples that are taken lie on the same grid as without
 // leaping. Eq 3.3 takes the larger of leap and step; Eq 3.4 (P.leap_threshold) leaps only
@@ -25,10 +35,10 @@ layout(set = 0, binding = B_LEAP_LUT) uniform sampler1D leap_lut;
 uint leap_samples(vec3 tc, float dt) {
 #if LEAP_LUT
     // The same rule precomputed per distance bin, looked up at the bin below.
-    float d_ = texture(leap_tex, tc).r;
-    return uint(texelFetch(leap_lut, clamp(int(d_ * P.leap_lut_bins), 0, textureSize(leap_lut, 0) - 1), 0).r);
+    float d_ = leap_distance(tc);
+    return uint(texelFetch(leap_lut, clamp(int(d_ * P.leap_lut_bins), 0, int(P.leap_lut_last)), 0).r);
 #else
-    float free_dist = texture(leap_tex, tc).r - P.leap_margin;
+    float free_dist = leap_distance(tc) - P.leap_margin;
     float k = floor(free_dist / dt);
     bool leap = k > 1.0 && (P.leap_threshold < 0.5 || free_dist > P.leap_voxel);
     return leap ? uint(k) : 1u;

@@ -279,11 +279,11 @@ impl Setup<'_> {
         [c[0], c[1], c[2], 1.0]
     }
 
-    /// Samples to advance from ray position p: the leaping rule of glsl/ios.frag on the same
-    /// distance values (1 without leaping).
+    /// Samples to advance from ray position p: the leaping rule of glsl/lib/leap.glsl on the
+    /// same distance values, read at the nearest voxel (1 without leaping).
     fn leap_samples(&self, p: DVec3) -> usize {
         let Some((dist, margin, voxel, threshold)) = self.leap else { return 1 };
-        let free = trilinear_lerp(self.field.dims, self.tc(p), |k| dist[k] as f64) - margin;
+        let free = filter::reconstruct(Kernel::Nearest, self.field.dims, self.tc(p), |k| dist[k] as f64) - margin;
         let k = (free / self.step).floor();
         let leap = k > 1.0 && (!threshold || free > voxel);
         if leap {

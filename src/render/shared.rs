@@ -119,7 +119,8 @@ pub fn table_specs(scene: &Scene) -> Vec<TableSpec> {
             vk::ImageType::TYPE_3D,
             vk::Format::R32_SFLOAT,
             [x as u32, y as u32, z as u32],
-            vk::Filter::LINEAR,
+            // Read by texelFetch at the nearest voxel (lib/leap.glsl leap_distance).
+            vk::Filter::NEAREST,
         ));
         if scene.accel.leap_lut {
             let n = crate::scene::LEAP_LUT_SIZE as u32;

@@ -81,8 +81,8 @@ std140_block! {
         pub leap_lut_bins: f32 => "float",
         /// voxels per axis
         pub vol_dims: [f32; 3] => "vec3",
-        /// unused (keeps skip_grid on its 16-byte boundary)
-        pub pad1: f32 => "float",
+        /// leap table: the index of its last bin (so no look-up queries the texture's size)
+        pub leap_lut_last: f32 => "float",
         /// TF skipping: the block grid
         pub skip_grid: [f32; 3] => "vec3",
         /// TF skipping: voxels per block edge
@@ -150,6 +150,7 @@ impl Params {
             leap_voxel: c.leap[1],
             leap_threshold: c.leap[2],
             leap_lut_bins: c.leap[3],
+            leap_lut_last: (crate::scene::LEAP_LUT_SIZE - 1) as f32,
             vol_dims: [c.vol_dims[0], c.vol_dims[1], c.vol_dims[2]],
             skip_grid: [c.skip[0], c.skip[1], c.skip[2]],
             skip_block: c.skip[3],
