@@ -54,8 +54,7 @@ bool empty_until(uint j, uint i1, vec3 tc0, vec3 dtc) {
 #endif
 #if LEAPING
         if (next == j) {
-            uint leap = leap_samples(tc0 + float(j) * dtc, P.step);
-            if (leap > 1u) next = j + leap;
+            next = j + leap_samples(tc0 + float(j) * dtc, P.step);
         }
 #endif
         if (next == j) return false;

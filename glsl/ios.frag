@@ -109,7 +109,7 @@ void main() {
 #if LEAPING
         // A transparent sample outside the soft region: leap toward it (the loop adds one).
         if (c.a <= 0.0) {
-            i += leap_samples(tc, dt) - 1u;
+            i += max(leap_samples(tc, dt), 1u) - 1u;
             continue;
         }
 #endif
@@ -159,8 +159,8 @@ void main() {
 #endif
 #if LEAPING
             // Leap from landing to landing on the distance texture alone: where it gives
-            // k > 1, sample i holds no hit (lib/leap.glsl), so its volume fetch is not needed.
-            for (uint k_ = leap_samples(tc0 + float(i) * dtc, dt); k_ > 1u && i < n;
+            // k > 0, sample i holds no hit (lib/leap.glsl), so its volume fetch is not needed.
+            for (uint k_ = leap_samples(tc0 + float(i) * dtc, dt); k_ > 0u && i < n;
                  k_ = leap_samples(tc0 + float(i) * dtc, dt)) {
                 i += k_;
             }

@@ -74,8 +74,12 @@ fn leap_table_never_changes_the_image() {
             eprintln!("{rule}: samples per ray {without:.1}, arithmetic {arithmetic:.1}, table {table:.1}");
             assert!(table < 0.8 * without, "the table must leap: {without} -> {table}");
         }
-        // The GPU's own counter: the table takes at least as many samples as the arithmetic
-        // (never leaps further), and within 10% of it.
+        // The GPU's own counter: the table takes as many samples as the arithmetic, within
+        // 10%, and never fewer but where the two round differently: the table holds the leap
+        // of each bin's lower end in f64, the shader's arithmetic rounds in f32, so where a
+        // free distance lies within f32 rounding of a whole number of steps the table's ceil
+        // may pass one sample more (8 of 41064 samples here; both images equal the image
+        // without leaping, above).
         let count = |set: &[&str]| {
             let mut s = scene(BUCKY, set);
             s.count_samples = true;
@@ -85,7 +89,7 @@ fn leap_table_never_changes_the_image() {
         };
         let a = count(&["camera.yaw=20", "accel.leaping=distance"]);
         let t = count(&["camera.yaw=20", "accel.leaping=distance", "accel.leap_lut=true"]);
-        assert!(t >= a && (t as f64) < 1.1 * a as f64, "arithmetic {a} samples, table {t}");
+        assert!(t as f64 >= 0.999 * a as f64 && (t as f64) < 1.1 * a as f64, "arithmetic {a} samples, table {t}");
     });
 }
 

@@ -24,14 +24,19 @@ float leap_distance(vec3 tc) {
     return texelFetch(leap_tex, clamp(ivec3(tc * P.vol_dims), ivec3(0), ivec3(P.vol_dims) - 1), 0).r;
 }
 
-// The samples to advance from tc, the free distance (less the safety margin) rounded down to
-// whole samples (Fig 3.9), so the samples that are taken lie on the same grid as without
-// leaping. Eq 3.3 takes the larger of leap and step; Eq 3.4 (P.leap_threshold) leaps only
-// where more than a voxel is free. The distance is to the iso-surface, or to a hypertexture's
-// soft region (Sect. 4.3.6: leap up to r_o, never into it). A result k > 1 says that every
-// point closer to tc than k steps is free: the samples i .. i + k - 1 (i the sample at tc, at
-// distance 0) hold no hit (the margin covers the gap between the voxel mask the distances are
-// built from and the trilinear surface, src/scene/mod.rs leap_margin).
+// The samples known free from tc (Fig 3.9's leap): every point closer to tc than the free
+// distance (the stored distance less the safety margin, src/scene/mod.rs leap_margin) holds
+// no hit, so a result k says that the samples i .. i + k - 1 (i the sample at tc, sample
+// i + j at j dt < free) hold none, and the ray goes on at sample i + k, on the same grid as
+// without leaping. k = ceil(free / dt), a ten-thousandth of a step spared for float
+// rounding; 0 where no sample is known free. Fig 3.9 rounds the leap down instead, to the
+// last sample inside the free distance, and samples it although it is free; rounding up
+// lands on the first sample the free distance does not cover, and a sample within a step
+// of the surface is passed without a volume fetch when the free distance covers it: on the
+// CT distance field 40% fewer fetches, 0.72-0.95x the time (where-the-time-goes.md, section
+// 14). Eq 3.3 takes the larger of leap and step (any k >= 1); Eq 3.4 (P.leap_threshold)
+// leaps only where more than a voxel is free. The distance is to the iso-surface, or to a
+// hypertexture's soft region (Sect. 4.3.6: leap up to r_o, never into it).
 uint leap_samples(vec3 tc, float dt) {
 #if LEAP_LUT
     // The same rule precomputed per distance bin, looked up at the bin below.
@@ -39,9 +44,9 @@ uint leap_samples(vec3 tc, float dt) {
     return uint(texelFetch(leap_lut, clamp(int(d_ * P.leap_lut_bins), 0, int(P.leap_lut_last)), 0).r);
 #else
     float free_dist = leap_distance(tc) - P.leap_margin;
-    float k = floor(free_dist / dt);
-    bool leap = k > 1.0 && (P.leap_threshold < 0.5 || free_dist > P.leap_voxel);
-    return leap ? uint(k) : 1u;
+    float k = ceil(free_dist / dt - 1e-4);
+    bool leap = k >= 1.0 && (P.leap_threshold < 0.5 || free_dist > P.leap_voxel);
+    return leap ? uint(k) : 0u;
 #endif
 }
 #endif

@@ -279,17 +279,18 @@ impl Setup<'_> {
         [c[0], c[1], c[2], 1.0]
     }
 
-    /// Samples to advance from ray position p: the leaping rule of glsl/lib/leap.glsl on the
-    /// same distance values, read at the nearest voxel (1 without leaping).
+    /// The samples known free from ray position p: the leaping rule of glsl/lib/leap.glsl on
+    /// the same distance values, read at the nearest voxel (0 where none is, and without
+    /// leaping).
     fn leap_samples(&self, p: DVec3) -> usize {
-        let Some((dist, margin, voxel, threshold)) = self.leap else { return 1 };
+        let Some((dist, margin, voxel, threshold)) = self.leap else { return 0 };
         let free = filter::reconstruct(Kernel::Nearest, self.field.dims, self.tc(p), |k| dist[k] as f64) - margin;
-        let k = (free / self.step).floor();
-        let leap = k > 1.0 && (!threshold || free > voxel);
+        let k = (free / self.step - 1e-4).ceil();
+        let leap = k >= 1.0 && (!threshold || free > voxel);
         if leap {
             k as usize
         } else {
-            1
+            0
         }
     }
 
@@ -517,7 +518,7 @@ impl Setup<'_> {
                     let a = correct_opacity(c[3], self.ratio);
                     if a <= 0.0 {
                         // Leaping toward an effect's density region (glsl/ios.frag).
-                        i += self.leap_samples(p) - 1;
+                        i += self.leap_samples(p).max(1) - 1;
                         continue;
                     }
                     let g = if lit { self.gradient_at(&f) } else { DVec3::ZERO };
@@ -534,7 +535,7 @@ impl Setup<'_> {
                     // Empty boxes and leaps crossed by look-ups alone, until neither moves
                     // (glsl/ios.frag): leaping passes the landings where the distance field
                     // proves that no hit is near without a volume fetch. Without a skip model
-                    // skip_empty does nothing; without leaping leap_samples is 1.
+                    // skip_empty does nothing; without leaping leap_samples is 0.
                     loop {
                         i = self.skip_empty(i, n, 0, tc0, dtc);
                         if i >= n {
@@ -543,7 +544,7 @@ impl Setup<'_> {
                         let i0 = i;
                         loop {
                             let k = self.leap_samples(points[i]);
-                            if k <= 1 {
+                            if k == 0 {
                                 break;
                             }
                             i += k;

@@ -186,8 +186,9 @@ pub const LEAP_LUT_RANGE: f64 = 4.0;
 /// The thesis's precomputed leap (Sect. 3.2.4): bin j covers distances
 /// [j, j + 1) * RANGE / SIZE and holds the leap, in whole samples, of the bin's lower end
 /// (a hair below it), so that a lookup never leaps further than the in-shader arithmetic of
-/// glsl/ios.frag would for the same distance: the safety margin subtracted, rounded down to
-/// the sample grid (Fig 3.9), Eq 3.3 or Eq 3.4, at least one sample.
+/// glsl/lib/leap.glsl would for the same distance: the safety margin subtracted, the samples
+/// the free distance covers (ceil, a ten-thousandth of a step spared), Eq 3.3 or Eq 3.4, 0
+/// where none is free.
 fn leap_table(scene: &Scene, field: &Field) -> Vec<f32> {
     let margin = scene.leap_margin(field);
     let world = field.physical_extent().iter().copied().fold(0.0, f64::max);
@@ -197,12 +198,12 @@ fn leap_table(scene: &Scene, field: &Field) -> Vec<f32> {
         .map(|j| {
             let d = (j as f64 * LEAP_LUT_RANGE / LEAP_LUT_SIZE as f64 - 1e-6).max(0.0);
             let free = d - margin;
-            let k = (free / dt).floor();
-            let leap = k > 1.0 && (scene.accel.leap_rule == LeapRule::Max || free > voxel);
+            let k = (free / dt - 1e-4).ceil();
+            let leap = k >= 1.0 && (scene.accel.leap_rule == LeapRule::Max || free > voxel);
             if leap {
                 k as f32
             } else {
-                1.0
+                0.0
             }
         })
         .collect()
