@@ -71,10 +71,24 @@ pub enum Sources {
 }
 
 impl Sources {
+    /// VOLTEX_GLSL_DIR set and not empty: that directory (an empty value, as `VAR= cmd`
+    /// writes it, means unset).
     pub fn from_env() -> Self {
         match std::env::var_os("VOLTEX_GLSL_DIR") {
-            Some(d) => Sources::Dir(PathBuf::from(d)),
-            None => Sources::Embedded,
+            Some(d) if !d.is_empty() => Sources::Dir(PathBuf::from(d)),
+            _ => Sources::Embedded,
+        }
+    }
+
+    /// Where a missing source was looked for, for the error.
+    fn describe(&self, rel: &str) -> String {
+        match self {
+            Sources::Embedded => format!("shader source glsl/{rel} is not embedded in this build"),
+            Sources::Dir(d) => format!(
+                "shader source {} not found (VOLTEX_GLSL_DIR={}: point it at a copy of the glsl/ folder, or unset it for the embedded shaders)",
+                d.join(rel).display(),
+                d.display()
+            ),
         }
     }
 
@@ -133,9 +147,8 @@ impl ShaderCompiler {
         if let Some(words) = self.cache.lock().unwrap().get(variant) {
             return Ok(words.clone());
         }
-        let source = self.sources.read(&variant.file).ok_or_else(|| {
-            VkError::Shader(format!("shader source glsl/{} not found ({:?})", variant.file, self.sources))
-        })?;
+        let source =
+            self.sources.read(&variant.file).ok_or_else(|| VkError::Shader(self.sources.describe(&variant.file)))?;
         let mut opts = shaderc::CompileOptions::new().map_err(|e| VkError::Shader(format!("shaderc options: {e}")))?;
         opts.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_3 as u32);
         opts.set_optimization_level(shaderc::OptimizationLevel::Performance);
