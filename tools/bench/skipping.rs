@@ -4,6 +4,7 @@
 //! 1. IOS on the CT-derived distance field (assets/scenes/ct-dist.toml), 512^2, 256 samples:
 //!    plain first-hit iso vs distance-field leaping (Eq 3.3), TF (iso-rule) skipping, both.
 //!    (Deferred shading is always on in the iso variant; ERT is inherent in first-hit iso.)
+//!    1b. The same plain-against-leaping rows on SphereDist 256^3, a second dataset.
 //! 2. TF skipping on a sparse fuzzy TF: the CT under ct-bone, lit post-classification.
 //! 3. The performance bar: a 256^3 float volume with about half its voxels transparent under
 //!    the TF, lit composite, 512^2, 256 samples; plain, ERT, ERT + TF skipping.
@@ -97,6 +98,16 @@ fn table(ctx: &Context, sh: &ShaderCompiler, rows: &[(&str, Scene)]) -> Vec<Row>
     out
 }
 
+/// Issue 21's leaping goal, the thesis's figure: distance leaping (the table's second row) at
+/// least 3x faster than plain IOS iso (its first), in medians of the same run.
+fn leap_verdict(data: &str, rows: &[Row]) {
+    let x = rows[0].median / rows[1].median;
+    println!(
+        "leaping on {data}: {x:.2}x over plain IOS iso (goal >= 3x): {}\n",
+        if x >= 3.0 { "met" } else { "NOT met" }
+    );
+}
+
 fn with(s: &Scene, set: &[&str]) -> Scene {
     let text = voltex::scene::file::to_toml(s);
     let o: Vec<String> = set.iter().map(|x| x.to_string()).collect();
@@ -118,7 +129,7 @@ fn main() {
         println!("## 1. CT distance field (CTHeadDist-like), first-hit iso, 512^2, 256 samples\n");
         let dist = load(&root.join("assets/scenes/ct-dist.toml"), &[]).expect("ct-dist.toml");
         let plain = with(&dist, &[&full[..], &["accel.leaping=off"]].concat());
-        table(
+        let rows = table(
             &ctx,
             &sh,
             &[
@@ -129,6 +140,7 @@ fn main() {
                 ("+ leaping + TF skipping", with(&plain, &["accel.leaping=distance", "accel.skipping=tf"])),
             ],
         );
+        leap_verdict("the CT distance field", &rows);
         println!("## 2. CT, sparse fuzzy TF (ct-bone), lit post-classification, 512^2, 256 samples\n");
         let ct = load(&root.join("assets/scenes/ct-skin-bone.toml"), &[]).expect("ct-skin-bone.toml");
         let bone = with(&ct, &[&full[..], &["tf=\"ct-bone\"", "lighting=true"]].concat());
@@ -146,10 +158,39 @@ fn main() {
         println!("(sections 1 and 2 need the real CT: run `make data`)\n");
     }
 
-    println!("## 3. Performance bar: 256^3 float, half transparent, lit composite, 512^2, 256 samples\n");
-    // SphereDist 256^3 (float): a TF transparent below the field's median and rising to a
-    // semi-transparent 0.35 above it, so about half the voxels are transparent.
+    // SphereDist 256^3 (float), the thesis's synthetic distance field.
     let sd = parse("[dataset]\nkind = \"sphere-dist\"\nsize = 256\n", "bench", None, &[]).unwrap();
+
+    println!("## 1b. SphereDist 256^3 (inverted), first-hit iso 0.59, 512^2, 512 samples\n");
+    // Leaping on a second dataset: a bar met on the data it was tuned for is not met.
+    let sd_iso = with(
+        &sd,
+        &[
+            "viewport.width=512",
+            "viewport.height=512",
+            "samples=512",
+            "classification=iso",
+            "iso=0.59",
+            "dataset.invert=true",
+            "volume_precision=float32",
+            "camera.yaw=30",
+            "camera.pitch=20",
+        ],
+    );
+    let rows = table(
+        &ctx,
+        &sh,
+        &[
+            ("plain IOS iso", sd_iso.clone()),
+            ("+ leaping (Eq 3.3)", with(&sd_iso, &["accel.leaping=distance"])),
+            ("+ leaping (Eq 3.4)", with(&sd_iso, &["accel.leaping=distance", "accel.leap_rule=threshold"])),
+        ],
+    );
+    leap_verdict("SphereDist", &rows);
+
+    println!("## 3. Performance bar: 256^3 float, half transparent, lit composite, 512^2, 256 samples\n");
+    // SphereDist again: a TF transparent below the field's median and rising to a
+    // semi-transparent 0.35 above it, so about half the voxels are transparent.
     let field = Prepared::new(&with(&sd, &["classification=iso"])).expect("sphere-dist").field;
     let mut v = field.values.clone();
     v.sort_by(f32::total_cmp);
