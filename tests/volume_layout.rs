@@ -130,3 +130,61 @@ fn the_swapped_texture_has_the_swapped_extent_as_planned() {
         }
     });
 }
+
+/// The leaping distance texture is stored in the volume's axis order too (glsl/lib/leap.glsl
+/// `leap_distance`): under zyx its extent is swapped, and a ray's leaps are the same in either
+/// layout, so IOS's per-ray sample counts are equal and the images of IOS and IOM (whose
+/// intermediate pass culls by the same texture) match xyz's. A distance texture packed in
+/// xyz order under the swapped shader reads another voxel's distance and leaps elsewhere:
+/// the counts differ (checked by packing it so on purpose).
+#[test]
+fn the_leap_distance_texture_follows_the_layout() {
+    with_gpu(|ctx, sh| {
+        for technique in ["ios", "iom"] {
+            // The steps' top plateau alone is solid (iso 0.9), in a volume twice the size:
+            // free space to leap across, asymmetric under the x-z swap.
+            let text = format!(
+                "technique = \"{technique}\"\nclassification = \"iso\"\nsamples = 160\niso = 0.9\n\
+                 [accel]\nleaping = \"distance\"\n[dataset]\nkind = \"steps\"\ndims = [48, 40, 26]\n\
+                 levels = 5\nspacing = [1.0, 1.0, 2.0]\n[viewport]\nwidth = 64\nheight = 64\n\
+                 [camera]\nyaw = 25\npitch = 15\n"
+            );
+            let base = file::parse(&text, "volume layout test", None, &[]).unwrap_or_else(|e| panic!("{e}"));
+            let (mut a, mut b) = (layout(&base, "xyz"), layout(&base, "zyx"));
+            a.count_samples = technique == "ios";
+            b.count_samples = technique == "ios";
+            let (rs, _) = built(ctx, sh, &b);
+            let leap = rs.iter().find(|r| r.name == "leap distance").expect("a leap distance texture");
+            assert!(leap.kind.contains(" 26x40x48 "), "{technique}: {}", leap.kind);
+            let prep = Prepared::new(&a).unwrap();
+            let (fa, fb) = (gpu_render(ctx, sh, &a, &prep), gpu_render(ctx, sh, &b, &prep));
+            assert!(fa.image.coverage() > 0.05, "the view must show the volume");
+            let e = fb.image.error(&fa.image, VISIBLE);
+            assert!(e.rmse <= 1e-5 && e.max_abs <= 2.0 / 255.0, "{technique}: zyx vs xyz {e}");
+            if technique == "ios" {
+                let (ca, cb) = (fa.sample_counts.unwrap(), fb.sample_counts.unwrap());
+                let mut plain = a.clone();
+                plain.accel.leaping = voltex::scene::Leaping::Off;
+                let cp = gpu_render(ctx, sh, &plain, &Prepared::new(&plain).unwrap()).sample_counts.unwrap();
+                let sum = |c: &[u32]| c.iter().map(|&x| x as u64).sum::<u64>();
+                assert!(sum(&ca) * 2 < sum(&cp), "the rays must leap: {} of {} samples", sum(&ca), sum(&cp));
+                let differ = |x: &[u32], y: &[u32]| x.iter().zip(y).filter(|(p, q)| p != q).count();
+                assert_eq!(differ(&ca, &cb), 0, "rays whose leaps differ between the layouts");
+                // The break: the distances in xyz order under the swapped shader.
+                // The zyx pack writes texel q (voxel z fastest) from voxel x + nx (y + ny z);
+                // scattering so puts each voxel's distance at its xyz-order texel.
+                let mut wrong = Prepared::new(&a).unwrap();
+                let d = prep.leap_distance.as_ref().unwrap();
+                let [nx, ny, nz] = prep.field.dims;
+                let mut w = vec![0.0; d.len()];
+                for (q, &v) in d.iter().enumerate() {
+                    let (z, y, x) = (q % nz, q / nz % ny, q / (nz * ny));
+                    w[x + nx * (y + ny * z)] = v;
+                }
+                wrong.leap_distance = Some(w);
+                let cw = gpu_render(ctx, sh, &b, &wrong).sample_counts.unwrap();
+                assert!(differ(&ca, &cw) > 0, "a distance texture in the wrong order must change the leaps");
+            }
+        }
+    });
+}

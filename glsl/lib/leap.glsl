@@ -19,9 +19,15 @@ layout(set = 0, binding = B_LEAP_LUT) uniform sampler1D leap_lut;
 // voxel's centre. On llvmpipe one texel costs less than the trilinear filter's eight, for
 // the same leaps. The texture holds one distance per voxel of the field, so its size is
 // P.vol_dims: a textureSize query at every look-up measured a fifth of the frame
-// (where-the-time-goes.md, section 14).
+// (where-the-time-goes.md, section 14). It is stored in the volume texture's axis order
+// (VOLUME_AXES_ZYX: voxel (x, y, z) at texel (z, y, x)), so that a ray marching along z
+// walks its rows.
 float leap_distance(vec3 tc) {
-    return texelFetch(leap_tex, clamp(ivec3(tc * P.vol_dims), ivec3(0), ivec3(P.vol_dims) - 1), 0).r;
+    ivec3 v = clamp(ivec3(tc * P.vol_dims), ivec3(0), ivec3(P.vol_dims) - 1);
+#if VOLUME_AXES_ZYX
+    v = v.zyx;
+#endif
+    return texelFetch(leap_tex, v, 0).r;
 }
 
 // The samples known free from tc (Fig 3.9's leap): every point closer to tc than the free

@@ -112,7 +112,8 @@ pub fn table_specs(scene: &Scene) -> Vec<TableSpec> {
     };
     // Distance-field leaping (an iso-surface, or a post-classified effect density).
     if scene.accel.leaping == crate::scene::Leaping::Distance {
-        let [x, y, z] = scene.dataset.dims();
+        // In the volume texture's axis order (`volume_layout`; lib/leap.glsl leap_distance).
+        let [x, y, z] = scene.encoding().axes.extent(scene.dataset.dims());
         specs.push(t(
             "leap distance",
             bindings::LEAP_DISTANCE,
@@ -137,7 +138,7 @@ pub fn table_specs(scene: &Scene) -> Vec<TableSpec> {
     specs
 }
 
-fn table_texels(name: &str, prep: &Prepared) -> Vec<u8> {
+fn table_texels(name: &str, prep: &Prepared, axes: crate::volume::texture::Axes) -> Vec<u8> {
     match name {
         "transfer function" => prep.tf.texels(),
         "pre-integration table" => prep.preint.as_ref().expect("Prepared builds it for pre").texels(),
@@ -157,13 +158,11 @@ fn table_texels(name: &str, prep: &Prepared) -> Vec<u8> {
             .iter()
             .flat_map(|v| v.to_le_bytes())
             .collect(),
-        "leap distance" => prep
-            .leap_distance
-            .as_ref()
-            .expect("Prepared builds it for leaping")
-            .iter()
-            .flat_map(|v| v.to_le_bytes())
-            .collect(),
+        "leap distance" => crate::volume::texture::pack_f32(
+            prep.leap_distance.as_ref().expect("Prepared builds it for leaping"),
+            prep.field.dims,
+            axes,
+        ),
         other => unreachable!("no texels for table {other}"),
     }
 }
@@ -379,7 +378,7 @@ impl Shared {
                 vk::Extent3D { width: w, height: h, depth: d },
                 vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
             )?);
-            img.upload(ctx, &table_texels(spec.name, prep))?;
+            img.upload(ctx, &table_texels(spec.name, prep, scene.encoding().axes))?;
             resources.push(Resource::image(spec.name, &img));
             let sampler = sampler(ctx, spec.filter)?;
             tables.push(Table { binding: spec.binding, image: img.into_inner(), sampler });
@@ -642,7 +641,7 @@ impl Shared {
         }
         for (spec, table) in specs.iter().zip(&self.tables) {
             if matches!(spec.name, "transfer function" | "pre-integration table" | "pre-integration weights") {
-                table.image.upload(ctx, &table_texels(spec.name, prep))?;
+                table.image.upload(ctx, &table_texels(spec.name, prep, scene.encoding().axes))?;
             }
         }
         Ok(())

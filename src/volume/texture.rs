@@ -125,6 +125,13 @@ fn push_normal(out: &mut Vec<u8>, p: Precision, n: [f32; 3]) {
     }
 }
 
+/// One f32 a voxel (x fastest in the volume) as R32_SFLOAT texels in `axes` order: the
+/// leaping distance texture, stored in the volume texture's order so that a ray's look-ups
+/// walk its rows as its fetches do.
+pub fn pack_f32(values: &[f32], dims: [usize; 3], axes: Axes) -> Vec<u8> {
+    axes.order(dims).flat_map(|i| values[i].to_le_bytes()).collect()
+}
+
 /// The gradient texture of `gradient_storage = "separate"`: RGBA texels, the normal as the
 /// interleaved layout stores it (remapped in UNORM), A unused (0), in `axes` order.
 pub fn pack_gradient(normals: &[[f32; 3]], dims: [usize; 3], p: Precision, axes: Axes) -> Vec<u8> {
