@@ -42,10 +42,13 @@ const uint IOM_CULL_LOOKUPS = 4u;
 
 // True when every sample in [j, i1) is empty: each lookup proves samples [j, j') empty (the
 // skip map's empty box around sample j, lib/skip.glsl skip_to; the distance field's free
-// ball around it, lib/leap.glsl leap_samples) and continues at j'.
+// ball around it, lib/leap.glsl leap_at) and continues at j'.
 bool empty_until(uint j, uint i1, vec3 tc0, vec3 dtc) {
 #if SKIPPING
     SkipRay sray = skip_ray(tc0, dtc);
+#endif
+#if LEAPING
+    LeapRay lray = leap_ray(tc0, dtc);
 #endif
     for (uint k = 0u; k < IOM_CULL_LOOKUPS && j < i1; ++k) {
         uint next = j;
@@ -54,7 +57,7 @@ bool empty_until(uint j, uint i1, vec3 tc0, vec3 dtc) {
 #endif
 #if LEAPING
         if (next == j) {
-            next = j + leap_samples(tc0 + float(j) * dtc, P.step);
+            next = j + leap_at(j, lray);
         }
 #endif
         if (next == j) return false;

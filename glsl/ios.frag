@@ -64,7 +64,7 @@ layout(location = 0) out vec4 out_color;
 // The samples of a trip: the taps below are written out four times, once per sample.
 #define TRIP 4u
 
-// LEAPING: leap_samples (lib/leap.glsl, included by lib/classify.glsl).
+// LEAPING: leap_ray, leap_at (lib/leap.glsl, included by lib/classify.glsl).
 
 void main() {
     vec2 viewport = vec2(P.width, P.height);
@@ -86,6 +86,9 @@ void main() {
     vec3 view = -d;
 #if SKIPPING
     SkipRay sray = skip_ray(tc0, dtc);
+#endif
+#if LEAPING
+    LeapRay lray = leap_ray(tc0, dtc);
 #endif
 
 #if FETCH_CEILING
@@ -109,7 +112,7 @@ void main() {
 #if LEAPING
         // A transparent sample outside the soft region: leap toward it (the loop adds one).
         if (c.a <= 0.0) {
-            i += max(leap_samples(tc, dt), 1u) - 1u;
+            i += max(leap_at(i, lray), 1u) - 1u;
             continue;
         }
 #endif
@@ -160,8 +163,7 @@ void main() {
 #if LEAPING
             // Leap from landing to landing on the distance texture alone: where it gives
             // k > 0, sample i holds no hit (lib/leap.glsl), so its volume fetch is not needed.
-            for (uint k_ = leap_samples(tc0 + float(i) * dtc, dt); k_ > 0u && i < n;
-                 k_ = leap_samples(tc0 + float(i) * dtc, dt)) {
+            for (uint k_ = leap_at(i, lray); k_ > 0u && i < n; k_ = leap_at(i, lray)) {
                 i += k_;
             }
 #endif

@@ -14,44 +14,69 @@ layout(set = 0, binding = B_LEAP_LUT) uniform sampler1D leap_lut;
 #endif
 
 #if LEAPING
-// The world distance stored at the voxel nearest to tc (Eq 2.3's nearest neighbour, one
-// texel read): src/scene/mod.rs leap_margin covers the half voxel diagonal from tc to that
-// voxel's centre. On llvmpipe one texel costs less than the trilinear filter's eight, for
-// the same leaps. The texture holds one distance per voxel of the field, so its size is
-// P.vol_dims: a textureSize query at every look-up measured a fifth of the frame
-// (where-the-time-goes.md, section 14). It is stored in the volume texture's axis order
-// (VOLUME_AXES_ZYX: voxel (x, y, z) at texel (z, y, x)), so that a ray marching along z
-// walks its rows.
-float leap_distance(vec3 tc) {
-    ivec3 v = clamp(ivec3(tc * P.vol_dims), ivec3(0), ivec3(P.vol_dims) - 1);
+// A ray in the distance texture's voxel units, made once a ray (leap_ray): sample i lies at
+// voxel position v0 + i dv (the voxel nearest to it is floor of that, Eq 2.3's nearest
+// neighbour), and the margin, the step and Eq 3.4's voxel are turned into samples, so that
+// a look-up takes one multiply-add, one texel read and one multiply-subtract: hoisting
+// them out of the look-up took 0.75-0.91x the time on the CT distance field and 0.86-0.90x
+// on SphereDist (where-the-time-goes.md, section 14).
+struct LeapRay {
+    vec3 v0;
+    vec3 dv;
+    float inv_dt;     // samples per world unit
+    float bias;       // the margin in samples, plus a ten-thousandth of a step
+    float voxel;      // Eq 3.4's voxel in samples (P.leap_threshold)
+};
+
+// The ray whose sample i lies at texture coordinate tc0 + i * dtc, P.step apart.
+LeapRay leap_ray(vec3 tc0, vec3 dtc) {
+    LeapRay r;
+    r.v0 = tc0 * P.vol_dims;
+    r.dv = dtc * P.vol_dims;
+    r.inv_dt = 1.0 / P.step;
+    r.bias = P.leap_margin * r.inv_dt + 1e-4;
+    r.voxel = P.leap_voxel * r.inv_dt;
+    return r;
+}
+
+// The world distance stored at the voxel nearest to sample i: src/scene/mod.rs leap_margin
+// covers the half voxel diagonal from the sample to that voxel's centre. On llvmpipe one
+// texel costs less than the trilinear filter's eight, for the same leaps. The texture holds
+// one distance per voxel of the field, so its size is P.vol_dims: a textureSize query at
+// every look-up measured a fifth of the frame (where-the-time-goes.md, section 14). It is
+// stored in the volume texture's axis order (VOLUME_AXES_ZYX: voxel (x, y, z) at texel
+// (z, y, x)), so that a ray marching along z walks its rows.
+float leap_distance(uint i, LeapRay r) {
+    ivec3 v = clamp(ivec3(r.v0 + float(i) * r.dv), ivec3(0), ivec3(P.vol_dims) - 1);
 #if VOLUME_AXES_ZYX
     v = v.zyx;
 #endif
     return texelFetch(leap_tex, v, 0).r;
 }
 
-// The samples known free from tc (Fig 3.9's leap): every point closer to tc than the free
-// distance (the stored distance less the safety margin, src/scene/mod.rs leap_margin) holds
-// no hit, so a result k says that the samples i .. i + k - 1 (i the sample at tc, sample
-// i + j at j dt < free) hold none, and the ray goes on at sample i + k, on the same grid as
-// without leaping. k = ceil(free / dt), a ten-thousandth of a step spared for float
-// rounding; 0 where no sample is known free. Fig 3.9 rounds the leap down instead, to the
-// last sample inside the free distance, and samples it although it is free; rounding up
-// lands on the first sample the free distance does not cover, and a sample within a step
-// of the surface is passed without a volume fetch when the free distance covers it: on the
-// CT distance field 40% fewer fetches, 0.72-0.95x the time (where-the-time-goes.md, section
-// 14). Eq 3.3 takes the larger of leap and step (any k >= 1); Eq 3.4 (P.leap_threshold)
-// leaps only where more than a voxel is free. The distance is to the iso-surface, or to a
+// The samples known free from sample i (Fig 3.9's leap): every point closer to it than the
+// free distance (the stored distance less the safety margin, src/scene/mod.rs leap_margin)
+// holds no hit, so a result k says that the samples i .. i + k - 1 (sample i + j at j dt <
+// free) hold none, and the ray goes on at sample i + k, on the same grid as without
+// leaping. k = ceil(free / dt), a ten-thousandth of a step spared for float rounding; 0
+// where no sample is known free. Fig 3.9 rounds the leap down instead, to the last sample
+// inside the free distance, and samples it although it is free; rounding up lands on the
+// first sample the free distance does not cover, and a sample within a step of the surface
+// is passed without a volume fetch when the free distance covers it: on the CT distance
+// field 40% fewer fetches, 0.70-0.88x the time (where-the-time-goes.md, section 14). Eq 3.3
+// takes the larger of leap and step (any k >= 1); Eq 3.4 (P.leap_threshold) leaps only
+// where more than a voxel is free. The distance is to the iso-surface, or to a
 // hypertexture's soft region (Sect. 4.3.6: leap up to r_o, never into it).
-uint leap_samples(vec3 tc, float dt) {
+uint leap_at(uint i, LeapRay r) {
 #if LEAP_LUT
     // The same rule precomputed per distance bin, looked up at the bin below.
-    float d_ = leap_distance(tc);
+    float d_ = leap_distance(i, r);
     return uint(texelFetch(leap_lut, clamp(int(d_ * P.leap_lut_bins), 0, int(P.leap_lut_last)), 0).r);
 #else
-    float free_dist = leap_distance(tc) - P.leap_margin;
-    float k = ceil(free_dist / dt - 1e-4);
-    bool leap = k >= 1.0 && (P.leap_threshold < 0.5 || free_dist > P.leap_voxel);
+    // free / dt - 1e-4, in samples.
+    float f = leap_distance(i, r) * r.inv_dt - r.bias;
+    float k = ceil(f);
+    bool leap = k >= 1.0 && (P.leap_threshold < 0.5 || f + 1e-4 > r.voxel);
     return leap ? uint(k) : 0u;
 #endif
 }
