@@ -162,7 +162,25 @@ fn render_with_missing_shaders_prints_only_the_error() {
         .unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success(), "{err}");
-    assert!(err.contains("error: shader: shader source glsl/") && err.contains("not found"), "{err}");
+    assert!(err.contains("error: shader: shader source /nonexistent/") && err.contains("not found"), "{err}");
+    assert!(err.contains("VOLTEX_GLSL_DIR=/nonexistent"), "the error must name the variable: {err}");
     assert!(!err.contains("VUID") && !err.contains("validation error"), "validation messages:\n{err}");
     assert!(!out.exists());
+}
+
+/// An empty VOLTEX_GLSL_DIR (as `VOLTEX_GLSL_DIR= voltex ...` sets it) means unset: the
+/// embedded shaders render.
+#[test]
+fn an_empty_glsl_dir_means_the_embedded_shaders() {
+    let out = temp_dir("cli-empty-glsl").join("x.png");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_voltex"))
+        .args(["render", "--set", "viewport.width=32", "--set", "viewport.height=32", "-o"])
+        .arg(&out)
+        .env("VOLTEX_GLSL_DIR", "")
+        .env("XDG_RUNTIME_DIR", std::env::var("XDG_RUNTIME_DIR").unwrap_or_else(|_| "/tmp".into()))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(out.exists(), "no image written: {err}");
 }
