@@ -133,10 +133,13 @@ fn the_swapped_texture_has_the_swapped_extent_as_planned() {
 
 /// The leaping distance texture is stored in the volume's axis order too (glsl/lib/leap.glsl
 /// `leap_distance`): under zyx its extent is swapped, and a ray's leaps are the same in either
-/// layout, so IOS's per-ray sample counts are equal and the images of IOS and IOM (whose
-/// intermediate pass culls by the same texture) match xyz's. A distance texture packed in
-/// xyz order under the swapped shader reads another voxel's distance and leaps elsewhere:
-/// the counts differ (checked by packing it so on purpose).
+/// layout, so IOS's per-ray sample counts are equal, IOM's intermediate pass (which culls by
+/// the same texture) lets the same rays into each main pass (their occlusion counts), and
+/// the images match xyz's. A distance texture packed in xyz order under the swapped shader
+/// reads another voxel's distance and leaps elsewhere: the counts differ (checked by packing
+/// it so on purpose). The counts are compared exactly: both layouts filter the same texels
+/// in the same order on lavapipe (a driver that rounds the two differently could move a
+/// sample at the iso-value).
 #[test]
 fn the_leap_distance_texture_follows_the_layout() {
     with_gpu(|ctx, sh| {
@@ -161,6 +164,23 @@ fn the_leap_distance_texture_follows_the_layout() {
             assert!(fa.image.coverage() > 0.05, "the view must show the volume");
             let e = fb.image.error(&fa.image, VISIBLE);
             assert!(e.rmse <= 1e-5 && e.max_abs <= 2.0 / 255.0, "{technique}: zyx vs xyz {e}");
+            if technique == "iom" {
+                // Rays each main pass drew: equal in both layouts, and fewer than without
+                // leaping (the intermediate pass culled some).
+                let main = |f: &voltex::render::FrameResult| -> Vec<u64> {
+                    f.passes
+                        .iter()
+                        .filter(|p| p.name.starts_with("main") && !p.name.ends_with("(predicated off)"))
+                        .map(|p| p.occlusion_samples.expect("precise occlusion"))
+                        .collect()
+                };
+                let mut plain = a.clone();
+                plain.accel.leaping = voltex::scene::Leaping::Off;
+                let fp = gpu_render(ctx, sh, &plain, &Prepared::new(&plain).unwrap());
+                assert_eq!(main(&fa), main(&fb), "IOM's culling differs between the layouts");
+                let total = |v: Vec<u64>| v.iter().sum::<u64>();
+                assert!(total(main(&fa)) < total(main(&fp)), "IOM must cull with leaping");
+            }
             if technique == "ios" {
                 let (ca, cb) = (fa.sample_counts.unwrap(), fb.sample_counts.unwrap());
                 let mut plain = a.clone();

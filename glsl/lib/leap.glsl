@@ -1,5 +1,5 @@
 // Distance-field leaping (thesis Sect. 3.2.4): the distance texture, the thesis's leap table,
-// and the samples to advance from a sample. Shared by IOS (in the ray loop, glsl/ios.frag)
+// and the samples known free from a sample. Shared by IOS (in the ray loop, glsl/ios.frag)
 // and IOM (in the intermediate pass, Sects 3.4.5 and 3.4.7: a main pass whose samples all lie
 // within the free distance is turned off by depth). Needs lib/params.glsl.
 #ifndef LEAP_GLSL
@@ -8,7 +8,7 @@
 layout(set = 0, binding = B_LEAP_DISTANCE) uniform sampler3D leap_tex;  // world distance to the iso-surface's voxels
 #endif
 #if LEAP_LUT
-// The thesis's precomputed leap: whole samples to leap per distance bin (src/scene/mod.rs
+// The thesis's precomputed leap: whole samples to leap per distance bin (src/scene/prepare.rs
 // leap_table); P.leap_lut_bins bins per world unit.
 layout(set = 0, binding = B_LEAP_LUT) uniform sampler1D leap_lut;
 #endif
@@ -17,14 +17,14 @@ layout(set = 0, binding = B_LEAP_LUT) uniform sampler1D leap_lut;
 // A ray in the distance texture's voxel units, made once a ray (leap_ray): sample i lies at
 // voxel position v0 + i dv (the voxel nearest to it is floor of that, Eq 2.3's nearest
 // neighbour), and the margin, the step and Eq 3.4's voxel are turned into samples, so that
-// a look-up takes one multiply-add, one texel read and one multiply-subtract: hoisting
+// a look-up takes one multiply-add, one texel read and two more multiply-adds: hoisting
 // them out of the look-up took 0.75-0.91x the time on the CT distance field and 0.86-0.90x
 // on SphereDist (where-the-time-goes.md, section 14).
 struct LeapRay {
     vec3 v0;
     vec3 dv;
     float inv_dt;     // samples per world unit
-    float bias;       // the margin in samples, plus a ten-thousandth of a step
+    float margin;     // the margin in samples
     float voxel;      // Eq 3.4's voxel in samples (P.leap_threshold)
 };
 
@@ -34,7 +34,7 @@ LeapRay leap_ray(vec3 tc0, vec3 dtc) {
     r.v0 = tc0 * P.vol_dims;
     r.dv = dtc * P.vol_dims;
     r.inv_dt = 1.0 / P.step;
-    r.bias = P.leap_margin * r.inv_dt + 1e-4;
+    r.margin = P.leap_margin * r.inv_dt;
     r.voxel = P.leap_voxel * r.inv_dt;
     return r;
 }
@@ -58,8 +58,8 @@ float leap_distance(uint i, LeapRay r) {
 // free distance (the stored distance less the safety margin, src/scene/mod.rs leap_margin)
 // holds no hit, so a result k says that the samples i .. i + k - 1 (sample i + j at j dt <
 // free) hold none, and the ray goes on at sample i + k, on the same grid as without
-// leaping. k = ceil(free / dt), a ten-thousandth of a step spared for float rounding; 0
-// where no sample is known free. Fig 3.9 rounds the leap down instead, to the last sample
+// leaping. k = ceil(free / dt), less a guard for f32 rounding (Scene::leap_ceil); 0 where
+// no sample is known free. Fig 3.9 rounds the leap down instead, to the last sample
 // inside the free distance, and samples it although it is free; rounding up lands on the
 // first sample the free distance does not cover, and a sample within a step of the surface
 // is passed without a volume fetch when the free distance covers it: on the CT distance
@@ -73,10 +73,11 @@ uint leap_at(uint i, LeapRay r) {
     float d_ = leap_distance(i, r);
     return uint(texelFetch(leap_lut, clamp(int(d_ * P.leap_lut_bins), 0, int(P.leap_lut_last)), 0).r);
 #else
-    // free / dt - 1e-4, in samples.
-    float f = leap_distance(i, r) * r.inv_dt - r.bias;
-    float k = ceil(f);
-    bool leap = k >= 1.0 && (P.leap_threshold < 0.5 || f + 1e-4 > r.voxel);
+    // The free distance in samples, and the samples it covers less the guard for f32
+    // rounding (src/scene/mod.rs Scene::leap_ceil: 1e-4 steps and a millionth of f).
+    float f = leap_distance(i, r) * r.inv_dt - r.margin;
+    float k = ceil(f * (1.0 - 1e-6) - 1e-4);
+    bool leap = k >= 1.0 && (P.leap_threshold < 0.5 || f > r.voxel);
     return leap ? uint(k) : 0u;
 #endif
 }

@@ -285,7 +285,7 @@ impl Setup<'_> {
     fn leap_samples(&self, p: DVec3) -> usize {
         let Some((dist, margin, voxel, threshold)) = self.leap else { return 0 };
         let free = filter::reconstruct(Kernel::Nearest, self.field.dims, self.tc(p), |k| dist[k] as f64) - margin;
-        let k = (free / self.step - 1e-4).ceil();
+        let k = crate::scene::Scene::leap_ceil(free / self.step);
         let leap = k >= 1.0 && (!threshold || free > voxel);
         if leap {
             k as usize

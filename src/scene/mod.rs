@@ -286,6 +286,16 @@ impl Scene {
         1.5 * (field.spacing.iter().map(|s| s * s).sum::<f64>()).sqrt() / world
     }
 
+    /// The samples a free distance covers (glsl/lib/leap.glsl leap_at, the leap table and the
+    /// reference share this rule): `f` is the free distance in steps, and the samples
+    /// i .. i + k - 1 lie closer than it for k = ceil(f), less a guard for the shader's f32
+    /// arithmetic of 1e-4 steps and a millionth of f (the f32 error of f grows with it: the
+    /// stored distance, the reciprocal step and the product each round by 6e-8 relative).
+    /// A result below 1 means that no sample is known free.
+    pub fn leap_ceil(f: f64) -> f64 {
+        (f * (1.0 - 1e-6) - 1e-4).ceil()
+    }
+
     /// World-space step between samples.
     pub fn step(&self) -> f64 {
         1.0 / self.samples.max(1) as f64

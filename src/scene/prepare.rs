@@ -104,7 +104,11 @@ impl Prepared {
         let leap_level = scene.leap_level();
         let leap_distance = (scene.accel.leaping == Leaping::Distance).then(|| {
             let level = leap_level.unwrap_or(scene.iso) as f32;
-            let mask: Vec<bool> = field.values.iter().map(|v| *v >= level).collect();
+            // The GPU tests its hits on texels quantised to volume_precision: a voxel just
+            // below the level may round up to it, so it joins the mask too.
+            let p = scene.encoding().precision;
+            let mask: Vec<bool> =
+                field.values.iter().map(|&v| v >= level || crate::volume::texture::quantize(v, p) >= level).collect();
             let world = field.physical_extent().iter().copied().fold(0.0, f64::max);
             let mut bar = TransformProgress::new("leap distance", mask.len());
             crate::volume::distance::distance_to_with(&mask, field.dims, field.spacing, &mut |f| bar.set(f))
@@ -185,10 +189,12 @@ pub const LEAP_LUT_RANGE: f64 = 4.0;
 
 /// The thesis's precomputed leap (Sect. 3.2.4): bin j covers distances
 /// [j, j + 1) * RANGE / SIZE and holds the leap, in whole samples, of the bin's lower end
-/// (a hair below it), so that a lookup never leaps further than the in-shader arithmetic of
-/// glsl/lib/leap.glsl would for the same distance: the safety margin subtracted, the samples
-/// the free distance covers (ceil, a ten-thousandth of a step spared), Eq 3.3 or Eq 3.4, 0
-/// where none is free.
+/// (a hair below it, more than the f32 error of the shader's bin index), so that a lookup
+/// never leaps further than the rule would in exact arithmetic for the true distance: the
+/// safety margin subtracted, the samples the free distance covers (`Scene::leap_ceil`),
+/// Eq 3.3 or Eq 3.4, 0 where none is free. Computed in f64, it may pass one sample more than
+/// the shader's f32 arithmetic where a free distance lies within f32 rounding of a whole
+/// number of steps (tests/leaping.rs).
 fn leap_table(scene: &Scene, field: &Field) -> Vec<f32> {
     let margin = scene.leap_margin(field);
     let world = field.physical_extent().iter().copied().fold(0.0, f64::max);
@@ -198,7 +204,7 @@ fn leap_table(scene: &Scene, field: &Field) -> Vec<f32> {
         .map(|j| {
             let d = (j as f64 * LEAP_LUT_RANGE / LEAP_LUT_SIZE as f64 - 1e-6).max(0.0);
             let free = d - margin;
-            let k = (free / dt - 1e-4).ceil();
+            let k = Scene::leap_ceil(free / dt);
             let leap = k >= 1.0 && (scene.accel.leap_rule == LeapRule::Max || free > voxel);
             if leap {
                 k as f32

@@ -372,7 +372,8 @@ pub enum Leaping {
     Off,
     /// Distance-field empty-space leaping for iso-surfaces (thesis Sect. 3.2.4): the
     /// Euclidean distance from each voxel to the iso-surface's voxels lets a ray skip whole
-    /// samples, rounded down to the sample grid (Fig 3.9) and never past the surface.
+    /// samples on the sample grid (Fig 3.9; to the first sample the free distance does not
+    /// cover) and never past the surface.
     Distance,
 }
 
