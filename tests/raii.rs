@@ -150,16 +150,23 @@ fn guards_destroy_unless_disarmed() {
     });
 }
 
+/// `voltex render ARGS -o OUT` with VOLTEX_GLSL_DIR set to `glsl_dir`: its output.
+fn render_cli(args: &[&str], out: &std::path::Path, glsl_dir: &str) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_voltex"))
+        .arg("render")
+        .args(args)
+        .arg("-o")
+        .arg(out)
+        .env("VOLTEX_GLSL_DIR", glsl_dir)
+        .env("XDG_RUNTIME_DIR", std::env::var("XDG_RUNTIME_DIR").unwrap_or_else(|_| "/tmp".into()))
+        .output()
+        .unwrap()
+}
+
 #[test]
 fn render_with_missing_shaders_prints_only_the_error() {
     let out = temp_dir("cli").join("x.png");
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_voltex"))
-        .args(["render", "-o"])
-        .arg(&out)
-        .env("VOLTEX_GLSL_DIR", "/nonexistent")
-        .env("XDG_RUNTIME_DIR", std::env::var("XDG_RUNTIME_DIR").unwrap_or_else(|_| "/tmp".into()))
-        .output()
-        .unwrap();
+    let o = render_cli(&[], &out, "/nonexistent");
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success(), "{err}");
     assert!(err.contains("error: shader: shader source /nonexistent/") && err.contains("not found"), "{err}");
@@ -173,13 +180,7 @@ fn render_with_missing_shaders_prints_only_the_error() {
 #[test]
 fn an_empty_glsl_dir_means_the_embedded_shaders() {
     let out = temp_dir("cli-empty-glsl").join("x.png");
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_voltex"))
-        .args(["render", "--set", "viewport.width=32", "--set", "viewport.height=32", "-o"])
-        .arg(&out)
-        .env("VOLTEX_GLSL_DIR", "")
-        .env("XDG_RUNTIME_DIR", std::env::var("XDG_RUNTIME_DIR").unwrap_or_else(|_| "/tmp".into()))
-        .output()
-        .unwrap();
+    let o = render_cli(&["--set", "viewport.width=32", "--set", "viewport.height=32"], &out, "");
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
     assert!(out.exists(), "no image written: {err}");
