@@ -32,17 +32,9 @@ thread_local! {
     static PREMATURE: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
 }
 
-fn counts(f: &FrameResult, prefix: &str) -> Vec<u64> {
-    f.passes
-        .iter()
-        .filter(|p| p.name.starts_with(prefix) && !p.name.ends_with("(predicated off)"))
-        .map(|p| p.occlusion_samples.expect("precise occlusion"))
-        .collect()
-}
-
 /// Rays drawn by the main passes, summed: the ray-passes that ran.
 fn main_rays(f: &FrameResult) -> u64 {
-    counts(f, "main").iter().sum()
+    pass_counts(f, "main").iter().sum()
 }
 
 /// Render `base` + `set` on IOM without and with `accel` (one override or several, comma
@@ -70,8 +62,8 @@ fn same_with_and_without(
         assert!(fa.image.coverage() > 0.01, "{set:?}: the view shows too little to test");
         let e = fb.image.error(&fa.image, VISIBLE);
         assert!(fb.image.data == fa.image.data, "{on_set:?}: culling changed the image: {e}");
-        let live = counts(&fb, "live");
-        let main = counts(&fb, "main");
+        let live = pass_counts(&fb, "live");
+        let main = pass_counts(&fb, "main");
         assert!(
             !live.is_empty() && *live.last().unwrap() == 0,
             "{on_set:?}: the frame ends with no live ray: {live:?}"
@@ -234,7 +226,7 @@ fn culling_is_planned_and_plain_iom_is_unchanged() {
         // Conditional stop: every pass after the first empty live-ray count is predicated off.
         let f = gpu_render(ctx, sh, &s, &prep);
         let cap = voltex::render::iom::max_passes(&s) as usize;
-        let live = counts(&f, "live");
+        let live = pass_counts(&f, "live");
         let off = f.passes.iter().filter(|p| p.name.ends_with("(predicated off)")).count();
         assert_eq!(off, 3 * (cap - live.len()), "{live:?}");
     });

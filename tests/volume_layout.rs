@@ -164,28 +164,21 @@ fn the_leap_distance_texture_follows_the_layout() {
             assert!(fa.image.coverage() > 0.05, "the view must show the volume");
             let e = fb.image.error(&fa.image, VISIBLE);
             assert!(e.rmse <= 1e-5 && e.max_abs <= 2.0 / 255.0, "{technique}: zyx vs xyz {e}");
+            // The same scene without leaping, for what leaping must save.
+            let mut plain = a.clone();
+            plain.accel.leaping = voltex::scene::Leaping::Off;
+            let fp = gpu_render(ctx, sh, &plain, &Prepared::new(&plain).unwrap());
             if technique == "iom" {
                 // Rays each main pass drew: equal in both layouts, and fewer than without
                 // leaping (the intermediate pass culled some).
-                let main = |f: &voltex::render::FrameResult| -> Vec<u64> {
-                    f.passes
-                        .iter()
-                        .filter(|p| p.name.starts_with("main") && !p.name.ends_with("(predicated off)"))
-                        .map(|p| p.occlusion_samples.expect("precise occlusion"))
-                        .collect()
-                };
-                let mut plain = a.clone();
-                plain.accel.leaping = voltex::scene::Leaping::Off;
-                let fp = gpu_render(ctx, sh, &plain, &Prepared::new(&plain).unwrap());
+                let main = |f| pass_counts(f, "main");
                 assert_eq!(main(&fa), main(&fb), "IOM's culling differs between the layouts");
                 let total = |v: Vec<u64>| v.iter().sum::<u64>();
                 assert!(total(main(&fa)) < total(main(&fp)), "IOM must cull with leaping");
             }
             if technique == "ios" {
                 let (ca, cb) = (fa.sample_counts.unwrap(), fb.sample_counts.unwrap());
-                let mut plain = a.clone();
-                plain.accel.leaping = voltex::scene::Leaping::Off;
-                let cp = gpu_render(ctx, sh, &plain, &Prepared::new(&plain).unwrap()).sample_counts.unwrap();
+                let cp = fp.sample_counts.unwrap();
                 let sum = |c: &[u32]| c.iter().map(|&x| x as u64).sum::<u64>();
                 assert!(sum(&ca) * 2 < sum(&cp), "the rays must leap: {} of {} samples", sum(&ca), sum(&cp));
                 let differ = |x: &[u32], y: &[u32]| x.iter().zip(y).filter(|(p, q)| p != q).count();

@@ -172,3 +172,14 @@ pub fn assert_over_eager_skip_map_breaks(ctx: &Context, sh: &ShaderCompiler, pla
     eprintln!("no overlap: {e}");
     assert!(e.max_abs > 0.05, "block ranges without their overlap must break the image: {e}");
 }
+
+/// The occlusion counts (rays drawn) of the passes whose names start with `prefix` that ran, in order: an
+/// IOM frame's main or live-ray passes (a pass predicated off by conditional rendering is
+/// left out).
+pub fn pass_counts(f: &FrameResult, prefix: &str) -> Vec<u64> {
+    f.passes
+        .iter()
+        .filter(|p| p.name.starts_with(prefix) && !p.name.ends_with("(predicated off)"))
+        .map(|p| p.occlusion_samples.expect("precise occlusion"))
+        .collect()
+}
