@@ -97,6 +97,50 @@ fn voxel_sum(v: &[u32]) -> u64 {
     v.iter().map(|&c| c as u64).sum()
 }
 
+/// Leap cells (`accel.leap_cell`): each voxel holds the smallest distance of its cell, never
+/// more than its own; at every cell size the images equal those without leaping, the GPU's
+/// per-ray counts equal the reference's (which reads the same cells per voxel), and larger
+/// cells take no fewer samples. A texture holding each cell's largest distance instead is
+/// caught.
+#[test]
+fn leap_cells_never_change_the_image() {
+    with_gpu(|ctx, sh| {
+        let mut last = 0u64;
+        for cell in ["1", "2", "4", "8"] {
+            let c = format!("accel.leap_cell={cell}");
+            same_with_and_without(ctx, sh, STEPS, &[&c, "camera.yaw=60", "camera.pitch=20"]);
+            same_with_and_without(ctx, sh, SPHERES, &[&c, "camera.pitch=88", "camera.yaw=3"]);
+            let mut s = scene(BUCKY, &["camera.yaw=20", "accel.leaping=distance", &c]);
+            same_with_and_without(ctx, sh, BUCKY, &["camera.yaw=20", &c]);
+            s.count_samples = true;
+            let p = Prepared::new(&s).unwrap();
+            let gpu = gpu_render(ctx, sh, &s, &p).sample_counts.unwrap();
+            let r = voltex::reference::render(&s, &p);
+            let exact = gpu.iter().zip(&r.samples).filter(|(g, c)| **g == **c).count();
+            assert!(exact as f64 > 0.98 * gpu.len() as f64, "cell {cell}: {exact} of {} rays exact", gpu.len());
+            let taken = voxel_sum(&gpu);
+            eprintln!("leap cell {cell}: {taken} samples");
+            assert!(taken >= last, "cell {cell}: {taken} samples, fewer than the smaller cell's {last}");
+            last = taken;
+        }
+        // The break: each voxel given its cell's largest distance, at cells of 8.
+        let b = scene(BUCKY, &["camera.yaw=30", "accel.leaping=distance", "accel.leap_cell=8"]);
+        let a = scene(BUCKY, &["camera.yaw=30"]);
+        let voxels = scene(BUCKY, &["camera.yaw=30", "accel.leaping=distance", "accel.leap_cell=1"]);
+        let own = Prepared::new(&voxels).unwrap().leap_distance.unwrap();
+        let mut pb = Prepared::new(&b).unwrap();
+        let cells = pb.leap_distance.as_ref().unwrap();
+        assert!(cells.iter().zip(&own).all(|(c, v)| c <= v), "a cell's distance above a voxel's own");
+        let negated: Vec<f32> = own.iter().map(|d| -d).collect();
+        let max: Vec<f32> = voltex::scene::leap_cells(&negated, pb.field.dims, 8).iter().map(|d| -d).collect();
+        pb.leap_distance = Some(max);
+        let e = gpu_render(ctx, sh, &b, &pb)
+            .image
+            .error(&gpu_render(ctx, sh, &a, &Prepared::new(&a).unwrap()).image, VISIBLE);
+        assert!(e.max_abs > 0.1, "cells holding their largest distance must break the image: {e}");
+    });
+}
+
 /// The equality check catches an over-eager leap: a distance field that claims four times
 /// the free space steps over surfaces.
 #[test]

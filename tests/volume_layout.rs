@@ -158,7 +158,8 @@ fn the_leap_distance_texture_follows_the_layout() {
             b.count_samples = technique == "ios";
             let (rs, _) = built(ctx, sh, &b);
             let leap = rs.iter().find(|r| r.name == "leap distance").expect("a leap distance texture");
-            assert!(leap.kind.contains(" 26x40x48 "), "{technique}: {}", leap.kind);
+            // One texel a leap cell of 2^3 voxels (the default accel.leap_cell), z first.
+            assert!(leap.kind.contains(" 13x20x24 "), "{technique}: {}", leap.kind);
             let prep = Prepared::new(&a).unwrap();
             let (fa, fb) = (gpu_render(ctx, sh, &a, &prep), gpu_render(ctx, sh, &b, &prep));
             assert!(fa.image.coverage() > 0.05, "the view must show the volume");

@@ -39,15 +39,24 @@ LeapRay leap_ray(vec3 tc0, vec3 dtc) {
     return r;
 }
 
-// The world distance stored at the voxel nearest to sample i: src/scene/mod.rs leap_margin
-// covers the half voxel diagonal from the sample to that voxel's centre. On llvmpipe one
-// texel costs less than the trilinear filter's eight, for the same leaps. The texture holds
-// one distance per voxel of the field, so its size is P.vol_dims: a textureSize query at
-// every look-up measured a fifth of the frame (where-the-time-goes.md, section 14). It is
-// stored in the volume texture's axis order (VOLUME_AXES_ZYX: voxel (x, y, z) at texel
-// (z, y, x)), so that a ray marching along z walks its rows.
+#ifndef LEAP_CELL_SHIFT
+#define LEAP_CELL_SHIFT 0
+#endif
+
+// A lower bound of the world distance at the voxel nearest to sample i: src/scene/mod.rs
+// leap_margin covers the half voxel diagonal from the sample to that voxel's centre. On
+// llvmpipe one texel costs less than the trilinear filter's eight, for the same leaps. The
+// texture holds one distance per leap cell (accel.leap_cell = 1 << LEAP_CELL_SHIFT voxels a
+// side), the smallest of its voxels' (src/scene/prepare.rs leap_cells), as a float16 rounded
+// down: never more than the nearest voxel's own distance, so the margin holds. At cells of 2
+// that is a sixteenth of per-voxel float32's bytes; on the CT distance field the cells took
+// 0.59-0.97x the time and the halves 0.87-0.96x again (where-the-time-goes.md, section 15).
+// The field's size P.vol_dims clamps the voxel index: a textureSize query at every look-up
+// measured a fifth of the frame (section 14). It is stored in the volume texture's axis
+// order (VOLUME_AXES_ZYX: voxel (x, y, z) at texel (z, y, x)), so that a ray marching along
+// z walks its rows.
 float leap_distance(uint i, LeapRay r) {
-    ivec3 v = clamp(ivec3(r.v0 + float(i) * r.dv), ivec3(0), ivec3(P.vol_dims) - 1);
+    ivec3 v = clamp(ivec3(r.v0 + float(i) * r.dv), ivec3(0), ivec3(P.vol_dims) - 1) >> LEAP_CELL_SHIFT;
 #if VOLUME_AXES_ZYX
     v = v.zyx;
 #endif

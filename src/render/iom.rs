@@ -107,9 +107,7 @@ pub fn variants(scene: &Scene) -> Vec<(Variant, Variant)> {
             inter = inter.define(if scene.classification == Pre { "CLASSIFY_PRE" } else { "CLASSIFY_MULTI_ISO" }, 1);
         }
         if scene.accel.leaping == crate::scene::Leaping::Distance {
-            inter = inter
-                .define("LEAPING", 1)
-                .define("LEAP_LUT", scene.accel.leap_lut as u32)
+            inter = super::variants::leaping_defines(inter, scene)
                 .define("VOLUME_AXES_ZYX", (scene.encoding().axes == crate::volume::texture::Axes::Zyx) as u32);
         }
     }

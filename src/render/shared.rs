@@ -113,12 +113,15 @@ pub fn table_specs(scene: &Scene) -> Vec<TableSpec> {
     // Distance-field leaping (an iso-surface, or a post-classified effect density).
     if scene.accel.leaping == crate::scene::Leaping::Distance {
         // In the volume texture's axis order (`volume_layout`; lib/leap.glsl leap_distance).
-        let [x, y, z] = scene.encoding().axes.extent(scene.dataset.dims());
+        // One texel a leap cell (`accel.leap_cell` voxels a side).
+        let cell = scene.accel.leap_cell as usize;
+        let [x, y, z] = scene.encoding().axes.extent(scene.dataset.dims().map(|n| n.div_ceil(cell)));
         specs.push(t(
             "leap distance",
             bindings::LEAP_DISTANCE,
             vk::ImageType::TYPE_3D,
-            vk::Format::R32_SFLOAT,
+            // Rounded down to halves (Prepared::leap_distance): half the texels' bytes.
+            vk::Format::R16_SFLOAT,
             [x as u32, y as u32, z as u32],
             // Read by texelFetch at the nearest voxel (lib/leap.glsl leap_distance).
             vk::Filter::NEAREST,
@@ -138,7 +141,8 @@ pub fn table_specs(scene: &Scene) -> Vec<TableSpec> {
     specs
 }
 
-fn table_texels(name: &str, prep: &Prepared, axes: crate::volume::texture::Axes) -> Vec<u8> {
+fn table_texels(name: &str, scene: &Scene, prep: &Prepared) -> Vec<u8> {
+    let axes = scene.encoding().axes;
     match name {
         "transfer function" => prep.tf.texels(),
         "pre-integration table" => prep.preint.as_ref().expect("Prepared builds it for pre").texels(),
@@ -158,9 +162,10 @@ fn table_texels(name: &str, prep: &Prepared, axes: crate::volume::texture::Axes)
             .iter()
             .flat_map(|v| v.to_le_bytes())
             .collect(),
-        "leap distance" => crate::volume::texture::pack_f32(
+        "leap distance" => crate::volume::texture::pack_cells_f16(
             prep.leap_distance.as_ref().expect("Prepared builds it for leaping"),
             prep.field.dims,
+            scene.accel.leap_cell as usize,
             axes,
         ),
         other => unreachable!("no texels for table {other}"),
@@ -378,7 +383,7 @@ impl Shared {
                 vk::Extent3D { width: w, height: h, depth: d },
                 vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
             )?);
-            img.upload(ctx, &table_texels(spec.name, prep, scene.encoding().axes))?;
+            img.upload(ctx, &table_texels(spec.name, scene, prep))?;
             resources.push(Resource::image(spec.name, &img));
             let sampler = sampler(ctx, spec.filter)?;
             tables.push(Table { binding: spec.binding, image: img.into_inner(), sampler });
@@ -641,7 +646,7 @@ impl Shared {
         }
         for (spec, table) in specs.iter().zip(&self.tables) {
             if matches!(spec.name, "transfer function" | "pre-integration table" | "pre-integration weights") {
-                table.image.upload(ctx, &table_texels(spec.name, prep, scene.encoding().axes))?;
+                table.image.upload(ctx, &table_texels(spec.name, scene, prep))?;
             }
         }
         Ok(())

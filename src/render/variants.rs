@@ -4,6 +4,17 @@
 use crate::scene::{effects, Classification, MultiIsoLookup, Reconstruction, Scene};
 use crate::vk::Variant;
 
+/// Distance-field leaping's defines (glsl/lib/leap.glsl), where the scene leaps: the leap
+/// table, and the cell's edge as a shift (`accel.leap_cell`, a power of two).
+pub fn leaping_defines(v: Variant, scene: &Scene) -> Variant {
+    if scene.accel.leaping != crate::scene::Leaping::Distance {
+        return v;
+    }
+    v.define("LEAPING", 1)
+        .define("LEAP_LUT", scene.accel.leap_lut as u32)
+        .define("LEAP_CELL_SHIFT", scene.accel.leap_cell.trailing_zeros())
+}
+
 /// The defines shared by the builders' fragment shaders: volume layout, classification,
 /// lighting, effects.
 pub fn classification_defines(fs: Variant, scene: &Scene) -> Variant {
@@ -45,10 +56,7 @@ pub fn classification_defines(fs: Variant, scene: &Scene) -> Variant {
         Classification::Minip => fs.define("CLASSIFY_MIP", 1).define("MIP_MIN", 1),
     };
     // Distance-field leaping: an iso-surface, or a post-classified effect density (validated).
-    let leaping = scene.accel.leaping == crate::scene::Leaping::Distance;
-    if leaping {
-        fs = fs.define("LEAPING", 1).define("LEAP_LUT", scene.accel.leap_lut as u32);
-    }
+    fs = leaping_defines(fs, scene);
     if let Some(list) = effects::effects_define(scene) {
         fs = fs.define("EFFECTS", list);
     }

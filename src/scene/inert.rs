@@ -108,7 +108,7 @@ pub fn inert_keys(scene: &Scene) -> Vec<Inert> {
         );
     }
     if scene.accel.leaping == Leaping::Off {
-        for key in ["accel.leap_rule", "accel.leap_lut"] {
+        for key in ["accel.leap_rule", "accel.leap_lut", "accel.leap_cell"] {
             add(key, "distance leaping is off (accel.leaping = \"off\")".into());
         }
     }

@@ -126,6 +126,10 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
     ("accel.leap_rule", "max (Eq 3.3) | threshold (Eq 3.4)"),
     ("accel.leap_lut", "the thesis's precomputed 1D leap table instead of shader arithmetic"),
     (
+        "accel.leap_cell",
+        "voxels per edge of a leap cell, 1 | 2 | 4 | 8: the distance texture holds each cell's smallest distance",
+    ),
+    (
         "accel.skipping",
         "off | tf (TF-driven empty-space skipping: IOS jumps over empty blocks, mip / minip over blocks that \
          cannot beat the running extremum; IOM culls the main passes whose samples are all empty, not for mip / \

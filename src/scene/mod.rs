@@ -26,7 +26,7 @@ use crate::volume::{gradient, synth, Field, Volume, VoxelType, Window};
 pub use camera::{Camera, Projection};
 pub use effects::EffectSpec;
 pub use file::SceneError;
-pub use prepare::{PrepareError, Prepared, LEAP_LUT_RANGE, LEAP_LUT_SIZE};
+pub use prepare::{leap_cells, PrepareError, Prepared, LEAP_LUT_RANGE, LEAP_LUT_SIZE};
 pub use schema::*;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;

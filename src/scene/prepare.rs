@@ -40,7 +40,9 @@ pub struct Prepared {
     /// TF skipping: the block grid of scalar ranges (skipping only).
     pub blocks: Option<crate::volume::blocks::BlockGrid>,
     /// Distance-field leaping: world-space distance from each voxel centre to the nearest
-    /// voxel at or above the iso-value (leaping only).
+    /// voxel at or above the iso-value, each voxel holding the smallest of its leap cell's
+    /// (`accel.leap_cell`, `leap_cells`), rounded down to a float16 as the GPU's texture holds
+    /// it (leaping only).
     pub leap_distance: Option<Vec<f32>>,
     /// The textures each of the scene's effects owns, built on the CPU (cached), in scene
     /// order: what the builders upload and the reference's twins sample.
@@ -111,9 +113,15 @@ impl Prepared {
                 field.values.iter().map(|&v| v >= level || crate::volume::texture::quantize(v, p) >= level).collect();
             let world = field.physical_extent().iter().copied().fold(0.0, f64::max);
             let mut bar = TransformProgress::new("leap distance", mask.len());
-            crate::volume::distance::distance_to_with(&mask, field.dims, field.spacing, &mut |f| bar.set(f))
+            let d: Vec<f32> =
+                crate::volume::distance::distance_to_with(&mask, field.dims, field.spacing, &mut |f| bar.set(f))
+                    .into_iter()
+                    .map(|d| (d as f64 / world).min(4.0) as f32)
+                    .collect();
+            // Halves rounded down, as the GPU's R16_SFLOAT texture holds them (never longer).
+            leap_cells(&d, field.dims, scene.accel.leap_cell as usize)
                 .into_iter()
-                .map(|d| (d as f64 / world).min(4.0) as f32)
+                .map(crate::volume::texture::f16_down)
                 .collect()
         });
         let leap_lut =
@@ -179,6 +187,25 @@ fn check_finite(scene: &Scene, field: &Field, stage: &str) -> Result<(), raw::Lo
         field: "field",
         message: format!("{bad} of {} values of {stage} are not finite", field.values.len()),
     })
+}
+
+/// Every voxel's distance replaced by the smallest of its leap cell's (`accel.leap_cell`
+/// voxels a side, the last cells along an axis cut by the field's edge): the value the GPU's
+/// cell texture holds for the cell of a sample's nearest voxel (glsl/lib/leap.glsl
+/// leap_distance), kept per voxel so that the reference reads it as it reads any field.
+/// Never more than the voxel's own distance, so every leap the margin allows stays safe.
+pub fn leap_cells(d: &[f32], [nx, ny, nz]: [usize; 3], cell: usize) -> Vec<f32> {
+    if cell <= 1 {
+        return d.to_vec();
+    }
+    let c = [nx.div_ceil(cell), ny.div_ceil(cell)];
+    let at = |x: usize, y: usize, z: usize| x / cell + c[0] * (y / cell + c[1] * (z / cell));
+    let mut min = vec![f32::INFINITY; c[0] * c[1] * nz.div_ceil(cell)];
+    for (i, &v) in d.iter().enumerate() {
+        let k = at(i % nx, i / nx % ny, i / (nx * ny));
+        min[k] = min[k].min(v);
+    }
+    (0..d.len()).map(|i| min[at(i % nx, i / nx % ny, i / (nx * ny))]).collect()
 }
 
 /// Entries of the leap table (`accel.leap_lut`).

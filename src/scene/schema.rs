@@ -413,6 +413,13 @@ pub struct Accel {
     /// Distance leaping through the thesis's precomputed 1D leap table (distance -> whole
     /// samples to leap, conservative) instead of in-shader arithmetic.
     pub leap_lut: bool,
+    /// Voxels per edge of a leap cell: the distance texture holds, for each cell of
+    /// leap_cell^3 voxels, the smallest distance of its voxels, and a sample reads the cell of
+    /// its nearest voxel. 1, 2, 4 or 8. Default 2: the texture is an eighth of the size and
+    /// on lavapipe the CT distance field took 0.59-0.97x the time of per-voxel distances
+    /// (assets/evidence/where-the-time-goes.md, section 15); leaps are shorter by at most
+    /// the cell, never longer.
+    pub leap_cell: u32,
     /// Transfer-function-driven skipping: "off" or "tf" (IOS, any classification; IOM, all
     /// but mip and minip).
     pub skipping: Skipping,
@@ -432,6 +439,7 @@ impl Default for Accel {
             leaping: Leaping::Off,
             leap_rule: LeapRule::Max,
             leap_lut: false,
+            leap_cell: 2,
             skipping: Skipping::Off,
             skip_block: 4,
             jitter: false,

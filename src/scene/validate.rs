@@ -403,6 +403,12 @@ impl Scene {
                 .to_lowercase(),
             ));
         }
+        if self.accel.leaping == Leaping::Distance && ![1, 2, 4, 8].contains(&self.accel.leap_cell) {
+            return Err(invalid(
+                "accel.leap_cell",
+                format!("{} is not 1, 2, 4 or 8 (voxels per edge of a leap cell)", self.accel.leap_cell),
+            ));
+        }
         if self.iom.order == IomOrder::BackToFront
             && !matches!(self.classification, Classification::Iso | Classification::MultiIso)
         {

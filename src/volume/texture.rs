@@ -132,6 +132,55 @@ pub fn pack_f32(values: &[f32], dims: [usize; 3], axes: Axes) -> Vec<u8> {
     axes.order(dims).flat_map(|i| values[i].to_le_bytes()).collect()
 }
 
+/// The bits of the largest float16 at or below `v` (0 for `v` at or below 0 or NaN, the
+/// largest finite half above its range): a distance stored so is never longer than the one
+/// given. Exact for values that are halves already.
+pub fn f16_bits_down(v: f32) -> u16 {
+    if v.is_nan() || v <= 0.0 {
+        return 0;
+    }
+    let bits = v.to_bits();
+    let e = ((bits >> 23) & 0xff) as i32 - 127 + 15;
+    if e >= 31 {
+        return 0x7bff;
+    }
+    if e >= 1 {
+        // A normal half: the mantissa truncated, which rounds a positive value down.
+        return ((e as u16) << 10) | ((bits >> 13) & 0x3ff) as u16;
+    }
+    // A subnormal half, m 2^-24 with m < 1024 (the product by a power of two is exact).
+    (v * 16_777_216.0).floor() as u16
+}
+
+/// The value of the float16 `bits` (finite halves only, as `f16_bits_down` gives).
+pub fn f16_value(bits: u16) -> f32 {
+    let (e, m) = (((bits >> 10) & 0x1f) as i32, (bits & 0x3ff) as f32);
+    let sign = if bits & 0x8000 != 0 { -1.0 } else { 1.0 };
+    sign * if e == 0 { m / 16_777_216.0 } else { (1.0 + m / 1024.0) * 2f32.powi(e - 15) }
+}
+
+/// `v` rounded down to a float16, as an f32 (what an R16_SFLOAT texel of `f16_bits_down`
+/// returns to a shader).
+pub fn f16_down(v: f32) -> f32 {
+    f16_value(f16_bits_down(v))
+}
+
+/// One R16_SFLOAT texel per cell of `cell`^3 voxels (the last cells along an axis cut by
+/// the edge), in `axes` order: the value at the cell's first voxel, for fields that hold one
+/// value per cell at each of its voxels (the leap cells, src/scene/prepare.rs leap_cells),
+/// rounded down to a half (`f16_bits_down`; exact where the values are halves already).
+pub fn pack_cells_f16(values: &[f32], [nx, ny, nz]: [usize; 3], cell: usize, axes: Axes) -> Vec<u8> {
+    let cell = cell.max(1);
+    let c = [nx, ny, nz].map(|n| n.div_ceil(cell));
+    let firsts: Vec<f32> = (0..c[0] * c[1] * c[2])
+        .map(|k| {
+            let (x, y, z) = (k % c[0] * cell, k / c[0] % c[1] * cell, k / (c[0] * c[1]) * cell);
+            values[x + nx * (y + ny * z)]
+        })
+        .collect();
+    axes.order(c).flat_map(|i| f16_bits_down(firsts[i]).to_le_bytes()).collect()
+}
+
 /// The gradient texture of `gradient_storage = "separate"`: RGBA texels, the normal as the
 /// interleaved layout stores it (remapped in UNORM), A unused (0), in `axes` order.
 pub fn pack_gradient(normals: &[[f32; 3]], dims: [usize; 3], p: Precision, axes: Axes) -> Vec<u8> {
@@ -156,6 +205,31 @@ pub fn quantize(v: f32, p: Precision) -> f32 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Rounded down to a half: never above the value, and the next half up is above it;
+    /// halves are kept exactly, subnormal ones included.
+    #[test]
+    fn f16_down_is_the_largest_half_at_or_below() {
+        let mut v = 1e-9f32;
+        while v < 70000.0 {
+            for x in [v, v * 1.000_37, v * 1.5 + 1e-7] {
+                let b = f16_bits_down(x);
+                let d = f16_value(b);
+                assert!(d <= x, "{x}: {d} above it");
+                if b < 0x7bff {
+                    assert!(f16_value(b + 1) > x, "{x}: {d} is not the largest half below it");
+                }
+                assert_eq!(f16_bits_down(d), b, "{x}: the half {d} is not kept exactly");
+            }
+            v *= 1.37;
+        }
+        assert_eq!(f16_bits_down(0.0), 0);
+        assert_eq!(f16_bits_down(-1.0), 0);
+        assert_eq!(f16_bits_down(f32::NAN), 0);
+        assert_eq!(f16_value(0x3c00), 1.0);
+        assert_eq!(f16_value(0x0001), 2f32.powi(-24));
+        assert_eq!(f16_value(0x7bff), 65504.0);
+    }
 
     /// A 3 x 2 x 4 field whose voxel (x, y, z) holds x + 10 y + 100 z (over 1000, to fit
     /// unorm), its normal (x, y, z) / 8.
