@@ -54,8 +54,13 @@ layout(location = 0) out vec4 out_color;
 // (effect stages, the on-the-fly gradient, the cubic filters) keeps one sample a trip. Four
 // copies of it more than double lavapipe's compile time (a hypertexture, tricubic, with the
 // on-the-fly gradient: 3.7 s to 8.5 s); what trips would save there was not measured.
-#if LEAPING || SKIPPING || HAS_STAGE_POSITION || HAS_STAGE_DENSITY || HAS_SURFACE_STAGE || \
-    GRADIENT_ON_THE_FLY || RECONSTRUCTION == RECON_TRICUBIC || RECONSTRUCTION == RECON_BSPLINE
+// First-hit iso lights its hit once, after the loop: the gradient and the surface stages
+// are not in its samples, so only what changes the fetch keeps it out of trips (with the
+// on-the-fly gradient, trips took 0.83-0.97x the time on the peers volume,
+// where-the-time-goes.md section 15).
+#if LEAPING || SKIPPING || HAS_STAGE_POSITION || HAS_STAGE_DENSITY || \
+    RECONSTRUCTION == RECON_TRICUBIC || RECONSTRUCTION == RECON_BSPLINE || \
+    (!CLASSIFY_ISO && (HAS_SURFACE_STAGE || GRADIENT_ON_THE_FLY))
 #define IN_TRIPS 0
 #else
 #define IN_TRIPS 1
