@@ -98,10 +98,11 @@ fn voxel_sum(v: &[u32]) -> u64 {
 }
 
 /// Leap cells (`accel.leap_cell`): each voxel holds the smallest distance of its cell, never
-/// more than its own; at every cell size the images equal those without leaping, the GPU's
-/// per-ray counts equal the reference's (which reads the same cells per voxel), and larger
-/// cells take no fewer samples. A texture holding each cell's largest distance instead is
-/// caught.
+/// more than its own; at every cell size the images equal those without leaping, and the
+/// GPU's per-ray counts equal the reference's (which reads the same cells per voxel) on more
+/// than 98% of the rays, as for per-voxel distances (tests/skipping.rs). On this scene larger
+/// cells take no fewer samples (shorter leaps can land better, so that is observed here, not
+/// a rule). A texture holding each cell's largest distance instead is caught.
 #[test]
 fn leap_cells_never_change_the_image() {
     with_gpu(|ctx, sh| {

@@ -136,19 +136,20 @@ fn the_swapped_texture_has_the_swapped_extent_as_planned() {
 /// layout, so IOS's per-ray sample counts are equal, IOM's intermediate pass (which culls by
 /// the same texture) lets the same rays into each main pass (their occlusion counts), and
 /// the images match xyz's. A distance texture packed in xyz order under the swapped shader
-/// reads another voxel's distance and leaps elsewhere: the counts differ (checked by packing
-/// it so on purpose). The counts are compared exactly: both layouts filter the same texels
+/// reads another cell's distance and leaps elsewhere: the counts differ (checked by packing
+/// it so on purpose). At leap cells of 2 (the default) and 8, whose last cells along z the
+/// volume's edge cuts (26 voxels). The counts are compared exactly: both layouts filter the same texels
 /// in the same order on lavapipe (a driver that rounds the two differently could move a
 /// sample at the iso-value).
 #[test]
 fn the_leap_distance_texture_follows_the_layout() {
     with_gpu(|ctx, sh| {
-        for technique in ["ios", "iom"] {
+        for (technique, cell) in [("ios", 2), ("iom", 2), ("ios", 8), ("iom", 8)] {
             // The steps' top plateau alone is solid (iso 0.9), in a volume twice the size:
             // free space to leap across, asymmetric under the x-z swap.
             let text = format!(
                 "technique = \"{technique}\"\nclassification = \"iso\"\nsamples = 160\niso = 0.9\n\
-                 [accel]\nleaping = \"distance\"\n[dataset]\nkind = \"steps\"\ndims = [48, 40, 26]\n\
+                 [accel]\nleaping = \"distance\"\nleap_cell = {cell}\n[dataset]\nkind = \"steps\"\ndims = [48, 40, 26]\n\
                  levels = 5\nspacing = [1.0, 1.0, 2.0]\n[viewport]\nwidth = 64\nheight = 64\n\
                  [camera]\nyaw = 25\npitch = 15\n"
             );
@@ -158,8 +159,10 @@ fn the_leap_distance_texture_follows_the_layout() {
             b.count_samples = technique == "ios";
             let (rs, _) = built(ctx, sh, &b);
             let leap = rs.iter().find(|r| r.name == "leap distance").expect("a leap distance texture");
-            // One texel a leap cell of 2^3 voxels (the default accel.leap_cell), z first.
-            assert!(leap.kind.contains(" 13x20x24 "), "{technique}: {}", leap.kind);
+            // One half a leap cell, z first: 48 x 40 x 26 voxels in cells of 2 or 8.
+            let extent = if cell == 2 { " 13x20x24 " } else { " 4x5x6 " };
+            assert!(leap.kind.contains(extent), "{technique}, cell {cell}: {}", leap.kind);
+            assert!(leap.kind.ends_with("R16_SFLOAT"), "{technique}: {}", leap.kind);
             let prep = Prepared::new(&a).unwrap();
             let (fa, fb) = (gpu_render(ctx, sh, &a, &prep), gpu_render(ctx, sh, &b, &prep));
             assert!(fa.image.coverage() > 0.05, "the view must show the volume");
@@ -184,17 +187,21 @@ fn the_leap_distance_texture_follows_the_layout() {
                 assert!(sum(&ca) * 2 < sum(&cp), "the rays must leap: {} of {} samples", sum(&ca), sum(&cp));
                 let differ = |x: &[u32], y: &[u32]| x.iter().zip(y).filter(|(p, q)| p != q).count();
                 assert_eq!(differ(&ca, &cb), 0, "rays whose leaps differ between the layouts");
-                // The break: the distances in xyz order under the swapped shader.
-                // The zyx pack writes texel q (voxel z fastest) from voxel x + nx (y + ny z);
-                // scattering so puts each voxel's distance at its xyz-order texel.
+                // The break: the cells in xyz order under the swapped shader. The zyx pack
+                // writes texel q (cell z fastest) from cell x + cx (y + cy z); scattering so
+                // puts each cell's distance at its xyz-order texel, and every voxel of a cell
+                // takes its cell's value.
                 let mut wrong = Prepared::new(&a).unwrap();
                 let d = prep.leap_distance.as_ref().unwrap();
-                let [nx, ny, nz] = prep.field.dims;
-                let mut w = vec![0.0; d.len()];
-                for (q, &v) in d.iter().enumerate() {
-                    let (z, y, x) = (q % nz, q / nz % ny, q / (nz * ny));
-                    w[x + nx * (y + ny * z)] = v;
+                let dims = prep.field.dims;
+                let cells = voltex::volume::texture::cell_minima(d, dims, cell);
+                let [cx, cy, cz] = voltex::volume::texture::cell_grid(dims, cell);
+                let mut wc = vec![0.0; cells.len()];
+                for (q, &v) in cells.iter().enumerate() {
+                    let (z, y, x) = (q % cz, q / cz % cy, q / (cz * cy));
+                    wc[x + cx * (y + cy * z)] = v;
                 }
+                let w: Vec<f32> = (0..d.len()).map(|i| wc[voltex::volume::texture::cell_of(i, dims, cell)]).collect();
                 wrong.leap_distance = Some(w);
                 let cw = gpu_render(ctx, sh, &b, &wrong).sample_counts.unwrap();
                 assert!(differ(&ca, &cw) > 0, "a distance texture in the wrong order must change the leaps");

@@ -115,7 +115,7 @@ pub fn table_specs(scene: &Scene) -> Vec<TableSpec> {
         // In the volume texture's axis order (`volume_layout`; lib/leap.glsl leap_distance).
         // One texel a leap cell (`accel.leap_cell` voxels a side).
         let cell = scene.accel.leap_cell as usize;
-        let [x, y, z] = scene.encoding().axes.extent(scene.dataset.dims().map(|n| n.div_ceil(cell)));
+        let [x, y, z] = scene.encoding().axes.extent(texture::cell_grid(scene.dataset.dims(), cell));
         specs.push(t(
             "leap distance",
             bindings::LEAP_DISTANCE,

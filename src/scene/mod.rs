@@ -275,12 +275,13 @@ impl Scene {
         }
     }
 
-    /// The leaping safety margin in world units: 1.5 voxel diagonals. The leap reads the
-    /// distance stored at the voxel nearest to the sample (glsl/lib/leap.glsl leap_distance),
-    /// whose centre is at most half a diagonal from it; a point of the trilinear iso-surface
-    /// lies in a cell with a corner in the voxel mask, at most a diagonal from that corner.
-    /// The distance to the nearest mask voxel is 1-Lipschitz, so the sample is at least the
-    /// stored distance less 1.5 diagonals from the surface.
+    /// The leaping safety margin in world units: 1.5 voxel diagonals. The leap reads a lower
+    /// bound of the distance at the voxel nearest to the sample (its leap cell's smallest, in
+    /// a half rounded down: glsl/lib/leap.glsl leap_distance), whose centre is at most half a
+    /// diagonal from it; a point of the trilinear iso-surface lies in a cell with a corner in
+    /// the voxel mask, at most a diagonal from that corner. The distance to the nearest mask
+    /// voxel is 1-Lipschitz, so the sample is at least the stored value less 1.5 diagonals
+    /// from the surface.
     pub fn leap_margin(&self, field: &Field) -> f64 {
         let world = field.physical_extent().iter().copied().fold(0.0, f64::max);
         1.5 * (field.spacing.iter().map(|s| s * s).sum::<f64>()).sqrt() / world

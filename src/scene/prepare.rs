@@ -194,18 +194,13 @@ fn check_finite(scene: &Scene, field: &Field, stage: &str) -> Result<(), raw::Lo
 /// cell texture holds for the cell of a sample's nearest voxel (glsl/lib/leap.glsl
 /// leap_distance), kept per voxel so that the reference reads it as it reads any field.
 /// Never more than the voxel's own distance, so every leap the margin allows stays safe.
-pub fn leap_cells(d: &[f32], [nx, ny, nz]: [usize; 3], cell: usize) -> Vec<f32> {
+pub fn leap_cells(d: &[f32], dims: [usize; 3], cell: usize) -> Vec<f32> {
+    use crate::volume::texture::{cell_minima, cell_of};
     if cell <= 1 {
         return d.to_vec();
     }
-    let c = [nx.div_ceil(cell), ny.div_ceil(cell)];
-    let at = |x: usize, y: usize, z: usize| x / cell + c[0] * (y / cell + c[1] * (z / cell));
-    let mut min = vec![f32::INFINITY; c[0] * c[1] * nz.div_ceil(cell)];
-    for (i, &v) in d.iter().enumerate() {
-        let k = at(i % nx, i / nx % ny, i / (nx * ny));
-        min[k] = min[k].min(v);
-    }
-    (0..d.len()).map(|i| min[at(i % nx, i / nx % ny, i / (nx * ny))]).collect()
+    let min = cell_minima(d, dims, cell);
+    (0..d.len()).map(|i| min[cell_of(i, dims, cell)]).collect()
 }
 
 /// Entries of the leap table (`accel.leap_lut`).

@@ -417,8 +417,8 @@ pub struct Accel {
     /// leap_cell^3 voxels, the smallest distance of its voxels, and a sample reads the cell of
     /// its nearest voxel. 1, 2, 4 or 8. Default 2: the texture is an eighth of the size and
     /// on lavapipe the CT distance field took 0.59-0.97x the time of per-voxel distances
-    /// (assets/evidence/where-the-time-goes.md, section 15); leaps are shorter by at most
-    /// the cell, never longer.
+    /// (assets/evidence/where-the-time-goes.md, section 15); a leap is shorter by up to the
+    /// cell's diagonal, never longer.
     pub leap_cell: u32,
     /// Transfer-function-driven skipping: "off" or "tf" (IOS, any classification; IOM, all
     /// but mip and minip).

@@ -406,7 +406,11 @@ impl Scene {
         if self.accel.leaping == Leaping::Distance && ![1, 2, 4, 8].contains(&self.accel.leap_cell) {
             return Err(invalid(
                 "accel.leap_cell",
-                format!("{} is not 1, 2, 4 or 8 (voxels per edge of a leap cell)", self.accel.leap_cell),
+                format!(
+                    "{} is not 1, 2, 4 or 8 (voxels per edge of a leap cell): use 2, the default, or 1 for a \
+                     distance a voxel",
+                    self.accel.leap_cell
+                ),
             ));
         }
         if self.iom.order == IomOrder::BackToFront

@@ -166,19 +166,37 @@ pub fn f16_down(v: f32) -> f32 {
 }
 
 /// One R16_SFLOAT texel per cell of `cell`^3 voxels (the last cells along an axis cut by
-/// the edge), in `axes` order: the value at the cell's first voxel, for fields that hold one
-/// value per cell at each of its voxels (the leap cells, src/scene/prepare.rs leap_cells),
-/// rounded down to a half (`f16_bits_down`; exact where the values are halves already).
-pub fn pack_cells_f16(values: &[f32], [nx, ny, nz]: [usize; 3], cell: usize, axes: Axes) -> Vec<u8> {
+/// the edge), in `axes` order: the smallest value of the cell's voxels, rounded down to a
+/// half (`f16_bits_down`). For the leap cells, whose voxels all hold their cell's smallest
+/// distance in a half already (src/scene/prepare.rs leap_cells), that is exactly what each
+/// voxel holds; for any other field it is still never above a voxel's own value.
+pub fn pack_cells_f16(values: &[f32], dims: [usize; 3], cell: usize, axes: Axes) -> Vec<u8> {
+    let min = cell_minima(values, dims, cell);
+    axes.order(cell_grid(dims, cell)).flat_map(|i| f16_bits_down(min[i]).to_le_bytes()).collect()
+}
+
+/// The grid of cells of `cell`^3 voxels over a field of `dims` (the last cells along an axis
+/// cut by the edge).
+pub fn cell_grid(dims: [usize; 3], cell: usize) -> [usize; 3] {
+    dims.map(|n| n.div_ceil(cell.max(1)))
+}
+
+/// The cell (x fastest, in `cell_grid`) holding voxel `i` (x fastest) of a field of `dims`.
+pub fn cell_of(i: usize, [nx, ny, _]: [usize; 3], cell: usize) -> usize {
     let cell = cell.max(1);
-    let c = [nx, ny, nz].map(|n| n.div_ceil(cell));
-    let firsts: Vec<f32> = (0..c[0] * c[1] * c[2])
-        .map(|k| {
-            let (x, y, z) = (k % c[0] * cell, k / c[0] % c[1] * cell, k / (c[0] * c[1]) * cell);
-            values[x + nx * (y + ny * z)]
-        })
-        .collect();
-    axes.order(c).flat_map(|i| f16_bits_down(firsts[i]).to_le_bytes()).collect()
+    let (cx, cy) = (nx.div_ceil(cell), ny.div_ceil(cell));
+    i % nx / cell + cx * (i / nx % ny / cell + cy * (i / (nx * ny) / cell))
+}
+
+/// The smallest value of each cell's voxels, cells x fastest.
+pub fn cell_minima(values: &[f32], dims: [usize; 3], cell: usize) -> Vec<f32> {
+    let [cx, cy, cz] = cell_grid(dims, cell);
+    let mut min = vec![f32::INFINITY; cx * cy * cz];
+    for (i, &v) in values.iter().enumerate() {
+        let k = cell_of(i, dims, cell);
+        min[k] = min[k].min(v);
+    }
+    min
 }
 
 /// The gradient texture of `gradient_storage = "separate"`: RGBA texels, the normal as the
