@@ -2,7 +2,8 @@
 //! evidence, every ratio measured in one run on one device:
 //!
 //! 1. IOS on the CT-derived distance field (assets/scenes/ct-dist.toml), 512^2, 256 samples:
-//!    plain first-hit iso vs distance-field leaping (Eq 3.3), TF (iso-rule) skipping, both.
+//!    plain first-hit iso vs distance-field leaping (Eq 3.3), TF (iso-rule) skipping, both;
+//!    last, leaping with one distance a voxel (`accel.leap_cell = 1`) against the default cells.
 //!    (Deferred shading is always on in the iso variant; ERT is inherent in first-hit iso.)
 //!    1b. The same plain-against-leaping rows on SphereDist 256^3, a second dataset.
 //! 2. TF skipping on a sparse fuzzy TF: the CT under ct-bone, lit post-classification.
@@ -138,6 +139,10 @@ fn main() {
                 ("+ leaping (Eq 3.4)", with(&plain, &["accel.leaping=distance", "accel.leap_rule=threshold"])),
                 ("+ TF skipping (iso rule)", with(&plain, &["accel.skipping=tf"])),
                 ("+ leaping + TF skipping", with(&plain, &["accel.leaping=distance", "accel.skipping=tf"])),
+                (
+                    "+ leaping, a distance a voxel (leap_cell 1)",
+                    with(&plain, &["accel.leaping=distance", "accel.leap_cell=1"]),
+                ),
             ],
         );
         leap_verdict("the CT distance field", &rows);
@@ -184,6 +189,10 @@ fn main() {
             ("plain IOS iso", sd_iso.clone()),
             ("+ leaping (Eq 3.3)", with(&sd_iso, &["accel.leaping=distance"])),
             ("+ leaping (Eq 3.4)", with(&sd_iso, &["accel.leaping=distance", "accel.leap_rule=threshold"])),
+            (
+                "+ leaping, a distance a voxel (leap_cell 1)",
+                with(&sd_iso, &["accel.leaping=distance", "accel.leap_cell=1"]),
+            ),
         ],
     );
     leap_verdict("SphereDist", &rows);
