@@ -415,10 +415,10 @@ pub struct Accel {
     pub leap_lut: bool,
     /// Voxels per edge of a leap cell: the distance texture holds, for each cell of
     /// leap_cell^3 voxels, the smallest distance of its voxels, and a sample reads the cell of
-    /// its nearest voxel. 1, 2, 4 or 8. Default 2: the texture is an eighth of the size and
-    /// on lavapipe the CT distance field took 0.59-0.97x the time of per-voxel distances
-    /// (assets/evidence/where-the-time-goes.md, section 15); a leap is shorter by up to the
-    /// cell's diagonal, never longer.
+    /// its nearest voxel. 1, 2, 4 or 8. Default 2: with the texels in halves, a sixteenth of
+    /// per-voxel float32's bytes, and on lavapipe the CT distance field took 0.64-0.79x the
+    /// time (assets/evidence/where-the-time-goes.md, section 15); a leap is shorter by up to
+    /// the cell's diagonal, never longer.
     pub leap_cell: u32,
     /// Transfer-function-driven skipping: "off" or "tf" (IOS, any classification; IOM, all
     /// but mip and minip).
