@@ -7,6 +7,9 @@
 //! point itself, where the interleaved layout blends its two ends' texels: a small, stated
 //! difference, and the f64 twin does the same.
 //!
+//! `gradient_storage = "auto"` (the default) is separate for IOS first-hit iso alone, where
+//! only the hit is lit, and interleaved everywhere else.
+//!
 //! Tolerances: post and iso, separate against interleaved RMSE <= 1e-5 and max <= 1e-3
 //! (measured: 0 on lavapipe); pre RMSE <= 1e-3, max <= 0.02 (measured: RMSE 2.7e-4 to 3.6e-4);
 //! against the reference, the bounds of tests/reconstruction.rs. A deliberate break (the
@@ -36,8 +39,9 @@ fn separate_storage_draws_the_interleaved_image_on_every_technique() {
             for class in ["post", "iso", "pre"] {
                 for precision in ["unorm16", "unorm8"] {
                     let keys = format!("volume_precision = \"{precision}\"");
-                    let a = scene(technique, class, &keys);
+                    let a = scene(technique, class, &format!("{keys}\ngradient_storage = \"interleaved\""));
                     let b = scene(technique, class, &format!("{keys}\ngradient_storage = \"separate\""));
+                    assert!(!a.gradient_separate() && a.encoding().gradient, "{technique} {class}");
                     assert!(b.gradient_separate() && !b.encoding().gradient, "{technique} {class}");
                     let ia = gpu_render(ctx, sh, &a, &Prepared::new(&a).unwrap()).image;
                     let ib = gpu_render(ctx, sh, &b, &Prepared::new(&b).unwrap()).image;
@@ -92,4 +96,41 @@ fn separate_storage_is_refused_with_other_filters_and_inert_without_a_stored_gra
         let inert = voltex::scene::inert::inert_keys(&s);
         assert!(inert.iter().any(|i| i.key == "gradient_storage"), "{keys}: {inert:?}");
     }
+}
+
+/// Auto resolves to separate for IOS first-hit iso with the trilinear filter and a stored
+/// gradient, and to interleaved for every other technique, classification and filter; the
+/// default IOS iso frame then allocates the scalar texture and the gradient's own, and draws
+/// the interleaved image.
+#[test]
+fn auto_storage_is_separate_for_ios_first_hit_iso_alone() {
+    for technique in ["ios", "oop", "iom"] {
+        for class in ["post", "iso", "pre", "multi-iso"] {
+            let keys = if class == "multi-iso" { "[[isos]]\nvalue = 0.4\nfront = [1.0, 0.5, 0.2]" } else { "" };
+            let s = scene(technique, class, keys);
+            assert_eq!(s.gradient_storage, voltex::scene::GradientStorage::Auto, "auto is the default");
+            let want = technique == "ios" && class == "iso";
+            assert_eq!(s.gradient_separate(), want, "{technique} {class}");
+            assert_eq!(s.encoding().gradient, !want, "{technique} {class}: the volume texture's channels");
+        }
+    }
+    for keys in ["reconstruction = \"nearest\"", "reconstruction = \"tricubic\"", "gradient = \"on-the-fly\""] {
+        let s = scene("ios", "iso", keys);
+        assert!(!s.gradient_separate(), "{keys}: separate is trilinear and stored only, and auto never refuses");
+    }
+    with_gpu(|ctx, sh| {
+        let auto = scene("ios", "iso", "");
+        let (rs, fs) = built(ctx, sh, &auto);
+        let kind = |name: &str| rs.iter().find(|r| r.name == name).map(|r| r.kind.clone());
+        assert!(kind("volume").unwrap().ends_with("R16_UNORM"), "{:?}", kind("volume"));
+        assert!(kind("gradient").unwrap().contains("R16G16B16A16_UNORM"), "{:?}", kind("gradient"));
+        assert!(spirv_contains(&fs, "gradient_tex"));
+        let inter = scene("ios", "iso", "gradient_storage = \"interleaved\"");
+        let ia = gpu_render(ctx, sh, &auto, &Prepared::new(&auto).unwrap()).image;
+        let ib = gpu_render(ctx, sh, &inter, &Prepared::new(&inter).unwrap()).image;
+        assert!(ia.first_non_finite().is_none());
+        let e = ia.error(&ib, VISIBLE);
+        eprintln!("ios iso: auto vs interleaved {e}");
+        assert!(e.rmse <= 1e-5 && e.max_abs <= 1e-3 && ib.coverage() > 0.05, "{e}");
+    });
 }

@@ -155,7 +155,8 @@ fn trilinear_in_place_of_tricubic_fails() {
 fn on_the_fly_allocates_no_gradient_texture() {
     with_gpu(|ctx, sh| {
         for technique in ["ios", "oop", "iom"] {
-            let stored = scene(technique, "iso", "gradient = \"central\"");
+            // Interleaved: auto would give IOS iso a gradient texture of its own.
+            let stored = scene(technique, "iso", "gradient = \"central\"\ngradient_storage = \"interleaved\"");
             let otf = scene(technique, "iso", "gradient = \"on-the-fly\"");
             assert!(Prepared::new(&otf).unwrap().normals.is_none(), "no gradient is computed on the CPU");
             let (rs, _) = built(ctx, sh, &stored);

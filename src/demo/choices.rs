@@ -86,7 +86,8 @@ fn set_light_angles(s: &mut Scene, azimuth: f64, elevation: f64) {
 
 const RECONSTRUCTIONS: [Reconstruction; 3] =
     [Reconstruction::Nearest, Reconstruction::Trilinear, Reconstruction::Tricubic];
-const GRADIENT_STORAGE: [GradientStorage; 2] = [GradientStorage::Interleaved, GradientStorage::Separate];
+const GRADIENT_STORAGE: [GradientStorage; 3] =
+    [GradientStorage::Auto, GradientStorage::Interleaved, GradientStorage::Separate];
 const GRADIENTS: [GradientEstimator; 3] =
     [GradientEstimator::Central, GradientEstimator::Sobel, GradientEstimator::OnTheFly];
 const PREINT_LIGHTING: [PreintLighting; 2] = [PreintLighting::Centre, PreintLighting::Weighted];
@@ -166,7 +167,7 @@ pub const CHOICES: &[Choice] = &[
     Choice {
         key: "gradient_storage",
         group: "rendering",
-        widget: Widget::Options(&["interleaved", "separate"]),
+        widget: Widget::Options(&["auto", "interleaved", "separate"]),
         get: |s| idx(&GRADIENT_STORAGE, s.gradient_storage),
         set: |s, v| s.gradient_storage = pick(&GRADIENT_STORAGE, v),
         switching: false,

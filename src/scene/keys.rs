@@ -52,8 +52,9 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
     ),
     (
         "gradient_storage",
-        "interleaved (normal RGB + scalar A, every channel fetched at every sample) | separate (a scalar \
-         texture, and the gradient's own texture fetched only where a sample is lit; trilinear only)",
+        "auto (separate for IOS first-hit iso, where only the hit is lit; interleaved elsewhere) | interleaved \
+         (normal RGB + scalar A, every channel fetched at every sample) | separate (a scalar texture, and the \
+         gradient's own texture fetched only where a sample is lit; trilinear only)",
     ),
     (
         "volume_layout",

@@ -117,7 +117,7 @@ impl Default for Scene {
             cubic_b: 1.0 / 3.0,
             cubic_c: 1.0 / 3.0,
             gradient: GradientEstimator::Central,
-            gradient_storage: GradientStorage::Interleaved,
+            gradient_storage: GradientStorage::Auto,
             volume_layout: VolumeLayout::Auto,
             count_samples: false,
             background: [0.0; 3],
@@ -219,9 +219,25 @@ impl Scene {
     }
 
     /// Whether the pre-computed gradient has a texture of its own (`gradient_storage =
-    /// "separate"`): the volume texture is then the scalar alone.
+    /// "separate"`): the volume texture is then the scalar alone. Auto: separate for IOS
+    /// first-hit iso with the trilinear filter, where only a ray's hit is lit and every other
+    /// sample needs the scalar alone; on lavapipe that took 0.72-0.74x the time on the peers
+    /// volume, 0.62-0.87x on the CT bone and 0.56-0.90x on SphereDist, with identical images
+    /// (with skipping, where a ray fetches few samples: 0.90-1.25x). Interleaved elsewhere:
+    /// IOM and OOP iso took 1.05-1.50x with separate, multi-iso 1.08-1.21x, and a lit
+    /// composite, whose every visible sample is lit, 1.32-1.36x
+    /// (assets/evidence/where-the-time-goes.md, section 16).
     pub fn gradient_separate(&self) -> bool {
-        self.stores_gradient() && self.gradient_storage == GradientStorage::Separate
+        self.stores_gradient()
+            && match self.gradient_storage {
+                GradientStorage::Separate => true,
+                GradientStorage::Interleaved => false,
+                GradientStorage::Auto => {
+                    self.technique == Technique::Ios
+                        && self.classification == Classification::Iso
+                        && self.reconstruction == Reconstruction::Trilinear
+                }
+            }
     }
 
     /// Whether the volume texture stores the gradient: the scene needs one and it is

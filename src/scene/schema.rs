@@ -483,6 +483,9 @@ pub enum VolumeLayout {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum GradientStorage {
+    /// `Separate` where only a ray's hit is lit (IOS first-hit iso, trilinear), `Interleaved`
+    /// everywhere else: the choice measured faster on each (`Scene::gradient_separate`).
+    Auto,
     /// The thesis's layout (Sect. 3.4): the normal in RGB and the scalar in A of one texel,
     /// all four channels fetched at every sample.
     Interleaved,
