@@ -518,6 +518,7 @@ ROWS = [
     ("vtk-fixed", "VTK FixedPoint CPU ray caster (ERT and space leaping built in)", "vtk", "fixed", ["lit", "unlit"]),
     ("vtk-gpu", "VTK GPU ray caster on llvmpipe (OpenGL)", "vtk", "gpu", ["lit", "iso"]),
     ("pygfx", "pygfx iso (wgpu on lavapipe)", "pygfx", "iso", ["iso"]),
+    # Scene defaults: gradient_storage = "auto" is separate for the iso column, interleaved for the composites.
     ("voltex-plain", "voltex IOS plain (no ERT)", "voltex", {}, ["lit", "unlit", "iso"]),
     ("voltex-ert", "voltex IOS, ERT 0.98", "voltex", {"ert": 0.98}, ["lit", "unlit"]),
     ("voltex-skip", "voltex IOS, ERT 0.98 + TF skipping", "voltex", {"ert": 0.98, "skipping": "tf"}, ["lit", "unlit", "iso"]),
@@ -753,6 +754,9 @@ def header(a, label, dims, spacing, drivers, title):
             f"- figures: wall time per frame, median of {a.frames} after one untimed frame (voltex: its submit-to-fence median of "
             f"{a.frames + 1} frames, its first included, as `voltex render --frames {a.frames + 1}` prints it); "
             "VTK: Render() + WaitForCompletion(); pygfx: canvas.draw() (includes the read-back)",
+            "- voltex's rows without a `gradient` key use the scene default `gradient_storage = \"auto\"`: first-hit iso reads "
+            "a scalar texture and the stored gradient's own texture at the hit (as the `separate` rows), the composites the "
+            "interleaved RGBA texel",
             f"- rounds: {a.rounds}" + ("" if a.rounds == 1 else
                 " (every renderer once a round, each round in the reverse order of the one before; a figure is the median of "
                 "its rounds' medians, a ratio is given for each round and meets its goal only if it does in every round)"),
