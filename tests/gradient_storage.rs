@@ -114,6 +114,12 @@ fn auto_storage_is_separate_for_ios_first_hit_iso_alone() {
             assert_eq!(s.encoding().gradient, !want, "{technique} {class}: the volume texture's channels");
         }
     }
+    // The study turns OOP and IOM scenes into IOS for their converged reference: they keep
+    // their own (interleaved) texture, not the one auto would pick for IOS iso.
+    for technique in ["oop", "iom"] {
+        let c = voltex::study::sweep::converged_scene(&scene(technique, "iso", ""), 256, false);
+        assert!(!c.gradient_separate() && c.encoding().gradient, "{technique}: converged scene");
+    }
     for keys in ["reconstruction = \"nearest\"", "reconstruction = \"tricubic\"", "gradient = \"on-the-fly\""] {
         let s = scene("ios", "iso", keys);
         assert!(!s.gradient_separate(), "{keys}: separate is trilinear and stored only, and auto never refuses");

@@ -55,6 +55,8 @@ fn the_swapped_layout_draws_the_same_image_on_every_technique_and_filter() {
             "gradient = \"on-the-fly\"",
             "gradient = \"on-the-fly\"\nreconstruction = \"nearest\"",
             "gradient_storage = \"separate\"",
+            // auto gives IOS iso the separate texture: its interleaved layout named.
+            "gradient_storage = \"interleaved\"",
             "volume_precision = \"float32\"",
         ];
         let mut failures = Vec::new();
@@ -118,7 +120,7 @@ fn auto_swaps_where_the_camera_looks_mainly_along_z() {
 fn the_swapped_texture_has_the_swapped_extent_as_planned() {
     with_gpu(|ctx, sh| {
         for class in ["post", "iso"] {
-            for keys in ["", "gradient_storage = \"separate\""] {
+            for keys in ["", "gradient_storage = \"interleaved\"", "gradient_storage = \"separate\""] {
                 let (rs, _) = built(ctx, sh, &layout(&scene("ios", class, keys), "zyx"));
                 for r in rs.iter().filter(|r| r.name == "volume" || r.name == "gradient") {
                     assert!(r.kind.contains(" 13x20x24 "), "{class} {keys}: {} {}", r.name, r.kind);

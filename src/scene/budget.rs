@@ -25,12 +25,18 @@ impl Estimate {
     "dataset: {}x{}x{} voxels need about {} of memory to prepare and upload ({}), but {} is available; \
      use a smaller `dataset.size` (or `dims`), `volume_precision = \"unorm8\"`{}",
     estimate.dims[0], estimate.dims[1], estimate.dims[2], gib(estimate.total()), parts(estimate), gib(*available),
-    if *gradient { ", or `lighting = false` (no gradient normals)" } else { "" }
+    match (*gradient, *separate) {
+        (true, true) => ", `gradient_storage = \"interleaved\"` (one texture for the scalar and the gradient), \
+                         or `gradient = \"on-the-fly\"` (no stored gradient)",
+        (true, false) => ", or `lighting = false` (no gradient normals)",
+        _ => "",
+    }
 )]
 pub struct OverBudget {
     pub estimate: Estimate,
     pub available: u64,
     gradient: bool,
+    separate: bool,
 }
 
 fn gib(b: u64) -> String {
@@ -92,7 +98,12 @@ pub fn check(scene: &Scene, dims: [usize; 3], ty: VoxelType) -> Result<Estimate,
     let e = estimate(scene, dims, ty);
     let available = available_memory();
     if e.total() > available {
-        return Err(OverBudget { estimate: e, available, gradient: scene.needs_gradient() });
+        return Err(OverBudget {
+            estimate: e,
+            available,
+            gradient: scene.needs_gradient(),
+            separate: scene.gradient_separate(),
+        });
     }
     Ok(e)
 }
@@ -126,7 +137,7 @@ mod tests {
         s.dataset.size = Some(1024);
         let e = estimate(&s, [1024; 3], VoxelType::F32);
         assert!(e.total() > 30 << 30, "{}", e.total());
-        let err = OverBudget { estimate: e, available: 4 << 30, gradient: true }.to_string();
+        let err = OverBudget { estimate: e, available: 4 << 30, gradient: true, separate: false }.to_string();
         for w in ["1024x1024x1024", "GiB", "4.0 GiB is available", "dataset.size", "volume_precision"] {
             assert!(err.contains(w), "{w}: {err}");
         }

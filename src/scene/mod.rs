@@ -72,8 +72,8 @@ pub struct Scene {
     pub cubic_c: f64,
     /// Gradient estimator: central, sobel (both pre-computed) or on-the-fly (Sect. 2.4.1).
     pub gradient: GradientEstimator,
-    /// Where a pre-computed gradient lives: interleaved with the scalar (RGBA) or in its own
-    /// texture, fetched only where a sample is lit.
+    /// Where a pre-computed gradient lives: interleaved with the scalar (RGBA), in its own
+    /// texture fetched only where a sample is lit, or auto (`Scene::gradient_separate`).
     pub gradient_storage: GradientStorage,
     /// Memory order of the volume texture's axes: auto (from the camera), xyz or zyx.
     pub volume_layout: VolumeLayout,
@@ -223,7 +223,8 @@ impl Scene {
     /// first-hit iso with the trilinear filter, where only a ray's hit is lit and every other
     /// sample needs the scalar alone; on lavapipe that took 0.72-0.74x the time on the peers
     /// volume, 0.62-0.87x on the CT bone and 0.56-0.90x on SphereDist, with identical images
-    /// (with skipping, where a ray fetches few samples: 0.90-1.25x). Interleaved elsewhere:
+    /// (with skipping, where a ray fetches few samples: 0.90-1.25x; on the float32 CT distance
+    /// field plain 0.95-1.37x, median 1.02, and leaping 0.91-1.07x). Interleaved elsewhere:
     /// IOM and OOP iso took 1.05-1.50x with separate, multi-iso 1.08-1.21x, and a lit
     /// composite, whose every visible sample is lit, 1.32-1.36x
     /// (assets/evidence/where-the-time-goes.md, section 16).
@@ -238,6 +239,17 @@ impl Scene {
                         && self.reconstruction == Reconstruction::Trilinear
                 }
             }
+    }
+
+    /// `gradient_storage` as resolved for this scene (auto never comes out): for a scene that
+    /// is changed into another technique or classification but must keep this one's textures
+    /// (the study's fetch ceiling and converged reference).
+    pub fn resolved_gradient_storage(&self) -> GradientStorage {
+        if self.gradient_separate() {
+            GradientStorage::Separate
+        } else {
+            GradientStorage::Interleaved
+        }
     }
 
     /// Whether the volume texture stores the gradient: the scene needs one and it is

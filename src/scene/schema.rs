@@ -484,7 +484,8 @@ pub enum VolumeLayout {
 #[serde(rename_all = "lowercase")]
 pub enum GradientStorage {
     /// `Separate` where only a ray's hit is lit (IOS first-hit iso, trilinear), `Interleaved`
-    /// everywhere else: the choice measured faster on each (`Scene::gradient_separate`).
+    /// everywhere else: the choice measured faster, or about even, on each
+    /// (`Scene::gradient_separate`).
     Auto,
     /// The thesis's layout (Sect. 3.4): the normal in RGB and the scalar in A of one texel,
     /// all four channels fetched at every sample.

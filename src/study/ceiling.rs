@@ -16,7 +16,12 @@ pub fn fetch_ceiling(
     prep: &Prepared,
     frames: u32,
 ) -> Result<(f64, u64), VkError> {
-    let ios = Scene { technique: crate::scene::Technique::Ios, ..scene.clone() };
+    // The scene's own volume texture: auto resolved for its technique, not for IOS.
+    let ios = Scene {
+        technique: crate::scene::Technique::Ios,
+        gradient_storage: scene.resolved_gradient_storage(),
+        ..scene.clone()
+    };
     let mut r = IosRenderer::new_fetch_ceiling(ctx, shaders, &ios, prep)?;
     let mut ms = Vec::new();
     let mut result = Ok(());

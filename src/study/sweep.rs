@@ -351,6 +351,8 @@ fn name<T: std::fmt::Debug>(v: T) -> String {
 /// exact forms (pre-computed noise to local noise).
 pub fn converged_scene(scene: &Scene, samples: u32, converge_effects: bool) -> Scene {
     let mut c = scene.clone();
+    // The scene's gradient storage, not the one auto would pick for IOS.
+    c.gradient_storage = scene.resolved_gradient_storage();
     c.technique = crate::scene::Technique::Ios;
     c.precision = crate::scene::BlendPrecision::Rgba32f;
     c.samples = samples;
@@ -461,6 +463,7 @@ fn measure(
     // technique or classification.
     let ceiling_key = {
         let mut c = scene.clone();
+        c.gradient_storage = scene.resolved_gradient_storage();
         c.technique = crate::scene::Technique::Ios;
         c.effects.clear();
         format!("{:?}|{:?}|{}|{}", c.dataset, c.camera, c.samples, c.viewport.width * 100000 + c.viewport.height)

@@ -754,9 +754,9 @@ def header(a, label, dims, spacing, drivers, title):
             f"- figures: wall time per frame, median of {a.frames} after one untimed frame (voltex: its submit-to-fence median of "
             f"{a.frames + 1} frames, its first included, as `voltex render --frames {a.frames + 1}` prints it); "
             "VTK: Render() + WaitForCompletion(); pygfx: canvas.draw() (includes the read-back)",
-            "- voltex's rows without a `gradient` key use the scene default `gradient_storage = \"auto\"`: first-hit iso reads "
+            "- voltex's rows that set neither `gradient` nor `gradient_storage` use the scene default `gradient_storage = \"auto\"`: first-hit iso reads "
             "a scalar texture and the stored gradient's own texture at the hit (as the `separate` rows), the composites the "
-            "interleaved RGBA texel",
+            "interleaved RGBA texel; so the plain and `separate` iso rows are the same configuration",
             f"- rounds: {a.rounds}" + ("" if a.rounds == 1 else
                 " (every renderer once a round, each round in the reverse order of the one before; a figure is the median of "
                 "its rounds' medians, a ratio is given for each round and meets its goal only if it does in every round)"),
