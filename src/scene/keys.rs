@@ -52,10 +52,10 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
     ),
     (
         "gradient_storage",
-        "auto (separate for IOS first-hit iso with trilinear and a stored gradient: only the hit is lit; interleaved \
-         elsewhere) | interleaved \
-         (normal RGB + scalar A, every channel fetched at every sample) | separate (a scalar texture, and the \
-         gradient's own texture fetched only where a sample is lit; trilinear only)",
+        "auto (separate for IOS first-hit iso with trilinear and a stored gradient: only the hit is lit; \
+         interleaved elsewhere) | interleaved (normal RGB + scalar A, every channel fetched at every sample) | \
+         separate (a scalar texture, and the gradient's own texture fetched only where a sample is lit; \
+         trilinear only)",
     ),
     (
         "volume_layout",
