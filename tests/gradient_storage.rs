@@ -32,6 +32,11 @@ fn scene(technique: &str, class: &str, keys: &str) -> Scene {
     file::parse(&text, "gradient storage test", None, &[]).unwrap_or_else(|e| panic!("{e}"))
 }
 
+/// The kind (type, extent, format) of the resource called `name`, if the renderer made one.
+fn kind(rs: &[voltex::render::Resource], name: &str) -> Option<String> {
+    rs.iter().find(|r| r.name == name).map(|r| r.kind.clone())
+}
+
 #[test]
 fn separate_storage_draws_the_interleaved_image_on_every_technique() {
     with_gpu(|ctx, sh| {
@@ -69,8 +74,6 @@ fn the_volume_texture_holds_the_scalar_alone_and_the_gradient_its_own_texture() 
     with_gpu(|ctx, sh| {
         let (inter, _) = built(ctx, sh, &scene("ios", "post", ""));
         let (sep, fs) = built(ctx, sh, &scene("ios", "post", "gradient_storage = \"separate\""));
-        let kind =
-            |rs: &[voltex::render::Resource], name: &str| rs.iter().find(|r| r.name == name).map(|r| r.kind.clone());
         assert!(kind(&inter, "volume").unwrap().contains("R16G16B16A16_UNORM"));
         assert!(kind(&inter, "gradient").is_none());
         assert!(kind(&sep, "volume").unwrap().ends_with("R16_UNORM"), "{:?}", kind(&sep, "volume"));
@@ -127,9 +130,8 @@ fn auto_storage_is_separate_for_ios_first_hit_iso_alone() {
     with_gpu(|ctx, sh| {
         let auto = scene("ios", "iso", "");
         let (rs, fs) = built(ctx, sh, &auto);
-        let kind = |name: &str| rs.iter().find(|r| r.name == name).map(|r| r.kind.clone());
-        assert!(kind("volume").unwrap().ends_with("R16_UNORM"), "{:?}", kind("volume"));
-        assert!(kind("gradient").unwrap().contains("R16G16B16A16_UNORM"), "{:?}", kind("gradient"));
+        assert!(kind(&rs, "volume").unwrap().ends_with("R16_UNORM"), "{:?}", kind(&rs, "volume"));
+        assert!(kind(&rs, "gradient").unwrap().contains("R16G16B16A16_UNORM"), "{:?}", kind(&rs, "gradient"));
         assert!(spirv_contains(&fs, "gradient_tex"));
         let inter = scene("ios", "iso", "gradient_storage = \"interleaved\"");
         let ia = gpu_render(ctx, sh, &auto, &Prepared::new(&auto).unwrap()).image;
