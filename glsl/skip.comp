@@ -7,7 +7,11 @@
 //           (minimum - margin) as float bits instead, and is the only pass;
 //   passes 1-3: the Chebyshev distance to the nearest occupied block, separably along x,
 //           then y, then z: d_k(p) = min over q on p's line along axis k of
-//           max(|p_k - q_k|, d_{k-1}(q)), which is exact for the max norm.
+//           max(|p_k - q_k|, d_{k-1}(q)), which is exact for the max norm. Pass 3 also
+//           writes, above the distance of an occupied block (0), which of its eight
+//           half-edge sub-blocks (src/volume/blocks.rs SubGrid) may contribute: bit
+//           SUB_SHIFT + x + 2y + 4z for sub-block (x, y, z) of the block, all eight set where
+//           the block's edge is odd or the sub-block lies outside the volume.
 // Rebuilt whenever the classification changes; src/render/skip.rs times it.
 layout(local_size_x = 64) in;
 
@@ -17,14 +21,22 @@ layout(push_constant) uniform Push {
                    // y: scalar margin;
                    // z: iso-value; w: iso count
     vec4 isos[2];  // iso crossings: the iso-values
+    uvec4 sub;     // xyz the sub-block grid's size; w: 1 when it exists (an even block edge)
 } C;
 
 layout(std430, set = 0, binding = 0) readonly buffer Ranges { vec2 ranges[]; };
-layout(std430, set = 0, binding = 1) readonly buffer Opacity { float tf_alpha[256]; };
+// For each TF entry k, the first entry j >= k whose opacity is above 0 (256 where none is):
+// a scalar range reads a visible entry exactly when the first at or after its lowest is at
+// or before its highest, one read where a loop over the entries made every lane wait for
+// the widest range (src/render/skip.rs `next_visible`).
+layout(std430, set = 0, binding = 1) readonly buffer NextVisible { uint tf_next[256]; };
 layout(std430, set = 0, binding = 2) readonly buffer Src { uint src[]; };
 layout(std430, set = 0, binding = 3) writeonly buffer Dst { uint dst[]; };
+// The sub-blocks' ranges (a one-cell stand-in, never read, where there are none).
+layout(std430, set = 0, binding = 4) readonly buffer SubRanges { vec2 sub_ranges[]; };
 
 const uint CAP = 255u;
+const uint SUB_SHIFT = 8u;
 
 bool occupied(vec2 range) {
     // The margin covers texel quantisation and the table's bilinear footprint.
@@ -36,10 +48,7 @@ bool occupied(vec2 range) {
         // floor(lo * 255) ..= ceil(hi * 255).
         int a = clamp(int(floor(lo * 255.0)), 0, 255);
         int b = clamp(int(ceil(hi * 255.0)), 0, 255);
-        for (int k = a; k <= b; ++k) {
-            if (tf_alpha[k] > 0.0) return true;
-        }
-        return false;
+        return int(tf_next[a]) <= b;
     }
     if (rule == 1u) return hi >= C.rule.z;
     for (uint k = 0u; k < uint(C.rule.w); ++k) {
@@ -47,6 +56,18 @@ bool occupied(vec2 range) {
         if (v >= lo && v <= hi) return true;
     }
     return false;
+}
+
+// Which of block p's eight sub-blocks may contribute (bit x + 2y + 4z).
+uint sub_mask(uvec3 p) {
+    if (C.sub.w == 0u) return 255u;
+    uint mask = 0u;
+    for (uint k = 0u; k < 8u; ++k) {
+        uvec3 q = 2u * p + uvec3(k & 1u, (k >> 1u) & 1u, k >> 2u);
+        bool outside = any(greaterThanEqual(q, C.sub.xyz));
+        if (outside || occupied(sub_ranges[q.x + C.sub.x * (q.y + C.sub.y * q.z)])) mask |= 1u << k;
+    }
+    return mask;
 }
 
 void main() {
@@ -80,6 +101,9 @@ void main() {
         if (lo < 0 && hi >= n) break;
         if (lo >= 0) best = min(best, max(uint(r), src[base + uint(lo) * stride]));
         if (hi < n) best = min(best, max(uint(r), src[base + uint(hi) * stride]));
+    }
+    if (axis == 2u && best == 0u) {
+        best = sub_mask(p) << SUB_SHIFT;
     }
     dst[id] = best;
 }

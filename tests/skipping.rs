@@ -104,6 +104,7 @@ fn distance_map_matches_brute_force() {
             vec!["accel.skipping=tf", "classification=iso", "iso=0.6", "accel.skip_block=4"],
             vec!["accel.skipping=tf", "classification=multi-iso", "isos=[{value = 0.7, front = [1, 1, 1]}]"],
             vec!["accel.skipping=tf", "tf=ct-bone", "accel.skip_block=3"],
+            vec!["accel.skipping=tf", "accel.skip_block=2"],
         ] {
             let mut useful = false;
             for base in [SPIKY, STEPS] {
@@ -112,13 +113,20 @@ fn distance_map_matches_brute_force() {
                 let r = Renderer::new(ctx, sh, &s, &p).unwrap();
                 let m = r.shared().skip.as_ref().expect("a skip map");
                 let occ = skip::occupancy(&s, &p);
-                let want = chebyshev_brute(p.blocks.as_ref().unwrap().dims, &occ, skip::CAP);
+                // An occupied block's entry carries its sub-block mask above the distance.
+                let masks = skip::sub_masks(&s, &p);
+                let want: Vec<u32> = chebyshev_brute(p.blocks.as_ref().unwrap().dims, &occ, skip::CAP)
+                    .into_iter()
+                    .zip(&masks)
+                    .map(|(d, &mask)| if d == 0 { mask << skip::SUB_SHIFT } else { d })
+                    .collect();
+                let partial = masks.iter().zip(&occ).filter(|(&m, &o)| o && m != 0xff).count();
                 let got = m.host.clone();
                 let occupied = m.occupied();
                 assert!(m.build_gpu_ms.is_finite() && m.build_gpu_ms >= 0.0);
                 r.destroy(ctx);
                 assert_eq!(got, want, "{set:?}: GPU distance map differs from brute force");
-                eprintln!("{set:?}: {occupied} of {} blocks occupied", got.len());
+                eprintln!("{set:?}: {occupied} of {} blocks occupied, {partial} with an empty sub-block", got.len());
                 useful |= occupied > 0 && occupied < got.len();
             }
             assert!(useful, "{set:?}: no base scene has both empty and occupied blocks");

@@ -47,12 +47,18 @@ uint skip_entry(ivec3 b) {
     return texelFetch(skip_tex, b, 0).r;
 }
 
-// The first sample index after k that may lie outside the box of blocks b - radius ..
-// b + radius per axis which holds sample k: where the ray leaves the box through the face it
-// runs toward, rounded to the sample grid, never past it (the 0.01 absorbs float rounding:
-// the jump lands at or before the first sample outside).
-uint box_exit(uint k, SkipRay r, ivec3 b, float radius) {
-    vec3 face = vec3(b) + mix(vec3(-radius), vec3(radius + 1.0), r.side);
+// An entry's distance, in blocks, to the nearest occupied block (glsl/skip.comp); an occupied
+// block's entry holds, from bit SKIP_SUB_SHIFT, which of its eight half-edge sub-blocks may
+// contribute.
+const uint SKIP_DISTANCE_BITS = 255u;
+const uint SKIP_SUB_SHIFT = 8u;
+
+// The first sample index after k that may lie outside the box lo .. hi (block units) which
+// holds sample k: where the ray leaves the box through the face it runs toward, rounded to
+// the sample grid, never past it (the 0.01 absorbs float rounding: the jump lands at or
+// before the first sample outside).
+uint exit_box(uint k, SkipRay r, vec3 lo, vec3 hi) {
+    vec3 face = mix(lo, hi, r.side);
     vec3 t = (face - r.b0) * r.inv;
     float exit_k = min(min(t.x, t.y), t.z);
     // Capped where float32 still counts samples exactly (a huge exit along a near-parallel
@@ -60,14 +66,33 @@ uint box_exit(uint k, SkipRay r, ivec3 b, float radius) {
     return uint(int(max(min(ceil(exit_k - 0.01), 16777216.0), float(int(k + 1u)))));
 }
 
+// The same for the box of blocks b - radius .. b + radius per axis.
+uint box_exit(uint k, SkipRay r, ivec3 b, float radius) {
+    return exit_box(k, r, vec3(b) - radius, vec3(b) + (radius + 1.0));
+}
+
 // The first sample index >= i that may lie outside the empty box around sample i: i itself
-// when sample i's block is occupied. With distance d, every block within d - 1 of sample i's
-// block is empty, so the ray may jump to where it leaves that box.
+// when sample i's sub-block may contribute. With distance d > 0, every block within d - 1 of
+// sample i's block is empty, so the ray may jump to where it leaves that box; in an occupied
+// block (d = 0) whose sub-block holding sample i is empty, to where it leaves the sub-block.
+// The sub-blocks cut the samples a ray takes in an occupied block's transparent margin (a block
+// of 4 reads 6 voxels a side, its sub-blocks 4). Both boxes are one exit: on llvmpipe both
+// sides of a branch are executed, so the sub-block costs a few selects a look-up and no second
+// exit (where-the-time-goes.md, section 17).
 uint skip_to(uint i, SkipRay r) {
-    ivec3 b = skip_block(i, r);
-    uint d = skip_entry(b);
-    if (d == 0u) return i;
-    return box_exit(i, r, b, float(d - 1u));
+    vec3 u = r.b0 + float(int(i)) * r.db;
+    ivec3 b = clamp(ivec3(floor(u)), ivec3(0), ivec3(P.skip_grid) - 1);
+    uint e = skip_entry(b);
+    uint d = e & SKIP_DISTANCE_BITS;
+    // The sub-block of sample i in b, 0 or 1 per axis: the upper half where u - b >= 0.5
+    // (u - b is exact in float32 for u in [b, b + 1); a sample past the grid's far face, held
+    // in the last block by the clamp, counts as the upper half).
+    vec3 s = vec3(greaterThanEqual(u - vec3(b), vec3(0.5)));
+    uint bit = uint(dot(s, vec3(1.0, 2.0, 4.0))) + SKIP_SUB_SHIFT;
+    if (d == 0u && ((e >> bit) & 1u) != 0u) return i;
+    vec3 lo = d == 0u ? vec3(b) + 0.5 * s : vec3(b) - float(d - 1u);
+    vec3 hi = d == 0u ? lo + 0.5 : vec3(b) + float(d);
+    return exit_box(i, r, lo, hi);
 }
 
 // The first sample index >= i that may be occupied, or n or more when the ray leaves through

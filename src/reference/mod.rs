@@ -336,17 +336,17 @@ impl Setup<'_> {
         (b0, db, blk, b.dist[(blk[0] + g[0] * (blk[1] + g[1] * blk[2])) as usize])
     }
 
-    /// Twin of lib/skip.glsl box_exit: the first sample index after i that may lie outside the
-    /// box of blocks blk - radius .. blk + radius, where the ray leaves it through the face it
-    /// runs toward, rounded to the sample grid and never past it.
-    fn box_exit(i: usize, b0: DVec3, db: DVec3, blk: [u32; 3], radius: f64) -> usize {
+    /// Twin of lib/skip.glsl exit_box: the first sample index after i that may lie outside the
+    /// box lo .. hi (block units), where the ray leaves it through the face it runs toward,
+    /// rounded to the sample grid and never past it.
+    fn exit_box(i: usize, b0: DVec3, db: DVec3, lo: DVec3, hi: DVec3) -> usize {
         let mut exit = f64::INFINITY;
         for a in 0..3 {
             // Along an axis the ray runs parallel to, the shader's reciprocal step is 1e30 and
             // its side the upper face.
             let parallel = db[a].abs() < 1e-20;
             let up = parallel || db[a] >= 0.0;
-            let face = if up { blk[a] as f64 + radius + 1.0 } else { blk[a] as f64 - radius };
+            let face = if up { hi[a] } else { lo[a] };
             let inv = if parallel { 1e30 } else { 1.0 / db[a] };
             exit = exit.min((face - b0[a]) * inv);
         }
@@ -354,18 +354,33 @@ impl Setup<'_> {
         (exit - 0.01).ceil().min(16_777_216.0).max((i + 1) as f64) as usize
     }
 
+    /// Twin of lib/skip.glsl box_exit: `exit_box` for the blocks blk - radius .. blk + radius.
+    fn box_exit(i: usize, b0: DVec3, db: DVec3, blk: [u32; 3], radius: f64) -> usize {
+        let blk = DVec3::new(blk[0] as f64, blk[1] as f64, blk[2] as f64);
+        Self::exit_box(i, b0, db, blk - radius, blk + radius + 1.0)
+    }
+
     /// Twin of lib/skip.glsl skip_to: the first sample index >= i that may lie outside the
-    /// empty box around sample i (i itself where its block is occupied, or without a skip
-    /// model); tc0 and dtc are the ray's first sample and step in texture coordinates. As in
-    /// the shader, the ray is taken to the map's block units (`skip_ray`) and leaves the box
-    /// through the face it runs toward (`box_exit`).
+    /// empty box around sample i (i itself where its sub-block may contribute, or without a
+    /// skip model); tc0 and dtc are the ray's first sample and step in texture coordinates. As
+    /// in the shader, the ray is taken to the map's block units (`skip_ray`) and leaves the box
+    /// (or, in an occupied block, the empty sub-block) through the face it runs toward.
     fn skip_to(&self, i: usize, tc0: DVec3, dtc: DVec3) -> usize {
         let Some(b) = self.skip else { return i };
-        let (b0, db, blk, d) = self.skip_block(b, i, tc0, dtc);
-        if d == 0 {
+        let (b0, db, blk, e) = self.skip_block(b, i, tc0, dtc);
+        let d = e & crate::volume::blocks::DISTANCE_BITS;
+        if d > 0 {
+            return Self::box_exit(i, b0, db, blk, (d - 1) as f64);
+        }
+        let u = b0 + db * i as f64;
+        // The sub-block, 0 or 1 per axis: the upper half where u - blk >= 0.5.
+        let s = [0, 1, 2].map(|a| if u[a] - blk[a] as f64 >= 0.5 { 1.0 } else { 0.0 });
+        let bit = (s[0] + 2.0 * s[1] + 4.0 * s[2]) as u32 + crate::volume::blocks::SUB_SHIFT;
+        if (e >> bit) & 1 != 0 {
             return i;
         }
-        Self::box_exit(i, b0, db, blk, (d - 1) as f64)
+        let lo = DVec3::new(blk[0] as f64, blk[1] as f64, blk[2] as f64) + DVec3::from(s) * 0.5;
+        Self::exit_box(i, b0, db, lo, lo + 0.5)
     }
 
     /// Twin of lib/skip.glsl skip_extremum (MIP, MinIP): where the map's entry for sample i's

@@ -1,8 +1,10 @@
 //! TF-driven empty-space skipping: the compute passes of glsl/skip.comp over the CPU block
 //! grid of scalar ranges (src/volume/blocks.rs). Pass 0 marks the blocks the classification
 //! can make visible, passes 1-3 build their Chebyshev distance map separably into a storage
-//! buffer, which is then copied into a 3D R32_UINT texture that the ray caster reads with
-//! texelFetch (glsl/lib/skip.glsl): on lavapipe a storage-buffer read at a per-lane index cost
+//! buffer (pass 3 writing, above an occupied block's distance 0, which of its half-edge
+//! sub-blocks may contribute, from the sub-blocks' own ranges), which is then copied into a
+//! 3D R32_UINT texture that the ray caster reads with texelFetch (glsl/lib/skip.glsl): on
+//! lavapipe a storage-buffer read at a per-lane index cost
 //! a quarter of a skipping frame, a texel fetch a small part of that
 //! (assets/evidence/where-the-time-goes.md, section 11). Built with the renderer, and again
 //! into the same buffer and texture when the TF alone changes (`SkipMap::rebuild`, the demo's
@@ -17,10 +19,12 @@ use gpu_allocator::MemoryLocation;
 
 /// The distance a block with no occupied block in reach holds (glsl/skip.comp `CAP`).
 pub const CAP: u32 = 255;
+pub use crate::volume::blocks::{DISTANCE_BITS, SUB_SHIFT};
 
 /// What the build made and how long it took.
 pub struct SkipMap {
-    /// Chebyshev distances in blocks, x fastest, as the passes wrote them.
+    /// Chebyshev distances in blocks, x fastest, as the passes wrote them; an occupied
+    /// block's entry holds its sub-block mask above `DISTANCE_BITS`.
     pub distances: Buffer,
     /// The same distances in a 3D R32_UINT texture of the grid's size, which the ray caster
     /// reads (binding 6 of the shared set, with `sampler`).
@@ -39,7 +43,7 @@ pub struct SkipMap {
 
 impl SkipMap {
     pub fn occupied(&self) -> usize {
-        self.host.iter().filter(|&&d| d == 0).count()
+        self.host.iter().filter(|&&d| d & DISTANCE_BITS == 0).count()
     }
 }
 
@@ -58,6 +62,7 @@ struct Push {
     grid: [u32; 4],
     rule: [f32; 4],
     isos: [[f32; 4]; 2],
+    sub: [u32; 4],
 }
 
 /// The emptiness rule for a scene: (rule, scalar margin). The margin covers 8-bit texel
@@ -91,25 +96,71 @@ pub fn extrema(scene: &Scene, prep: &Prepared) -> Vec<f32> {
 /// blocks may contribute.
 pub fn occupancy(scene: &Scene, prep: &Prepared) -> Vec<bool> {
     let grid = prep.blocks.as_ref().expect("Prepared builds the block grid for skipping");
+    let occupied = occupied_rule(scene, prep);
+    grid.ranges.iter().map(occupied).collect()
+}
+
+/// The CPU twin of glsl/skip.comp's `sub_mask`: for each block, which of its eight sub-blocks
+/// may contribute (bit x + 2y + 4z), all eight where the block's edge is odd or a sub-block
+/// lies outside the volume. Only an occupied block's entry carries it.
+pub fn sub_masks(scene: &Scene, prep: &Prepared) -> Vec<u32> {
+    let grid = prep.blocks.as_ref().expect("Prepared builds the block grid for skipping");
+    let Some(sub) = &grid.sub else { return vec![0xff; grid.len()] };
+    let occupied = occupied_rule(scene, prep);
+    let [gx, gy, gz] = grid.dims;
+    let [sx, sy, sz] = sub.dims;
+    let mut masks = Vec::with_capacity(grid.len());
+    for z in 0..gz {
+        for y in 0..gy {
+            for x in 0..gx {
+                let mut mask = 0;
+                for k in 0..8 {
+                    let q = [2 * x + (k & 1), 2 * y + ((k >> 1) & 1), 2 * z + (k >> 2)];
+                    if q[0] >= sx || q[1] >= sy || q[2] >= sz || occupied(&sub.ranges[q[0] + sx * (q[1] + sy * q[2])]) {
+                        mask |= 1 << k;
+                    }
+                }
+                masks.push(mask);
+            }
+        }
+    }
+    masks
+}
+
+/// For each of the TF's 256 entries k, the first entry j >= k whose opacity is above 0, or
+/// 256 (glsl/skip.comp's `tf_next`): a range of entries a ..= b holds a visible one exactly
+/// when next[a] <= b.
+pub fn next_visible(entries: &[[f32; 4]]) -> Vec<u32> {
+    let mut next = vec![256u32; entries.len()];
+    let mut first = 256u32;
+    for k in (0..entries.len()).rev() {
+        if entries[k][3] > 0.0 {
+            first = k as u32;
+        }
+        next[k] = first;
+    }
+    next
+}
+
+/// The twin of glsl/skip.comp's `occupied`, written as a scan of the TF's entries where the
+/// shader reads `next_visible`: whether a block of this scalar range may contribute.
+fn occupied_rule<'a>(scene: &'a Scene, prep: &'a Prepared) -> impl Fn(&[f32; 2]) -> bool + 'a {
     let (code, margin) = rule(scene);
     let isos: Vec<f32> = scene.sorted_isos().iter().take(8).map(|s| s.value as f32).collect();
-    grid.ranges
-        .iter()
-        .map(|r| {
-            let (lo, hi) = (r[0] - margin, r[1] + margin);
-            match code {
-                0 => {
-                    let a = ((lo * 255.0).floor() as i32).clamp(0, 255) as usize;
-                    let b = ((hi * 255.0).ceil() as i32).clamp(0, 255) as usize;
-                    prep.tf.entries[a..=b].iter().any(|e| e[3] > 0.0)
-                }
-                1 => hi >= scene.iso as f32,
-                // Projections: whether a block is skipped depends on the ray (`extrema`).
-                3 | 4 => true,
-                _ => isos.iter().any(|&v| v >= lo && v <= hi),
+    move |r| {
+        let (lo, hi) = (r[0] - margin, r[1] + margin);
+        match code {
+            0 => {
+                let a = ((lo * 255.0).floor() as i32).clamp(0, 255) as usize;
+                let b = ((hi * 255.0).ceil() as i32).clamp(0, 255) as usize;
+                prep.tf.entries[a..=b].iter().any(|e| e[3] > 0.0)
             }
-        })
-        .collect()
+            1 => hi >= scene.iso as f32,
+            // Projections: whether a block is skipped depends on the ray (`extrema`).
+            3 | 4 => true,
+            _ => isos.iter().any(|&v| v >= lo && v <= hi),
+        }
+    }
 }
 
 /// The map's texel format: one distance (or a projection's extremum, as float bits) a block.
@@ -198,8 +249,15 @@ fn run(
     let buffer = |name, size, usage, location| Buffer::new(ctx, name, size, usage, location).map(|b| ctx.guard(b));
     let mut ranges = buffer("skip ranges", 8 * cells, storage, MemoryLocation::CpuToGpu)?;
     ranges.write(&grid.ranges.iter().flatten().flat_map(|v| v.to_le_bytes()).collect::<Vec<u8>>());
-    let mut alpha = buffer("skip tf opacity", 4 * 256, storage, MemoryLocation::CpuToGpu)?;
-    alpha.write(&prep.tf.entries.iter().flat_map(|e| e[3].to_le_bytes()).collect::<Vec<u8>>());
+    // The sub-blocks' ranges; where there are none the shader reads nothing from them, and a
+    // one-cell buffer stands in.
+    let sub_cells = grid.sub.as_ref().map_or(1, |s| s.ranges.len() as u64);
+    let mut sub_ranges = buffer("skip sub-block ranges", 8 * sub_cells, storage, MemoryLocation::CpuToGpu)?;
+    if let Some(sub) = &grid.sub {
+        sub_ranges.write(&sub.ranges.iter().flatten().flat_map(|v| v.to_le_bytes()).collect::<Vec<u8>>());
+    }
+    let mut alpha = buffer("skip tf next visible", 4 * 256, storage, MemoryLocation::CpuToGpu)?;
+    alpha.write(&next_visible(&prep.tf.entries).iter().flat_map(|k| k.to_le_bytes()).collect::<Vec<u8>>());
     let scratch = buffer("skip scratch", 4 * cells, storage, MemoryLocation::GpuOnly)?;
     let readback = buffer("skip readback", 4 * cells, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?;
 
@@ -209,6 +267,7 @@ fn run(
         grid: [gx, gy, gz, 0],
         rule: [code as f32, margin, scene.iso as f32, isos.len().min(8) as f32],
         isos: [[0.0; 4]; 2],
+        sub: grid.sub.as_ref().map_or([0; 4], |s| [s.dims[0] as u32, s.dims[1] as u32, s.dims[2] as u32, 1]),
     };
     for (k, s) in isos.iter().take(8).enumerate() {
         push.isos[k / 4][k % 4] = s.value as f32;
@@ -226,13 +285,16 @@ fn run(
                     .descriptor_count(1)
                     .stage_flags(vk::ShaderStageFlags::COMPUTE)
             };
-            let bindings = [binding(0), binding(1), binding(2), binding(3)];
+            let bindings = [binding(0), binding(1), binding(2), binding(3), binding(4)];
             let set_layout = ctx.guard(ctx.device.create_descriptor_set_layout(
                 &vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings),
                 None,
             )?);
-            let ranges_push =
-                [vk::PushConstantRange { stage_flags: vk::ShaderStageFlags::COMPUTE, offset: 0, size: 64 }];
+            let ranges_push = [vk::PushConstantRange {
+                stage_flags: vk::ShaderStageFlags::COMPUTE,
+                offset: 0,
+                size: std::mem::size_of::<Push>() as u32,
+            }];
             let layouts = [*set_layout];
             let layout = ctx.guard(ctx.device.create_pipeline_layout(
                 &vk::PipelineLayoutCreateInfo::default().set_layouts(&layouts).push_constant_ranges(&ranges_push),
@@ -251,7 +313,7 @@ fn run(
                     )
                     .map_err(|(_, e)| VkError::Api(e))?[0],
             );
-            let sizes = [vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 8 }];
+            let sizes = [vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 10 }];
             let pool = ctx.guard(ctx.device.create_descriptor_pool(
                 &vk::DescriptorPoolCreateInfo::default().max_sets(2).pool_sizes(&sizes),
                 None,
@@ -264,9 +326,10 @@ fn run(
             // 0-3 alternate them, so pass 3 writes `distances`.
             let info = |b: &Buffer| [vk::DescriptorBufferInfo { buffer: b.raw, offset: 0, range: vk::WHOLE_SIZE }];
             let (ri, ai, di, si) = (info(&ranges), info(&alpha), info(distances), info(&scratch));
+            let ui = info(&sub_ranges);
             let mut writes = Vec::new();
             for (set, src, dst) in [(sets[0], &di, &si), (sets[1], &si, &di)] {
-                for (b, i) in [(0, &ri), (1, &ai), (2, src), (3, dst)] {
+                for (b, i) in [(0, &ri), (1, &ai), (2, src), (3, dst), (4, &ui)] {
                     writes.push(
                         vk::WriteDescriptorSet::default()
                             .dst_set(set)

@@ -7,8 +7,21 @@
 //! and max are taken over that range (clamped to the volume), one voxel of overlap on each
 //! side. Whether a block is empty depends on the classification and is decided on the GPU
 //! (glsl/skip.comp); this grid depends only on the field.
+//!
+//! For an even block edge the grid also keeps the ranges of the block's eight half-edge
+//! sub-blocks (`SubGrid`), each over its own voxels with the same one-voxel overlap. The
+//! block's range is their union: sub-blocks 2b and 2b + 1 read voxels 2bh - 1 ..= 2bh + h and
+//! (2b + 1)h - 1 ..= (2b + 2)h (h = B / 2), together exactly the block's b B - 1 ..= (b + 1) B.
+//! The skip map marks which sub-blocks of an occupied block the classification may show, so
+//! that a ray samples a quarter-volume less of a block's margin (glsl/lib/skip.glsl).
 
 use super::Field;
+
+/// A skip-map entry's distance bits (glsl/skip.comp, glsl/lib/skip.glsl): an occupied block's
+/// entry (distance 0) holds its sub-block mask above them, from bit `SUB_SHIFT`, bit
+/// x + 2y + 4z for sub-block (x, y, z) of the block.
+pub const DISTANCE_BITS: u32 = 0xff;
+pub const SUB_SHIFT: u32 = 8;
 
 /// Per-block scalar range, x fastest.
 #[derive(Clone, Debug, PartialEq)]
@@ -18,11 +31,33 @@ pub struct BlockGrid {
     pub dims: [usize; 3],
     /// [min, max] per block.
     pub ranges: Vec<[f32; 2]>,
+    /// The half-edge sub-blocks' ranges, for an even `block` (None for an odd one).
+    pub sub: Option<SubGrid>,
+}
+
+/// The ranges of blocks of half the edge, x fastest: sub-block 2b + (0 or 1) per axis lies in
+/// block b. Along an axis where the volume ends inside a block's first half, the grid has no
+/// second sub-block there (`dims` is ceil(n / h), which may be odd).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SubGrid {
+    pub dims: [usize; 3],
+    pub ranges: Vec<[f32; 2]>,
 }
 
 impl BlockGrid {
     pub fn new(field: &Field, block: usize) -> Self {
         let block = block.max(1);
+        if block % 2 == 0 {
+            let sub = Self::direct(field, block / 2);
+            let dims = field.dims.map(|n| n.div_ceil(block));
+            let ranges = union_of_halves(&sub.ranges, sub.dims, dims);
+            return Self { block, dims, ranges, sub: Some(SubGrid { dims: sub.dims, ranges: sub.ranges }) };
+        }
+        Self::direct(field, block)
+    }
+
+    /// The grid reduced straight from the voxels, with no sub-blocks.
+    fn direct(field: &Field, block: usize) -> Self {
         // Separable: each voxel is the range [v, v]; reduce along x, then y, then z, each
         // over the block's voxel range with its one-voxel overlap.
         let mut dims = field.dims;
@@ -30,7 +65,7 @@ impl BlockGrid {
         for axis in 0..3 {
             (ranges, dims) = reduce_axis(&ranges, dims, axis, block);
         }
-        Self { block, dims, ranges }
+        Self { block, dims, ranges, sub: None }
     }
 
     pub fn len(&self) -> usize {
@@ -70,6 +105,23 @@ fn reduce_axis(src: &[[f32; 2]], dims: [usize; 3], axis: usize, block: usize) ->
         }
     }
     (out, out_dims)
+}
+
+/// Each block's range as the union of its (up to) eight sub-blocks' ranges.
+fn union_of_halves(sub: &[[f32; 2]], sdims: [usize; 3], dims: [usize; 3]) -> Vec<[f32; 2]> {
+    let [gx, gy, gz] = dims;
+    let mut out = vec![[f32::INFINITY, f32::NEG_INFINITY]; gx * gy * gz];
+    for z in 0..sdims[2] {
+        for y in 0..sdims[1] {
+            for x in 0..sdims[0] {
+                let v = sub[x + sdims[0] * (y + sdims[1] * z)];
+                let r = &mut out[x / 2 + gx * (y / 2 + gy * (z / 2))];
+                r[0] = r[0].min(v[0]);
+                r[1] = r[1].max(v[1]);
+            }
+        }
+    }
+    out
 }
 
 /// The Chebyshev distance, in blocks, from every block to the nearest occupied one (0 for an
@@ -122,6 +174,25 @@ mod tests {
                     assert_eq!(g.ranges[bx + 3 * (by + 2 * bz)], [lo, hi], "block {b:?}");
                 }
             }
+        }
+    }
+
+    #[test]
+    fn even_blocks_are_the_union_of_their_halves() {
+        // Uneven last blocks on every axis, and a last block whose second half is outside.
+        for dims in [[10, 7, 5], [9, 6, 13], [4, 4, 4]] {
+            let n = dims[0] * dims[1] * dims[2];
+            let values: Vec<f32> = (0..n).map(|i| ((i * 37) % 101) as f32 / 100.0).collect();
+            let field = Field { dims, spacing: [1.0; 3], values };
+            for block in [2, 4, 6] {
+                let g = BlockGrid::new(&field, block);
+                let direct = BlockGrid::direct(&field, block);
+                assert_eq!((g.dims, &g.ranges), (direct.dims, &direct.ranges), "{dims:?} block {block}");
+                let sub = g.sub.as_ref().expect("an even block has sub-blocks");
+                let half = BlockGrid::direct(&field, block / 2);
+                assert_eq!((sub.dims, &sub.ranges), (half.dims, &half.ranges));
+            }
+            assert!(BlockGrid::new(&field, 3).sub.is_none());
         }
     }
 

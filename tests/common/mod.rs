@@ -143,22 +143,37 @@ pub fn built(ctx: &Context, sh: &ShaderCompiler, s: &Scene) -> (Vec<voltex::rend
 /// recomputed over each `edge`^3 block alone, without the one-voxel overlap that trilinear
 /// samples near a block face read.
 pub fn ranges_without_overlap(prep: &mut Prepared, edge: usize) {
-    let f = &prep.field;
     let g = prep.blocks.as_mut().expect("a scene with TF skipping");
-    let [gx, gy, _] = g.dims;
-    for (i, r) in g.ranges.iter_mut().enumerate() {
-        let b = [i % gx, (i / gx) % gy, i / (gx * gy)];
-        let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
-        for z in b[2] * edge..((b[2] + 1) * edge).min(f.dims[2]) {
-            for y in b[1] * edge..((b[1] + 1) * edge).min(f.dims[1]) {
-                for x in b[0] * edge..((b[0] + 1) * edge).min(f.dims[0]) {
-                    lo = lo.min(f.at(x, y, z));
-                    hi = hi.max(f.at(x, y, z));
+    g.ranges = ranges_alone(&prep.field, g.dims, edge);
+}
+
+/// The same for the half-edge sub-blocks alone, the block ranges left right: only the
+/// occupied blocks' sub-block masks are over-eager.
+pub fn sub_ranges_without_overlap(prep: &mut Prepared) {
+    let g = prep.blocks.as_mut().expect("a scene with TF skipping");
+    let half = g.block / 2;
+    let sub = g.sub.as_mut().expect("an even block edge has sub-blocks");
+    sub.ranges = ranges_alone(&prep.field, sub.dims, half);
+}
+
+/// Each `edge`^3 cell's scalar range over its own voxels, on a grid of `dims` cells.
+fn ranges_alone(f: &voltex::volume::Field, dims: [usize; 3], edge: usize) -> Vec<[f32; 2]> {
+    let [gx, gy, gz] = dims;
+    (0..gx * gy * gz)
+        .map(|i| {
+            let b = [i % gx, (i / gx) % gy, i / (gx * gy)];
+            let (mut lo, mut hi) = (f32::INFINITY, f32::NEG_INFINITY);
+            for z in b[2] * edge..((b[2] + 1) * edge).min(f.dims[2]) {
+                for y in b[1] * edge..((b[1] + 1) * edge).min(f.dims[1]) {
+                    for x in b[0] * edge..((b[0] + 1) * edge).min(f.dims[0]) {
+                        lo = lo.min(f.at(x, y, z));
+                        hi = hi.max(f.at(x, y, z));
+                    }
                 }
             }
-        }
-        *r = [lo, hi];
-    }
+            [lo, hi]
+        })
+        .collect()
 }
 
 /// An over-eager skip map (`ranges_without_overlap`, 4-voxel blocks) must break the image:
@@ -167,10 +182,18 @@ pub fn ranges_without_overlap(prep: &mut Prepared, edge: usize) {
 pub fn assert_over_eager_skip_map_breaks(ctx: &Context, sh: &ShaderCompiler, plain: &Scene, skipping: &Scene) {
     let pa = Prepared::new(plain).unwrap();
     let mut pb = Prepared::new(skipping).unwrap();
+    let want = gpu_render(ctx, sh, plain, &pa).image;
     ranges_without_overlap(&mut pb, 4);
-    let e = gpu_render(ctx, sh, skipping, &pb).image.error(&gpu_render(ctx, sh, plain, &pa).image, VISIBLE);
+    let e = gpu_render(ctx, sh, skipping, &pb).image.error(&want, VISIBLE);
     eprintln!("no overlap: {e}");
     assert!(e.max_abs > 0.05, "block ranges without their overlap must break the image: {e}");
+    // The sub-block masks alone over-eager (the distances right): a ray then skips the
+    // sub-blocks of occupied blocks whose margin it needs.
+    let mut pc = Prepared::new(skipping).unwrap();
+    sub_ranges_without_overlap(&mut pc);
+    let e = gpu_render(ctx, sh, skipping, &pc).image.error(&want, VISIBLE);
+    eprintln!("sub-blocks without overlap: {e}");
+    assert!(e.max_abs > 0.05, "sub-block ranges without their overlap must break the image: {e}");
 }
 
 /// The occlusion counts (rays drawn) of the passes whose names start with `prefix` that ran, in order: an
