@@ -38,6 +38,7 @@ fn a_tiny_sweep_writes_consistent_outputs() {
     let header: Vec<&str> = lines[0].split(',').collect();
     let col = header.iter().position(|h| *h == "frame_ms_median").unwrap();
     let col_cov = header.iter().position(|h| *h == "pct_over_covered").expect("the covered-pixel share is reported");
+    let col_tex = header.iter().position(|h| *h == "volume_texture").expect("the volume texture is reported");
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("results.json")).unwrap()).unwrap();
     let results = json["results"].as_array().unwrap();
@@ -58,6 +59,10 @@ fn a_tiny_sweep_writes_consistent_outputs() {
                 let c: f64 = cells[col_cov].parse().unwrap_or_else(|_| panic!("{line}"));
                 assert!((c - pc).abs() < 1e-3 && pc >= r["pct_over"].as_f64().unwrap() - 1e-9, "{c} vs {pc}");
                 assert!(r["samples_per_ray_max"].as_u64().unwrap() > 0);
+                // Unlit: the volume texture is the scalar alone, named in both outputs.
+                let tex = r["volume_texture"].as_str().unwrap();
+                assert!(tex.starts_with("scalar "), "{tex}");
+                assert_eq!(cells[col_tex], tex, "{line}");
             }
             None => assert!(cells[col].is_empty()),
         }

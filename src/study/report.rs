@@ -21,7 +21,7 @@ fn opt<T: std::fmt::Display>(v: Option<T>) -> String {
 
 pub fn csv(o: &Outcome) -> String {
     let mut s = String::from(
-        "index,config,technique,classification,dataset,viewport,samples,precision,frame_ms_median,frame_ms_min,frame_ms_max,frame_ms_iqr,cpu_submit_ms_median,fragment_invocations,occlusion_samples,samples_per_ray_mean,samples_per_ray_max,rmse,rmse_same_sampling,psnr_db,max_abs,pct_over,rmse_covered,pct_over_covered,repeats,msamples_per_s,ceiling_msamples_per_s,fraction_of_ceiling,diff_image,note\n",
+        "index,config,technique,classification,dataset,viewport,samples,precision,volume_texture,frame_ms_median,frame_ms_min,frame_ms_max,frame_ms_iqr,cpu_submit_ms_median,fragment_invocations,occlusion_samples,samples_per_ray_mean,samples_per_ray_max,rmse,rmse_same_sampling,psnr_db,max_abs,pct_over,rmse_covered,pct_over_covered,repeats,msamples_per_s,ceiling_msamples_per_s,fraction_of_ceiling,diff_image,note\n",
     );
     for r in &o.rows {
         let f = r.frame_ms;
@@ -36,6 +36,7 @@ pub fn csv(o: &Outcome) -> String {
             r.viewport.clone(),
             r.samples.to_string(),
             r.precision.clone(),
+            r.volume_texture.clone(),
             opt(f.map(|f| format!("{:.4}", f.median))),
             opt(f.map(|f| format!("{:.4}", f.min))),
             opt(f.map(|f| format!("{:.4}", f.max))),

@@ -312,6 +312,12 @@ pub struct Row {
     pub viewport: String,
     pub samples: u32,
     pub precision: String,
+    /// The volume texture as this configuration resolved it (`Scene::encoding`): `scalar`,
+    /// `interleaved` (scalar and gradient in one RGBA texel) or `separate` (a scalar texture
+    /// and the gradient's own), then its axis order (`xyz`, or `zyx` for `volume_layout`'s
+    /// exchange). The `auto` defaults differ between rows of one sweep, and the layout is
+    /// part of what a row's time measures.
+    pub volume_texture: String,
     /// None when the configuration is not a valid scene; then `note` says why.
     pub frame_ms: Option<Stats>,
     pub cpu_submit_ms: Option<Stats>,
@@ -339,6 +345,19 @@ pub struct Row {
     pub fraction_of_ceiling: Option<f64>,
     pub diff_image: Option<String>,
     pub note: String,
+}
+
+/// `Row::volume_texture` for a scene.
+pub fn volume_texture(scene: &Scene) -> String {
+    let enc = scene.encoding();
+    let kind = if enc.gradient {
+        "interleaved"
+    } else if scene.gradient_separate() {
+        "separate"
+    } else {
+        "scalar"
+    };
+    format!("{kind} {}", name(enc.axes))
 }
 
 fn name<T: std::fmt::Debug>(v: T) -> String {
@@ -500,6 +519,7 @@ fn measure(
         viewport: format!("{}x{}", scene.width(), scene.height()),
         samples: scene.samples,
         precision: name(scene.precision),
+        volume_texture: volume_texture(scene),
         frame_ms: Some(Stats::of(&frames.iter().map(|f| f.gpu_ms()).collect::<Vec<_>>())),
         cpu_submit_ms: Some(Stats::of(&frames.iter().map(|f| f.cpu_submit_ms).collect::<Vec<_>>())),
         passes,
@@ -743,6 +763,7 @@ pub(crate) fn not_applicable(index: usize, note: String) -> Row {
         viewport: String::new(),
         samples: 0,
         precision: String::new(),
+        volume_texture: String::new(),
         frame_ms: None,
         cpu_submit_ms: None,
         passes: Vec::new(),
@@ -842,6 +863,23 @@ mod tests {
         let e = Study::parse("[axes]\nsamples = []\n", "t", None).unwrap_err();
         assert!(matches!(&e, StudyError::AxisEmpty { key, .. } if key == "samples"), "{e:?}");
         assert!(e.to_string().contains("axes.samples is empty"), "{e}");
+    }
+
+    /// A row names the volume texture its scene resolved: auto's storage differs between
+    /// first-hit iso and the composites of one sweep, and an unlit scene stores no gradient.
+    #[test]
+    fn rows_name_the_volume_texture_as_resolved() {
+        use crate::scene::{Classification, GradientStorage, Technique, VolumeLayout};
+        let lit = Scene { lighting: true, volume_layout: VolumeLayout::Xyz, ..Scene::default() };
+        let iso = Scene { classification: Classification::Iso, ..lit.clone() };
+        assert_eq!(volume_texture(&iso), "separate xyz");
+        assert_eq!(volume_texture(&Scene { technique: Technique::Oop, ..iso.clone() }), "interleaved xyz");
+        assert_eq!(volume_texture(&lit), "interleaved xyz");
+        let pinned = Scene { gradient_storage: GradientStorage::Interleaved, ..iso.clone() };
+        assert_eq!(volume_texture(&pinned), "interleaved xyz");
+        let unlit = Scene { lighting: false, ..lit.clone() };
+        assert_eq!(volume_texture(&unlit), "scalar xyz");
+        assert_eq!(volume_texture(&Scene { volume_layout: VolumeLayout::Zyx, ..unlit }), "scalar zyx");
     }
 
     /// IOM culling passes (TF skipping, distance leaping) samples what the reference's model
