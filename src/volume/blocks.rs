@@ -58,12 +58,12 @@ impl BlockGrid {
 
     /// The grid reduced straight from the voxels, with no sub-blocks.
     fn direct(field: &Field, block: usize) -> Self {
-        // Separable: each voxel is the range [v, v]; reduce along x, then y, then z, each
-        // over the block's voxel range with its one-voxel overlap.
-        let mut dims = field.dims;
-        let mut ranges: Vec<[f32; 2]> = field.values.iter().map(|&v| [v, v]).collect();
-        for axis in 0..3 {
-            (ranges, dims) = reduce_axis(&ranges, dims, axis, block);
+        // Separable: each voxel is the range [v, v]; reduce along x (straight from the
+        // voxels, so that no per-voxel range array is ever made), then y, then z, each over
+        // the block's voxel range with its one-voxel overlap.
+        let (mut ranges, mut dims) = reduce_axis(&field.values, |v| [v, v], field.dims, 0, block);
+        for axis in 1..3 {
+            (ranges, dims) = reduce_axis(&ranges, |r| r, dims, axis, block);
         }
         Self { block, dims, ranges, sub: None }
     }
@@ -77,9 +77,16 @@ impl BlockGrid {
     }
 }
 
-/// Merge the ranges of `dims` (x fastest) along `axis` into blocks of `block` cells with one
-/// cell of overlap on each side: the new grid has ceil(n / block) cells on that axis.
-fn reduce_axis(src: &[[f32; 2]], dims: [usize; 3], axis: usize, block: usize) -> (Vec<[f32; 2]>, [usize; 3]) {
+/// Merge the ranges (`range` of each cell of `src`) of `dims` (x fastest) along `axis` into
+/// blocks of `block` cells with one cell of overlap on each side: the new grid has
+/// ceil(n / block) cells on that axis.
+fn reduce_axis<T: Copy>(
+    src: &[T],
+    range: impl Fn(T) -> [f32; 2],
+    dims: [usize; 3],
+    axis: usize,
+    block: usize,
+) -> (Vec<[f32; 2]>, [usize; 3]) {
     let n = dims[axis];
     let mut out_dims = dims;
     out_dims[axis] = n.div_ceil(block);
@@ -97,7 +104,7 @@ fn reduce_axis(src: &[[f32; 2]], dims: [usize; 3], axis: usize, block: usize) ->
                 let b = base[0] + dims[0] * (base[1] + dims[1] * base[2]);
                 let r = &mut out[o];
                 for t in (p[axis] * block).saturating_sub(1)..((p[axis] + 1) * block + 1).min(n) {
-                    let v = src[b + t * s_in];
+                    let v = range(src[b + t * s_in]);
                     r[0] = r[0].min(v[0]);
                     r[1] = r[1].max(v[1]);
                 }
