@@ -11,7 +11,7 @@
 //           writes, above the distance of an occupied block (0), which of its eight
 //           half-edge sub-blocks (src/volume/blocks.rs SubGrid) may contribute: bit
 //           SUB_SHIFT + x + 2y + 4z for sub-block (x, y, z) of the block, all eight set where
-//           the block's edge is odd or the sub-block lies outside the volume.
+//           the block has none (an odd edge, or 2) or the sub-block lies outside the volume.
 // Rebuilt whenever the classification changes; src/render/skip.rs times it.
 layout(local_size_x = 64) in;
 
@@ -21,7 +21,7 @@ layout(push_constant) uniform Push {
                    // y: scalar margin;
                    // z: iso-value; w: iso count
     vec4 isos[2];  // iso crossings: the iso-values
-    uvec4 sub;     // xyz the sub-block grid's size; w: 1 when it exists (an even block edge)
+    uvec4 sub;     // xyz the sub-block grid's size; w: 1 when it exists (an even edge >= 4)
 } C;
 
 layout(std430, set = 0, binding = 0) readonly buffer Ranges { vec2 ranges[]; };

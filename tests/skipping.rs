@@ -167,8 +167,11 @@ fn sample_counts_agree_with_the_reference() {
 #[test]
 fn skipping_sample_counts_agree_with_the_reference() {
     with_gpu(|ctx, sh| {
-        let cases: [(&str, Vec<&str>); 8] = [
+        let cases: [(&str, Vec<&str>); 10] = [
             (SPIKY, vec![]),
+            // Sub-blocks of 3 voxels, and the uneven grid of the steps volume.
+            (SPIKY, vec!["accel.skip_block=6"]),
+            (STEPS, vec!["accel.skip_block=6", "camera.yaw=35"]),
             (SPIKY, vec!["classification=mip"]),
             (SPIKY, vec!["classification=minip", "camera.yaw=75"]),
             (SPIKY, vec!["classification=iso", "iso=0.5"]),

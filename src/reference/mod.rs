@@ -67,8 +67,10 @@ struct Setup<'a> {
 }
 
 /// TF skipping's empty boxes as the IOS ray caster reads them (glsl/lib/skip.glsl): each
-/// block's Chebyshev distance, in blocks, to the nearest occupied one, on a grid of `grid`
-/// blocks of `edge` voxels a side, x fastest. For MIP and MinIP the entries are each block's
+/// block's Chebyshev distance, in blocks, to the nearest occupied one (the low bits,
+/// `volume::blocks::DISTANCE_BITS`), an occupied block's entry holding above them which of
+/// its half-edge sub-blocks may contribute, on a grid of `grid` blocks of `edge` voxels a
+/// side, x fastest. For MIP and MinIP the entries are each block's
 /// maximum + margin (minimum - margin) as float bits (`skip_extremum`).
 #[derive(Clone, Copy, Debug)]
 pub struct SkipBoxes<'a> {

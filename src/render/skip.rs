@@ -101,8 +101,8 @@ pub fn occupancy(scene: &Scene, prep: &Prepared) -> Vec<bool> {
 }
 
 /// The CPU twin of glsl/skip.comp's `sub_mask`: for each block, which of its eight sub-blocks
-/// may contribute (bit x + 2y + 4z), all eight where the block's edge is odd or a sub-block
-/// lies outside the volume. Only an occupied block's entry carries it.
+/// may contribute (bit x + 2y + 4z), all eight where the block has no sub-blocks (an odd
+/// edge, or 2) or a sub-block lies outside the volume. Only an occupied block's entry carries it.
 pub fn sub_masks(scene: &Scene, prep: &Prepared) -> Vec<u32> {
     let grid = prep.blocks.as_ref().expect("Prepared builds the block grid for skipping");
     let Some(sub) = &grid.sub else { return vec![0xff; grid.len()] };
@@ -400,4 +400,15 @@ fn run(
         }
     };
     Ok(result)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn next_visible_names_the_first_visible_entry_at_or_after_each() {
+        let e = |a: f32| [0.0, 0.0, 0.0, a];
+        assert_eq!(super::next_visible(&[e(0.0), e(0.0), e(1.0), e(0.0)]), [2, 2, 2, 256]);
+        assert_eq!(super::next_visible(&[e(0.5), e(0.0), e(0.2)]), [0, 2, 2]);
+        assert_eq!(super::next_visible(&[e(0.0); 3]), [256; 3]);
+    }
 }

@@ -8,8 +8,8 @@
 //! side. Whether a block is empty depends on the classification and is decided on the GPU
 //! (glsl/skip.comp); this grid depends only on the field.
 //!
-//! For an even block edge the grid also keeps the ranges of the block's eight half-edge
-//! sub-blocks (`SubGrid`), each over its own voxels with the same one-voxel overlap. The
+//! For an even block edge of 4 or more the grid also keeps the ranges of the block's eight
+//! half-edge sub-blocks (`SubGrid`), each over its own voxels with the same one-voxel overlap. The
 //! block's range is their union: sub-blocks 2b and 2b + 1 read voxels 2bh - 1 ..= 2bh + h and
 //! (2b + 1)h - 1 ..= (2b + 2)h (h = B / 2), together exactly the block's b B - 1 ..= (b + 1) B.
 //! The skip map marks which sub-blocks of an occupied block the classification may show, so
@@ -31,7 +31,7 @@ pub struct BlockGrid {
     pub dims: [usize; 3],
     /// [min, max] per block.
     pub ranges: Vec<[f32; 2]>,
-    /// The half-edge sub-blocks' ranges, for an even `block` (None for an odd one).
+    /// The half-edge sub-blocks' ranges, for an even `block` of 4 or more (None otherwise).
     pub sub: Option<SubGrid>,
 }
 
@@ -47,7 +47,10 @@ pub struct SubGrid {
 impl BlockGrid {
     pub fn new(field: &Field, block: usize) -> Self {
         let block = block.max(1);
-        if block % 2 == 0 {
+        // Sub-blocks of one voxel (blocks of 2) would be a range per voxel, 8 bytes each
+        // (1 GiB at 512^3) and a storage buffer past the guaranteed range; blocks of 2 were
+        // slower with them as well (where-the-time-goes.md section 17), so they have none.
+        if block % 2 == 0 && block >= 4 {
             let sub = Self::direct(field, block / 2);
             let dims = field.dims.map(|n| n.div_ceil(block));
             let ranges = union_of_halves(&sub.ranges, sub.dims, dims);
@@ -59,7 +62,7 @@ impl BlockGrid {
     /// The grid reduced straight from the voxels, with no sub-blocks.
     fn direct(field: &Field, block: usize) -> Self {
         // Separable: each voxel is the range [v, v]; reduce along x (straight from the
-        // voxels, so that no per-voxel range array is ever made), then y, then z, each over
+        // voxels, so that no range array of the volume's size is made), then y, then z, each over
         // the block's voxel range with its one-voxel overlap.
         let (mut ranges, mut dims) = reduce_axis(&field.values, |v| [v, v], field.dims, 0, block);
         for axis in 1..3 {
@@ -191,7 +194,7 @@ mod tests {
             let n = dims[0] * dims[1] * dims[2];
             let values: Vec<f32> = (0..n).map(|i| ((i * 37) % 101) as f32 / 100.0).collect();
             let field = Field { dims, spacing: [1.0; 3], values };
-            for block in [2, 4, 6] {
+            for block in [4, 6, 8] {
                 let g = BlockGrid::new(&field, block);
                 let direct = BlockGrid::direct(&field, block);
                 assert_eq!((g.dims, &g.ranges), (direct.dims, &direct.ranges), "{dims:?} block {block}");
@@ -200,6 +203,7 @@ mod tests {
                 assert_eq!((sub.dims, &sub.ranges), (half.dims, &half.ranges));
             }
             assert!(BlockGrid::new(&field, 3).sub.is_none());
+            assert!(BlockGrid::new(&field, 2).sub.is_none(), "no sub-blocks of one voxel");
         }
     }
 
