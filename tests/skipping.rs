@@ -113,13 +113,8 @@ fn distance_map_matches_brute_force() {
                 let r = Renderer::new(ctx, sh, &s, &p).unwrap();
                 let m = r.shared().skip.as_ref().expect("a skip map");
                 let occ = skip::occupancy(&s, &p);
-                // An occupied block's entry carries its sub-block mask above the distance.
                 let masks = skip::sub_masks(&s, &p);
-                let want: Vec<u32> = chebyshev_brute(p.blocks.as_ref().unwrap().dims, &occ, skip::CAP)
-                    .into_iter()
-                    .zip(&masks)
-                    .map(|(d, &mask)| if d == 0 { mask << skip::SUB_SHIFT } else { d })
-                    .collect();
+                let want = cpu_map(&s, &p);
                 let partial = masks.iter().zip(&occ).filter(|(&m, &o)| o && m != 0xff).count();
                 let got = m.host.clone();
                 let occupied = m.occupied();
@@ -132,6 +127,50 @@ fn distance_map_matches_brute_force() {
             assert!(useful, "{set:?}: no base scene has both empty and occupied blocks");
         }
     });
+}
+
+/// The skip map from the CPU twins alone: the brute-force Chebyshev distances, an occupied
+/// block's entry carrying its sub-block mask above the distance.
+fn cpu_map(s: &Scene, p: &Prepared) -> Vec<u32> {
+    let occ = skip::occupancy(s, p);
+    chebyshev_brute(p.blocks.as_ref().unwrap().dims, &occ, skip::CAP)
+        .into_iter()
+        .zip(skip::sub_masks(s, p))
+        .map(|(d, mask)| if d == 0 { mask << skip::SUB_SHIFT } else { d })
+        .collect()
+}
+
+/// Without a GPU: the reference's model of the skipping march on the CPU twins' map takes
+/// fewer samples and draws exactly the image of the reference without skipping, with
+/// sub-blocks (blocks of 4 and 6, the steps volume's uneven grid) and without (3). With the
+/// sub-blocks' ranges taken without their one-voxel overlap, the same model's image changes:
+/// the masks are what it reads.
+#[test]
+fn the_reference_skip_model_on_the_cpu_map_is_exact() {
+    let reference = |s: &Scene, p: &Prepared| {
+        let map = cpu_map(s, p);
+        let g = p.blocks.as_ref().unwrap();
+        let boxes = voltex::reference::SkipBoxes { dist: &map, grid: g.dims.map(|v| v as u32), edge: g.block as f64 };
+        voltex::reference::render_skipping(s, p, boxes)
+    };
+    for (base, block) in [(SPIKY, 4), (STEPS, 4), (STEPS, 6), (SPIKY, 3)] {
+        let set = format!("accel.skip_block={block}");
+        let s = scene(base, &["accel.skipping=tf", &set]);
+        let p = Prepared::new(&s).unwrap();
+        let (with, without) = (reference(&s, &p), voltex::reference::render(&s, &p));
+        let taken = |i: &voltex::reference::Image| i.samples.iter().map(|&n| n as u64).sum::<u64>();
+        eprintln!("block {block}: {} samples skipping, {} without", taken(&with), taken(&without));
+        assert!(taken(&with) < taken(&without), "block {block}: skipping took no fewer samples");
+        assert!(with.rgba == without.rgba, "block {block}: the skip model changed the image");
+        if block % 2 == 0 {
+            let mut over = Prepared::new(&s).unwrap();
+            sub_ranges_without_overlap(&mut over);
+            let broken = reference(&s, &over);
+            let off = broken.rgba.iter().zip(&without.rgba).filter(|(a, b)| a != b).count();
+            eprintln!("block {block}: {off} pixels changed by over-eager sub-blocks");
+            assert!(off > 0, "block {block}: over-eager sub-blocks must change the image");
+        }
+    }
 }
 
 /// The GPU's samples-per-ray image (Fig 3.11) agrees with the reference's model of the same
