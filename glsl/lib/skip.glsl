@@ -38,9 +38,13 @@ SkipRay skip_ray(vec3 tc0, vec3 dtc) {
     return r;
 }
 
-// The block of sample k (clamped to the grid) and its map entry.
-ivec3 skip_block(uint k, SkipRay r) {
-    return clamp(ivec3(floor(r.b0 + float(int(k)) * r.db)), ivec3(0), ivec3(P.skip_grid) - 1);
+// Sample k's position in block units, and the block holding a position (clamped to the grid).
+vec3 skip_pos(uint k, SkipRay r) {
+    return r.b0 + float(int(k)) * r.db;
+}
+
+ivec3 skip_block(vec3 u) {
+    return clamp(ivec3(floor(u)), ivec3(0), ivec3(P.skip_grid) - 1);
 }
 
 uint skip_entry(ivec3 b) {
@@ -80,8 +84,8 @@ uint box_exit(uint k, SkipRay r, ivec3 b, float radius) {
 // sides of a branch are executed, so the sub-block costs a few selects a look-up and no second
 // exit (where-the-time-goes.md, section 17).
 uint skip_to(uint i, SkipRay r) {
-    vec3 u = r.b0 + float(int(i)) * r.db;
-    ivec3 b = clamp(ivec3(floor(u)), ivec3(0), ivec3(P.skip_grid) - 1);
+    vec3 u = skip_pos(i, r);
+    ivec3 b = skip_block(u);
     uint e = skip_entry(b);
     uint d = e & SKIP_DISTANCE_BITS;
     // The sub-block of sample i in b, 0 or 1 per axis: the upper half where u - b >= 0.5
@@ -117,7 +121,7 @@ uint skip_empty(uint i, uint n, uint back, SkipRay r) {
 // the block can change d (Eq 2.21), so the ray continues at the first sample that may leave
 // the block: the samples that can change d are exactly those taken without skipping.
 uint skip_extremum(uint i, SkipRay r, float d) {
-    ivec3 b = skip_block(i, r);
+    ivec3 b = skip_block(skip_pos(i, r));
     float e = uintBitsToFloat(skip_entry(b));
 #if MIP_MIN
     if (e < d) return i;

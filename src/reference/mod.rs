@@ -327,15 +327,16 @@ impl Setup<'_> {
     }
 
     /// Twin of lib/skip.glsl skip_ray and skip_block: the ray in the map's block units (sample
-    /// i at b0 + i db) and the block of sample i, clamped to the grid, with its map entry.
-    fn skip_block(&self, b: SkipBoxes, i: usize, tc0: DVec3, dtc: DVec3) -> (DVec3, DVec3, [u32; 3], u32) {
+    /// i at b0 + i db), sample i's position u there, and its block, clamped to the grid, with
+    /// its map entry: (b0, db, u, block, entry).
+    fn skip_block(&self, b: SkipBoxes, i: usize, tc0: DVec3, dtc: DVec3) -> (DVec3, DVec3, DVec3, [u32; 3], u32) {
         let [nx, ny, nz] = self.field.dims;
         let scale = DVec3::new(nx as f64, ny as f64, nz as f64) / b.edge;
         let (b0, db) = (tc0 * scale, dtc * scale);
         let g = b.grid;
         let u = b0 + db * i as f64;
         let blk = [0, 1, 2].map(|a| (u[a].floor().max(0.0) as u32).min(g[a] - 1));
-        (b0, db, blk, b.dist[(blk[0] + g[0] * (blk[1] + g[1] * blk[2])) as usize])
+        (b0, db, u, blk, b.dist[(blk[0] + g[0] * (blk[1] + g[1] * blk[2])) as usize])
     }
 
     /// Twin of lib/skip.glsl exit_box: the first sample index after i that may lie outside the
@@ -369,12 +370,11 @@ impl Setup<'_> {
     /// (or, in an occupied block, the empty sub-block) through the face it runs toward.
     fn skip_to(&self, i: usize, tc0: DVec3, dtc: DVec3) -> usize {
         let Some(b) = self.skip else { return i };
-        let (b0, db, blk, e) = self.skip_block(b, i, tc0, dtc);
+        let (b0, db, u, blk, e) = self.skip_block(b, i, tc0, dtc);
         let d = e & crate::volume::blocks::DISTANCE_BITS;
         if d > 0 {
             return Self::box_exit(i, b0, db, blk, (d - 1) as f64);
         }
-        let u = b0 + db * i as f64;
         // The sub-block, 0 or 1 per axis: the upper half where u - blk >= 0.5.
         let s = [0, 1, 2].map(|a| if u[a] - blk[a] as f64 >= 0.5 { 1.0 } else { 0.0 });
         let bit = (s[0] + 2.0 * s[1] + 4.0 * s[2]) as u32 + crate::volume::blocks::SUB_SHIFT;
@@ -390,7 +390,7 @@ impl Setup<'_> {
     /// extremum m, the first sample that may leave the block; else i (also without a model).
     fn skip_extremum(&self, i: usize, tc0: DVec3, dtc: DVec3, m: f64, min: bool) -> usize {
         let Some(b) = self.skip else { return i };
-        let (b0, db, blk, bits) = self.skip_block(b, i, tc0, dtc);
+        let (b0, db, _, blk, bits) = self.skip_block(b, i, tc0, dtc);
         // The GPU compares in float32: the running extremum as it holds it.
         let (e, m) = (f32::from_bits(bits), m as f32);
         if (min && e < m) || (!min && e > m) {
