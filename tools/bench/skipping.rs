@@ -11,6 +11,8 @@
 //!    the TF, lit composite, 512^2, 256 samples; plain, ERT, ERT + TF skipping.
 //! 4. Plain IOS against the fetch-throughput ceiling (the study's micro-benchmark) at the same
 //!    sample count.
+//! 5. A TF edit with skipping on (the demo's TF editor): `Prepared::with_tf` and
+//!    `Renderer::update_tf`, wall time, on SphereDist 256^3 and the CT.
 //!
 //! GPU time: median, min, max of 7 frames after a warm-up (timestamp queries); with each,
 //! fragment invocations and samples per ray (mean over the rays that entered the volume,
@@ -125,8 +127,14 @@ fn main() {
     });
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let full = ["viewport.width=512", "viewport.height=512", "samples=256"];
+    // `cargo bench --bench skipping -- 3 5` runs sections 3 and 5 alone (cargo adds `--bench`).
+    let only: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with("--")).collect();
+    let run = |k: &str| only.is_empty() || only.iter().any(|o| o == k);
 
-    if root.join("data/cranium.raw").exists() {
+    if !root.join("data/cranium.raw").exists() {
+        println!("(sections 1, 2 and 5's CT row need the real CT: run `make data`)\n");
+    }
+    if run("1") && root.join("data/cranium.raw").exists() {
         println!("## 1. CT distance field (CTHeadDist-like), first-hit iso, 512^2, 256 samples\n");
         let dist = load(&root.join("assets/scenes/ct-dist.toml"), &[]).expect("ct-dist.toml");
         let plain = with(&dist, &[&full[..], &["accel.leaping=off"]].concat());
@@ -146,6 +154,8 @@ fn main() {
             ],
         );
         leap_verdict("the CT distance field", &rows);
+    }
+    if run("2") && root.join("data/cranium.raw").exists() {
         println!("## 2. CT, sparse fuzzy TF (ct-bone), lit post-classification, 512^2, 256 samples\n");
         let ct = load(&root.join("assets/scenes/ct-skin-bone.toml"), &[]).expect("ct-skin-bone.toml");
         let bone = with(&ct, &[&full[..], &["tf=\"ct-bone\"", "lighting=true"]].concat());
@@ -159,14 +169,11 @@ fn main() {
                 ("ERT 0.98 + TF skipping", with(&bone, &["accel.skipping=tf"])),
             ],
         );
-    } else {
-        println!("(sections 1 and 2 need the real CT: run `make data`)\n");
     }
 
     // SphereDist 256^3 (float), the thesis's synthetic distance field.
     let sd = parse("[dataset]\nkind = \"sphere-dist\"\nsize = 256\n", "bench", None, &[]).unwrap();
 
-    println!("## 1b. SphereDist 256^3 (inverted), first-hit iso 0.59, 512^2, 512 samples\n");
     // Leaping on a second dataset: a bar met on the data it was tuned for is not met.
     let sd_iso = with(
         &sd,
@@ -182,22 +189,24 @@ fn main() {
             "camera.pitch=20",
         ],
     );
-    let rows = table(
-        &ctx,
-        &sh,
-        &[
-            ("plain IOS iso", sd_iso.clone()),
-            ("+ leaping (Eq 3.3)", with(&sd_iso, &["accel.leaping=distance"])),
-            ("+ leaping (Eq 3.4)", with(&sd_iso, &["accel.leaping=distance", "accel.leap_rule=threshold"])),
-            (
-                "+ leaping, a distance a voxel (leap_cell 1)",
-                with(&sd_iso, &["accel.leaping=distance", "accel.leap_cell=1"]),
-            ),
-        ],
-    );
-    leap_verdict("SphereDist", &rows);
+    if run("1b") {
+        println!("## 1b. SphereDist 256^3 (inverted), first-hit iso 0.59, 512^2, 512 samples\n");
+        let rows = table(
+            &ctx,
+            &sh,
+            &[
+                ("plain IOS iso", sd_iso.clone()),
+                ("+ leaping (Eq 3.3)", with(&sd_iso, &["accel.leaping=distance"])),
+                ("+ leaping (Eq 3.4)", with(&sd_iso, &["accel.leaping=distance", "accel.leap_rule=threshold"])),
+                (
+                    "+ leaping, a distance a voxel (leap_cell 1)",
+                    with(&sd_iso, &["accel.leaping=distance", "accel.leap_cell=1"]),
+                ),
+            ],
+        );
+        leap_verdict("SphereDist", &rows);
+    }
 
-    println!("## 3. Performance bar: 256^3 float, half transparent, lit composite, 512^2, 256 samples\n");
     // SphereDist again: a TF transparent below the field's median and rising to a
     // semi-transparent 0.35 above it, so about half the voxels are transparent.
     let field = Prepared::new(&with(&sd, &["classification=iso"])).expect("sphere-dist").field;
@@ -216,51 +225,106 @@ fn main() {
         &[&full[..], &[tf.as_str(), "volume_precision=float32", "lighting=true", "camera.yaw=30", "camera.pitch=20"]]
             .concat(),
     );
-    let p = Prepared::new(&bar).unwrap();
-    let transparent = p.field.values.iter().filter(|&&s| p.tf.lookup(s as f64)[3] == 0.0).count();
-    println!(
-        "{}^3 float32 voxels, {:.1}% transparent under the TF (median scalar {median:.3})\n",
-        p.field.dims[0],
-        100.0 * transparent as f64 / p.field.values.len() as f64
-    );
-    let rows = table(
-        &ctx,
-        &sh,
-        &[
-            ("plain (no ERT, no skipping)", with(&bar, &["accel.ert=1"])),
-            ("ERT 0.98", bar.clone()),
-            ("ERT 0.98 + TF skipping (8^3 blocks)", with(&bar, &["accel.skipping=tf", "accel.skip_block=8"])),
-            ("ERT 0.98 + TF skipping (4^3 blocks, the default)", with(&bar, &["accel.skipping=tf"])),
-            ("ERT 0.98 + TF skipping (16^3 blocks)", with(&bar, &["accel.skipping=tf", "accel.skip_block=16"])),
-        ],
-    );
-    let best = rows.iter().map(|r| r.median).fold(f64::INFINITY, f64::min);
-    println!("performance bar (<= 150 ms): best {best:.1} ms: {}\n", if best <= 150.0 { "met" } else { "NOT met" });
-
-    println!("## 4. Plain IOS against the fetch-throughput ceiling, same scene and samples\n");
-    println!("The ceiling marches every sample of the same volume texture (R32F unlit, RGBA32F gradient");
-    println!("layout lit) with no classification; plain IOS adds the TF fetch, opacity correction,");
-    println!("compositing and, lit, the gradient normal and Blinn-Phong.\n");
-    println!("| configuration | GPU ms (median, min-max) | ceiling ms | ratio | samples/ray mean | max |");
-    println!("|---|---|---|---|---|---|");
-    for (name, s) in [
-        ("plain IOS post, unlit", with(&bar, &["accel.ert=1", "lighting=false"])),
-        ("plain IOS post, lit", with(&bar, &["accel.ert=1"])),
-    ] {
-        let prep = Prepared::new(&s).unwrap();
-        let (rate, samples) = voltex::study::ceiling::fetch_ceiling(&ctx, &sh, &s, &prep, FRAMES as u32).unwrap();
-        let ceiling_ms = samples as f64 / rate * 1e3;
-        let r = measure(&ctx, &sh, &s, &prep);
+    if run("3") {
+        println!("## 3. Performance bar: 256^3 float, half transparent, lit composite, 512^2, 256 samples\n");
+        let p = Prepared::new(&bar).unwrap();
+        let transparent = p.field.values.iter().filter(|&&s| p.tf.lookup(s as f64)[3] == 0.0).count();
         println!(
-            "| {name} | {:.1} ({:.1}-{:.1}) | {ceiling_ms:.1} ({:.1} M samples/s) | {:.2}x | {:.1} | {} |",
-            r.median,
-            r.min,
-            r.max,
-            rate * 1e-6,
-            r.median / ceiling_ms,
-            r.mean_samples,
-            r.max_samples
+            "{}^3 float32 voxels, {:.1}% transparent under the TF (median scalar {median:.3})\n",
+            p.field.dims[0],
+            100.0 * transparent as f64 / p.field.values.len() as f64
         );
+        let rows = table(
+            &ctx,
+            &sh,
+            &[
+                ("plain (no ERT, no skipping)", with(&bar, &["accel.ert=1"])),
+                ("ERT 0.98", bar.clone()),
+                ("ERT 0.98 + TF skipping (8^3 blocks)", with(&bar, &["accel.skipping=tf", "accel.skip_block=8"])),
+                ("ERT 0.98 + TF skipping (4^3 blocks, the default)", with(&bar, &["accel.skipping=tf"])),
+                ("ERT 0.98 + TF skipping (16^3 blocks)", with(&bar, &["accel.skipping=tf", "accel.skip_block=16"])),
+            ],
+        );
+        let best = rows.iter().map(|r| r.median).fold(f64::INFINITY, f64::min);
+        println!("performance bar (<= 150 ms): best {best:.1} ms: {}\n", if best <= 150.0 { "met" } else { "NOT met" });
     }
-    println!("\n(target: plain IOS within 1.3x of the ceiling)");
+
+    if run("4") {
+        println!("## 4. Plain IOS against the fetch-throughput ceiling, same scene and samples\n");
+        println!("The ceiling marches every sample of the same volume texture (R32F unlit, RGBA32F gradient");
+        println!("layout lit) with no classification; plain IOS adds the TF fetch, opacity correction,");
+        println!("compositing and, lit, the gradient normal and Blinn-Phong.\n");
+        println!("| configuration | GPU ms (median, min-max) | ceiling ms | ratio | samples/ray mean | max |");
+        println!("|---|---|---|---|---|---|");
+        for (name, s) in [
+            ("plain IOS post, unlit", with(&bar, &["accel.ert=1", "lighting=false"])),
+            ("plain IOS post, lit", with(&bar, &["accel.ert=1"])),
+        ] {
+            let prep = Prepared::new(&s).unwrap();
+            let (rate, samples) = voltex::study::ceiling::fetch_ceiling(&ctx, &sh, &s, &prep, FRAMES as u32).unwrap();
+            let ceiling_ms = samples as f64 / rate * 1e3;
+            let r = measure(&ctx, &sh, &s, &prep);
+            println!(
+                "| {name} | {:.1} ({:.1}-{:.1}) | {ceiling_ms:.1} ({:.1} M samples/s) | {:.2}x | {:.1} | {} |",
+                r.median,
+                r.min,
+                r.max,
+                rate * 1e-6,
+                r.median / ceiling_ms,
+                r.mean_samples,
+                r.max_samples
+            );
+        }
+        println!("\n(target: plain IOS within 1.3x of the ceiling)\n");
+    }
+
+    if !run("5") {
+        return;
+    }
+    println!("## 5. A TF edit with TF skipping on: the distance map rebuilt in place\n");
+    println!("What the demo's TF editor pays for each edit (`Prepared::with_tf`, then");
+    println!("`Renderer::update_tf`): wall time of each, alternating two TFs, {EDITS} edits after one.\n");
+    println!("| volume | with_tf ms (median, min-max) | update_tf ms (median, min-max) | map passes GPU ms | map submit-to-fence ms |");
+    println!("|---|---|---|---|---|");
+    let mut edits = vec![("SphereDist 256^3 float32", with(&bar, &["accel.skipping=tf"]), "hydrogen")];
+    if root.join("data/cranium.raw").exists() {
+        let ct = load(&root.join("assets/scenes/ct-skin-bone.toml"), &[]).expect("ct-skin-bone.toml");
+        edits.push(("head CT 256x256x108", with(&ct, &[&full[..], &["accel.skipping=tf"]].concat()), "ct-bone"));
+    }
+    for (name, s, other) in edits {
+        tf_edits(&ctx, &sh, name, &s, other);
+    }
+}
+
+const EDITS: usize = 7;
+
+/// Section 5's row: `EDITS` TF edits in place, alternating the scene's TF and `other`.
+fn tf_edits(ctx: &Context, sh: &ShaderCompiler, name: &str, scene: &Scene, other: &str) {
+    use std::time::Instant;
+    let mut prep = Prepared::new(scene).expect("prepare");
+    let mut r = Renderer::new(ctx, sh, scene, &prep).expect("renderer");
+    let tfs = [scene.tf.clone(), other.to_string()];
+    let (mut prep_ms, mut update_ms) = (Vec::new(), Vec::new());
+    for k in 0..=EDITS {
+        let mut s = scene.clone();
+        s.tf = tfs[(k + 1) % 2].clone();
+        let t0 = Instant::now();
+        let tf = voltex::classify::TransferFunction::load(&s.tf).expect("tf");
+        prep.with_tf(&s, tf).expect("with_tf");
+        let t1 = Instant::now();
+        r.update_tf(ctx, sh, &s, &prep).expect("update_tf");
+        let t2 = Instant::now();
+        // The first edit is not counted: it may fill caches.
+        if k > 0 {
+            prep_ms.push((t1 - t0).as_secs_f64() * 1e3);
+            update_ms.push((t2 - t1).as_secs_f64() * 1e3);
+        }
+    }
+    let m = r.shared().skip.as_ref().map(|m| (m.build_gpu_ms, m.build_cpu_ms)).unwrap_or_default();
+    r.destroy(ctx);
+    let stats = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        format!("{:.1} ({:.1}-{:.1})", v[v.len() / 2], v[0], v[v.len() - 1])
+    };
+    println!("| {name} | {} | {} | {:.1} | {:.1} |", stats(prep_ms), stats(update_ms), m.0, m.1);
 }
