@@ -211,3 +211,38 @@ fn the_leap_distance_texture_follows_the_layout() {
         }
     });
 }
+
+/// An upload made slab by slab (`Image::upload_slices`: the volume packed straight into a
+/// staging buffer a few slices deep, reused) holds exactly the texels of the whole: a 3D
+/// RGBA16 image in slabs of two slices (the last one short), a slab past the depth, and a
+/// 2D image (one slice). Reading back the texels a slab's copy wrote at the wrong depth
+/// offset, or a slab's fill given the wrong slices, would not match.
+#[test]
+fn an_upload_in_slabs_holds_the_whole_volume() {
+    use voltex::vk::raw;
+    use voltex::vk::Image;
+    with_gpu(|ctx, _| {
+        for (ty, [w, h, d]) in [(raw::ImageType::TYPE_3D, [9u32, 7, 13]), (raw::ImageType::TYPE_2D, [5, 3, 1])] {
+            let format = raw::Format::R16G16B16A16_UNORM;
+            let extent = raw::Extent3D { width: w, height: h, depth: d };
+            let usage =
+                raw::ImageUsageFlags::SAMPLED | raw::ImageUsageFlags::TRANSFER_DST | raw::ImageUsageFlags::TRANSFER_SRC;
+            let img = Image::new(ctx, "slab test", ty, format, extent, usage).unwrap();
+            let slice = (w * h * 8) as usize;
+            // Byte b of the whole holds a hash of its index, so that any misplaced byte shows.
+            let whole: Vec<u8> = (0..slice * d as usize).map(|b| (b.wrapping_mul(2654435761) >> 13) as u8).collect();
+            for slab in [2 * slice as u64, 1, 1 << 30] {
+                let mut seen = Vec::new();
+                img.upload_slices(ctx, slab, |z, dst| {
+                    seen.push(z.clone());
+                    dst.copy_from_slice(&whole[z.start * slice..z.end * slice]);
+                })
+                .unwrap();
+                assert_eq!(img.download(ctx).unwrap(), whole, "{ty:?} in slabs of {slab} bytes");
+                let covered: Vec<usize> = seen.iter().flat_map(|z| z.clone()).collect();
+                assert_eq!(covered, (0..d as usize).collect::<Vec<_>>(), "each slice once, in order: {seen:?}");
+            }
+            img.destroy(ctx);
+        }
+    });
+}

@@ -485,7 +485,12 @@ fn render(a: &RenderArgs) -> Result<()> {
         scene.width(),
         scene.height()
     );
+    let t = std::time::Instant::now();
     let mut renderer = Renderer::new(&ctx, &shaders, &scene, &prep)?;
+    out!(
+        "renderer: built in {:.0} ms (its textures uploaded, its maps built, its pipelines compiled)",
+        t.elapsed().as_secs_f64() * 1e3
+    );
     if let Some(m) = renderer.shared().skip.as_ref().filter(|_| scene.classification.is_projection()) {
         let [gx, gy, gz] = m.grid;
         out!(

@@ -8,6 +8,7 @@ use super::{bindings, Resource};
 use crate::classify::tf::TF_SIZE;
 use crate::scene::effects::{self, texture as effect_texture};
 use crate::scene::{Classification, MultiIsoLookup, Prepared, Scene};
+use crate::vk::memory::STAGING_BYTES;
 use crate::vk::{Buffer, Context, Destroy, Image, VkError};
 use crate::volume::texture::{self, Precision};
 use ash::vk;
@@ -345,7 +346,9 @@ impl Shared {
             extent,
             vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
         )?);
-        volume.upload(ctx, &texture::pack(&prep.field, prep.normals.as_deref(), enc))?;
+        // Packed slab by slab straight into the staging memory (Image::upload_slices).
+        let normals = prep.normals.as_deref();
+        volume.upload_slices(ctx, STAGING_BYTES, |z, dst| texture::pack_into(&prep.field, normals, enc, z, dst))?;
         resources.push(Resource::image("volume", &volume));
         let volume_sampler = ctx.guard(sampler(ctx, vk::Filter::LINEAR)?);
         // gradient_storage = "separate": the normals in a texture of their own, read only
@@ -361,7 +364,10 @@ impl Shared {
                     vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
                 )?;
                 let g = ctx.guard(g);
-                g.upload(ctx, &texture::pack_gradient(normals, prep.field.dims, enc.precision, enc.axes))?;
+                let (dims, p, axes) = (prep.field.dims, enc.precision, enc.axes);
+                g.upload_slices(ctx, STAGING_BYTES, |z, dst| {
+                    texture::pack_gradient_into(normals, dims, p, axes, z, dst)
+                })?;
                 resources.push(Resource::image("gradient", &g));
                 Some(g.into_inner())
             }

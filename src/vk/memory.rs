@@ -9,6 +9,7 @@ use super::{Context, VkError};
 use ash::vk;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
 use gpu_allocator::MemoryLocation;
+use std::ops::Range;
 
 pub struct Buffer {
     pub raw: vk::Buffer,
@@ -186,47 +187,141 @@ impl Image {
     /// texels from `src` into it, and leave it in SHADER_READ_ONLY_OPTIMAL for the fragment
     /// and compute shaders' sampled reads.
     pub fn record_copy_from(&self, ctx: &Context, cmd: vk::CommandBuffer, src: vk::Buffer) {
-        barrier(
-            ctx,
-            cmd,
-            self.raw,
-            (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE, vk::ImageLayout::UNDEFINED),
-            (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_WRITE, vk::ImageLayout::TRANSFER_DST_OPTIMAL),
-        );
-        let region = vk::BufferImageCopy::default().image_subresource(color_layers()).image_extent(self.extent);
-        // SAFETY: the caller's buffer holds the image's texels; both are alive while recorded.
+        self.record_copy_slices(ctx, cmd, src, 0..self.extent.depth);
+    }
+
+    /// Record the copy of depth slices `slices` (tightly packed in `src` from its start). The
+    /// first slab discards the image's contents (UNDEFINED -> TRANSFER_DST); the last leaves
+    /// the image in SHADER_READ_ONLY_OPTIMAL for the fragment and compute shaders' sampled
+    /// reads. The slabs between stay in TRANSFER_DST, each in a submission waited for before
+    /// the next is recorded.
+    fn record_copy_slices(&self, ctx: &Context, cmd: vk::CommandBuffer, src: vk::Buffer, slices: Range<u32>) {
+        if slices.start == 0 {
+            barrier(
+                ctx,
+                cmd,
+                self.raw,
+                (vk::PipelineStageFlags2::NONE, vk::AccessFlags2::NONE, vk::ImageLayout::UNDEFINED),
+                (
+                    vk::PipelineStageFlags2::COPY,
+                    vk::AccessFlags2::TRANSFER_WRITE,
+                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                ),
+            );
+        }
+        let region = vk::BufferImageCopy::default()
+            .image_subresource(color_layers())
+            .image_offset(vk::Offset3D { x: 0, y: 0, z: slices.start as i32 })
+            .image_extent(vk::Extent3D { depth: slices.end - slices.start, ..self.extent });
+        // SAFETY: the caller's buffer holds the slices' texels; both are alive while recorded.
         unsafe {
             ctx.device.cmd_copy_buffer_to_image(cmd, src, self.raw, vk::ImageLayout::TRANSFER_DST_OPTIMAL, &[region])
         };
-        barrier(
-            ctx,
-            cmd,
-            self.raw,
-            (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_WRITE, vk::ImageLayout::TRANSFER_DST_OPTIMAL),
-            (
-                vk::PipelineStageFlags2::FRAGMENT_SHADER | vk::PipelineStageFlags2::COMPUTE_SHADER,
-                vk::AccessFlags2::SHADER_SAMPLED_READ,
-                vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
-            ),
-        );
+        if slices.end == self.extent.depth {
+            barrier(
+                ctx,
+                cmd,
+                self.raw,
+                (
+                    vk::PipelineStageFlags2::COPY,
+                    vk::AccessFlags2::TRANSFER_WRITE,
+                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
+                ),
+                (
+                    vk::PipelineStageFlags2::FRAGMENT_SHADER | vk::PipelineStageFlags2::COMPUTE_SHADER,
+                    vk::AccessFlags2::SHADER_SAMPLED_READ,
+                    vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+                ),
+            );
+        }
     }
 
     /// Upload tightly packed texels and leave the image in SHADER_READ_ONLY_OPTIMAL.
     pub fn upload(&self, ctx: &Context, texels: &[u8]) -> Result<(), VkError> {
         assert_eq!(texels.len() as u64, self.bytes, "upload size does not match the image");
+        let slice = (self.bytes / self.extent.depth as u64) as usize;
+        self.upload_slices(ctx, STAGING_BYTES, |z, dst| dst.copy_from_slice(&texels[z.start * slice..z.end * slice]))
+    }
+
+    /// Upload texels made slab by slab, and leave the image in SHADER_READ_ONLY_OPTIMAL:
+    /// `fill(z0..z1, dst)` writes depth slices z0..z1, tightly packed, into all of `dst`, which
+    /// is mapped staging memory. The staging buffer holds at most `slab_bytes` (and at least
+    /// one slice) and serves every slab, so that a volume is packed straight into memory the
+    /// copy reads, and never held whole on the host besides the image: at 512^3 RGBA16 that
+    /// is 64 MiB of staging where a whole-volume upload allocated and first touched 2 GiB more
+    /// (the packed copy and its staging; where-the-time-goes.md, section 18).
+    pub fn upload_slices(
+        &self,
+        ctx: &Context,
+        slab_bytes: u64,
+        mut fill: impl FnMut(Range<usize>, &mut [u8]),
+    ) -> Result<(), VkError> {
+        let depth = self.extent.depth as u64;
+        let slice = self.bytes / depth;
+        let per = (slab_bytes / slice).clamp(1, depth);
         let mut staging = Buffer::new(
             ctx,
             "staging upload",
-            self.bytes,
+            per * slice,
             vk::BufferUsageFlags::TRANSFER_SRC,
             MemoryLocation::CpuToGpu,
         )?;
-        staging.write(texels);
-        let result = ctx.submit_and_wait(|cmd| self.record_copy_from(ctx, cmd, staging.raw));
+        let mut result = Ok(());
+        let mut z0 = 0;
+        while z0 < depth && result.is_ok() {
+            let z1 = (z0 + per).min(depth);
+            fill(z0 as usize..z1 as usize, &mut staging.mapped_mut()[..((z1 - z0) * slice) as usize]);
+            let slices = z0 as u32..z1 as u32;
+            result = ctx.submit_and_wait(|cmd| self.record_copy_slices(ctx, cmd, staging.raw, slices)).map(|_| ());
+            z0 = z1;
+        }
         staging.destroy(ctx);
-        result.map(|_| ())
+        result
     }
 }
+
+impl Image {
+    /// The texels, tightly packed, of an image in SHADER_READ_ONLY_OPTIMAL (as an upload
+    /// leaves it, and leaves it so again): what a test reads back to check an upload.
+    pub fn download(&self, ctx: &Context) -> Result<Vec<u8>, VkError> {
+        let readback = Buffer::new(
+            ctx,
+            "image download",
+            self.bytes,
+            vk::BufferUsageFlags::TRANSFER_DST,
+            MemoryLocation::GpuToCpu,
+        )?;
+        let read = (
+            vk::PipelineStageFlags2::FRAGMENT_SHADER | vk::PipelineStageFlags2::COMPUTE_SHADER,
+            vk::AccessFlags2::SHADER_SAMPLED_READ,
+            vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
+        );
+        let src =
+            (vk::PipelineStageFlags2::COPY, vk::AccessFlags2::TRANSFER_READ, vk::ImageLayout::TRANSFER_SRC_OPTIMAL);
+        let result = ctx.submit_and_wait(|cmd| {
+            barrier(ctx, cmd, self.raw, read, src);
+            let region = vk::BufferImageCopy::default().image_subresource(color_layers()).image_extent(self.extent);
+            // SAFETY: the buffer holds the whole image; both are alive while recorded.
+            unsafe {
+                ctx.device.cmd_copy_image_to_buffer(
+                    cmd,
+                    self.raw,
+                    vk::ImageLayout::TRANSFER_SRC_OPTIMAL,
+                    readback.raw,
+                    &[region],
+                )
+            };
+            barrier(ctx, cmd, self.raw, src, read);
+            record_host_read(ctx, cmd, &readback);
+        });
+        let bytes = result.map(|_| readback.mapped().to_vec());
+        readback.destroy(ctx);
+        bytes
+    }
+}
+
+/// The most staging memory an image upload holds at once (`Image::upload_slices`).
+pub const STAGING_BYTES: u64 = 64 << 20;
 
 pub fn color_range() -> vk::ImageSubresourceRange {
     vk::ImageSubresourceRange::default().aspect_mask(vk::ImageAspectFlags::COLOR).level_count(1).layer_count(1)

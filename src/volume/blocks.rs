@@ -83,9 +83,9 @@ impl BlockGrid {
 /// Merge the ranges (`range` of each cell of `src`) of `dims` (x fastest) along `axis` into
 /// blocks of `block` cells with one cell of overlap on each side: the new grid has
 /// ceil(n / block) cells on that axis.
-fn reduce_axis<T: Copy>(
+fn reduce_axis<T: Copy + Sync>(
     src: &[T],
-    range: impl Fn(T) -> [f32; 2],
+    range: impl Fn(T) -> [f32; 2] + Sync,
     dims: [usize; 3],
     axis: usize,
     block: usize,
@@ -96,16 +96,16 @@ fn reduce_axis<T: Copy>(
     let s_in = [1, dims[0], dims[0] * dims[1]][axis];
     let [ox, oy, oz] = out_dims;
     let mut out = vec![[f32::INFINITY, f32::NEG_INFINITY]; ox * oy * oz];
-    for z in 0..oz {
+    // Slice z of the output, on the host's threads.
+    super::par::for_each_slice(&mut out, ox * oy, 0, |z, slice| {
         for y in 0..oy {
             for x in 0..ox {
                 let p = [x, y, z];
-                let o = x + ox * (y + oy * z);
                 // The same cell in the source grid with the blocked coordinate at 0.
                 let mut base = [x, y, z];
                 base[axis] = 0;
                 let b = base[0] + dims[0] * (base[1] + dims[1] * base[2]);
-                let r = &mut out[o];
+                let r = &mut slice[x + ox * y];
                 for t in (p[axis] * block).saturating_sub(1)..((p[axis] + 1) * block + 1).min(n) {
                     let v = range(src[b + t * s_in]);
                     r[0] = r[0].min(v[0]);
@@ -113,7 +113,7 @@ fn reduce_axis<T: Copy>(
                 }
             }
         }
-    }
+    });
     (out, out_dims)
 }
 

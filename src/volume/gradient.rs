@@ -13,7 +13,8 @@ pub fn central_differences(field: &Field) -> Vec<[f32; 3]> {
     let [nx, ny, nz] = field.dims;
     let mut out = vec![[0f32; 3]; field.values.len()];
     let n = [nx, ny, nz];
-    for z in 0..nz {
+    // Slice z of the output, on the host's threads.
+    super::par::for_each_slice(&mut out, nx * ny, 0, |z, slice| {
         for y in 0..ny {
             for x in 0..nx {
                 let p = [x, y, z];
@@ -30,10 +31,10 @@ pub fn central_differences(field: &Field) -> Vec<[f32; 3]> {
                     let diff = field.at(hi[0], hi[1], hi[2]) as f64 - field.at(lo[0], lo[1], lo[2]) as f64;
                     g[a] = (diff / d) as f32;
                 }
-                out[field.index(x, y, z)] = g;
+                slice[x + nx * y] = g;
             }
         }
-    }
+    });
     out
 }
 

@@ -6,6 +6,7 @@ pub mod distance;
 pub mod filter;
 pub mod gradient;
 pub mod io;
+pub mod par;
 pub mod raw;
 pub mod synth;
 pub mod texture;

@@ -12,6 +12,7 @@
 
 use super::Field;
 use serde::{Deserialize, Serialize};
+use std::ops::Range;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -92,37 +93,128 @@ impl Encoding {
     }
 }
 
-fn push(out: &mut Vec<u8>, p: Precision, v: f32) {
+/// One channel's value at precision `p` into the first bytes of `out`.
+#[inline(always)]
+fn put(out: &mut [u8], p: Precision, v: f32) {
     match p {
-        Precision::Unorm8 => out.push((v.clamp(0.0, 1.0) * 255.0).round() as u8),
-        Precision::Unorm16 => out.extend_from_slice(&((v.clamp(0.0, 1.0) * 65535.0).round() as u16).to_le_bytes()),
-        Precision::Float32 => out.extend_from_slice(&v.to_le_bytes()),
+        Precision::Unorm8 => out[0] = round_unorm(v, 255.0) as u8,
+        Precision::Unorm16 => out[..2].copy_from_slice(&(round_unorm(v, 65535.0) as u16).to_le_bytes()),
+        Precision::Float32 => out[..4].copy_from_slice(&v.to_le_bytes()),
     }
 }
 
-/// Tightly packed texels in `enc.axes` order, the texture's x fastest. `normals` must be
+/// `(v.clamp(0, 1) * max).round()`, exactly (half away from zero; NaN to 0), without the
+/// libm call `round` is on x86-64's baseline: a truncation, and the fraction left, which
+/// is exact for a non-negative x (x and its integer part are within a factor of two).
+#[inline(always)]
+fn round_unorm(v: f32, max: f32) -> u32 {
+    let x = v.clamp(0.0, 1.0) * max;
+    let t = x as u32;
+    t + (x - t as f32 >= 0.5) as u32
+}
+
+/// What a texel holds, from voxel-ordered (x fastest) arrays.
+#[derive(Clone, Copy)]
+enum Texels<'a> {
+    /// The scalar alone (one channel).
+    Scalar(&'a [f32]),
+    /// The thesis layout: the normal in RGB (remapped in UNORM), the scalar in A.
+    NormalScalar(&'a [[f32; 3]], &'a [f32]),
+    /// The separate gradient texture: the normal in RGB, A unused (0).
+    NormalZero(&'a [[f32; 3]]),
+}
+
+impl Texels<'_> {
+    fn channels(self) -> usize {
+        match self {
+            Texels::Scalar(_) => 1,
+            _ => 4,
+        }
+    }
+
+    /// Voxel v's texel into `out` (exactly one texel's bytes).
+    #[inline(always)]
+    fn write(self, v: usize, p: Precision, out: &mut [u8]) {
+        let b = p.bytes();
+        let normal = |out: &mut [u8], n: [f32; 3]| {
+            for (c, x) in n.into_iter().enumerate() {
+                put(&mut out[c * b..], p, if p.remapped() { x * 0.5 + 0.5 } else { x });
+            }
+        };
+        match self {
+            Texels::Scalar(s) => put(out, p, s[v]),
+            Texels::NormalScalar(n, s) => {
+                normal(out, n[v]);
+                put(&mut out[3 * b..], p, s[v]);
+            }
+            Texels::NormalZero(n) => {
+                normal(out, n[v]);
+                put(&mut out[3 * b..], p, 0.0);
+            }
+        }
+    }
+}
+
+/// The texture's depth slices `slices` (its z, in `axes` order) of `texels`, tightly packed
+/// into `out`, x fastest, on the host's threads (src/volume/par.rs).
+fn pack_slices(texels: Texels, dims: [usize; 3], p: Precision, axes: Axes, slices: Range<usize>, out: &mut [u8]) {
+    let [nx, ny, _] = dims;
+    let [tx, ty, _] = axes.extent(dims);
+    let texel = texels.channels() * p.bytes();
+    let slice = tx * ty * texel;
+    assert_eq!(out.len(), slices.len() * slice, "pack_slices: output size does not match the slices");
+    // A run of slices from texture slice k0 into `out`.
+    let run = |k0: usize, out: &mut [u8]| match axes {
+        Axes::Xyz => {
+            for (s, slice) in out.chunks_exact_mut(slice).enumerate() {
+                let base = nx * ny * (k0 + s);
+                for (t, texel) in slice.chunks_exact_mut(texel).enumerate() {
+                    texels.write(base + t, p, texel);
+                }
+            }
+        }
+        // Texel (i, j, k) holds voxel (k, j, i), so that along a texture row the voxels are a
+        // slice apart, and neighbouring slices hold neighbouring voxels: GROUP slices are made
+        // together, each voxel row read once, where one slice at a time read a cache line (and
+        // a page) for every texel.
+        Axes::Zyx => {
+            const GROUP: usize = 64;
+            let n = out.len() / slice;
+            for g in (0..n).step_by(GROUP) {
+                let m = GROUP.min(n - g);
+                for j in 0..ty {
+                    for i in 0..tx {
+                        let v = k0 + g + nx * (j + ny * i);
+                        for kk in 0..m {
+                            let at = (g + kk) * slice + (j * tx + i) * texel;
+                            texels.write(v + kk, p, &mut out[at..at + texel]);
+                        }
+                    }
+                }
+            }
+        }
+    };
+    super::par::for_each_run(out, slice, slices.start, run);
+}
+
+/// The texels of texture slices `slices` (`enc.axes` order, along the texture's z) into
+/// `out`, tightly packed, x fastest: what `pack` holds for those slices. `normals` must be
 /// given when `enc.gradient`; a normal keeps its world components in either order.
-pub fn pack(field: &Field, normals: Option<&[[f32; 3]]>, enc: Encoding) -> Vec<u8> {
-    let mut out = Vec::with_capacity(field.values.len() * enc.texel_bytes());
-    let p = enc.precision;
-    if enc.gradient {
-        let normals = normals.expect("gradient encoding needs normals");
-        for i in enc.axes.order(field.dims) {
-            push_normal(&mut out, p, normals[i]);
-            push(&mut out, p, field.values[i]);
-        }
+pub fn pack_into(field: &Field, normals: Option<&[[f32; 3]]>, enc: Encoding, slices: Range<usize>, out: &mut [u8]) {
+    let texels = if enc.gradient {
+        Texels::NormalScalar(normals.expect("gradient encoding needs normals"), &field.values)
     } else {
-        for i in enc.axes.order(field.dims) {
-            push(&mut out, p, field.values[i]);
-        }
-    }
-    out
+        Texels::Scalar(&field.values)
+    };
+    pack_slices(texels, field.dims, enc.precision, enc.axes, slices, out);
 }
 
-fn push_normal(out: &mut Vec<u8>, p: Precision, n: [f32; 3]) {
-    for c in n {
-        push(out, p, if p.remapped() { c * 0.5 + 0.5 } else { c });
-    }
+/// Tightly packed texels in `enc.axes` order, the texture's x fastest (`pack_into` for every
+/// slice).
+pub fn pack(field: &Field, normals: Option<&[[f32; 3]]>, enc: Encoding) -> Vec<u8> {
+    let mut out = vec![0; field.values.len() * enc.texel_bytes()];
+    pack_into(field, normals, enc, 0..enc.axes.extent(field.dims)[2], &mut out);
+    out
 }
 
 /// One f32 a voxel (x fastest in the volume) as R32_SFLOAT texels in `axes` order: the
@@ -202,12 +294,21 @@ pub fn cell_minima(values: &[f32], dims: [usize; 3], cell: usize) -> Vec<f32> {
 /// The gradient texture of `gradient_storage = "separate"`: RGBA texels, the normal as the
 /// interleaved layout stores it (remapped in UNORM), A unused (0), in `axes` order.
 pub fn pack_gradient(normals: &[[f32; 3]], dims: [usize; 3], p: Precision, axes: Axes) -> Vec<u8> {
-    let mut out = Vec::with_capacity(normals.len() * 4 * p.bytes());
-    for i in axes.order(dims) {
-        push_normal(&mut out, p, normals[i]);
-        push(&mut out, p, 0.0);
-    }
+    let mut out = vec![0; normals.len() * 4 * p.bytes()];
+    pack_gradient_into(normals, dims, p, axes, 0..axes.extent(dims)[2], &mut out);
     out
+}
+
+/// `pack_gradient`'s texels of texture slices `slices` into `out` (as `pack_into`).
+pub fn pack_gradient_into(
+    normals: &[[f32; 3]],
+    dims: [usize; 3],
+    p: Precision,
+    axes: Axes,
+    slices: Range<usize>,
+    out: &mut [u8],
+) {
+    pack_slices(Texels::NormalZero(normals), dims, p, axes, slices, out);
 }
 
 /// The values a sampler returns for the packed texels (for the reference to sample the same
@@ -289,6 +390,108 @@ mod tests {
         }
         let g = floats(&pack_gradient(&n, f.dims, Precision::Float32, Axes::Zyx));
         assert_eq!(&g[4 * (1 + 4 * (1 + 2 * 2))..][..4], &[2.0 / 8.0, 1.0 / 8.0, 1.0 / 8.0, 0.0]);
+    }
+
+    /// The packing as it was before slabs and threads: one voxel at a time in the texture's
+    /// memory order (`Axes::order`), each channel rounded by `f32::round`. The twin that
+    /// `pack_into` is held to.
+    fn pack_twin(
+        values: &[f32],
+        normals: Option<&[[f32; 3]]>,
+        zero_a: bool,
+        dims: [usize; 3],
+        p: Precision,
+        axes: Axes,
+    ) -> Vec<u8> {
+        let mut out = Vec::new();
+        let mut push = |v: f32| match p {
+            Precision::Unorm8 => out.push((v.clamp(0.0, 1.0) * 255.0).round() as u8),
+            Precision::Unorm16 => out.extend_from_slice(&((v.clamp(0.0, 1.0) * 65535.0).round() as u16).to_le_bytes()),
+            Precision::Float32 => out.extend_from_slice(&v.to_le_bytes()),
+        };
+        for i in axes.order(dims) {
+            if let Some(n) = normals {
+                for c in n[i] {
+                    push(if p.remapped() { c * 0.5 + 0.5 } else { c });
+                }
+                push(if zero_a { 0.0 } else { values[i] });
+            } else {
+                push(values[i]);
+            }
+        }
+        out
+    }
+
+    /// `pack_into` and `pack_gradient_into`, over slabs of uneven depth and over the whole
+    /// (on more than one thread: the largest case is over 1 MiB), give the twin's bytes at every
+    /// precision, in both axis orders, for values and normals outside [0, 1] and ties of the
+    /// rounding.
+    #[test]
+    fn slabs_and_threads_pack_the_twins_bytes() {
+        let dims = [70, 33, 61];
+        let count = dims[0] * dims[1] * dims[2];
+        // Scalars from -0.2 to 1.2 with exact ties (k + 0.5) / 65535 and (k + 0.5) / 255 among them.
+        let values: Vec<f32> = (0..count)
+            .map(|i| match i % 5 {
+                0 => ((i % 65535) as f32 + 0.5) / 65535.0,
+                1 => ((i % 255) as f32 + 0.5) / 255.0,
+                2 => 0.5 - 2f32.powi(-25),
+                _ => (i as f32 * 0.618_034).fract() * 1.4 - 0.2,
+            })
+            .collect();
+        let normals: Vec<[f32; 3]> =
+            (0..count).map(|i| [((i * 7) % 13) as f32 / 6.0 - 1.0, -(values[i]), values[(i * 31) % count]]).collect();
+        let field = Field { dims, spacing: [1.0; 3], values: values.clone() };
+        for p in [Precision::Unorm8, Precision::Unorm16, Precision::Float32] {
+            for axes in [Axes::Xyz, Axes::Zyx] {
+                let depth = axes.extent(dims)[2];
+                for gradient in [false, true] {
+                    let enc = Encoding { precision: p, gradient, axes };
+                    let twin = pack_twin(&values, gradient.then_some(&normals[..]), false, dims, p, axes);
+                    assert_eq!(pack(&field, Some(&normals), enc), twin, "{enc:?}");
+                    let slice = twin.len() / depth;
+                    let mut z = 0;
+                    for (k, deep) in [1, 7, 2, 30, 5, 100].into_iter().cycle().enumerate() {
+                        let end = (z + deep).min(depth);
+                        let mut out = vec![0xa5; (end - z) * slice];
+                        pack_into(&field, Some(&normals), enc, z..end, &mut out);
+                        assert!(out == twin[z * slice..end * slice], "{enc:?}: slab {k}, slices {z}..{end}");
+                        z = end;
+                        if z == depth {
+                            break;
+                        }
+                    }
+                }
+                let twin = pack_twin(&values, Some(&normals), true, dims, p, axes);
+                assert_eq!(pack_gradient(&normals, dims, p, axes), twin, "gradient {p:?} {axes:?}");
+                let slice = twin.len() / depth;
+                let mut out = vec![0; 3 * slice];
+                pack_gradient_into(&normals, dims, p, axes, 4..7, &mut out);
+                assert!(out == twin[4 * slice..7 * slice], "gradient {p:?} {axes:?}, slices 4..7");
+            }
+        }
+    }
+
+    /// The truncate-and-compare rounding is `f32::round` (half away from zero) on [0, 1] and
+    /// beyond: every tie, the float just below a half, NaN, and a sweep.
+    #[test]
+    fn unorm_rounding_is_rounds() {
+        let reference = |v: f32, m: f32| (v.clamp(0.0, 1.0) * m).round() as u32;
+        for m in [255.0f32, 65535.0] {
+            for k in 0..m as u32 {
+                for v in [(k as f32 + 0.5) / m, k as f32 / m, f32::from_bits(((k as f32 + 0.5) / m).to_bits() - 1)] {
+                    assert_eq!(round_unorm(v, m), reference(v, m), "{v} at {m}");
+                }
+            }
+            for v in [f32::NAN, -1.0, 2.0, 0.5 - 2f32.powi(-25), 1.0 - f32::EPSILON, f32::MIN_POSITIVE] {
+                assert_eq!(round_unorm(v, m), reference(v, m), "{v} at {m}");
+            }
+            let mut v = -0.1f32;
+            while v < 1.1 {
+                assert_eq!(round_unorm(v, m), reference(v, m), "{v} at {m}");
+                v += 1.0 / 77_777.0;
+            }
+        }
     }
 
     #[test]
