@@ -3,6 +3,7 @@
 //! fix instead of aborting in the allocator (`memory allocation of N bytes failed`, SIGABRT).
 
 use super::{Classification, DatasetKind, Leaping, Scene};
+use crate::vk::memory::STAGING_BYTES;
 use crate::volume::VoxelType;
 
 /// What the preparation and upload of a scene hold at their peak, in bytes.
@@ -64,13 +65,17 @@ pub fn estimate(scene: &Scene, dims: [usize; 3], ty: VoxelType) -> Estimate {
     if scene.accel.leaping == Leaping::Distance {
         parts.push(("leap distance", 12 * n));
     }
-    // The packed texels, their staging copy, and the texture itself (host memory on a CPU
-    // device such as lavapipe).
-    let texels = n * scene.encoding().texel_bytes() as u64;
-    parts.push(("texels, staging and texture", 3 * texels));
+    // The texture (host memory on a CPU device such as lavapipe) and the staging it is
+    // packed into slab by slab: at most STAGING_BYTES, and at least one slice, which the
+    // largest face bounds (src/vk/memory.rs Image::upload_slices).
+    let mut sorted = dims.map(|d| d as u64);
+    sorted.sort_unstable();
+    let staged = |bytes: u64, texel: u64| bytes.min(STAGING_BYTES.max(sorted[1] * sorted[2] * texel));
+    let texel = scene.encoding().texel_bytes() as u64;
+    parts.push(("texture and its staging", n * texel + staged(n * texel, texel)));
     if scene.gradient_separate() {
-        let g = n * 4 * scene.volume_precision.bytes() as u64;
-        parts.push(("gradient texels, staging and texture", 3 * g));
+        let texel = 4 * scene.volume_precision.bytes() as u64;
+        parts.push(("gradient texture and its staging", n * texel + staged(n * texel, texel)));
     }
     if scene.classification == Classification::Pre {
         let t = scene.preint_size as u64;
@@ -136,11 +141,28 @@ mod tests {
         s.dataset.kind = DatasetKind::SphereDist;
         s.dataset.size = Some(1024);
         let e = estimate(&s, [1024; 3], VoxelType::F32);
-        assert!(e.total() > 30 << 30, "{}", e.total());
+        // The volume as loaded and its field (4 + 4 GiB), the normals (12), the texture (8) and a slab.
+        assert!(e.total() > 28 << 30, "{}", e.total());
         let err = OverBudget { estimate: e, available: 4 << 30, gradient: true, separate: false }.to_string();
         for w in ["1024x1024x1024", "GiB", "4.0 GiB is available", "dataset.size", "volume_precision"] {
             assert!(err.contains(w), "{w}: {err}");
         }
         assert!(check(&Scene::default(), [64; 3], VoxelType::U8).is_ok());
+    }
+
+    /// The texture is counted once, with at most STAGING_BYTES of staging beside it (the
+    /// upload goes slab by slab), or one whole slice where a slice is larger; a small texture
+    /// is staged whole.
+    #[test]
+    fn the_texture_is_counted_with_its_slab_of_staging() {
+        let part = |s: &Scene, dims: [usize; 3]| {
+            estimate(s, dims, VoxelType::F32).parts.iter().find(|p| p.0 == "texture and its staging").unwrap().1
+        };
+        let mut s = Scene::default();
+        s.dataset.kind = DatasetKind::SphereDist;
+        // Lit post-classification: RGBA16, 8 bytes a texel.
+        assert_eq!(part(&s, [512; 3]), 8 * (512u64 * 512 * 512) + STAGING_BYTES);
+        assert_eq!(part(&s, [4096, 4096, 2]), 8 * 4096 * 4096 * 2 + 8 * 4096 * 4096);
+        assert_eq!(part(&s, [64; 3]), 2 * 8 * 64 * 64 * 64);
     }
 }

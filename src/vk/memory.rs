@@ -259,13 +259,14 @@ impl Image {
         let depth = self.extent.depth as u64;
         let slice = self.bytes / depth;
         let per = (slab_bytes / slice).clamp(1, depth);
-        let mut staging = Buffer::new(
+        // Guarded: released however the loop ends, a panic in `fill` included.
+        let mut staging = ctx.guard(Buffer::new(
             ctx,
             "staging upload",
             per * slice,
             vk::BufferUsageFlags::TRANSFER_SRC,
             MemoryLocation::CpuToGpu,
-        )?;
+        )?);
         let mut result = Ok(());
         let mut z0 = 0;
         while z0 < depth && result.is_ok() {
@@ -275,14 +276,15 @@ impl Image {
             result = ctx.submit_and_wait(|cmd| self.record_copy_slices(ctx, cmd, staging.raw, slices)).map(|_| ());
             z0 = z1;
         }
-        staging.destroy(ctx);
         result
     }
 }
 
 impl Image {
-    /// The texels, tightly packed, of an image in SHADER_READ_ONLY_OPTIMAL (as an upload
-    /// leaves it, and leaves it so again): what a test reads back to check an upload.
+    /// The texels, tightly packed, of a colour image in SHADER_READ_ONLY_OPTIMAL (as an upload
+    /// leaves it, and leaves it so again): what a test reads back to check an upload. The
+    /// image must have been made with TRANSFER_SRC usage, which the renderers' textures are
+    /// not.
     pub fn download(&self, ctx: &Context) -> Result<Vec<u8>, VkError> {
         let readback = Buffer::new(
             ctx,

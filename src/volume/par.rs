@@ -1,7 +1,8 @@
 //! A volume's set-up on every host thread: work over voxel slices (gradients, block ranges,
 //! texel packing) split into one contiguous run of slices a thread (std::thread::scope). On
-//! one thread, a 512^3 volume's gradients, block ranges and texels took most of its 17 s
-//! set-up (assets/evidence/where-the-time-goes.md, section 18).
+//! one thread, a 512^3 volume's gradients, block ranges and texels took much of its 14-20 s
+//! set-up, the kernel's zeroing of fresh pages most of the rest
+//! (assets/evidence/where-the-time-goes.md, section 18).
 
 /// `f(k, s)` for each slice s of `out` (its consecutive runs of `len` elements, k counted
 /// from `first`), on the host's threads (`for_each_run`).

@@ -105,7 +105,8 @@ fn put(out: &mut [u8], p: Precision, v: f32) {
 
 /// `(v.clamp(0, 1) * max).round()`, exactly (half away from zero; NaN to 0), without the
 /// libm call `round` is on x86-64's baseline: a truncation, and the fraction left, which
-/// is exact for a non-negative x (x and its integer part are within a factor of two).
+/// is exact for a non-negative x (below 1 the integer part is 0; from 1 on, x and its
+/// integer part are within a factor of two).
 #[inline(always)]
 fn round_unorm(v: f32, max: f32) -> u32 {
     let x = v.clamp(0.0, 1.0) * max;
@@ -210,7 +211,7 @@ pub fn pack_into(field: &Field, normals: Option<&[[f32; 3]]>, enc: Encoding, sli
 }
 
 /// Tightly packed texels in `enc.axes` order, the texture's x fastest (`pack_into` for every
-/// slice).
+/// slice, into one whole `Vec`: the renderers upload through `pack_into` slab by slab).
 pub fn pack(field: &Field, normals: Option<&[[f32; 3]]>, enc: Encoding) -> Vec<u8> {
     let mut out = vec![0; field.values.len() * enc.texel_bytes()];
     pack_into(field, normals, enc, 0..enc.axes.extent(field.dims)[2], &mut out);
