@@ -315,7 +315,7 @@ fn a_tf_edit_in_place_rebuilds_the_skip_map() {
         let mut r = Renderer::new(ctx, sh, &old, &prep).unwrap();
         let before = r.render(ctx, &old).unwrap().image;
         prep.with_tf(&new, voltex::classify::TransferFunction::load("hydrogen").unwrap()).unwrap();
-        r.update_tf(ctx, sh, &new, &prep).unwrap();
+        r.update_tf(ctx, &new, &prep).unwrap();
         let after = r.render(ctx, &new).unwrap().image;
         r.destroy(ctx);
         let fresh = gpu_render(ctx, sh, &new, &Prepared::new(&new).unwrap()).image;

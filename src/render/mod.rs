@@ -173,18 +173,12 @@ impl Renderer {
     /// Upload a new TF and the tables built from it (`Prepared::with_tf`) into this
     /// renderer's images, keeping every pipeline: what a TF edit in the demo does. Waits for
     /// nothing: the caller has collected the frame in flight. TF skipping's distance map is
-    /// rebuilt into its buffer by its compute passes (`shaders` compiles them).
-    pub fn update_tf(
-        &mut self,
-        ctx: &Context,
-        shaders: &crate::vk::ShaderCompiler,
-        scene: &Scene,
-        prep: &Prepared,
-    ) -> Result<(), VkError> {
+    /// rebuilt into its buffer by its compute passes, compiled with the renderer.
+    pub fn update_tf(&mut self, ctx: &Context, scene: &Scene, prep: &Prepared) -> Result<(), VkError> {
         match self {
-            Renderer::Ios(r) => r.shared_mut().update_tf(ctx, shaders, scene, prep),
-            Renderer::Oop(r) => r.shared_mut().update_tf(ctx, shaders, scene, prep),
-            Renderer::Iom(r) => r.shared.update_tf(ctx, shaders, scene, prep),
+            Renderer::Ios(r) => r.shared_mut().update_tf(ctx, scene, prep),
+            Renderer::Oop(r) => r.shared_mut().update_tf(ctx, scene, prep),
+            Renderer::Iom(r) => r.shared.update_tf(ctx, scene, prep),
         }
     }
 

@@ -631,18 +631,13 @@ impl Shared {
     /// Re-upload the tables built from the TF (the TF itself, the pre-integration table and
     /// weights) from `prep`, into the images made for `scene`'s classification (same sizes):
     /// no new image, descriptor or pipeline. TF skipping's distance map is built again by its
-    /// compute passes, into its own buffer and texture.
-    pub fn update_tf(
-        &mut self,
-        ctx: &Context,
-        shaders: &crate::vk::ShaderCompiler,
-        scene: &Scene,
-        prep: &Prepared,
-    ) -> Result<(), VkError> {
+    /// compute passes (the pipeline and the field's ranges kept from the build), into its own
+    /// buffer and texture.
+    pub fn update_tf(&mut self, ctx: &Context, scene: &Scene, prep: &Prepared) -> Result<(), VkError> {
         // TF skipping's distance map depends on the TF: its passes again, into its buffer
         // and texture.
         if let Some(skip) = self.skip.as_mut() {
-            skip.rebuild(ctx, shaders, scene, prep)?;
+            skip.rebuild(ctx, scene, prep)?;
         }
         // The classification's tables come first; the effects' textures and the gradient
         // texture follow them and do not depend on the TF.

@@ -39,6 +39,43 @@ pub struct SkipMap {
     pub build_gpu_ms: f64,
     /// CPU time from submit to fence for the build.
     pub build_cpu_ms: f64,
+    /// What the passes read and run, made with the map and kept for `rebuild`.
+    passes: Passes,
+}
+
+/// The compute passes' inputs, temporaries and pipeline. The block and sub-block ranges
+/// depend on the field alone, so a TF edit rewrites only the TF's next-visible table: on
+/// SphereDist 512^3 their upload (150 MB into fresh memory) and the pipeline were 160 of a
+/// TF edit's 500 ms (assets/evidence/where-the-time-goes.md, section 18).
+struct Passes {
+    ranges: Buffer,
+    sub_ranges: Buffer,
+    next_visible: Buffer,
+    scratch: Buffer,
+    readback: Buffer,
+    set_layout: vk::DescriptorSetLayout,
+    layout: vk::PipelineLayout,
+    pipeline: vk::Pipeline,
+    pool: vk::DescriptorPool,
+    /// Set 0 reads `distances` and writes `scratch`; set 1 the other way round.
+    sets: [vk::DescriptorSet; 2],
+    timestamps: vk::QueryPool,
+}
+
+impl Destroy for Passes {
+    fn destroy(self, ctx: &Context) {
+        // The sets go with their pool.
+        self.timestamps.destroy(ctx);
+        self.pool.destroy(ctx);
+        self.pipeline.destroy(ctx);
+        self.layout.destroy(ctx);
+        self.set_layout.destroy(ctx);
+        self.readback.destroy(ctx);
+        self.scratch.destroy(ctx);
+        self.next_visible.destroy(ctx);
+        self.sub_ranges.destroy(ctx);
+        self.ranges.destroy(ctx);
+    }
 }
 
 impl SkipMap {
@@ -49,6 +86,7 @@ impl SkipMap {
 
 impl Destroy for SkipMap {
     fn destroy(self, ctx: &Context) {
+        self.passes.destroy(ctx);
         self.sampler.destroy(ctx);
         self.texture.destroy(ctx);
         self.distances.destroy(ctx);
@@ -199,53 +237,40 @@ pub fn build(
     resources.push(Resource::image("skip distances", &texture));
     // Read by texelFetch only; an integer texture is never filtered.
     let sampler = ctx.guard(super::shared::sampler(ctx, vk::Filter::NEAREST)?);
-    let (build_gpu_ms, build_cpu_ms, host) = run(ctx, shaders, scene, prep, &distances, &texture)?;
-    let (distances, texture, sampler) = (distances.into_inner(), texture.into_inner(), sampler.into_inner());
+    let mut passes = ctx.guard(passes(ctx, shaders, prep, &distances)?);
+    let (build_gpu_ms, build_cpu_ms, host) = run(ctx, &mut passes, scene, prep, &distances, &texture)?;
     Ok(SkipMap {
-        distances,
-        texture,
-        sampler,
+        distances: distances.into_inner(),
+        texture: texture.into_inner(),
+        sampler: sampler.into_inner(),
         grid: [gx, gy, gz],
         block: grid.block as u32,
         host,
         build_gpu_ms,
         build_cpu_ms,
+        passes: passes.into_inner(),
     })
 }
 
 impl SkipMap {
     /// The map again for a new TF (`Prepared::with_tf`), into the same buffer and texture, so that the
-    /// descriptor sets that bind it stay valid: what a TF edit in the demo does. The caller
-    /// has waited for the frames that read it.
-    pub fn rebuild(
-        &mut self,
-        ctx: &Context,
-        shaders: &ShaderCompiler,
-        scene: &Scene,
-        prep: &Prepared,
-    ) -> Result<(), VkError> {
-        let (gpu_ms, cpu_ms, host) = run(ctx, shaders, scene, prep, &self.distances, &self.texture)?;
+    /// descriptor sets that bind it stay valid: what a TF edit in the demo does. The passes'
+    /// pipeline and the field's ranges are those of the build. The caller has waited for the
+    /// frames that read it.
+    pub fn rebuild(&mut self, ctx: &Context, scene: &Scene, prep: &Prepared) -> Result<(), VkError> {
+        let (gpu_ms, cpu_ms, host) = run(ctx, &mut self.passes, scene, prep, &self.distances, &self.texture)?;
         (self.build_gpu_ms, self.build_cpu_ms, self.host) = (gpu_ms, cpu_ms, host);
         Ok(())
     }
 }
 
-/// The passes of glsl/skip.comp over the block grid for the scene's TF and rule, into
-/// `distances`, copied into `texture` (left in SHADER_READ_ONLY_OPTIMAL): (GPU ms, CPU ms,
-/// the distances read back).
-fn run(
-    ctx: &Context,
-    shaders: &ShaderCompiler,
-    scene: &Scene,
-    prep: &Prepared,
-    distances: &Buffer,
-    texture: &Image,
-) -> Result<(f64, f64, Vec<u32>), VkError> {
+/// The passes' buffers (the field's block and sub-block ranges written once), pipeline and
+/// descriptor sets, for a map written into `distances`.
+fn passes(ctx: &Context, shaders: &ShaderCompiler, prep: &Prepared, distances: &Buffer) -> Result<Passes, VkError> {
     let grid = prep.blocks.as_ref().expect("Prepared builds the block grid for skipping");
-    let [gx, gy, gz] = grid.dims.map(|v| v as u32);
     let cells = grid.len() as u64;
     let storage = vk::BufferUsageFlags::STORAGE_BUFFER;
-    // Every object is guarded: the passes' temporaries are destroyed on return.
+    // Every object is guarded until `Passes` owns it: an error on the way releases them.
     let buffer = |name, size, usage, location| Buffer::new(ctx, name, size, usage, location).map(|b| ctx.guard(b));
     let mut ranges = buffer("skip ranges", 8 * cells, storage, MemoryLocation::CpuToGpu)?;
     ranges.write(&grid.ranges.iter().flatten().flat_map(|v| v.to_le_bytes()).collect::<Vec<u8>>());
@@ -256,11 +281,116 @@ fn run(
     if let Some(sub) = &grid.sub {
         sub_ranges.write(&sub.ranges.iter().flatten().flat_map(|v| v.to_le_bytes()).collect::<Vec<u8>>());
     }
-    let mut alpha = buffer("skip tf next visible", 4 * 256, storage, MemoryLocation::CpuToGpu)?;
-    alpha.write(&next_visible(&prep.tf.entries).iter().flat_map(|k| k.to_le_bytes()).collect::<Vec<u8>>());
+    let next_visible = buffer("skip tf next visible", 4 * 256, storage, MemoryLocation::CpuToGpu)?;
     let scratch = buffer("skip scratch", 4 * cells, storage, MemoryLocation::GpuOnly)?;
     let readback = buffer("skip readback", 4 * cells, vk::BufferUsageFlags::TRANSFER_DST, MemoryLocation::GpuToCpu)?;
+    let module = ctx.guard(shaders.module(&ctx.device, &Variant::new("skip.comp", Stage::Compute))?);
+    // SAFETY: every handle below is created on `ctx.device` and guarded until `Passes` owns
+    // it (the module until the pipeline is made); the create infos outlive their calls.
+    unsafe {
+        let binding = |b| {
+            vk::DescriptorSetLayoutBinding::default()
+                .binding(b)
+                .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                .descriptor_count(1)
+                .stage_flags(vk::ShaderStageFlags::COMPUTE)
+        };
+        let bindings = [binding(0), binding(1), binding(2), binding(3), binding(4)];
+        let set_layout =
+            ctx.guard(ctx.device.create_descriptor_set_layout(
+                &vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings),
+                None,
+            )?);
+        let ranges_push = [vk::PushConstantRange {
+            stage_flags: vk::ShaderStageFlags::COMPUTE,
+            offset: 0,
+            size: std::mem::size_of::<Push>() as u32,
+        }];
+        let layouts = [*set_layout];
+        let layout = ctx.guard(ctx.device.create_pipeline_layout(
+            &vk::PipelineLayoutCreateInfo::default().set_layouts(&layouts).push_constant_ranges(&ranges_push),
+            None,
+        )?);
+        let stage = vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::COMPUTE)
+            .module(*module)
+            .name(c"main");
+        let pipeline = ctx.guard(
+            ctx.device
+                .create_compute_pipelines(
+                    vk::PipelineCache::null(),
+                    &[vk::ComputePipelineCreateInfo::default().stage(stage).layout(*layout)],
+                    None,
+                )
+                .map_err(|(_, e)| VkError::Api(e))?[0],
+        );
+        let sizes = [vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 10 }];
+        let pool =
+            ctx.guard(ctx.device.create_descriptor_pool(
+                &vk::DescriptorPoolCreateInfo::default().max_sets(2).pool_sizes(&sizes),
+                None,
+            )?);
+        let both = [*set_layout, *set_layout];
+        let sets = ctx.device.allocate_descriptor_sets(
+            &vk::DescriptorSetAllocateInfo::default().descriptor_pool(*pool).set_layouts(&both),
+        )?;
+        // Set 0 reads `distances` and writes `scratch`; set 1 the other way round. Passes
+        // 0-3 alternate them, so pass 3 writes `distances`.
+        let info = |b: &Buffer| [vk::DescriptorBufferInfo { buffer: b.raw, offset: 0, range: vk::WHOLE_SIZE }];
+        let (ri, ai, di, si) = (info(&ranges), info(&next_visible), info(distances), info(&scratch));
+        let ui = info(&sub_ranges);
+        let mut writes = Vec::new();
+        for (set, src, dst) in [(sets[0], &di, &si), (sets[1], &si, &di)] {
+            for (b, i) in [(0, &ri), (1, &ai), (2, src), (3, dst), (4, &ui)] {
+                writes.push(
+                    vk::WriteDescriptorSet::default()
+                        .dst_set(set)
+                        .dst_binding(b)
+                        .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                        .buffer_info(i),
+                );
+            }
+        }
+        ctx.device.update_descriptor_sets(&writes, &[]);
+        let timestamps = ctx.guard(ctx.device.create_query_pool(
+            &vk::QueryPoolCreateInfo::default().query_type(vk::QueryType::TIMESTAMP).query_count(2),
+            None,
+        )?);
+        Ok(Passes {
+            ranges: ranges.into_inner(),
+            sub_ranges: sub_ranges.into_inner(),
+            next_visible: next_visible.into_inner(),
+            scratch: scratch.into_inner(),
+            readback: readback.into_inner(),
+            set_layout: set_layout.into_inner(),
+            layout: layout.into_inner(),
+            pipeline: pipeline.into_inner(),
+            pool: pool.into_inner(),
+            sets: [sets[0], sets[1]],
+            timestamps: timestamps.into_inner(),
+        })
+    }
+}
 
+/// The passes of glsl/skip.comp over the block grid for the scene's TF and rule, into
+/// `distances`, copied into `texture` (left in SHADER_READ_ONLY_OPTIMAL): (GPU ms, CPU ms,
+/// the distances read back). Only the TF's next-visible table is written here.
+fn run(
+    ctx: &Context,
+    passes: &mut Passes,
+    scene: &Scene,
+    prep: &Prepared,
+    distances: &Buffer,
+    texture: &Image,
+) -> Result<(f64, f64, Vec<u32>), VkError> {
+    let grid = prep.blocks.as_ref().expect("Prepared builds the block grid for skipping");
+    let [gx, gy, gz] = grid.dims.map(|v| v as u32);
+    let cells = grid.len() as u64;
+    // The TF's table: the buffer is host-visible and no submission reads it now (the caller
+    // waited for the frames, and the last build was waited for).
+    passes
+        .next_visible
+        .write(&next_visible(&prep.tf.entries).iter().flat_map(|k| k.to_le_bytes()).collect::<Vec<u8>>());
     let (code, margin) = rule(scene);
     let isos = scene.sorted_isos();
     let mut push = Push {
@@ -272,134 +402,61 @@ fn run(
     for (k, s) in isos.iter().take(8).enumerate() {
         push.isos[k / 4][k % 4] = s.value as f32;
     }
-
-    let module = ctx.guard(shaders.module(&ctx.device, &Variant::new("skip.comp", Stage::Compute))?);
-    // SAFETY: every handle below is created, used by one waited submission, and destroyed by
-    // its guard on return; the create infos outlive their calls.
-    let result = unsafe {
-        {
-            let binding = |b| {
-                vk::DescriptorSetLayoutBinding::default()
-                    .binding(b)
-                    .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
-                    .descriptor_count(1)
-                    .stage_flags(vk::ShaderStageFlags::COMPUTE)
-            };
-            let bindings = [binding(0), binding(1), binding(2), binding(3), binding(4)];
-            let set_layout = ctx.guard(ctx.device.create_descriptor_set_layout(
-                &vk::DescriptorSetLayoutCreateInfo::default().bindings(&bindings),
-                None,
-            )?);
-            let ranges_push = [vk::PushConstantRange {
-                stage_flags: vk::ShaderStageFlags::COMPUTE,
-                offset: 0,
-                size: std::mem::size_of::<Push>() as u32,
-            }];
-            let layouts = [*set_layout];
-            let layout = ctx.guard(ctx.device.create_pipeline_layout(
-                &vk::PipelineLayoutCreateInfo::default().set_layouts(&layouts).push_constant_ranges(&ranges_push),
-                None,
-            )?);
-            let stage = vk::PipelineShaderStageCreateInfo::default()
-                .stage(vk::ShaderStageFlags::COMPUTE)
-                .module(*module)
-                .name(c"main");
-            let pipeline = ctx.guard(
-                ctx.device
-                    .create_compute_pipelines(
-                        vk::PipelineCache::null(),
-                        &[vk::ComputePipelineCreateInfo::default().stage(stage).layout(*layout)],
-                        None,
+    let (timestamps, pipeline, layout, sets, readback) =
+        (passes.timestamps, passes.pipeline, passes.layout, passes.sets, &passes.readback);
+    // SAFETY: the handles are the map's own, alive while it is; the submission is waited for.
+    unsafe {
+        let cpu_ms = ctx.submit_and_wait(|cmd| {
+            let d = &ctx.device;
+            d.cmd_reset_query_pool(cmd, timestamps, 0, 2);
+            d.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::TOP_OF_PIPE, timestamps, 0);
+            d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipeline);
+            let groups = (gx * gy * gz).div_ceil(64);
+            // A projection's map is pass 0 alone (the block extrema), written straight
+            // into `distances` through set 1.
+            let order: &[u32] = if code >= 3 { &[0] } else { &[0, 1, 2, 3] };
+            for &pass in order {
+                let set = sets[((pass + (code >= 3) as u32) % 2) as usize];
+                d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::COMPUTE, layout, 0, &[set], &[]);
+                let p = Push { grid: [gx, gy, gz, pass], ..push };
+                let bytes = std::slice::from_raw_parts(&p as *const Push as *const u8, std::mem::size_of::<Push>());
+                d.cmd_push_constants(cmd, layout, vk::ShaderStageFlags::COMPUTE, 0, bytes);
+                d.cmd_dispatch(cmd, groups, 1, 1);
+                // Each pass reads what the previous one wrote.
+                let m = [vk::MemoryBarrier2::default()
+                    .src_stage_mask(vk::PipelineStageFlags2::COMPUTE_SHADER)
+                    .src_access_mask(vk::AccessFlags2::SHADER_STORAGE_WRITE)
+                    .dst_stage_mask(
+                        vk::PipelineStageFlags2::COMPUTE_SHADER
+                            | vk::PipelineStageFlags2::FRAGMENT_SHADER
+                            | vk::PipelineStageFlags2::COPY,
                     )
-                    .map_err(|(_, e)| VkError::Api(e))?[0],
-            );
-            let sizes = [vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 10 }];
-            let pool = ctx.guard(ctx.device.create_descriptor_pool(
-                &vk::DescriptorPoolCreateInfo::default().max_sets(2).pool_sizes(&sizes),
-                None,
-            )?);
-            let both = [*set_layout, *set_layout];
-            let sets = ctx.device.allocate_descriptor_sets(
-                &vk::DescriptorSetAllocateInfo::default().descriptor_pool(*pool).set_layouts(&both),
-            )?;
-            // Set 0 reads `distances` and writes `scratch`; set 1 the other way round. Passes
-            // 0-3 alternate them, so pass 3 writes `distances`.
-            let info = |b: &Buffer| [vk::DescriptorBufferInfo { buffer: b.raw, offset: 0, range: vk::WHOLE_SIZE }];
-            let (ri, ai, di, si) = (info(&ranges), info(&alpha), info(distances), info(&scratch));
-            let ui = info(&sub_ranges);
-            let mut writes = Vec::new();
-            for (set, src, dst) in [(sets[0], &di, &si), (sets[1], &si, &di)] {
-                for (b, i) in [(0, &ri), (1, &ai), (2, src), (3, dst), (4, &ui)] {
-                    writes.push(
-                        vk::WriteDescriptorSet::default()
-                            .dst_set(set)
-                            .dst_binding(b)
-                            .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
-                            .buffer_info(i),
-                    );
-                }
+                    .dst_access_mask(vk::AccessFlags2::SHADER_STORAGE_READ | vk::AccessFlags2::TRANSFER_READ)];
+                d.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().memory_barriers(&m));
             }
-            ctx.device.update_descriptor_sets(&writes, &[]);
-            let timestamps = ctx.guard(ctx.device.create_query_pool(
-                &vk::QueryPoolCreateInfo::default().query_type(vk::QueryType::TIMESTAMP).query_count(2),
-                None,
-            )?);
-            // The raw handles; the shadowed guards live on to the end of the block.
-            let (timestamps, pipeline, layout) = (*timestamps, *pipeline, *layout);
-            let cpu_ms = ctx.submit_and_wait(|cmd| {
-                let d = &ctx.device;
-                d.cmd_reset_query_pool(cmd, timestamps, 0, 2);
-                d.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::TOP_OF_PIPE, timestamps, 0);
-                d.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, pipeline);
-                let groups = (gx * gy * gz).div_ceil(64);
-                // A projection's map is pass 0 alone (the block extrema), written straight
-                // into `distances` through set 1.
-                let passes: &[u32] = if code >= 3 { &[0] } else { &[0, 1, 2, 3] };
-                for &pass in passes {
-                    let set = sets[((pass + (code >= 3) as u32) % 2) as usize];
-                    d.cmd_bind_descriptor_sets(cmd, vk::PipelineBindPoint::COMPUTE, layout, 0, &[set], &[]);
-                    let p = Push { grid: [gx, gy, gz, pass], ..push };
-                    let bytes = std::slice::from_raw_parts(&p as *const Push as *const u8, std::mem::size_of::<Push>());
-                    d.cmd_push_constants(cmd, layout, vk::ShaderStageFlags::COMPUTE, 0, bytes);
-                    d.cmd_dispatch(cmd, groups, 1, 1);
-                    // Each pass reads what the previous one wrote.
-                    let m = [vk::MemoryBarrier2::default()
-                        .src_stage_mask(vk::PipelineStageFlags2::COMPUTE_SHADER)
-                        .src_access_mask(vk::AccessFlags2::SHADER_STORAGE_WRITE)
-                        .dst_stage_mask(
-                            vk::PipelineStageFlags2::COMPUTE_SHADER
-                                | vk::PipelineStageFlags2::FRAGMENT_SHADER
-                                | vk::PipelineStageFlags2::COPY,
-                        )
-                        .dst_access_mask(vk::AccessFlags2::SHADER_STORAGE_READ | vk::AccessFlags2::TRANSFER_READ)];
-                    d.cmd_pipeline_barrier2(cmd, &vk::DependencyInfo::default().memory_barriers(&m));
-                }
-                d.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::ALL_COMMANDS, timestamps, 1);
-                d.cmd_copy_buffer(
-                    cmd,
-                    distances.raw,
-                    readback.raw,
-                    &[vk::BufferCopy { src_offset: 0, dst_offset: 0, size: 4 * cells }],
-                );
-                record_host_read(ctx, cmd, &readback);
-                // The ray caster's copy: the texture's old contents (a rebuild's) are discarded.
-                texture.record_copy_from(ctx, cmd, distances.raw);
-            });
-            let cpu_ms = cpu_ms?;
-            let mut ts = [0u64; 2];
-            ctx.device.get_query_pool_results(
-                timestamps,
-                0,
-                &mut ts,
-                vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
-            )?;
-            let gpu_ms = crate::vk::timestamp_ms(ctx, ts[0], ts[1]);
-            let host: Vec<u32> =
-                readback.mapped().chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
-            (gpu_ms, cpu_ms, host)
-        }
-    };
-    Ok(result)
+            d.cmd_write_timestamp2(cmd, vk::PipelineStageFlags2::ALL_COMMANDS, timestamps, 1);
+            d.cmd_copy_buffer(
+                cmd,
+                distances.raw,
+                readback.raw,
+                &[vk::BufferCopy { src_offset: 0, dst_offset: 0, size: 4 * cells }],
+            );
+            record_host_read(ctx, cmd, readback);
+            // The ray caster's copy: the texture's old contents (a rebuild's) are discarded.
+            texture.record_copy_from(ctx, cmd, distances.raw);
+        })?;
+        let mut ts = [0u64; 2];
+        ctx.device.get_query_pool_results(
+            timestamps,
+            0,
+            &mut ts,
+            vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
+        )?;
+        let gpu_ms = crate::vk::timestamp_ms(ctx, ts[0], ts[1]);
+        let host: Vec<u32> =
+            readback.mapped().chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
+        Ok((gpu_ms, cpu_ms, host))
+    }
 }
 
 #[cfg(test)]

@@ -12,7 +12,7 @@
 //! 4. Plain IOS against the fetch-throughput ceiling (the study's micro-benchmark) at the same
 //!    sample count.
 //! 5. A TF edit with skipping on (the demo's TF editor): `Prepared::with_tf` and
-//!    `Renderer::update_tf`, wall time, on SphereDist 256^3 and the CT.
+//!    `Renderer::update_tf`, wall time, on SphereDist 256^3 and 512^3 and the CT.
 //!
 //! GPU time: median, min, max of 7 frames after a warm-up (timestamp queries); with each,
 //! fragment invocations and samples per ray (mean over the rays that entered the volume,
@@ -286,7 +286,10 @@ fn main() {
     println!("`Renderer::update_tf`): wall time of each, alternating two TFs, {EDITS} edits after one.\n");
     println!("| volume | with_tf ms (median, min-max) | update_tf ms (median, min-max) | map passes GPU ms | map submit-to-fence ms |");
     println!("|---|---|---|---|---|");
-    let mut edits = vec![("SphereDist 256^3 float32", with(&bar, &["accel.skipping=tf"]), "hydrogen")];
+    let mut edits = vec![
+        ("SphereDist 256^3 float32", with(&bar, &["accel.skipping=tf"]), "hydrogen"),
+        ("SphereDist 512^3 float32", with(&bar, &["accel.skipping=tf", "dataset.size=512"]), "hydrogen"),
+    ];
     if root.join("data/cranium.raw").exists() {
         let ct = load(&root.join("assets/scenes/ct-skin-bone.toml"), &[]).expect("ct-skin-bone.toml");
         edits.push(("head CT 256x256x108", with(&ct, &[&full[..], &["accel.skipping=tf"]].concat()), "ct-bone"));
@@ -312,7 +315,7 @@ fn tf_edits(ctx: &Context, sh: &ShaderCompiler, name: &str, scene: &Scene, other
         let tf = voltex::classify::TransferFunction::load(&s.tf).expect("tf");
         prep.with_tf(&s, tf).expect("with_tf");
         let t1 = Instant::now();
-        r.update_tf(ctx, sh, &s, &prep).expect("update_tf");
+        r.update_tf(ctx, &s, &prep).expect("update_tf");
         let t2 = Instant::now();
         // The first edit is not counted: it may fill caches.
         if k > 0 {

@@ -448,12 +448,12 @@ impl App {
         prep_tf.name = scene.tf.clone();
         gpu.prep.with_tf(scene, prep_tf)?;
         let updated = match gpu.renderer.as_mut() {
-            Some(r) => r.update_tf(&gpu.ctx, &gpu.shaders, scene, &gpu.prep),
+            Some(r) => r.update_tf(&gpu.ctx, scene, &gpu.prep),
             None => return Err(DemoError::NoGpu),
         };
         let mut kept = Vec::new();
         for (mut r, s) in gpu.reduced.drain(..).zip(&scenes) {
-            match r.renderer.update_tf(&gpu.ctx, &gpu.shaders, s, &gpu.prep) {
+            match r.renderer.update_tf(&gpu.ctx, s, &gpu.prep) {
                 Ok(()) => kept.push(r),
                 Err(_) => r.renderer.destroy(&gpu.ctx),
             }
