@@ -45,8 +45,10 @@ pub struct SkipMap {
 
 /// The compute passes' inputs, temporaries and pipeline. The block and sub-block ranges
 /// depend on the field alone, so a TF edit rewrites only the TF's next-visible table: on
-/// SphereDist 512^3 their upload (150 MB into fresh memory) and the pipeline were 160 of a
-/// TF edit's 500 ms (assets/evidence/where-the-time-goes.md, section 18).
+/// SphereDist 512^3 an edit that uploaded them again (150 MB into fresh memory) and made the
+/// pipeline again took 500-535 ms, one that does not 211-342 ms
+/// (assets/evidence/where-the-time-goes.md, section 18). Held while the map lives: 1.25 bytes
+/// a voxel at blocks of 4.
 struct Passes {
     ranges: Buffer,
     sub_ranges: Buffer,
@@ -205,10 +207,33 @@ fn occupied_rule<'a>(scene: &'a Scene, prep: &'a Prepared) -> impl Fn(&[f32; 2])
 pub const FORMAT: vk::Format = vk::Format::R32_UINT;
 
 pub fn resources(scene: &Scene) -> Vec<Resource> {
-    let [x, y, z] = scene.dataset.dims().map(|n| n.div_ceil(scene.accel.skip_block as usize) as u32);
-    vec![
-        Resource::buffer("skip distances (storage)", 4 * x as u64 * y as u64 * z as u64),
+    let block = scene.accel.skip_block as usize;
+    let [x, y, z] = scene.dataset.dims().map(|n| n.div_ceil(block) as u32);
+    let cells = x as u64 * y as u64 * z as u64;
+    // The half-edge sub-blocks of an even block of 4 or more (src/volume/blocks.rs), else the
+    // one-cell stand-in.
+    let sub_cells = if block % 2 == 0 && block >= 4 {
+        scene.dataset.dims().iter().map(|&n| n.div_ceil(block / 2) as u64).product()
+    } else {
+        1
+    };
+    let mut out = vec![
+        Resource::buffer("skip distances (storage)", 4 * cells),
         super::shared::image_resource("skip distances", vk::ImageType::TYPE_3D, FORMAT, [x, y, z]),
+    ];
+    out.extend(passes_resources(cells, sub_cells));
+    out
+}
+
+/// The buffers `Passes` holds for a grid of `cells` blocks and `sub_cells` sub-blocks, as
+/// `passes` makes them.
+fn passes_resources(cells: u64, sub_cells: u64) -> Vec<Resource> {
+    vec![
+        Resource::buffer("skip ranges (storage)", 8 * cells),
+        Resource::buffer("skip sub-block ranges (storage)", 8 * sub_cells),
+        Resource::buffer("skip tf next visible (storage)", 4 * 256),
+        Resource::buffer("skip scratch (storage)", 4 * cells),
+        Resource::buffer("skip readback", 4 * cells),
     ]
 }
 
@@ -238,6 +263,7 @@ pub fn build(
     // Read by texelFetch only; an integer texture is never filtered.
     let sampler = ctx.guard(super::shared::sampler(ctx, vk::Filter::NEAREST)?);
     let mut passes = ctx.guard(passes(ctx, shaders, prep, &distances)?);
+    resources.extend(passes_resources(cells, passes.sub_ranges.size / 8));
     let (build_gpu_ms, build_cpu_ms, host) = run(ctx, &mut passes, scene, prep, &distances, &texture)?;
     Ok(SkipMap {
         distances: distances.into_inner(),
@@ -404,7 +430,8 @@ fn run(
     }
     let (timestamps, pipeline, layout, sets, readback) =
         (passes.timestamps, passes.pipeline, passes.layout, passes.sets, &passes.readback);
-    // SAFETY: the handles are the map's own, alive while it is; the submission is waited for.
+    // SAFETY: the handles are the map's (or its build's guard's), alive while it is; the
+    // submission is waited for.
     unsafe {
         let cpu_ms = ctx.submit_and_wait(|cmd| {
             let d = &ctx.device;

@@ -283,8 +283,9 @@ fn main() {
     }
     println!("## 5. A TF edit with TF skipping on: the distance map rebuilt in place\n");
     println!("What the demo's TF editor pays for each edit (`Prepared::with_tf`, then");
-    println!("`Renderer::update_tf`): wall time of each, alternating two TFs, {EDITS} edits after one.\n");
-    println!("| volume | with_tf ms (median, min-max) | update_tf ms (median, min-max) | map passes GPU ms | map submit-to-fence ms |");
+    println!("`Renderer::update_tf`): wall time of each, alternating two TFs, {EDITS} edits after one;");
+    println!("each column the median (min-max) over the edits.\n");
+    println!("| volume | with_tf ms | update_tf ms | map passes GPU ms | map submit-to-fence ms |");
     println!("|---|---|---|---|---|");
     let mut edits = vec![
         ("SphereDist 256^3 float32", with(&bar, &["accel.skipping=tf"]), "hydrogen"),
@@ -307,7 +308,7 @@ fn tf_edits(ctx: &Context, sh: &ShaderCompiler, name: &str, scene: &Scene, other
     let mut prep = Prepared::new(scene).expect("prepare");
     let mut r = Renderer::new(ctx, sh, scene, &prep).expect("renderer");
     let tfs = [scene.tf.clone(), other.to_string()];
-    let (mut prep_ms, mut update_ms) = (Vec::new(), Vec::new());
+    let (mut prep_ms, mut update_ms, mut gpu_ms, mut fence_ms) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for k in 0..=EDITS {
         let mut s = scene.clone();
         s.tf = tfs[(k + 1) % 2].clone();
@@ -321,13 +322,15 @@ fn tf_edits(ctx: &Context, sh: &ShaderCompiler, name: &str, scene: &Scene, other
         if k > 0 {
             prep_ms.push((t1 - t0).as_secs_f64() * 1e3);
             update_ms.push((t2 - t1).as_secs_f64() * 1e3);
+            let m = r.shared().skip.as_ref().expect("a skip map");
+            gpu_ms.push(m.build_gpu_ms);
+            fence_ms.push(m.build_cpu_ms);
         }
     }
-    let m = r.shared().skip.as_ref().map(|m| (m.build_gpu_ms, m.build_cpu_ms)).unwrap_or_default();
     r.destroy(ctx);
     let stats = |mut v: Vec<f64>| {
         v.sort_by(f64::total_cmp);
         format!("{:.1} ({:.1}-{:.1})", v[v.len() / 2], v[0], v[v.len() - 1])
     };
-    println!("| {name} | {} | {} | {:.1} | {:.1} |", stats(prep_ms), stats(update_ms), m.0, m.1);
+    println!("| {name} | {} | {} | {} | {} |", stats(prep_ms), stats(update_ms), stats(gpu_ms), stats(fence_ms));
 }
