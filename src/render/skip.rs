@@ -210,9 +210,8 @@ pub fn resources(scene: &Scene) -> Vec<Resource> {
     let block = scene.accel.skip_block as usize;
     let [x, y, z] = scene.dataset.dims().map(|n| n.div_ceil(block) as u32);
     let cells = x as u64 * y as u64 * z as u64;
-    // The half-edge sub-blocks of an even block of 4 or more (src/volume/blocks.rs), else the
-    // one-cell stand-in.
-    let sub_cells = if block % 2 == 0 && block >= 4 {
+    // The half-edge sub-blocks (src/volume/blocks.rs), else the one-cell stand-in.
+    let sub_cells = if crate::volume::blocks::has_sub_blocks(block) {
         scene.dataset.dims().iter().map(|&n| n.div_ceil(block / 2) as u64).product()
     } else {
         1

@@ -3,7 +3,7 @@
 //! fix instead of aborting in the allocator (`memory allocation of N bytes failed`, SIGABRT).
 
 use super::{Classification, DatasetKind, Leaping, Scene};
-use crate::vk::memory::STAGING_BYTES;
+use crate::vk::memory::{staging_bytes, STAGING_BYTES};
 use crate::volume::VoxelType;
 
 /// What the preparation and upload of a scene hold at their peak, in bytes.
@@ -70,7 +70,7 @@ pub fn estimate(scene: &Scene, dims: [usize; 3], ty: VoxelType) -> Estimate {
     // largest face bounds (src/vk/memory.rs Image::upload_slices).
     let mut sorted = dims.map(|d| d as u64);
     sorted.sort_unstable();
-    let staged = |bytes: u64, texel: u64| bytes.min(STAGING_BYTES.max(sorted[1] * sorted[2] * texel));
+    let staged = |bytes: u64, texel: u64| staging_bytes(bytes, sorted[1] * sorted[2] * texel, STAGING_BYTES);
     let texel = scene.encoding().texel_bytes() as u64;
     parts.push(("texture and its staging", n * texel + staged(n * texel, texel)));
     if scene.gradient_separate() {

@@ -258,12 +258,13 @@ impl Image {
     ) -> Result<(), VkError> {
         let depth = self.extent.depth as u64;
         let slice = self.bytes / depth;
-        let per = (slab_bytes / slice).clamp(1, depth);
+        let staged = staging_bytes(self.bytes, slice, slab_bytes);
+        let per = staged / slice;
         // Guarded: released however the loop ends, a panic in `fill` included.
         let mut staging = ctx.guard(Buffer::new(
             ctx,
             "staging upload",
-            per * slice,
+            staged,
             vk::BufferUsageFlags::TRANSFER_SRC,
             MemoryLocation::CpuToGpu,
         )?);
@@ -324,6 +325,13 @@ impl Image {
 
 /// The most staging memory an image upload holds at once (`Image::upload_slices`).
 pub const STAGING_BYTES: u64 = 64 << 20;
+
+/// The staging buffer `Image::upload_slices` makes for an image of `total` bytes in slices of
+/// `slice` bytes, slabs of at most `slab` bytes: whole slices, at least one, at most all.
+/// The memory budget (src/scene/budget.rs) counts the same.
+pub fn staging_bytes(total: u64, slice: u64, slab: u64) -> u64 {
+    (slab / slice).clamp(1, total / slice) * slice
+}
 
 pub fn color_range() -> vk::ImageSubresourceRange {
     vk::ImageSubresourceRange::default().aspect_mask(vk::ImageAspectFlags::COLOR).level_count(1).layer_count(1)

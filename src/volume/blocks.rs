@@ -50,7 +50,7 @@ impl BlockGrid {
         // Sub-blocks of one voxel (blocks of 2) would be a range per voxel, 8 bytes each
         // (1 GiB at 512^3) and a storage buffer past the guaranteed range; blocks of 2 were
         // slower with them as well (where-the-time-goes.md section 17), so they have none.
-        if block % 2 == 0 && block >= 4 {
+        if has_sub_blocks(block) {
             let sub = Self::direct(field, block / 2);
             let dims = field.dims.map(|n| n.div_ceil(block));
             let ranges = union_of_halves(&sub.ranges, sub.dims, dims);
@@ -78,6 +78,12 @@ impl BlockGrid {
     pub fn is_empty(&self) -> bool {
         self.ranges.is_empty()
     }
+}
+
+/// Whether blocks of `block` voxels a side keep half-edge sub-blocks: an even edge of 4 or
+/// more (`BlockGrid::new`; the skip map's plan counts their ranges by the same rule).
+pub fn has_sub_blocks(block: usize) -> bool {
+    block % 2 == 0 && block >= 4
 }
 
 /// Merge the ranges (`range` of each cell of `src`) of `dims` (x fastest) along `axis` into
