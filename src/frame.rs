@@ -188,6 +188,19 @@ pub fn sample_count_stats(counts: &[u32], rays: Option<u64>) -> (f64, u32) {
     (if rays == 0 { 0.0 } else { sum as f64 / rays as f64 }, counts.iter().copied().max().unwrap_or(0))
 }
 
+/// What the rays' SIMD groups paid for, from `FrameResult::group_sample_counts` (each ray's
+/// group maximum) beside the rays' own counts: the mean group maximum over `rays` (as in
+/// `sample_count_stats`), and the lanes' use, the rays' own samples over their groups' (1
+/// when every lane took as many as the longest of its group). A loop on SIMD hardware runs
+/// until its longest lane ends, so time follows the group's count, not the ray's: a fall in
+/// mean samples per ray overstates a saving when rays diverge.
+pub fn group_sample_stats(counts: &[u32], groups: &[u32], rays: Option<u64>) -> (f64, f64) {
+    let own: u64 = counts.iter().map(|&c| c as u64).sum();
+    let paid: u64 = groups.iter().map(|&c| c as u64).sum();
+    let rays = rays.unwrap_or_else(|| counts.iter().filter(|&&c| c > 0).count() as u64);
+    (if rays == 0 { 0.0 } else { paid as f64 / rays as f64 }, if paid == 0 { 1.0 } else { own as f64 / paid as f64 })
+}
+
 /// An RGB8 PNG written through a temporary file in the same folder.
 pub fn write_rgb_png(path: &Path, rgb: &[u8], width: u32, height: u32) -> Result<(), crate::fsio::FileError> {
     crate::fsio::write_atomic(path, |w| {
@@ -219,6 +232,16 @@ pub fn save_counts_png(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Four rays, one missing the volume, the other three in one group whose longest took 5:
+    /// the group paid 5 a ray (15), the rays took 3 + 5 + 1 = 9 of it.
+    #[test]
+    fn group_samples_are_what_the_longest_lane_took() {
+        let (counts, groups) = ([3, 0, 5, 1], [5, 0, 5, 5]);
+        assert_eq!(group_sample_stats(&counts, &groups, Some(3)), (5.0, 0.6));
+        assert_eq!(group_sample_stats(&counts, &groups, None), (5.0, 0.6), "the rays that took a sample, by default");
+        assert_eq!(group_sample_stats(&[0, 0], &[0, 0], None), (0.0, 1.0), "nothing taken, nothing wasted");
+    }
 
     fn image(w: u32, h: u32, f: impl Fn(u32, u32) -> [f32; 4]) -> RgbaImage {
         RgbaImage { width: w, height: h, data: (0..w * h).map(|i| f(i % w, i / w)).collect() }

@@ -173,6 +173,66 @@ fn the_reference_skip_model_on_the_cpu_map_is_exact() {
     }
 }
 
+/// Beside each ray's count, the counter records the most any ray of its SIMD group took
+/// (`subgroupMax`): at least the ray's own, never more than the frame's longest ray, and with
+/// skipping's diverging rays more than the rays took in all. On lavapipe, whose 8-lane
+/// subgroups shade 4x2-pixel blocks (x from a multiple of 4, y from a multiple of 2: read back
+/// from gl_SubgroupInvocationID and subgroupMin/Max of gl_FragCoord), it is the longest count
+/// of the block's rays, or less where the block is split between two of the proxy's triangles.
+#[test]
+fn group_counts_are_the_longest_ray_of_each_simd_group() {
+    with_gpu(|ctx, sh| {
+        for set in [vec!["accel.skipping=tf"], vec!["accel.skipping=tf", "classification=iso"], vec![]] {
+            let s = scene(SPIKY, &set);
+            let f = render_counts(ctx, sh, &s);
+            let (c, g) = (f.sample_counts.as_ref().unwrap(), f.group_sample_counts.as_ref().unwrap());
+            assert_eq!(c.len(), g.len());
+            let rays = f.passes[0].occlusion_samples;
+            for (p, (&c, &g)) in c.iter().zip(g).enumerate() {
+                assert!(g >= c, "{set:?}: pixel {p}: its group ran {g} samples, fewer than its own {c}");
+            }
+            assert_eq!(g.iter().max(), c.iter().max(), "{set:?}: the longest group is the longest ray's");
+            let (paid, used) = voltex::frame::group_sample_stats(c, g, rays);
+            let (mean, _) = voltex::frame::sample_count_stats(c, rays);
+            eprintln!("{set:?}: samples per ray {mean:.2}, its group's {paid:.2} ({:.0}% used)", 100.0 * used);
+            assert!(paid >= mean && used <= 1.0, "{set:?}: {paid} {used}");
+            if !set.is_empty() {
+                assert!(used < 0.95, "{set:?}: skipping's rays diverge, yet the groups ran only what they took");
+            }
+            if ctx.info.device_type == "CPU" && ctx.subgroup_size == 8 {
+                // A block on the edge between two of the proxy's triangles is shaded in two
+                // groups, one each triangle: each ran at most the block's longest ray. A block
+                // whose eight entries agree ran exactly its longest.
+                let w = s.width() as usize;
+                let (mut covered, mut whole) = (0, 0);
+                for by in (0..s.height() as usize).step_by(2) {
+                    for bx in (0..w).step_by(4) {
+                        let px: Vec<usize> = (0..8).map(|k| (by + k / 4) * w + bx + k % 4).collect();
+                        let longest = px.iter().map(|&p| c[p]).max().unwrap();
+                        for &p in &px {
+                            assert!(
+                                g[p] <= longest,
+                                "{set:?}: pixel {p}: group {} past its block's longest {longest}",
+                                g[p]
+                            );
+                        }
+                        if px.iter().any(|&p| g[p] == 0) {
+                            continue;
+                        }
+                        covered += 1;
+                        if px.iter().all(|&p| g[p] == g[px[0]]) {
+                            assert_eq!(g[px[0]], longest, "{set:?}: block at ({bx}, {by})");
+                            whole += 1;
+                        }
+                    }
+                }
+                eprintln!("{set:?}: {whole} of {covered} covered blocks ran as one group");
+                assert!(covered > 30 && whole * 2 >= covered, "{set:?}: {whole} of {covered} blocks whole");
+            }
+        }
+    });
+}
+
 /// The GPU's samples-per-ray image (Fig 3.11) agrees with the reference's model of the same
 /// sampling, without skipping.
 #[test]

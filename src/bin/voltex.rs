@@ -561,6 +561,15 @@ fn render(a: &RenderArgs) -> Result<()> {
             "samples per ray: mean {mean:.1} over the {} rays that entered the volume, max {max}",
             rays.map(|r| r.to_string()).unwrap_or_else(|| "sampled".into())
         );
+        if let Some(groups) = &last.group_sample_counts {
+            let (paid, used) = voltex::frame::group_sample_stats(counts, groups, rays);
+            out!(
+                "samples per ray its SIMD group ran ({}-lane subgroups, subgroupMax): mean {paid:.1}; \
+                 the rays' own samples are {:.0}% of it",
+                ctx.subgroup_size,
+                100.0 * used
+            );
+        }
         if let Some(p) = &a.samples_out {
             voltex::frame::save_counts_png(p, scene.width(), scene.height(), counts, scene.max_samples_per_ray())?;
             out!(

@@ -14,30 +14,30 @@ pub struct Sample {
     pub kinds: BTreeMap<String, f64>,
     /// Fragment shader invocations (pipeline statistics), when the device counts them.
     pub fragments: Option<u64>,
-    /// Mean samples a ray evaluated (IOS with `count_samples`, thesis Fig 3.11).
+    /// Mean samples a ray evaluated (IOS with `count_samples`, thesis Fig 3.11), over the rays
+    /// that took any.
     pub samples_per_ray: Option<f64>,
+    /// The same rays' mean of their SIMD group's longest count: what the groups ran.
+    pub group_samples_per_ray: Option<f64>,
 }
 
 impl Sample {
-    pub fn new(passes: &[PassResult], sample_counts: Option<&[u32]>) -> Self {
+    pub fn new(passes: &[PassResult], sample_counts: Option<&[u32]>, group_counts: Option<&[u32]>) -> Self {
         let mut kinds = BTreeMap::new();
         for p in passes {
             *kinds.entry(super::stats::kind(&p.name).to_string()).or_insert(0.0) += p.gpu_ms;
         }
         let f: Vec<u64> = passes.iter().filter_map(|p| p.fragment_invocations).collect();
-        let samples_per_ray = sample_counts.filter(|c| !c.is_empty()).map(|c| {
-            let hit: Vec<u32> = c.iter().copied().filter(|&n| n > 0).collect();
-            if hit.is_empty() {
-                0.0
-            } else {
-                hit.iter().map(|&n| n as f64).sum::<f64>() / hit.len() as f64
-            }
-        });
+        let counts = sample_counts.filter(|c| !c.is_empty());
+        let samples_per_ray = counts.map(|c| crate::frame::sample_count_stats(c, None).0);
+        let group_samples_per_ray =
+            counts.zip(group_counts).map(|(c, g)| crate::frame::group_sample_stats(c, g, None).0);
         Self {
             gpu_ms: passes.iter().map(|p| p.gpu_ms).sum(),
             kinds,
             fragments: (!f.is_empty()).then(|| f.iter().sum()),
             samples_per_ray,
+            group_samples_per_ray,
         }
     }
 }
@@ -123,13 +123,18 @@ mod tests {
 
     #[test]
     fn a_sample_sums_passes_by_kind_and_averages_rays_that_ran() {
-        let s = Sample::new(&[pass("main 0", 2.0, Some(10)), pass("main 1", 3.0, Some(5))], Some(&[0, 4, 8]));
+        let s = Sample::new(
+            &[pass("main 0", 2.0, Some(10)), pass("main 1", 3.0, Some(5))],
+            Some(&[0, 4, 8]),
+            Some(&[0, 8, 8]),
+        );
         assert_eq!(s.gpu_ms, 5.0);
         assert_eq!(s.kinds["main"], 5.0);
         assert_eq!(s.fragments, Some(15));
         assert_eq!(s.samples_per_ray, Some(6.0), "rays that missed the volume are left out");
-        let n = Sample::new(&[pass("raycast", 1.0, None)], None);
-        assert_eq!((n.fragments, n.samples_per_ray), (None, None));
+        assert_eq!(s.group_samples_per_ray, Some(8.0), "the longest of the group, for each of its rays");
+        let n = Sample::new(&[pass("raycast", 1.0, None)], None, None);
+        assert_eq!((n.fragments, n.samples_per_ray, n.group_samples_per_ray), (None, None, None));
     }
 
     #[test]

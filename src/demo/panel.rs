@@ -394,8 +394,11 @@ fn cost(ui: &mut Ui, h: &History) {
         plot(ui, &[(f, Color32::LIGHT_GREEN)], "");
     }
     if let Some(spr) = last.samples_per_ray {
-        ui.label(format!("samples per ray {spr:.1} (rays that hit the volume)"));
-        plot(ui, &[(h.series(|s| s.samples_per_ray), Color32::GOLD)], "");
+        let group = last.group_samples_per_ray.map(|g| format!(", their SIMD groups ran {g:.1}")).unwrap_or_default();
+        ui.label(format!("samples per ray {spr:.1} (rays that hit the volume){group}"));
+        let lines =
+            [(h.series(|s| s.samples_per_ray), Color32::GOLD), (h.series(|s| s.group_samples_per_ray), Color32::KHAKI)];
+        plot(ui, &lines, "");
     }
     for c in h.changes.iter().rev() {
         let f = |v: Option<f64>| v.map_or("measuring".into(), |v| format!("{v:.1} ms"));

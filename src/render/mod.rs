@@ -80,6 +80,10 @@ pub struct FrameResult {
     pub cpu_submit_ms: f64,
     /// Samples each ray evaluated, row-major (IOS with `count_samples`; Fig 3.11).
     pub sample_counts: Option<Vec<u32>>,
+    /// Beside each ray's count, the largest count in its SIMD group (`subgroupMax` over the
+    /// device's subgroup): what the group's lanes paid for, since a loop runs until its
+    /// longest lane ends. 0 where the ray missed the volume.
+    pub group_sample_counts: Option<Vec<u32>>,
 }
 
 impl FrameResult {

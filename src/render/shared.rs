@@ -229,8 +229,10 @@ fn effect_texture_resource(d: &effects::TextureDecl) -> Resource {
     image_resource(&format!("effect texture {}", d.name), ty, format, d.extent)
 }
 
+/// Two u32 a pixel (glsl/lib/skip.glsl): the ray's samples, then, a frame's worth later, the
+/// most that any ray of its SIMD group (subgroup) took, which the group paid for.
 fn sample_count_bytes(scene: &Scene) -> u64 {
-    4 * scene.width() as u64 * scene.height() as u64
+    2 * 4 * scene.width() as u64 * scene.height() as u64
 }
 
 /// A clamp-to-edge sampler with the given filter (LINEAR for the volume, the TF and the
@@ -464,6 +466,13 @@ impl Shared {
             if !ctx.has_fragment_stores {
                 return Err(VkError::Setup(format!(
                     "{} lacks fragmentStoresAndAtomics, which count_samples needs",
+                    ctx.info.name
+                )));
+            }
+            if !ctx.has_fragment_subgroup_max {
+                return Err(VkError::Setup(format!(
+                    "{} lacks subgroup arithmetic in fragment shaders, which count_samples needs \
+                     (it counts what each ray's SIMD group paid for with subgroupMax)",
                     ctx.info.name
                 )));
             }

@@ -124,12 +124,17 @@ impl SinglePass {
         let passes = self.queries.results(ctx)?;
         let (w, h) = (self.target.extent.width, self.target.extent.height);
         let image = decode_target(self.format, w, h, self.readback.mapped());
-        let sample_counts = self
-            .shared
-            .sample_counts
-            .as_ref()
-            .map(|b| b.mapped().chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect());
-        Ok(super::FrameResult { image, passes, cpu_submit_ms, sample_counts })
+        // The rays' counts, then their groups' (see shared::sample_count_bytes).
+        let (sample_counts, group_sample_counts) = match self.shared.sample_counts.as_ref() {
+            Some(b) => {
+                let mut all: Vec<u32> =
+                    b.mapped().chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
+                let groups = all.split_off(all.len() / 2);
+                (Some(all), Some(groups))
+            }
+            None => (None, None),
+        };
+        Ok(super::FrameResult { image, passes, cpu_submit_ms, sample_counts, group_sample_counts })
     }
 
     /// The last frame's target and the layout it was left in.

@@ -324,6 +324,9 @@ pub struct Row {
     pub passes: Vec<PassRow>,
     pub samples_per_ray_mean: Option<f64>,
     pub samples_per_ray_max: Option<u32>,
+    /// IOS: the mean over the rays of the most samples any ray of its SIMD group took
+    /// (`frame::group_sample_stats`), what the group's lanes ran.
+    pub group_samples_per_ray_mean: Option<f64>,
     /// Against the study's reference (converged or same-sampling).
     pub rmse: Option<f64>,
     /// Against the f64 reference in the technique's own sampling (implementation error).
@@ -478,6 +481,12 @@ fn measure(
         None => (errors.as_ref().filter(|_| counts_samples(scene)).map(|(_, _, _, samples)| samples.clone()), None),
     };
     let (spr_mean, spr_max) = counts.as_ref().map(|c| crate::frame::sample_count_stats(c, rays)).unwrap_or((0.0, 0));
+    let group_spr = counting
+        .as_ref()
+        .and_then(|f| {
+            Some(crate::frame::group_sample_stats(f.sample_counts.as_ref()?, f.group_sample_counts.as_ref()?, rays).0)
+        })
+        .filter(|_| spr_max > 0);
     // The ceiling depends on the volume texture, the view and the samples, not on the
     // technique or classification.
     let ceiling_key = {
@@ -525,6 +534,7 @@ fn measure(
         passes,
         samples_per_ray_mean: (spr_max > 0).then_some(spr_mean),
         samples_per_ray_max: (spr_max > 0).then_some(spr_max),
+        group_samples_per_ray_mean: group_spr,
         rmse: e.as_ref().map(|e| e.rmse),
         rmse_same_sampling: e_same.as_ref().map(|e| e.rmse),
         psnr_db: e.as_ref().map(|e| e.psnr_db),
@@ -769,6 +779,7 @@ pub(crate) fn not_applicable(index: usize, note: String) -> Row {
         passes: Vec::new(),
         samples_per_ray_mean: None,
         samples_per_ray_max: None,
+        group_samples_per_ray_mean: None,
         rmse: None,
         rmse_same_sampling: None,
         psnr_db: None,

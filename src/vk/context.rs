@@ -165,6 +165,11 @@ pub struct Context {
     pub has_clip_distance: bool,
     /// `fragmentStoresAndAtomics`: the samples-per-ray buffer the ray caster writes.
     pub has_fragment_stores: bool,
+    /// Subgroup arithmetic in fragment shaders (Vulkan 1.1 subgroup properties), and the
+    /// subgroup's size: the samples-per-ray counter also records, with `subgroupMax`, what
+    /// each ray's SIMD group paid for (a loop runs until its longest lane ends).
+    pub has_fragment_subgroup_max: bool,
+    pub subgroup_size: u32,
     /// VK_EXT_conditional_rendering, when the device has it: IOM's alternative to reading
     /// the occlusion query on the host (thesis Sect. 3.4.5).
     pub conditional_rendering: Option<ash::ext::conditional_rendering::Device>,
@@ -393,6 +398,13 @@ impl Context {
             unsafe { instance.get_physical_device_features2(physical, &mut features2) };
         }
         let has_conditional = conditional.conditional_rendering == vk::TRUE;
+        let mut subgroup = vk::PhysicalDeviceSubgroupProperties::default();
+        let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut subgroup);
+        // SAFETY: valid physical device of a 1.3 instance; the chained struct lives across the call.
+        unsafe { instance.get_physical_device_properties2(physical, &mut props2) };
+        let has_fragment_subgroup_max = subgroup.supported_stages.contains(vk::ShaderStageFlags::FRAGMENT)
+            && subgroup.supported_operations.contains(vk::SubgroupFeatureFlags::ARITHMETIC);
+        let subgroup_size = subgroup.subgroup_size;
         let mut device_extensions: Vec<*const std::ffi::c_char> =
             opts.presentation.map(|_| ash::khr::swapchain::NAME.as_ptr()).into_iter().collect();
         if has_conditional {
@@ -450,6 +462,8 @@ impl Context {
             has_precise_occlusion,
             has_clip_distance,
             has_fragment_stores,
+            has_fragment_subgroup_max,
+            subgroup_size,
             conditional_rendering,
         })
     }

@@ -16,10 +16,12 @@
 //!
 //! GPU time: median, min, max of 7 frames after a warm-up (timestamp queries); with each,
 //! fragment invocations and samples per ray (mean over the rays that entered the volume,
-//! max) from the ray caster's own counter.
+//! max) from the ray caster's own counter, and beside them what each ray's SIMD group ran
+//! (the mean of its subgroup's longest count, `frame::group_sample_stats`): the count the
+//! time follows when rays diverge.
 
 use std::path::Path;
-use voltex::frame::sample_count_stats;
+use voltex::frame::{group_sample_stats, sample_count_stats};
 use voltex::render::Renderer;
 use voltex::scene::file::{load, parse};
 use voltex::scene::{Prepared, Scene};
@@ -34,6 +36,7 @@ struct Row {
     fragments: u64,
     mean_samples: f64,
     max_samples: u32,
+    group_samples: f64,
     image: voltex::frame::RgbaImage,
 }
 
@@ -60,6 +63,11 @@ fn measure(ctx: &Context, sh: &ShaderCompiler, scene: &Scene, prep: &Prepared) -
     let f = frames.pop().unwrap();
     let (mean_samples, max_samples) =
         sample_count_stats(f.sample_counts.as_ref().unwrap(), f.passes[0].occlusion_samples);
+    let (group_samples, _) = group_sample_stats(
+        f.sample_counts.as_ref().unwrap(),
+        f.group_sample_counts.as_ref().unwrap(),
+        f.passes[0].occlusion_samples,
+    );
     Row {
         median: ms[FRAMES / 2],
         min: ms[0],
@@ -67,13 +75,14 @@ fn measure(ctx: &Context, sh: &ShaderCompiler, scene: &Scene, prep: &Prepared) -
         fragments: f.passes[0].fragment_invocations.unwrap_or(0),
         mean_samples,
         max_samples,
+        group_samples,
         image: f.image,
     }
 }
 
 fn header() {
-    println!("| configuration | GPU ms (median, min-max) | speed-up | fragment invocations | samples/ray mean | max | image vs first row |");
-    println!("|---|---|---|---|---|---|---|");
+    println!("| configuration | GPU ms (median, min-max) | speed-up | fragment invocations | samples/ray mean | max | SIMD group's mean | image vs first row |");
+    println!("|---|---|---|---|---|---|---|---|");
 }
 
 fn table(ctx: &Context, sh: &ShaderCompiler, rows: &[(&str, Scene)]) -> Vec<Row> {
@@ -85,7 +94,7 @@ fn table(ctx: &Context, sh: &ShaderCompiler, rows: &[(&str, Scene)]) -> Vec<Row>
         let base = out.first().map(|b| b.median).unwrap_or(r.median);
         let diff = out.first().map(|b| format!("max diff {:.1e}", r.image.error(&b.image, 2.0 / 255.0).max_abs));
         println!(
-            "| {name} | {:.1} ({:.1}-{:.1}) | {:.2}x | {} | {:.1} | {} | {} |",
+            "| {name} | {:.1} ({:.1}-{:.1}) | {:.2}x | {} | {:.1} | {} | {:.1} | {} |",
             r.median,
             r.min,
             r.max,
@@ -93,6 +102,7 @@ fn table(ctx: &Context, sh: &ShaderCompiler, rows: &[(&str, Scene)]) -> Vec<Row>
             r.fragments,
             r.mean_samples,
             r.max_samples,
+            r.group_samples,
             diff.unwrap_or_else(|| "-".into())
         );
         out.push(r);

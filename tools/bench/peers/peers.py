@@ -432,9 +432,11 @@ def voltex_samples(a, name, sets=()):
         cmd += ["--set", s]
     r = subprocess.run(cmd, capture_output=True, text=True)
     m = re.search(r"samples per ray: mean ([\d.]+) over the (\d+) rays that entered the volume, max (\d+)", r.stdout + r.stderr)
-    if r.returncode != 0 or not m:
+    g = re.search(r"samples per ray its SIMD group ran \((\d+)-lane subgroups, subgroupMax\): mean ([\d.]+)", r.stdout + r.stderr)
+    if r.returncode != 0 or not m or not g:
         raise Fail(f"voltex --samples-out failed on {scene} (exit {r.returncode}):\n{(r.stdout + r.stderr).strip()}")
-    return {"mean": float(m.group(1)), "rays": int(m.group(2)), "max": int(m.group(3))}
+    return {"mean": float(m.group(1)), "rays": int(m.group(2)), "max": int(m.group(3)),
+            "group": float(g.group(2)), "lanes": int(g.group(1))}
 
 
 # ---------------------------------------------------------------------------------------
@@ -934,14 +936,16 @@ def profile(a, spec, label, dims, spacing):
     base = rows[0][1]["median"]
     base_spr = rows[0][1]["spr"]["mean"] * rows[0][1]["spr"]["rays"]
     out += ["Samples per ray come from the ray caster's counter in one separate, untimed frame; they and the "
-            "fragment invocations are counts, independent of the clock and of the load.", "",
-            "| change from the base | submit-to-fence median (min-max) ms | time vs base | GPU passes (median ms) | fragment invocations | samples per ray: mean (max), rays | samples vs base | load at start, at end |",
-            "|---|---|---|---|---|---|---|---|"]
+            "fragment invocations are counts, independent of the clock and of the load. Beside them, what each "
+            "ray's SIMD group ran (the mean of its subgroup's longest count, `subgroupMax`): a loop runs until its "
+            "longest lane ends, so the time follows that count when rays diverge.", "",
+            "| change from the base | submit-to-fence median (min-max) ms | time vs base | GPU passes (median ms) | fragment invocations | samples per ray: mean (max), rays | SIMD group's mean (lanes) | samples vs base | load at start, at end |",
+            "|---|---|---|---|---|---|---|---|---|"]
     for what, r in rows:
         passes = ", ".join(f"{n} {t}" for n, t in r["passes"])
         spr = r["spr"]
         out.append(f"| {what} | {r['median']:.1f} ({r['min']:.1f}-{r['max']:.1f}) | {r['median'] / base:.2f}x | {passes} | {r['fragments']} | "
-                   f"{spr['mean']:.1f} ({spr['max']}), {spr['rays']} | {spr['mean'] * spr['rays'] / base_spr:.2f}x | "
+                   f"{spr['mean']:.1f} ({spr['max']}), {spr['rays']} | {spr['group']:.1f} ({spr['lanes']}) | {spr['mean'] * spr['rays'] / base_spr:.2f}x | "
                    f"{r['load']['load1']:.2f}{'' if r['load']['idle'] else ' (under load)'}, {r['load_end']:.2f} |")
     text = "\n".join(out) + "\n"
     with open(os.path.join(a.out, "profile.md"), "w") as f:
