@@ -46,12 +46,14 @@ use super::pipeline::{self, PipelineDesc};
 use super::shared::{self, Shared};
 use super::single_pass::decode_target;
 use super::variants::classification_defines;
+use super::volume_textures::VolumeTextures;
 use super::{FrameResult, Plan, Resource};
 use crate::scene::{BlendPrecision, Camera, IomStop, Prepared, Scene, Viewport};
 use crate::vk::memory::{barrier, barrier_range, depth_range};
 use crate::vk::{Buffer, Context, Destroy, Image, PassQueries, ShaderCompiler, Stage, Variant, VkError};
 use ash::vk;
 use gpu_allocator::MemoryLocation;
+use std::sync::Arc;
 
 const RAY_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
 const DEPTH_FORMAT: vk::Format = vk::Format::D32_SFLOAT;
@@ -253,9 +255,21 @@ fn transition(
 
 impl IomRenderer {
     pub fn new(ctx: &Context, shaders: &ShaderCompiler, scene: &Scene, prep: &Prepared) -> Result<Self, VkError> {
+        Self::new_sharing(ctx, shaders, scene, prep, None)
+    }
+
+    /// `new`, with the volume's textures of another renderer of `prep` where they serve
+    /// (src/render/volume_textures.rs).
+    pub fn new_sharing(
+        ctx: &Context,
+        shaders: &ShaderCompiler,
+        scene: &Scene,
+        prep: &Prepared,
+        share: Option<&Arc<VolumeTextures>>,
+    ) -> Result<Self, VkError> {
         let acc_format = acc_format(scene.precision);
         // Every object is guarded until `Self` owns it: an error on the way releases them.
-        let shared = ctx.guard(Shared::new(ctx, shaders, scene, prep)?);
+        let shared = ctx.guard(Shared::new(ctx, shaders, scene, prep, share)?);
         let mut resources = shared.resources.clone();
         let (w, h) = (scene.width(), scene.height());
         let target = |name: &str, format| {

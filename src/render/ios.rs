@@ -11,10 +11,12 @@ use super::pipeline::PipelineDesc;
 use super::shared::{self, Shared};
 use super::single_pass::SinglePass;
 use super::variants::classification_defines;
+use super::volume_textures::VolumeTextures;
 use super::{FrameResult, Plan, Resource};
 use crate::scene::{Prepared, Scene};
 use crate::vk::{Context, Destroy, ShaderCompiler, Stage, Variant, VkError};
 use ash::vk;
+use std::sync::Arc;
 
 /// The RGBA32F target: IOS composites in the shader, so the target only stores the result.
 pub const TARGET_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
@@ -62,7 +64,19 @@ pub struct IosRenderer {
 
 impl IosRenderer {
     pub fn new(ctx: &Context, shaders: &ShaderCompiler, scene: &Scene, prep: &Prepared) -> Result<Self, VkError> {
-        Self::build(ctx, shaders, scene, prep, false)
+        Self::build(ctx, shaders, scene, prep, None, false)
+    }
+
+    /// `new`, with the volume's textures of another renderer of `prep` where they serve
+    /// (src/render/volume_textures.rs).
+    pub fn new_sharing(
+        ctx: &Context,
+        shaders: &ShaderCompiler,
+        scene: &Scene,
+        prep: &Prepared,
+        share: Option<&Arc<VolumeTextures>>,
+    ) -> Result<Self, VkError> {
+        Self::build(ctx, shaders, scene, prep, share, false)
     }
 
     /// The fetch-throughput micro-benchmark's renderer (src/study/ceiling.rs): the scene's
@@ -73,7 +87,7 @@ impl IosRenderer {
         scene: &Scene,
         prep: &Prepared,
     ) -> Result<Self, VkError> {
-        Self::build(ctx, shaders, scene, prep, true)
+        Self::build(ctx, shaders, scene, prep, None, true)
     }
 
     fn build(
@@ -81,9 +95,10 @@ impl IosRenderer {
         shaders: &ShaderCompiler,
         scene: &Scene,
         prep: &Prepared,
+        share: Option<&Arc<VolumeTextures>>,
         fetch_ceiling: bool,
     ) -> Result<Self, VkError> {
-        let shared = ctx.guard(Shared::new(ctx, shaders, scene, prep)?);
+        let shared = ctx.guard(Shared::new(ctx, shaders, scene, prep, share)?);
         let mut resources = shared.resources.clone();
         let mut variants = variants(scene);
         if fetch_ceiling {

@@ -17,6 +17,7 @@ pub mod single_pass;
 pub mod skip;
 pub mod uniforms;
 pub mod variants;
+pub mod volume_textures;
 
 use crate::frame::RgbaImage;
 use crate::scene::effects;
@@ -123,10 +124,43 @@ pub enum Renderer {
 
 impl Renderer {
     pub fn new(ctx: &Context, shaders: &ShaderCompiler, scene: &Scene, prep: &Prepared) -> Result<Self, VkError> {
+        Self::build(ctx, shaders, scene, prep, None)
+    }
+
+    /// A renderer that takes `base`'s volume textures (one copy on the device, src/render/
+    /// volume_textures.rs) where they are what `scene` needs of `prep`: `base` built from this
+    /// `prep` (the same storage) with the same encoding. Otherwise, as `new`, its own. With
+    /// `volume_layout = "auto"` the scene takes the base's layout, which auto chose for the
+    /// camera the base was built at: the layout is a speed choice (the images are the same),
+    /// and a second copy of the volume for another camera is not worth it.
+    pub fn new_sharing(
+        ctx: &Context,
+        shaders: &ShaderCompiler,
+        scene: &Scene,
+        prep: &Prepared,
+        base: &Renderer,
+    ) -> Result<Self, VkError> {
+        let textures = base.shared().volume_textures();
+        let mut scene = scene.clone();
+        if scene.volume_layout == crate::scene::VolumeLayout::Auto {
+            scene.volume_layout = textures.layout();
+        }
+        Self::build(ctx, shaders, &scene, prep, Some(textures))
+    }
+
+    fn build(
+        ctx: &Context,
+        shaders: &ShaderCompiler,
+        scene: &Scene,
+        prep: &Prepared,
+        share: Option<&std::sync::Arc<volume_textures::VolumeTextures>>,
+    ) -> Result<Self, VkError> {
         match scene.technique {
-            Technique::Ios => Ok(Renderer::Ios(ios::IosRenderer::new(ctx, shaders, scene, prep)?)),
-            Technique::Oop => Ok(Renderer::Oop(oop::OopRenderer::new(ctx, shaders, scene, prep)?)),
-            Technique::Iom => Ok(Renderer::Iom(Box::new(iom::IomRenderer::new(ctx, shaders, scene, prep)?))),
+            Technique::Ios => Ok(Renderer::Ios(ios::IosRenderer::new_sharing(ctx, shaders, scene, prep, share)?)),
+            Technique::Oop => Ok(Renderer::Oop(oop::OopRenderer::new_sharing(ctx, shaders, scene, prep, share)?)),
+            Technique::Iom => {
+                Ok(Renderer::Iom(Box::new(iom::IomRenderer::new_sharing(ctx, shaders, scene, prep, share)?)))
+            }
         }
     }
 

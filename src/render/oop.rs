@@ -16,6 +16,7 @@ use super::pipeline::PipelineDesc;
 use super::shared::{self, Shared};
 use super::single_pass::SinglePass;
 use super::variants::classification_defines;
+use super::volume_textures::VolumeTextures;
 use super::{FrameResult, Plan, Resource};
 use crate::scene::camera::{Frame, SlicePlanes};
 use crate::scene::{BlendPrecision, Classification, OopClip, OopIsoTest, Prepared, Scene};
@@ -23,6 +24,7 @@ use crate::vk::{Buffer, Context, Destroy, Image, ShaderCompiler, Stage, Variant,
 use ash::vk;
 use glam::DVec3;
 use gpu_allocator::MemoryLocation;
+use std::sync::Arc;
 
 pub fn target_format(p: BlendPrecision) -> vk::Format {
     match p {
@@ -293,6 +295,18 @@ pub struct OopRenderer {
 
 impl OopRenderer {
     pub fn new(ctx: &Context, shaders: &ShaderCompiler, scene: &Scene, prep: &Prepared) -> Result<Self, VkError> {
+        Self::new_sharing(ctx, shaders, scene, prep, None)
+    }
+
+    /// `new`, with the volume's textures of another renderer of `prep` where they serve
+    /// (src/render/volume_textures.rs).
+    pub fn new_sharing(
+        ctx: &Context,
+        shaders: &ShaderCompiler,
+        scene: &Scene,
+        prep: &Prepared,
+        share: Option<&Arc<VolumeTextures>>,
+    ) -> Result<Self, VkError> {
         let format = target_format(scene.precision);
         if !ctx.format_features(format).contains(vk::FormatFeatureFlags::COLOR_ATTACHMENT_BLEND) {
             return Err(VkError::Setup(format!(
@@ -306,7 +320,7 @@ impl OopRenderer {
                 ctx.info.name
             )));
         }
-        let shared = ctx.guard(Shared::new(ctx, shaders, scene, prep)?);
+        let shared = ctx.guard(Shared::new(ctx, shaders, scene, prep, share)?);
         let mut resources = shared.resources.clone();
         let half = DVec3::from(shared.box_half());
         let vertex_count = (slice_count(scene, half) * vertices_per_slice(scene.oop.clip)) as u32;

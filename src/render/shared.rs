@@ -4,15 +4,16 @@
 //! plans for `voltex check`. The builders own their pipelines, passes and targets.
 
 use super::uniforms::{FrameConstants, Params};
+use super::volume_textures::VolumeTextures;
 use super::{bindings, Resource};
 use crate::classify::tf::TF_SIZE;
 use crate::scene::effects::{self, texture as effect_texture};
 use crate::scene::{Classification, MultiIsoLookup, Prepared, Scene};
-use crate::vk::memory::STAGING_BYTES;
 use crate::vk::{Buffer, Context, Destroy, Image, VkError};
 use crate::volume::texture::{self, Precision};
 use ash::vk;
 use gpu_allocator::MemoryLocation;
+use std::sync::Arc;
 
 /// The 256-entry transfer function: non-associated RGBA in float32.
 pub const TF_FORMAT: vk::Format = vk::Format::R32G32B32A32_SFLOAT;
@@ -276,8 +277,10 @@ pub struct Shared {
     pub set_layout: vk::DescriptorSetLayout,
     pub set: vk::DescriptorSet,
     descriptor_pool: vk::DescriptorPool,
-    volume: Image,
+    /// The volume and the separate gradient, perhaps another renderer's too.
+    textures: Arc<VolumeTextures>,
     volume_sampler: vk::Sampler,
+    gradient_sampler: Option<vk::Sampler>,
     tables: Vec<Table>,
     /// How many of `tables` are the classification's (`table_specs`), which come first.
     spec_tables: usize,
@@ -325,59 +328,23 @@ impl Shared {
         shaders: &crate::vk::ShaderCompiler,
         scene: &Scene,
         prep: &Prepared,
+        share: Option<&Arc<VolumeTextures>>,
     ) -> Result<Self, VkError> {
-        let enc = scene.encoding();
         let mut resources = Vec::new();
-        // Volume texture: the thesis layout (gradient RGB + scalar A) or scalar only.
-        let [nx, ny, nz] = prep.field.dims;
-        let max_dim = ctx.limits.max_image_dimension3_d as usize;
-        if nx.max(ny).max(nz) > max_dim {
-            return Err(VkError::Memory(format!(
-                "volume {nx}x{ny}x{nz} exceeds this device's maxImageDimension3D {max_dim}"
-            )));
-        }
-        // The texture's extent in its axis order (`volume_layout`).
-        let [tx, ty, tz] = enc.axes.extent(prep.field.dims);
-        let extent = vk::Extent3D { width: tx as u32, height: ty as u32, depth: tz as u32 };
-        // Every object is guarded until `Self` owns it: an error on the way releases them.
-        let volume = ctx.guard(Image::new(
-            ctx,
-            "volume",
-            vk::ImageType::TYPE_3D,
-            volume_format(enc.precision, enc.gradient),
-            extent,
-            vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
-        )?);
-        // Packed slab by slab straight into the staging memory (Image::upload_slices).
-        let normals = prep.normals.as_deref();
-        volume.upload_slices(ctx, STAGING_BYTES, |z, dst| texture::pack_into(&prep.field, normals, enc, z, dst))?;
-        resources.push(Resource::image("volume", &volume));
-        let volume_sampler = ctx.guard(sampler(ctx, vk::Filter::LINEAR)?);
-        // gradient_storage = "separate": the normals in a texture of their own, read only
-        // where a sample is lit (its binding joins the tables' below).
-        let gradient = ctx.guard(match (scene.gradient_separate(), prep.normals.as_deref()) {
-            (true, Some(normals)) => {
-                let g = Image::new(
-                    ctx,
-                    "gradient",
-                    vk::ImageType::TYPE_3D,
-                    volume_format(enc.precision, true),
-                    extent,
-                    vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
-                )?;
-                let g = ctx.guard(g);
-                let (dims, p, axes) = (prep.field.dims, enc.precision, enc.axes);
-                g.upload_slices(ctx, STAGING_BYTES, |z, dst| {
-                    texture::pack_gradient_into(normals, dims, p, axes, z, dst)
-                })?;
-                resources.push(Resource::image("gradient", &g));
-                Some(g.into_inner())
-            }
-            (true, None) => {
-                return Err(VkError::Setup("a separate gradient texture needs the prepared normals".into()))
-            }
-            _ => None,
+        // The volume texture (the thesis layout, gradient RGB + scalar A, or scalar only) and
+        // the separate gradient: another renderer's where they are what this scene needs of
+        // `prep` (src/render/volume_textures.rs), else uploaded now.
+        let textures = ctx.guard(match share.filter(|t| t.serve(scene, prep)) {
+            Some(t) => Arc::clone(t),
+            None => Arc::new(VolumeTextures::new(ctx, scene, prep)?),
         });
+        resources.push(Resource::image("volume", &textures.volume));
+        if let Some(g) = &textures.gradient {
+            resources.push(Resource::image("gradient", g));
+        }
+        let volume_sampler = ctx.guard(sampler(ctx, vk::Filter::LINEAR)?);
+        let gradient_sampler =
+            ctx.guard(if textures.gradient.is_some() { Some(sampler(ctx, vk::Filter::LINEAR)?) } else { None });
 
         // The classification's tables, and only those.
         let mut tables = ctx.guard(Vec::new());
@@ -453,11 +420,6 @@ impl Shared {
             let sampler = sampler_with(ctx, filter, wrap)?;
             tables.push(Table { binding: bindings::FIRST_EFFECT_TEXTURE + k as u32, image: img.into_inner(), sampler });
         }
-        if gradient.is_some() {
-            let sampler = sampler(ctx, vk::Filter::LINEAR)?;
-            let image = gradient.into_inner().expect("checked");
-            tables.push(Table { binding: bindings::GRADIENT, image, sampler });
-        }
         let skip = ctx.guard(match scene.accel.skipping {
             crate::scene::Skipping::Tf => Some(super::skip::build(ctx, shaders, scene, prep, &mut resources)?),
             crate::scene::Skipping::Off => None,
@@ -498,10 +460,11 @@ impl Shared {
                 .binding(bindings::VOLUME)
                 .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER),
         ];
-        for t in tables.iter() {
+        let sampled = tables.iter().map(|t| t.binding).chain(textures.gradient.as_ref().map(|_| bindings::GRADIENT));
+        for binding in sampled {
             bindings.push(
                 stage(vk::ShaderStageFlags::FRAGMENT)
-                    .binding(t.binding)
+                    .binding(binding)
                     .descriptor_type(vk::DescriptorType::COMBINED_IMAGE_SAMPLER),
             );
         }
@@ -539,7 +502,10 @@ impl Shared {
                 vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 2 },
                 vk::DescriptorPoolSize {
                     ty: vk::DescriptorType::COMBINED_IMAGE_SAMPLER,
-                    descriptor_count: 1 + tables.len() as u32 + skip.is_some() as u32,
+                    descriptor_count: 1
+                        + tables.len() as u32
+                        + textures.gradient.is_some() as u32
+                        + skip.is_some() as u32,
                 },
                 vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 1 },
             ];
@@ -559,8 +525,18 @@ impl Shared {
                     image_layout: vk::ImageLayout::SHADER_READ_ONLY_OPTIMAL,
                 }]
             };
-            let vol_info = image_info(*volume_sampler, volume.view);
-            let table_infos: Vec<_> = tables.iter().map(|t| image_info(t.sampler, t.image.view)).collect();
+            let vol_info = image_info(*volume_sampler, textures.volume.view);
+            let table_infos: Vec<_> = tables
+                .iter()
+                .map(|t| (t.binding, image_info(t.sampler, t.image.view)))
+                .chain(
+                    textures
+                        .gradient
+                        .as_ref()
+                        .zip(*gradient_sampler)
+                        .map(|(g, s)| (bindings::GRADIENT, image_info(s, g.view))),
+                )
+                .collect();
             let skip_info = skip.as_ref().map(|s| image_info(s.sampler, s.texture.view));
             let effect_info =
                 effect_ubo.as_ref().map(|b| [vk::DescriptorBufferInfo { buffer: b.raw, offset: 0, range: b.size }]);
@@ -570,8 +546,8 @@ impl Shared {
                 write(bindings::PARAMS, vk::DescriptorType::UNIFORM_BUFFER).buffer_info(&ubo_info),
                 write(bindings::VOLUME, vk::DescriptorType::COMBINED_IMAGE_SAMPLER).image_info(&vol_info),
             ];
-            for (t, info) in tables.iter().zip(&table_infos) {
-                writes.push(write(t.binding, vk::DescriptorType::COMBINED_IMAGE_SAMPLER).image_info(info));
+            for (binding, info) in &table_infos {
+                writes.push(write(*binding, vk::DescriptorType::COMBINED_IMAGE_SAMPLER).image_info(info));
             }
             if let Some(info) = &effect_info {
                 writes.push(write(bindings::EFFECT_PARAMS, vk::DescriptorType::UNIFORM_BUFFER).buffer_info(info));
@@ -608,8 +584,9 @@ impl Shared {
             set_layout: set_layout.into_inner(),
             set,
             descriptor_pool: descriptor_pool.into_inner(),
-            volume: volume.into_inner(),
+            textures: textures.into_inner(),
             volume_sampler: volume_sampler.into_inner(),
+            gradient_sampler: gradient_sampler.into_inner(),
             spec_tables: table_specs(scene).len(),
             tables: tables.into_inner(),
             ubo: ubo.into_inner(),
@@ -620,6 +597,12 @@ impl Shared {
             reference_step: prep.field.reference_step(),
             resources,
         })
+    }
+
+    /// The volume's textures, for another renderer of the same prepared volume to share
+    /// (`Renderer::new_sharing`).
+    pub fn volume_textures(&self) -> &Arc<VolumeTextures> {
+        &self.textures
     }
 
     /// Whether the step is the reference step, so that Eq 2.20 is the identity.
@@ -707,8 +690,10 @@ impl Destroy for Shared {
         self.descriptor_pool.destroy(ctx);
         self.set_layout.destroy(ctx);
         self.volume_sampler.destroy(ctx);
+        self.gradient_sampler.destroy(ctx);
         self.tables.destroy(ctx);
-        self.volume.destroy(ctx);
+        // The last renderer holding the volume's textures releases them.
+        self.textures.destroy(ctx);
         self.ubo.destroy(ctx);
         self.skip.destroy(ctx);
         self.sample_counts.destroy(ctx);

@@ -85,7 +85,12 @@ impl App {
         self.settle()?;
         let gpu = self.gpu.as_mut().ok_or(DemoError::NoGpu)?;
         if level > 0 && !gpu.reduced.iter().any(|r| r.level == level) {
-            let renderer = Renderer::new(&gpu.ctx, &gpu.shaders, &frame_scene, &gpu.prep)?;
+            // The full-quality renderer's volume textures serve the level too: one copy of
+            // the volume on the device, however many levels are built.
+            let renderer = match gpu.renderer.as_ref() {
+                Some(base) => Renderer::new_sharing(&gpu.ctx, &gpu.shaders, &frame_scene, &gpu.prep, base)?,
+                None => Renderer::new(&gpu.ctx, &gpu.shaders, &frame_scene, &gpu.prep)?,
+            };
             gpu.reduced.push(Reduced { level, renderer, warm: false });
         }
         let renderer = match level {
