@@ -218,13 +218,6 @@ pub fn pack(field: &Field, normals: Option<&[[f32; 3]]>, enc: Encoding) -> Vec<u
     out
 }
 
-/// One f32 a voxel (x fastest in the volume) as R32_SFLOAT texels in `axes` order: the
-/// leaping distance texture, stored in the volume texture's order so that a ray's look-ups
-/// walk its rows as its fetches do.
-pub fn pack_f32(values: &[f32], dims: [usize; 3], axes: Axes) -> Vec<u8> {
-    axes.order(dims).flat_map(|i| values[i].to_le_bytes()).collect()
-}
-
 /// The bits of the largest float16 at or below `v` (0 for `v` at or below 0 or NaN, the
 /// largest finite half above its range): a distance stored so is never longer than the one
 /// given. Exact for values that are halves already.
