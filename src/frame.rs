@@ -189,15 +189,17 @@ pub fn sample_count_stats(counts: &[u32], rays: Option<u64>) -> (f64, u32) {
 }
 
 /// What the rays' SIMD groups paid for, from `FrameResult::group_sample_counts` (each ray's
-/// group maximum) beside the rays' own counts: the mean group maximum over `rays` (as in
-/// `sample_count_stats`), and the lanes' use, the rays' own samples over their groups' (1
-/// when every lane took as many as the longest of its group). A loop on SIMD hardware runs
-/// until its longest lane ends, so time follows the group's count, not the ray's: a fall in
-/// mean samples per ray overstates a saving when rays diverge.
+/// group maximum) beside the rays' own counts: the mean group maximum over `rays` (the rays
+/// that entered the volume, e.g. the pass's occlusion count; by default those whose group took
+/// any sample, since a ray that took none still waited for its group), and the lanes' use,
+/// the rays' own samples over their groups' (1 when every lane took as many as the longest of
+/// its group). A loop on SIMD hardware runs until its longest lane ends, so time follows the
+/// group's count, not the ray's: a fall in mean samples per ray overstates a saving when rays
+/// diverge.
 pub fn group_sample_stats(counts: &[u32], groups: &[u32], rays: Option<u64>) -> (f64, f64) {
     let own: u64 = counts.iter().map(|&c| c as u64).sum();
     let paid: u64 = groups.iter().map(|&c| c as u64).sum();
-    let rays = rays.unwrap_or_else(|| counts.iter().filter(|&&c| c > 0).count() as u64);
+    let rays = rays.unwrap_or_else(|| groups.iter().filter(|&&c| c > 0).count() as u64);
     (if rays == 0 { 0.0 } else { paid as f64 / rays as f64 }, if paid == 0 { 1.0 } else { own as f64 / paid as f64 })
 }
 
@@ -239,7 +241,9 @@ mod tests {
     fn group_samples_are_what_the_longest_lane_took() {
         let (counts, groups) = ([3, 0, 5, 1], [5, 0, 5, 5]);
         assert_eq!(group_sample_stats(&counts, &groups, Some(3)), (5.0, 0.6));
-        assert_eq!(group_sample_stats(&counts, &groups, None), (5.0, 0.6), "the rays that took a sample, by default");
+        assert_eq!(group_sample_stats(&counts, &groups, None), (5.0, 0.6), "the rays whose group sampled, by default");
+        // A ray that took no sample waited for its group's 4: it counts, and halves the use.
+        assert_eq!(group_sample_stats(&[0, 4], &[4, 4], None), (4.0, 0.5));
         assert_eq!(group_sample_stats(&[0, 0], &[0, 0], None), (0.0, 1.0), "nothing taken, nothing wasted");
     }
 

@@ -119,6 +119,34 @@ fn outputs_are_refused_before_rendering_and_never_truncated() {
     refused(&o, "-o missing folder", &["does not exist"]);
 }
 
+/// A sample counter larger than the device's maxStorageBufferRange (two u32 a pixel) is
+/// refused before any frame, and nothing is written: on lavapipe (128 MiB) a 4097^2 viewport
+/// is past it. A device whose limit the largest viewport (8192^2) cannot pass renders it.
+#[test]
+fn a_sample_counter_past_the_storage_limit_is_refused() {
+    use voltex::vk::{Context, ContextOptions, Validation};
+    std::env::set_var("XDG_RUNTIME_DIR", std::env::var("XDG_RUNTIME_DIR").unwrap_or_else(|_| "/tmp".into()));
+    let ctx = Context::new(&ContextOptions { validation: Validation::Off, ..Default::default() }).unwrap();
+    let limit = ctx.limits.max_storage_buffer_range as u64;
+    drop(ctx);
+    let side = (((limit / 8) as f64).sqrt() as u64 + 1).min(8192);
+    let d = dir().join("counter");
+    std::fs::create_dir_all(&d).unwrap();
+    let (img, counts) = (d.join("img.png"), d.join("counts.png"));
+    let (w, h) = (format!("viewport.width={side}"), format!("viewport.height={side}"));
+    let args = ["render", "--validation", "off", "--frames", "1", "--set", &w, "--set", &h, "-o"];
+    let mut args: Vec<&str> = args.to_vec();
+    args.extend([img.to_str().unwrap(), "--samples-out", counts.to_str().unwrap()]);
+    let o = run(VOLTEX, &args, &d, None);
+    if 8 * side * side > limit {
+        let at = format!("count_samples at {side}x{side}");
+        refused(&o, "counter past the limit", &[&at, "maxStorageBufferRange", "smaller viewport"]);
+        assert!(!img.exists() && !counts.exists());
+    } else {
+        assert_eq!(o.code, Some(0), "{side}^2 within the device's limit {limit}:\n{}", o.stderr);
+    }
+}
+
 #[test]
 fn inputs_must_be_regular_files() {
     let d = dir().join("in");

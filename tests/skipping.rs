@@ -185,7 +185,10 @@ fn group_counts_are_the_longest_ray_of_each_simd_group() {
         for set in [vec!["accel.skipping=tf"], vec!["accel.skipping=tf", "classification=iso"], vec![]] {
             let s = scene(SPIKY, &set);
             let f = render_counts(ctx, sh, &s);
-            let (c, g) = (f.sample_counts.as_ref().unwrap(), f.group_sample_counts.as_ref().unwrap());
+            let c = f.sample_counts.as_ref().unwrap();
+            // A device without fragment subgroup arithmetic counts the rays alone.
+            assert_eq!(f.group_sample_counts.is_some(), ctx.has_fragment_subgroup_max, "{set:?}");
+            let Some(g) = f.group_sample_counts.as_ref() else { continue };
             assert_eq!(c.len(), g.len());
             let rays = f.passes[0].occlusion_samples;
             for (p, (&c, &g)) in c.iter().zip(g).enumerate() {
@@ -196,7 +199,7 @@ fn group_counts_are_the_longest_ray_of_each_simd_group() {
             let (mean, _) = voltex::frame::sample_count_stats(c, rays);
             eprintln!("{set:?}: samples per ray {mean:.2}, its group's {paid:.2} ({:.0}% used)", 100.0 * used);
             assert!(paid >= mean && used <= 1.0, "{set:?}: {paid} {used}");
-            if !set.is_empty() {
+            if !set.is_empty() && ctx.subgroup_size > 1 {
                 assert!(used < 0.95, "{set:?}: skipping's rays diverge, yet the groups ran only what they took");
             }
             if ctx.info.device_type == "CPU" && ctx.subgroup_size == 8 {
@@ -231,6 +234,33 @@ fn group_counts_are_the_longest_ray_of_each_simd_group() {
             }
         }
     });
+}
+
+/// On a device without subgroup arithmetic in fragment shaders the counter compiles without
+/// the group maximum (SAMPLE_GROUPS 0) and counts the rays alone, the same counts.
+#[test]
+fn without_fragment_subgroups_the_rays_are_counted_alone() {
+    let s = scene(SPIKY, &["accel.skipping=tf"]);
+    let with = with_gpu(|ctx, sh| render_counts(ctx, sh, &s));
+    let groups_define = |ctx: &voltex::vk::Context, sh: &voltex::vk::ShaderCompiler| {
+        let mut c = s.clone();
+        c.count_samples = true;
+        let r = Renderer::new(ctx, sh, &c, &Prepared::new(&c).unwrap()).unwrap();
+        let d = r.variants().last().unwrap().defines.get("SAMPLE_GROUPS").cloned();
+        r.destroy(ctx);
+        d
+    };
+    let without = with_gpu_lacking(
+        |ctx| ctx.has_fragment_subgroup_max = false,
+        |ctx, sh| {
+            assert_eq!(groups_define(ctx, sh).as_deref(), Some("0"), "the group maximum compiled in");
+            render_counts(ctx, sh, &s)
+        },
+    );
+    assert_eq!(with_gpu(groups_define).as_deref(), Some("1"));
+    assert!(with.group_sample_counts.is_some() && without.group_sample_counts.is_none());
+    assert_eq!(with.sample_counts, without.sample_counts);
+    assert_eq!(with.image.error(&without.image, VISIBLE).max_abs, 0.0);
 }
 
 /// The GPU's samples-per-ray image (Fig 3.11) agrees with the reference's model of the same

@@ -6,6 +6,9 @@
 #ifndef SAMPLE_COUNT
 #define SAMPLE_COUNT 0
 #endif
+#ifndef SAMPLE_GROUPS
+#define SAMPLE_GROUPS 0
+#endif
 
 #if SKIPPING
 // Chebyshev distance, in blocks, from each block to the nearest occupied one (glsl/skip.comp),
@@ -134,20 +137,30 @@ uint skip_extremum(uint i, SkipRay r, float d) {
 #endif
 
 #if SAMPLE_COUNT
+#if SAMPLE_GROUPS
 #extension GL_KHR_shader_subgroup_arithmetic : require
-// Pixel p's entry p holds its ray's samples; entry width * height + p the most samples any
-// ray of its subgroup took (subgroupMax over the lanes still running at the end of main, the
-// helper lanes included). On SIMD hardware a loop runs until its longest lane ends, so that
-// is what each lane of the group paid for (on llvmpipe, 8 lanes: a 4x2-pixel block).
+#endif
+// Pixel p's entry p holds its ray's samples. With SAMPLE_GROUPS (the device has subgroup
+// arithmetic in fragment shaders), entry width * height + p holds the most samples any ray
+// of its subgroup took: subgroupMax over the lanes still running at the end of main, helper
+// lanes included, lanes whose ray missed the box not. On SIMD hardware a loop runs until its
+// longest lane ends, so that is what each lane of the group paid for (on llvmpipe, 8 lanes: a
+// 4x2-pixel block). Where a device does not reconverge the group's lanes before the store,
+// the maximum covers the lanes that arrive together: never less than the ray's own count.
 layout(std430, set = 0, binding = B_SAMPLE_COUNTS) writeonly buffer SampleCounts { uint sample_counts[]; };
 uint samples_taken = 0u;
 #define COUNT_SAMPLE() samples_taken += 1u
 #define COUNT_SAMPLES(k) samples_taken += (k)
+#if SAMPLE_GROUPS
 #define STORE_SAMPLE_COUNT() { \
         uint p_ = uint(gl_FragCoord.y) * P.width + uint(gl_FragCoord.x); \
         uint group_ = subgroupMax(samples_taken); \
         sample_counts[p_] = samples_taken; \
         sample_counts[P.width * P.height + p_] = group_; }
+#else
+#define STORE_SAMPLE_COUNT() \
+    sample_counts[uint(gl_FragCoord.y) * P.width + uint(gl_FragCoord.x)] = samples_taken
+#endif
 #else
 #define COUNT_SAMPLE()
 #define COUNT_SAMPLES(k)

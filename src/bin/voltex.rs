@@ -564,7 +564,7 @@ fn render(a: &RenderArgs) -> Result<()> {
         if let Some(groups) = &last.group_sample_counts {
             let (paid, used) = voltex::frame::group_sample_stats(counts, groups, rays);
             out!(
-                "samples per ray its SIMD group ran ({}-lane subgroups, subgroupMax): mean {paid:.1}; \
+                "samples per ray its SIMD group ran (subgroupMax, subgroupSize {}): mean {paid:.1}; \
                  the rays' own samples are {:.0}% of it",
                 ctx.subgroup_size,
                 100.0 * used

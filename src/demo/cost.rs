@@ -17,8 +17,10 @@ pub struct Sample {
     /// Mean samples a ray evaluated (IOS with `count_samples`, thesis Fig 3.11), over the rays
     /// that took any.
     pub samples_per_ray: Option<f64>,
-    /// The same rays' mean of their SIMD group's longest count: what the groups ran.
+    /// The mean of the rays' SIMD group's longest count (what the groups ran), and the share
+    /// of it the rays took (`frame::group_sample_stats`).
     pub group_samples_per_ray: Option<f64>,
+    pub simd_use: Option<f64>,
 }
 
 impl Sample {
@@ -30,14 +32,14 @@ impl Sample {
         let f: Vec<u64> = passes.iter().filter_map(|p| p.fragment_invocations).collect();
         let counts = sample_counts.filter(|c| !c.is_empty());
         let samples_per_ray = counts.map(|c| crate::frame::sample_count_stats(c, None).0);
-        let group_samples_per_ray =
-            counts.zip(group_counts).map(|(c, g)| crate::frame::group_sample_stats(c, g, None).0);
+        let groups = counts.zip(group_counts).map(|(c, g)| crate::frame::group_sample_stats(c, g, None));
         Self {
             gpu_ms: passes.iter().map(|p| p.gpu_ms).sum(),
             kinds,
             fragments: (!f.is_empty()).then(|| f.iter().sum()),
             samples_per_ray,
-            group_samples_per_ray,
+            group_samples_per_ray: groups.map(|g| g.0),
+            simd_use: groups.map(|g| g.1),
         }
     }
 }
@@ -133,6 +135,7 @@ mod tests {
         assert_eq!(s.fragments, Some(15));
         assert_eq!(s.samples_per_ray, Some(6.0), "rays that missed the volume are left out");
         assert_eq!(s.group_samples_per_ray, Some(8.0), "the longest of the group, for each of its rays");
+        assert_eq!(s.simd_use, Some(0.75), "12 of the 16 samples the groups ran");
         let n = Sample::new(&[pass("raycast", 1.0, None)], None, None);
         assert_eq!((n.fragments, n.samples_per_ray, n.group_samples_per_ray), (None, None, None));
     }

@@ -394,7 +394,10 @@ fn cost(ui: &mut Ui, h: &History) {
         plot(ui, &[(f, Color32::LIGHT_GREEN)], "");
     }
     if let Some(spr) = last.samples_per_ray {
-        let group = last.group_samples_per_ray.map(|g| format!(", their SIMD groups ran {g:.1}")).unwrap_or_default();
+        let group = match (last.group_samples_per_ray, last.simd_use) {
+            (Some(g), Some(u)) => format!(", their SIMD groups ran {g:.1} ({:.0}% used)", 100.0 * u),
+            _ => String::new(),
+        };
         ui.label(format!("samples per ray {spr:.1} (rays that hit the volume){group}"));
         let lines =
             [(h.series(|s| s.samples_per_ray), Color32::GOLD), (h.series(|s| s.group_samples_per_ray), Color32::KHAKI)];

@@ -30,7 +30,8 @@ pub fn variants(scene: &Scene) -> (Variant, Variant) {
     );
     let fs = classification_defines(fs, scene)
         .define("SKIPPING", (scene.accel.skipping == crate::scene::Skipping::Tf) as u32)
-        .define("SAMPLE_COUNT", scene.count_samples as u32);
+        .define("SAMPLE_COUNT", scene.count_samples as u32)
+        .define("SAMPLE_GROUPS", scene.count_samples as u32);
     (vs, fs)
 }
 
@@ -101,6 +102,11 @@ impl IosRenderer {
         let shared = ctx.guard(Shared::new(ctx, shaders, scene, prep, share)?);
         let mut resources = shared.resources.clone();
         let mut variants = variants(scene);
+        // The SIMD groups' counts where the device has fragment subgroup arithmetic (what the
+        // plan assumes); the rays' own counts alone where it does not.
+        if !shared.sample_groups() {
+            variants.1 = variants.1.define("SAMPLE_GROUPS", 0);
+        }
         if fetch_ceiling {
             variants.1 = variants.1.define("FETCH_CEILING", 1);
         }

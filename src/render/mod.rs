@@ -83,7 +83,9 @@ pub struct FrameResult {
     pub sample_counts: Option<Vec<u32>>,
     /// Beside each ray's count, the largest count in its SIMD group (`subgroupMax` over the
     /// device's subgroup): what the group's lanes paid for, since a loop runs until its
-    /// longest lane ends. 0 where the ray missed the volume.
+    /// longest lane ends. 0 where the ray missed the volume; a ray that entered and took no
+    /// sample holds its group's count. None where the device lacks fragment subgroup
+    /// arithmetic (glsl/lib/skip.glsl SAMPLE_GROUPS).
     pub group_sample_counts: Option<Vec<u32>>,
 }
 
@@ -141,11 +143,13 @@ impl Renderer {
         base: &Renderer,
     ) -> Result<Self, VkError> {
         let textures = base.shared().volume_textures();
-        let mut scene = scene.clone();
-        if scene.volume_layout == crate::scene::VolumeLayout::Auto {
-            scene.volume_layout = textures.layout();
-        }
-        Self::build(ctx, shaders, &scene, prep, Some(textures))
+        let pinned = Scene { volume_layout: textures.layout(), ..scene.clone() };
+        let scene = if scene.volume_layout == crate::scene::VolumeLayout::Auto && textures.serve(&pinned, prep) {
+            &pinned
+        } else {
+            scene
+        };
+        Self::build(ctx, shaders, scene, prep, Some(textures))
     }
 
     fn build(

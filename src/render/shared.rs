@@ -299,6 +299,9 @@ pub struct Shared {
     pub skip: Option<super::skip::SkipMap>,
     /// Samples per ray (binding 7), host-visible, cleared every frame.
     pub sample_counts: Option<Buffer>,
+    /// Whether the counter also records the SIMD groups' counts (the buffer's second half):
+    /// where the device has subgroup arithmetic in fragment shaders.
+    sample_groups: bool,
     /// What was created, in order.
     pub resources: Vec<Resource>,
 }
@@ -431,17 +434,21 @@ impl Shared {
                     ctx.info.name
                 )));
             }
-            if !ctx.has_fragment_subgroup_max {
+            let bytes = sample_count_bytes(scene);
+            if bytes > ctx.limits.max_storage_buffer_range as u64 {
                 return Err(VkError::Setup(format!(
-                    "{} lacks subgroup arithmetic in fragment shaders, which count_samples needs \
-                     (it counts what each ray's SIMD group paid for with subgroupMax)",
-                    ctx.info.name
+                    "count_samples at {}x{} needs a {bytes}-byte storage buffer, more than {}'s \
+                     maxStorageBufferRange ({}): count at a smaller viewport",
+                    scene.width(),
+                    scene.height(),
+                    ctx.info.name,
+                    ctx.limits.max_storage_buffer_range
                 )));
             }
             let b = Buffer::new(
                 ctx,
                 "sample counts",
-                sample_count_bytes(scene),
+                bytes,
                 vk::BufferUsageFlags::STORAGE_BUFFER | vk::BufferUsageFlags::TRANSFER_DST,
                 MemoryLocation::GpuToCpu,
             )?;
@@ -574,6 +581,7 @@ impl Shared {
         Ok(Self {
             vol_dims: [nx as f32, ny as f32, nz as f32, 0.0],
             skip: skip.into_inner(),
+            sample_groups: sample_counts.is_some() && ctx.has_fragment_subgroup_max,
             sample_counts: sample_counts.into_inner(),
             leap: [
                 scene.leap_margin(&prep.field) as f32,
@@ -597,6 +605,12 @@ impl Shared {
             reference_step: prep.field.reference_step(),
             resources,
         })
+    }
+
+    /// Whether the sample counter records the SIMD groups' counts too (glsl/lib/skip.glsl
+    /// SAMPLE_GROUPS).
+    pub fn sample_groups(&self) -> bool {
+        self.sample_groups
     }
 
     /// The volume's textures, for another renderer of the same prepared volume to share

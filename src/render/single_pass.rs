@@ -130,7 +130,7 @@ impl SinglePass {
                 let mut all: Vec<u32> =
                     b.mapped().chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
                 let groups = all.split_off(all.len() / 2);
-                (Some(all), Some(groups))
+                (Some(all), self.shared.sample_groups().then_some(groups))
             }
             None => (None, None),
         };

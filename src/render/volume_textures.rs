@@ -21,13 +21,14 @@ pub struct VolumeTextures {
     source: Source,
 }
 
-/// What the textures were built from: the encoding, and the prepared field's and normals'
-/// storage (their address and length), so that a renderer given another `Prepared` (another
-/// dataset, or one derived again with other gradients) never takes them.
+/// What the textures were built from: the encoding, the `Prepared` (its process-unique id)
+/// and its field's and normals' storage (address and length), so that a renderer given another
+/// preparation (another dataset, or one derived again with other gradients) never takes them.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 struct Source {
     enc: Encoding,
     dims: [usize; 3],
+    prepared: u64,
     field: (usize, usize),
     normals: Option<(usize, usize)>,
     gradient: bool,
@@ -39,6 +40,7 @@ impl Source {
         Self {
             enc: scene.encoding(),
             dims: prep.field.dims,
+            prepared: prep.id(),
             field: addr(prep.field.values.as_ptr().cast(), prep.field.values.len()),
             normals: prep.normals.as_ref().map(|n| addr(n.as_ptr().cast(), n.len())),
             gradient: scene.gradient_separate(),
@@ -102,8 +104,9 @@ impl VolumeTextures {
         }
     }
 
-    /// Whether these are the textures `scene` needs of `prep`: built from the same field and
-    /// normals (the same storage) with the same encoding and gradient texture.
+    /// Whether these are the textures `scene` needs of `prep`: built from the same preparation,
+    /// field and normals with the same encoding and gradient texture. (A field or normals
+    /// changed in place after the build are stale for every renderer built from them.)
     pub fn serve(&self, scene: &Scene, prep: &Prepared) -> bool {
         self.source == Source::of(scene, prep)
     }

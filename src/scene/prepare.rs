@@ -47,6 +47,8 @@ pub struct Prepared {
     /// The textures each of the scene's effects owns, built on the CPU (cached), in scene
     /// order: what the builders upload and the reference's twins sample.
     pub effect_textures: Vec<Vec<std::sync::Arc<effects::TextureData>>>,
+    /// This preparation's number, never given twice in a process (`id`).
+    id: u64,
 }
 
 impl Prepared {
@@ -141,9 +143,19 @@ impl Prepared {
             leap_distance,
             leap_lut,
             effect_textures,
+            id: NEXT_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
         })
     }
+
+    /// A number no other `Prepared` of this process has (`rederive` gives a new one; `with_tf`
+    /// keeps it, the field and normals being kept): what the GPU textures built from this
+    /// field are matched on (src/render/volume_textures.rs), where an address could be reused.
+    pub fn id(&self) -> u64 {
+        self.id
+    }
 }
+
+static NEXT_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
 
 /// The TF the renderers sample from the scene's TF `base`: its opacity scale, then the
 /// effects' changes (lumpy fire's post-DMF opacity, Eq 4.14); refused where leaping would

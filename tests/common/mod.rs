@@ -10,10 +10,17 @@ use voltex::vk::{Context, ContextOptions, DeviceChoice, ShaderCompiler, Sources,
 /// everything and fail on any validation error, including those reported at teardown.
 /// Without a loader or a device this panics with what to install: it never passes silently.
 pub fn with_gpu<T>(f: impl FnOnce(&Context, &ShaderCompiler) -> T) -> T {
+    with_gpu_lacking(|_| {}, f)
+}
+
+/// `with_gpu` on a context whose recorded capabilities `lack` turns off first (the device is
+/// not changed): what the renderer does on a device without them.
+pub fn with_gpu_lacking<T>(lack: impl FnOnce(&mut Context), f: impl FnOnce(&Context, &ShaderCompiler) -> T) -> T {
     std::env::set_var("XDG_RUNTIME_DIR", std::env::var("XDG_RUNTIME_DIR").unwrap_or_else(|_| "/tmp".into()));
     let device = std::env::var("VOLTEX_DEVICE").ok().map(|d| DeviceChoice::parse(&d)).unwrap_or_default();
-    let ctx = Context::new(&ContextOptions { validation: Validation::Required, device, presentation: None })
+    let mut ctx = Context::new(&ContextOptions { validation: Validation::Required, device, presentation: None })
         .unwrap_or_else(|e| panic!("GPU tests need Vulkan with validation: {e}"));
+    lack(&mut ctx);
     let counter = ctx.message_counter();
     let shaders = voltex::render::shader_compiler(Sources::Embedded).expect("shaderc");
     let out = f(&ctx, &shaders);

@@ -36,7 +36,8 @@ struct Row {
     fragments: u64,
     mean_samples: f64,
     max_samples: u32,
-    group_samples: f64,
+    /// None where the device lacks fragment subgroup arithmetic.
+    group_samples: Option<f64>,
     image: voltex::frame::RgbaImage,
 }
 
@@ -63,11 +64,10 @@ fn measure(ctx: &Context, sh: &ShaderCompiler, scene: &Scene, prep: &Prepared) -
     let f = frames.pop().unwrap();
     let (mean_samples, max_samples) =
         sample_count_stats(f.sample_counts.as_ref().unwrap(), f.passes[0].occlusion_samples);
-    let (group_samples, _) = group_sample_stats(
-        f.sample_counts.as_ref().unwrap(),
-        f.group_sample_counts.as_ref().unwrap(),
-        f.passes[0].occlusion_samples,
-    );
+    let group_samples = f
+        .group_sample_counts
+        .as_ref()
+        .map(|g| group_sample_stats(f.sample_counts.as_ref().unwrap(), g, f.passes[0].occlusion_samples).0);
     Row {
         median: ms[FRAMES / 2],
         min: ms[0],
@@ -94,7 +94,7 @@ fn table(ctx: &Context, sh: &ShaderCompiler, rows: &[(&str, Scene)]) -> Vec<Row>
         let base = out.first().map(|b| b.median).unwrap_or(r.median);
         let diff = out.first().map(|b| format!("max diff {:.1e}", r.image.error(&b.image, 2.0 / 255.0).max_abs));
         println!(
-            "| {name} | {:.1} ({:.1}-{:.1}) | {:.2}x | {} | {:.1} | {} | {:.1} | {} |",
+            "| {name} | {:.1} ({:.1}-{:.1}) | {:.2}x | {} | {:.1} | {} | {} | {} |",
             r.median,
             r.min,
             r.max,
@@ -102,7 +102,7 @@ fn table(ctx: &Context, sh: &ShaderCompiler, rows: &[(&str, Scene)]) -> Vec<Row>
             r.fragments,
             r.mean_samples,
             r.max_samples,
-            r.group_samples,
+            r.group_samples.map_or("-".into(), |g| format!("{g:.1}")),
             diff.unwrap_or_else(|| "-".into())
         );
         out.push(r);

@@ -432,7 +432,7 @@ def voltex_samples(a, name, sets=()):
         cmd += ["--set", s]
     r = subprocess.run(cmd, capture_output=True, text=True)
     m = re.search(r"samples per ray: mean ([\d.]+) over the (\d+) rays that entered the volume, max (\d+)", r.stdout + r.stderr)
-    g = re.search(r"samples per ray its SIMD group ran \((\d+)-lane subgroups, subgroupMax\): mean ([\d.]+)", r.stdout + r.stderr)
+    g = re.search(r"samples per ray its SIMD group ran \(subgroupMax, subgroupSize (\d+)\): mean ([\d.]+)", r.stdout + r.stderr)
     if r.returncode != 0 or not m or not g:
         raise Fail(f"voltex --samples-out failed on {scene} (exit {r.returncode}):\n{(r.stdout + r.stderr).strip()}")
     return {"mean": float(m.group(1)), "rays": int(m.group(2)), "max": int(m.group(3)),
