@@ -64,13 +64,9 @@ pub struct IosRenderer {
 }
 
 impl IosRenderer {
-    pub fn new(ctx: &Context, shaders: &ShaderCompiler, scene: &Scene, prep: &Prepared) -> Result<Self, VkError> {
-        Self::build(ctx, shaders, scene, prep, None, false)
-    }
-
-    /// `new`, with the volume's textures of another renderer of `prep` where they serve
-    /// (src/render/volume_textures.rs).
-    pub fn new_sharing(
+    /// The builder, with the volume's textures of another renderer of `prep` where they serve
+    /// (`share`; src/render/volume_textures.rs).
+    pub fn new(
         ctx: &Context,
         shaders: &ShaderCompiler,
         scene: &Scene,

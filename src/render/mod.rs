@@ -160,11 +160,9 @@ impl Renderer {
         share: Option<&std::sync::Arc<volume_textures::VolumeTextures>>,
     ) -> Result<Self, VkError> {
         match scene.technique {
-            Technique::Ios => Ok(Renderer::Ios(ios::IosRenderer::new_sharing(ctx, shaders, scene, prep, share)?)),
-            Technique::Oop => Ok(Renderer::Oop(oop::OopRenderer::new_sharing(ctx, shaders, scene, prep, share)?)),
-            Technique::Iom => {
-                Ok(Renderer::Iom(Box::new(iom::IomRenderer::new_sharing(ctx, shaders, scene, prep, share)?)))
-            }
+            Technique::Ios => Ok(Renderer::Ios(ios::IosRenderer::new(ctx, shaders, scene, prep, share)?)),
+            Technique::Oop => Ok(Renderer::Oop(oop::OopRenderer::new(ctx, shaders, scene, prep, share)?)),
+            Technique::Iom => Ok(Renderer::Iom(Box::new(iom::IomRenderer::new(ctx, shaders, scene, prep, share)?))),
         }
     }
 
