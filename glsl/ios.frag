@@ -18,7 +18,8 @@
 // SKIPPING jumps over empty blocks to a later index on the same grid (lib/skip.glsl), so
 // the samples that are taken are exactly those taken without it; SAMPLE_COUNT records how
 // many each ray evaluated (Fig 3.11; with LEAPING, iso counts the volume fetches: a
-// landing passed on the distance texture alone is not a sample). A ray crosses all the
+// landing passed on the distance texture alone is not a sample; SAMPLE_LOOKUPS counts those
+// look-ups, and the skip map's, apart: lib/count.glsl). A ray crosses all the
 // empty boxes ahead of it, and first-hit iso with LEAPING all its leaps, in an inner loop
 // of look-ups before its next sample: on llvmpipe the lanes of a SIMD group then sample
 // together, where one box or leap a loop trip held every lane's sampling back

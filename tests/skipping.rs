@@ -273,26 +273,34 @@ fn sample_counts_agree_with_the_reference() {
             s.count_samples = true;
             let p = Prepared::new(&s).unwrap();
             let f = gpu_render(ctx, sh, &s, &p);
-            let gpu = f.sample_counts.unwrap();
             let r = voltex::reference::render(&s, &p);
-            let off: Vec<i64> = gpu.iter().zip(&r.samples).map(|(&g, &c)| g as i64 - c as i64).collect();
-            let exact = off.iter().filter(|d| **d == 0).count() as f64 / off.len() as f64;
-            let far = off.iter().filter(|d| d.abs() > 1).count();
-            eprintln!("{set:?}: {:.2}% of rays exact", 100.0 * exact);
-            assert!(
-                exact > 0.98 && far <= off.len() / 200,
-                "{set:?}: {:.2}% exact, {far} off by more than 1",
-                100.0 * exact
-            );
+            assert_counts_agree(&format!("{set:?} samples"), &f.sample_counts.unwrap(), &r.samples);
+            assert!(f.lookup_counts.is_none(), "{set:?}: look-ups counted where nothing is looked up");
         }
     });
+}
+
+/// The GPU's per-ray counts against the reference's: at least 98% of the rays exact, and at
+/// most one in 200 off by more than one (a sample or skip on a float boundary may land one
+/// index apart).
+fn assert_counts_agree(what: &str, gpu: &[u32], reference: &[u32]) {
+    assert_eq!(gpu.len(), reference.len(), "{what}");
+    let off: Vec<i64> = gpu.iter().zip(reference).map(|(&g, &c)| g as i64 - c as i64).collect();
+    let exact = off.iter().filter(|d| **d == 0).count() as f64 / off.len() as f64;
+    let far = off.iter().filter(|d| d.abs() > 1).count();
+    let total: u64 = gpu.iter().map(|&n| n as u64).sum();
+    eprintln!("{what}: {:.2}% of rays exact, {total} in all", 100.0 * exact);
+    assert!(total > 0, "{what}: none counted");
+    assert!(exact > 0.98 && far <= off.len() / 200, "{what}: {:.2}% exact, {far} off by more than 1", 100.0 * exact);
 }
 
 /// With skipping (and first-hit iso with leaping): the GPU's counts agree with the
 /// reference's model of the samples a skipping ray caster takes, box to box (`SkipBoxes` on
 /// the GPU's own map). The images cannot show a skip or leap that lands a sample late inside
 /// the margins of the boxes and distances (that sample is transparent, or holds no hit), so
-/// the counts are what pin the landing.
+/// the counts are what pin the landing. So do the look-ups of the skip map and the leap
+/// distance, which the samples leave out: each ray's count agrees with the reference's walk
+/// through the same boxes and distances, and its SIMD group's is never below its own.
 #[test]
 fn skipping_sample_counts_agree_with_the_reference() {
     with_gpu(|ctx, sh| {
@@ -318,7 +326,6 @@ fn skipping_sample_counts_agree_with_the_reference() {
             s.count_samples = true;
             let p = Prepared::new(&s).unwrap();
             let f = gpu_render(ctx, sh, &s, &p);
-            let gpu = f.sample_counts.unwrap();
             let r = match s.accel.skipping {
                 voltex::scene::Skipping::Tf => {
                     let rd = Renderer::new(ctx, sh, &s, &p).unwrap();
@@ -330,17 +337,13 @@ fn skipping_sample_counts_agree_with_the_reference() {
                 }
                 _ => voltex::reference::render(&s, &p),
             };
-            let off: Vec<i64> = gpu.iter().zip(&r.samples).map(|(&g, &c)| g as i64 - c as i64).collect();
-            let exact = off.iter().filter(|d| **d == 0).count() as f64 / off.len() as f64;
-            let far = off.iter().filter(|d| d.abs() > 1).count();
-            let taken: u64 = gpu.iter().map(|&n| n as u64).sum();
-            eprintln!("{set:?}: {:.2}% of rays exact, {taken} samples", 100.0 * exact);
-            assert!(taken > 0, "{set:?}: no samples taken");
-            assert!(
-                exact > 0.98 && far <= off.len() / 200,
-                "{set:?}: {:.2}% exact, {far} off by more than 1",
-                100.0 * exact
-            );
+            assert_counts_agree(&format!("{set:?} samples"), f.sample_counts.as_ref().unwrap(), &r.samples);
+            let looks = f.lookup_counts.as_ref().expect("look-ups are counted where the scene skips or leaps");
+            assert_counts_agree(&format!("{set:?} look-ups"), looks, &r.lookups);
+            assert_eq!(f.group_lookup_counts.is_some(), ctx.has_fragment_subgroup_max, "{set:?}");
+            if let Some(g) = &f.group_lookup_counts {
+                assert!(g.iter().zip(looks).all(|(g, l)| g >= l), "{set:?}: a group made fewer look-ups than its ray");
+            }
         }
     });
 }

@@ -4,6 +4,7 @@
 // within the free distance is turned off by depth). Needs lib/params.glsl.
 #ifndef LEAP_GLSL
 #define LEAP_GLSL
+#include "lib/count.glsl"
 #if LEAPING
 layout(set = 0, binding = B_LEAP_DISTANCE) uniform sampler3D leap_tex;  // world distance to the iso-surface's voxels
 #endif
@@ -77,6 +78,7 @@ float leap_distance(uint i, LeapRay r) {
 // where more than a voxel is free. The distance is to the iso-surface, or to a
 // hypertexture's soft region (Sect. 4.3.6: leap up to r_o, never into it).
 uint leap_at(uint i, LeapRay r) {
+    COUNT_LOOKUP();
 #if LEAP_LUT
     // The same rule precomputed per distance bin, looked up at the bin below.
     float d_ = leap_distance(i, r);

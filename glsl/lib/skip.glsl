@@ -1,13 +1,9 @@
-// TF-driven empty-space skipping in the ray caster, and the samples-per-ray counter
-// (thesis Fig 3.11). Needs lib/params.glsl.
+// TF-driven empty-space skipping in the ray caster (beyond the thesis, whose Sect. 3.4.6
+// leaps through an octree; here the TF's occupied blocks, as a distance map). Needs
+// lib/params.glsl; each look-up of the map is counted by lib/count.glsl.
+#include "lib/count.glsl"
 #ifndef SKIPPING
 #define SKIPPING 0
-#endif
-#ifndef SAMPLE_COUNT
-#define SAMPLE_COUNT 0
-#endif
-#ifndef SAMPLE_GROUPS
-#define SAMPLE_GROUPS 0
 #endif
 
 #if SKIPPING
@@ -87,6 +83,7 @@ uint box_exit(uint k, SkipRay r, ivec3 b, float radius) {
 // sides of a branch are executed, so the sub-block costs a few selects a look-up and no second
 // exit (where-the-time-goes.md, section 17).
 uint skip_to(uint i, SkipRay r) {
+    COUNT_LOOKUP();
     vec3 u = skip_pos(i, r);
     ivec3 b = skip_block(u);
     uint e = skip_entry(b);
@@ -124,6 +121,7 @@ uint skip_empty(uint i, uint n, uint back, SkipRay r) {
 // the block can change d (Eq 2.21), so the ray continues at the first sample that may leave
 // the block: the samples that can change d are exactly those taken without skipping.
 uint skip_extremum(uint i, SkipRay r, float d) {
+    COUNT_LOOKUP();
     ivec3 b = skip_block(skip_pos(i, r));
     float e = uintBitsToFloat(skip_entry(b));
 #if MIP_MIN
@@ -134,35 +132,4 @@ uint skip_extremum(uint i, SkipRay r, float d) {
     return box_exit(i, r, b, 0.0);
 }
 #endif
-#endif
-
-#if SAMPLE_COUNT
-#if SAMPLE_GROUPS
-#extension GL_KHR_shader_subgroup_arithmetic : require
-#endif
-// Pixel p's entry p holds its ray's samples. With SAMPLE_GROUPS (the device has subgroup
-// arithmetic in fragment shaders), entry width * height + p holds the most samples any ray
-// of its subgroup took: subgroupMax over the lanes still running at the end of main, helper
-// lanes included, lanes whose ray missed the box not. On SIMD hardware a loop runs until its
-// longest lane ends, so that is what each lane of the group paid for (on llvmpipe, 8 lanes: a
-// 4x2-pixel block). Where a device does not reconverge the group's lanes before the store,
-// the maximum covers the lanes that arrive together: never less than the ray's own count.
-layout(std430, set = 0, binding = B_SAMPLE_COUNTS) writeonly buffer SampleCounts { uint sample_counts[]; };
-uint samples_taken = 0u;
-#define COUNT_SAMPLE() samples_taken += 1u
-#define COUNT_SAMPLES(k) samples_taken += (k)
-#if SAMPLE_GROUPS
-#define STORE_SAMPLE_COUNT() { \
-        uint p_ = uint(gl_FragCoord.y) * P.width + uint(gl_FragCoord.x); \
-        uint group_ = subgroupMax(samples_taken); \
-        sample_counts[p_] = samples_taken; \
-        sample_counts[P.width * P.height + p_] = group_; }
-#else
-#define STORE_SAMPLE_COUNT() \
-    sample_counts[uint(gl_FragCoord.y) * P.width + uint(gl_FragCoord.x)] = samples_taken
-#endif
-#else
-#define COUNT_SAMPLE()
-#define COUNT_SAMPLES(k)
-#define STORE_SAMPLE_COUNT()
 #endif

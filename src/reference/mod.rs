@@ -31,6 +31,9 @@ pub struct Image {
     pub height: u32,
     pub rgba: Vec<[f64; 4]>,
     pub samples: Vec<u32>,
+    /// Each ray's look-ups of the skip map and the leap distance, as the GPU's counter counts
+    /// them (glsl/lib/count.glsl SAMPLE_LOOKUPS): 0 without skipping or leaping.
+    pub lookups: Vec<u32>,
 }
 
 /// What a ray needs, resolved once per frame.
@@ -283,9 +286,10 @@ impl Setup<'_> {
 
     /// The samples known free from ray position p: the leaping rule of glsl/lib/leap.glsl on
     /// the same distance values, read at the nearest voxel (0 where none is, and without
-    /// leaping).
-    fn leap_samples(&self, p: DVec3) -> usize {
+    /// leaping). A leap's look-up is counted in `looks` (lib/leap.glsl leap_at).
+    fn leap_samples(&self, p: DVec3, looks: &mut u32) -> usize {
         let Some((dist, margin, voxel, threshold)) = self.leap else { return 0 };
+        *looks += 1;
         let free = filter::reconstruct(Kernel::Nearest, self.field.dims, self.tc(p), |k| dist[k] as f64) - margin;
         let k = crate::scene::Scene::leap_ceil(free / self.step);
         let leap = k >= 1.0 && (!threshold || free > voxel);
@@ -368,8 +372,9 @@ impl Setup<'_> {
     /// skip model); tc0 and dtc are the ray's first sample and step in texture coordinates. As
     /// in the shader, the ray is taken to the map's block units (`skip_ray`) and leaves the box
     /// (or, in an occupied block, the empty sub-block) through the face it runs toward.
-    fn skip_to(&self, i: usize, tc0: DVec3, dtc: DVec3) -> usize {
+    fn skip_to(&self, i: usize, tc0: DVec3, dtc: DVec3, looks: &mut u32) -> usize {
         let Some(b) = self.skip else { return i };
+        *looks += 1;
         let (b0, db, u, blk, e) = self.skip_block(b, i, tc0, dtc);
         let d = e & crate::volume::blocks::DISTANCE_BITS;
         if d > 0 {
@@ -388,8 +393,9 @@ impl Setup<'_> {
     /// Twin of lib/skip.glsl skip_extremum (MIP, MinIP): where the map's entry for sample i's
     /// block (its maximum + margin, or minimum - margin, as float bits) cannot beat the running
     /// extremum m, the first sample that may leave the block; else i (also without a model).
-    fn skip_extremum(&self, i: usize, tc0: DVec3, dtc: DVec3, m: f64, min: bool) -> usize {
+    fn skip_extremum(&self, i: usize, tc0: DVec3, dtc: DVec3, m: f64, min: bool, looks: &mut u32) -> usize {
         let Some(b) = self.skip else { return i };
+        *looks += 1;
         let (b0, db, _, blk, bits) = self.skip_block(b, i, tc0, dtc);
         // The GPU compares in float32: the running extremum as it holds it.
         let (e, m) = (f32::from_bits(bits), m as f32);
@@ -401,9 +407,9 @@ impl Setup<'_> {
 
     /// Twin of lib/skip.glsl skip_empty: skip_to followed from box to box, up to n; back = 1
     /// for slabs (slab i joins samples i - 1 and i, the box the one around its front).
-    fn skip_empty(&self, mut i: usize, n: usize, back: usize, tc0: DVec3, dtc: DVec3) -> usize {
+    fn skip_empty(&self, mut i: usize, n: usize, back: usize, tc0: DVec3, dtc: DVec3, looks: &mut u32) -> usize {
         while i < n {
-            let j = self.skip_to(i - back, tc0, dtc);
+            let j = self.skip_to(i - back, tc0, dtc, looks);
             if j <= i {
                 break;
             }
@@ -415,34 +421,37 @@ impl Setup<'_> {
     /// The next slab the ray caster evaluates from slab k on (slab k joins samples k and
     /// k + 1, the GPU's slab k + 1), counting its back sample: twin of glsl/ios.frag's
     /// skipping slab loop, which passes the slabs in empty boxes and, after a skip, fetches
-    /// the front sample again in a trip of its own (counted too). None when the ray ends.
+    /// the front sample again in a trip of its own (counted too), and the trip after it
+    /// looks the slab up once more (skip_empty from it stays). None when the ray ends.
     fn next_slab(
         &self,
         slabs: &[(DVec3, DVec3)],
         k: &mut usize,
         tc0: DVec3,
         dtc: DVec3,
-        taken: &mut u32,
+        (taken, looks): (&mut u32, &mut u32),
     ) -> Option<(DVec3, DVec3)> {
-        let i = self.skip_empty(*k + 1, slabs.len() + 1, 1, tc0, dtc);
+        let i = self.skip_empty(*k + 1, slabs.len() + 1, 1, tc0, dtc, looks);
         if i > slabs.len() {
             return None;
         }
         if i != *k + 1 {
             *taken += 1;
+            *looks += 1;
         }
         *k = i;
         *taken += 1;
         Some(slabs[i - 1])
     }
 
-    fn ray(&self, px: u32, py: u32) -> ([f64; 4], u32) {
+    /// A ray's colour, its samples and its look-ups (as `Image`).
+    fn ray(&self, px: u32, py: u32) -> ([f64; 4], u32, u32) {
         let s = self.scene;
         let (o, d) = self.frame.ray(px, py, s.width(), s.height());
         let (t0, t1) = intersect_box(o, d, self.bmin, self.bmax);
         let (t0, t1) = (t0.max(0.0), t1.min(self.frame.ray_end()));
         if t0 >= t1 {
-            return ([0.0; 4], 0);
+            return ([0.0; 4], 0, 0);
         }
         // Where each technique samples, front to back: IOS at entry + i * step along the
         // ray (from an integer count); OOP where the ray meets its view-aligned slices.
@@ -478,6 +487,7 @@ impl Setup<'_> {
         let lit = s.lighting;
         let mut acc = [0.0f64; 4];
         let mut taken = 0u32;
+        let mut looks = 0u32;
         // Front-to-back over (Eq 2.19) of an associated colour; true when ERT stops the ray.
         let mut composite = |c: [f64; 4]| {
             let w = 1.0 - acc[3];
@@ -500,7 +510,7 @@ impl Setup<'_> {
                 let mut i = 0usize;
                 while i < points.len() {
                     if let Some(m) = d {
-                        let j = self.skip_extremum(i, tc0, dtc, m, min);
+                        let j = self.skip_extremum(i, tc0, dtc, m, min, &mut looks);
                         if j != i {
                             i = j;
                             continue;
@@ -513,13 +523,13 @@ impl Setup<'_> {
                 }
                 if let Some(d) = d {
                     let c = self.tf.lookup(d);
-                    return ([c[0] * c[3], c[1] * c[3], c[2] * c[3], c[3]], taken);
+                    return ([c[0] * c[3], c[1] * c[3], c[2] * c[3], c[3]], taken, looks);
                 }
             }
             Classification::Post => {
                 let mut i = 0usize;
                 while i < points.len() {
-                    i = self.skip_empty(i, points.len(), 0, tc0, dtc);
+                    i = self.skip_empty(i, points.len(), 0, tc0, dtc, &mut looks);
                     if i >= points.len() {
                         break;
                     }
@@ -535,7 +545,7 @@ impl Setup<'_> {
                     let a = correct_opacity(c[3], self.ratio);
                     if a <= 0.0 {
                         // Leaping toward an effect's density region (glsl/ios.frag).
-                        i += self.leap_samples(p).max(1) - 1;
+                        i += self.leap_samples(p, &mut looks).max(1) - 1;
                         continue;
                     }
                     let g = if lit { self.gradient_at(&f) } else { DVec3::ZERO };
@@ -552,24 +562,30 @@ impl Setup<'_> {
                     // Empty boxes and leaps crossed by look-ups alone, until neither moves
                     // (glsl/ios.frag): leaping passes the landings where the distance field
                     // proves that no hit is near without a volume fetch. Without a skip model
-                    // skip_empty does nothing; without leaping leap_samples is 0.
+                    // skip_empty does nothing; without leaping leap_samples is 0. The GPU's leap
+                    // chain looks up once more where a leap or a skip ends the ray (`ends`).
+                    let ends = |looks: &mut u32| *looks += self.leap.is_some() as u32;
                     loop {
-                        i = self.skip_empty(i, n, 0, tc0, dtc);
+                        i = self.skip_empty(i, n, 0, tc0, dtc, &mut looks);
                         if i >= n {
+                            ends(&mut looks);
                             break 'ray;
                         }
                         let i0 = i;
                         loop {
-                            let k = self.leap_samples(points[i]);
+                            let k = self.leap_samples(points[i], &mut looks);
                             if k == 0 {
                                 break;
                             }
                             i += k;
                             if i >= n {
+                                ends(&mut looks);
                                 break 'ray;
                             }
                         }
-                        if i == i0 {
+                        // Without skipping, one leap chain (glsl/ios.frag loops again only
+                        // where a skip may follow a leap).
+                        if i == i0 || self.skip.is_none() {
                             break;
                         }
                     }
@@ -577,7 +593,7 @@ impl Setup<'_> {
                     taken += 1;
                     let f = self.fetch(p);
                     if f.s >= iso {
-                        return (self.shade_iso(&f, v), taken);
+                        return (self.shade_iso(&f, v), taken, looks);
                     }
                     i += 1;
                 }
@@ -588,7 +604,7 @@ impl Setup<'_> {
                 // on its colour divided by its opacity, then associated again.
                 taken = 1;
                 let mut k = 0usize;
-                while let Some((pf, pb)) = self.next_slab(&slabs, &mut k, tc0, dtc, &mut taken) {
+                while let Some((pf, pb)) = self.next_slab(&slabs, &mut k, tc0, dtc, (&mut taken, &mut looks)) {
                     let (ff, fb) = (self.fetch(pf), self.fetch(pb));
                     if self.is_solid(&ff) || self.is_solid(&fb) {
                         composite(self.solid_slab(&ff, &fb, pf, pb, v));
@@ -620,7 +636,7 @@ impl Setup<'_> {
                 // Exact crossings (Eq 3.7 on the exact scalars).
                 taken = 1;
                 let mut k = 0usize;
-                while let Some((pf, pb)) = self.next_slab(&slabs, &mut k, tc0, dtc, &mut taken) {
+                while let Some((pf, pb)) = self.next_slab(&slabs, &mut k, tc0, dtc, (&mut taken, &mut looks)) {
                     let (ff, fb) = (self.fetch(pf), self.fetch(pb));
                     if let Some(x) = iso::first_crossing(&self.isos, ff.s, fb.s) {
                         let surf = &self.isos[x.index];
@@ -637,7 +653,7 @@ impl Setup<'_> {
                 }
             }
         }
-        (acc, taken)
+        (acc, taken, looks)
     }
 }
 
@@ -720,7 +736,7 @@ fn render_setup(scene: &Scene, prep: &Prepared, instances: Vec<effects::Instance
         }),
     };
     let (w, h) = (scene.width() as usize, scene.height() as usize);
-    let mut out = vec![([0.0; 4], 0u32); w * h];
+    let mut out = vec![([0.0; 4], 0u32, 0u32); w * h];
     let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1).min(h.max(1));
     let rows_per = h.div_ceil(threads);
     std::thread::scope(|sc| {
@@ -734,6 +750,12 @@ fn render_setup(scene: &Scene, prep: &Prepared, instances: Vec<effects::Instance
             });
         }
     });
-    let (rgba, samples) = out.into_iter().unzip();
-    Image { width: scene.width(), height: scene.height(), rgba, samples }
+    let (mut rgba, mut samples, mut lookups) =
+        (Vec::with_capacity(w * h), Vec::with_capacity(w * h), Vec::with_capacity(w * h));
+    for (c, t, l) in out {
+        rgba.push(c);
+        samples.push(t);
+        lookups.push(l);
+    }
+    Image { width: scene.width(), height: scene.height(), rgba, samples, lookups }
 }

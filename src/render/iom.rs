@@ -792,7 +792,15 @@ impl IomRenderer {
             }
         }
         let image = decode_target(self.acc_format, scene.width(), scene.height(), self.readback.mapped());
-        Ok(FrameResult { image, passes, cpu_submit_ms: cpu_ms, sample_counts: None, group_sample_counts: None })
+        Ok(FrameResult {
+            image,
+            passes,
+            cpu_submit_ms: cpu_ms,
+            sample_counts: None,
+            group_sample_counts: None,
+            lookup_counts: None,
+            group_lookup_counts: None,
+        })
     }
 
     /// The last frame's result and the layout it was left in.

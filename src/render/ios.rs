@@ -31,7 +31,8 @@ pub fn variants(scene: &Scene) -> (Variant, Variant) {
     let fs = classification_defines(fs, scene)
         .define("SKIPPING", (scene.accel.skipping == crate::scene::Skipping::Tf) as u32)
         .define("SAMPLE_COUNT", scene.count_samples as u32)
-        .define("SAMPLE_GROUPS", scene.count_samples as u32);
+        .define("SAMPLE_GROUPS", scene.count_samples as u32)
+        .define("SAMPLE_LOOKUPS", super::shared::counts_lookups(scene) as u32);
     (vs, fs)
 }
 

@@ -85,8 +85,15 @@ pub struct FrameResult {
     /// device's subgroup): what the group's lanes paid for, since a loop runs until its
     /// longest lane ends. 0 where the ray missed the volume; a ray that entered and took no
     /// sample holds its group's count. None where the device lacks fragment subgroup
-    /// arithmetic (glsl/lib/skip.glsl SAMPLE_GROUPS).
+    /// arithmetic (glsl/lib/count.glsl SAMPLE_GROUPS).
     pub group_sample_counts: Option<Vec<u32>>,
+    /// Where the counting scene skips or leaps, the look-ups of the skip map and the leap
+    /// distance each ray made (glsl/lib/count.glsl SAMPLE_LOOKUPS): the acceleration's own
+    /// work, which the samples leave out.
+    pub lookup_counts: Option<Vec<u32>>,
+    /// Beside each ray's look-ups, the most any ray of its SIMD group made (as
+    /// `group_sample_counts`).
+    pub group_lookup_counts: Option<Vec<u32>>,
 }
 
 impl FrameResult {

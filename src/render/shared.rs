@@ -230,10 +230,27 @@ fn effect_texture_resource(d: &effects::TextureDecl) -> Resource {
     image_resource(&format!("effect texture {}", d.name), ty, format, d.extent)
 }
 
-/// Two u32 a pixel (glsl/lib/skip.glsl): the ray's samples, then, a frame's worth later, the
-/// most that any ray of its SIMD group (subgroup) took, which the group paid for.
+/// Whether the counter also counts the rays' look-ups of an acceleration map (glsl/lib/count.glsl
+/// SAMPLE_LOOKUPS): a counting scene that skips empty space or leaps.
+pub fn counts_lookups(scene: &Scene) -> bool {
+    scene.count_samples
+        && (scene.accel.skipping == crate::scene::Skipping::Tf
+            || scene.accel.leaping == crate::scene::Leaping::Distance)
+}
+
+/// The counter's u32 words a pixel (glsl/lib/count.glsl): the ray's samples, then, a frame's
+/// worth later, the most that any ray of its SIMD group (subgroup) took, which the group paid
+/// for; where it counts look-ups, the ray's look-ups and its group's most after them.
+pub fn count_words(scene: &Scene) -> u64 {
+    if counts_lookups(scene) {
+        4
+    } else {
+        2
+    }
+}
+
 fn sample_count_bytes(scene: &Scene) -> u64 {
-    2 * 4 * scene.width() as u64 * scene.height() as u64
+    count_words(scene) * 4 * scene.width() as u64 * scene.height() as u64
 }
 
 /// A clamp-to-edge sampler with the given filter (LINEAR for the volume, the TF and the
@@ -607,7 +624,7 @@ impl Shared {
         })
     }
 
-    /// Whether the sample counter records the SIMD groups' counts too (glsl/lib/skip.glsl
+    /// Whether the sample counter records the SIMD groups' counts too (glsl/lib/count.glsl
     /// SAMPLE_GROUPS).
     pub fn sample_groups(&self) -> bool {
         self.sample_groups

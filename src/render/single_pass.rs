@@ -124,17 +124,29 @@ impl SinglePass {
         let passes = self.queries.results(ctx)?;
         let (w, h) = (self.target.extent.width, self.target.extent.height);
         let image = decode_target(self.format, w, h, self.readback.mapped());
-        // The rays' counts, then their groups' (see shared::sample_count_bytes).
-        let (sample_counts, group_sample_counts) = match self.shared.sample_counts.as_ref() {
-            Some(b) => {
-                let mut all: Vec<u32> =
-                    b.mapped().chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
-                let groups = all.split_off(all.len() / 2);
-                (Some(all), self.shared.sample_groups().then_some(groups))
-            }
-            None => (None, None),
-        };
-        Ok(super::FrameResult { image, passes, cpu_submit_ms, sample_counts, group_sample_counts })
+        // A frame's worth each: the rays' samples, their groups', then with look-ups counted
+        // the rays' look-ups and their groups' (see shared::count_words).
+        let (mut sample_counts, mut group_sample_counts, mut lookup_counts, mut group_lookup_counts) =
+            (None, None, None, None);
+        if let Some(b) = self.shared.sample_counts.as_ref() {
+            let all: Vec<u32> =
+                b.mapped().chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
+            let mut frames = all.chunks_exact((w * h) as usize).map(<[u32]>::to_vec);
+            let groups = self.shared.sample_groups();
+            sample_counts = frames.next();
+            group_sample_counts = frames.next().filter(|_| groups);
+            lookup_counts = frames.next();
+            group_lookup_counts = frames.next().filter(|_| groups);
+        }
+        Ok(super::FrameResult {
+            image,
+            passes,
+            cpu_submit_ms,
+            sample_counts,
+            group_sample_counts,
+            lookup_counts,
+            group_lookup_counts,
+        })
     }
 
     /// The last frame's target and the layout it was left in.

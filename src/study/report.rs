@@ -21,7 +21,7 @@ fn opt<T: std::fmt::Display>(v: Option<T>) -> String {
 
 pub fn csv(o: &Outcome) -> String {
     let mut s = String::from(
-        "index,config,technique,classification,dataset,viewport,samples,precision,volume_texture,frame_ms_median,frame_ms_min,frame_ms_max,frame_ms_iqr,cpu_submit_ms_median,fragment_invocations,occlusion_samples,samples_per_ray_mean,samples_per_ray_max,group_samples_per_ray_mean,rmse,rmse_same_sampling,psnr_db,max_abs,pct_over,rmse_covered,pct_over_covered,repeats,msamples_per_s,ceiling_msamples_per_s,fraction_of_ceiling,diff_image,note\n",
+        "index,config,technique,classification,dataset,viewport,samples,precision,volume_texture,frame_ms_median,frame_ms_min,frame_ms_max,frame_ms_iqr,cpu_submit_ms_median,fragment_invocations,occlusion_samples,samples_per_ray_mean,samples_per_ray_max,group_samples_per_ray_mean,lookups_per_ray_mean,group_lookups_per_ray_mean,rmse,rmse_same_sampling,psnr_db,max_abs,pct_over,rmse_covered,pct_over_covered,repeats,msamples_per_s,ceiling_msamples_per_s,fraction_of_ceiling,diff_image,note\n",
     );
     for r in &o.rows {
         let f = r.frame_ms;
@@ -47,6 +47,8 @@ pub fn csv(o: &Outcome) -> String {
             opt(r.samples_per_ray_mean.map(|v| format!("{v:.2}"))),
             opt(r.samples_per_ray_max),
             opt(r.group_samples_per_ray_mean.map(|v| format!("{v:.2}"))),
+            opt(r.lookups_per_ray_mean.map(|v| format!("{v:.2}"))),
+            opt(r.group_lookups_per_ray_mean.map(|v| format!("{v:.2}"))),
             opt(r.rmse.map(|v| format!("{v:.6}"))),
             opt(r.rmse_same_sampling.map(|v| format!("{v:.6}"))),
             opt(r.psnr_db.map(|v| format!("{v:.2}"))),
@@ -145,7 +147,9 @@ pub fn markdown(o: &Outcome, name: &str, plots: &[(String, Result<(), StudyError
          which sees early termination, leaping and skipping; OOP and IOM: the f64 reference's count in the \
          same sampling model; IOM with TF skipping or leaping, whose culled passes that model does not follow: \
          not counted). IOS also counts what each ray's SIMD group ran (`subgroupMax` over the device's \
-         subgroup: a loop runs until its longest lane ends, so time follows that count, not the ray's). \
+         subgroup: a loop runs until its longest lane ends, so time follows that count, not the ray's), and, \
+         where it skips or leaps, each ray's look-ups of the skip map and the leap distance, the \
+         acceleration's own work that the samples leave out. \
          Samples per second are reported against a ceiling: the device's trilinear fetch \
          throughput for the same volume, view and samples, measured by a plain IOS march with no \
          classification. Error is against the f64 CPU reference at the same viewport: RMSE, PSNR, max \
@@ -191,7 +195,7 @@ pub fn markdown(o: &Outcome, name: &str, plots: &[(String, Result<(), StudyError
     let _ = writeln!(s, "## Frame time (thesis Tables 3.6-3.8 layout)\n\n{}", thesis_table(&measured));
     let _ = writeln!(
         s,
-        "## All configurations\n\n| # | configuration | ms median (min-max, IQR) | submit ms | fragments | samples/ray mean (max; SIMD group's mean) | Msamples/s (% of fetch ceiling) | RMSE | RMSE same | PSNR dB | max | % > 2/255 | diff |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+        "## All configurations\n\n| # | configuration | ms median (min-max, IQR) | submit ms | fragments | samples/ray mean (max; SIMD group's mean) [look-ups/ray; group's] | Msamples/s (% of fetch ceiling) | RMSE | RMSE same | PSNR dB | max | % > 2/255 | diff |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
     for r in &o.rows {
         match r.frame_ms {
@@ -209,10 +213,15 @@ pub fn markdown(o: &Outcome, name: &str, plots: &[(String, Result<(), StudyError
                     r.cpu_submit_ms.map(|c| c.median).unwrap_or(0.0),
                     opt(frag),
                     match (r.samples_per_ray_mean, r.samples_per_ray_max) {
-                        (Some(m), Some(x)) => match r.group_samples_per_ray_mean {
-                            Some(g) => format!("{m:.1} ({x}; {g:.1})"),
-                            None => format!("{m:.1} ({x})"),
-                        },
+                        (Some(m), Some(x)) => {
+                            let group = r.group_samples_per_ray_mean.map(|g| format!("; {g:.1}")).unwrap_or_default();
+                            let looks = match (r.lookups_per_ray_mean, r.group_lookups_per_ray_mean) {
+                                (Some(l), Some(g)) => format!(" [{l:.1}; {g:.1}]"),
+                                (Some(l), None) => format!(" [{l:.1}]"),
+                                _ => String::new(),
+                            };
+                            format!("{m:.1} ({x}{group}){looks}")
+                        }
                         _ => "-".into(),
                     },
                     match (r.msamples_per_s, r.fraction_of_ceiling) {

@@ -327,6 +327,10 @@ pub struct Row {
     /// IOS: the mean over the rays of the most samples any ray of its SIMD group took
     /// (`frame::group_sample_stats`), what the group's lanes ran.
     pub group_samples_per_ray_mean: Option<f64>,
+    /// IOS that skips or leaps: the mean look-ups of the skip map and the leap distance a ray
+    /// made (`FrameResult::lookup_counts`), and its SIMD group's most, over the same rays.
+    pub lookups_per_ray_mean: Option<f64>,
+    pub group_lookups_per_ray_mean: Option<f64>,
     /// Against the study's reference (converged or same-sampling).
     pub rmse: Option<f64>,
     /// Against the f64 reference in the technique's own sampling (implementation error).
@@ -487,6 +491,13 @@ fn measure(
             Some(crate::frame::group_sample_stats(f.sample_counts.as_ref()?, f.group_sample_counts.as_ref()?, rays).0)
         })
         .filter(|_| spr_max > 0);
+    // Look-ups over the rays the samples are counted over (those that entered the volume).
+    let looks = counting.as_ref().and_then(|f| {
+        let rays = rays.or_else(|| Some(f.sample_counts.as_ref()?.iter().filter(|&&c| c > 0).count() as u64));
+        let looks = f.lookup_counts.as_ref()?;
+        let group = f.group_lookup_counts.as_ref().map(|g| crate::frame::group_sample_stats(looks, g, rays).0);
+        Some((crate::frame::sample_count_stats(looks, rays).0, group))
+    });
     // The ceiling depends on the volume texture, the view and the samples, not on the
     // technique or classification.
     let ceiling_key = {
@@ -535,6 +546,8 @@ fn measure(
         samples_per_ray_mean: (spr_max > 0).then_some(spr_mean),
         samples_per_ray_max: (spr_max > 0).then_some(spr_max),
         group_samples_per_ray_mean: group_spr,
+        lookups_per_ray_mean: looks.map(|l| l.0),
+        group_lookups_per_ray_mean: looks.and_then(|l| l.1),
         rmse: e.as_ref().map(|e| e.rmse),
         rmse_same_sampling: e_same.as_ref().map(|e| e.rmse),
         psnr_db: e.as_ref().map(|e| e.psnr_db),
@@ -780,6 +793,8 @@ pub(crate) fn not_applicable(index: usize, note: String) -> Row {
         samples_per_ray_mean: None,
         samples_per_ray_max: None,
         group_samples_per_ray_mean: None,
+        lookups_per_ray_mean: None,
+        group_lookups_per_ray_mean: None,
         rmse: None,
         rmse_same_sampling: None,
         psnr_db: None,

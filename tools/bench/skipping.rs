@@ -18,7 +18,8 @@
 //! fragment invocations and samples per ray (mean over the rays that entered the volume,
 //! max) from the ray caster's own counter, and beside them what each ray's SIMD group ran
 //! (the mean of its subgroup's longest count, `frame::group_sample_stats`): the count the
-//! time follows when rays diverge.
+//! time follows when rays diverge; where a row skips or leaps, the look-ups of the skip map
+//! and the leap distance a ray made, and its group's most: the acceleration's own work.
 
 use std::path::Path;
 use voltex::frame::{group_sample_stats, sample_count_stats};
@@ -38,6 +39,9 @@ struct Row {
     max_samples: u32,
     /// None where the device lacks fragment subgroup arithmetic.
     group_samples: Option<f64>,
+    /// Look-ups a ray made and its group's most: None without skipping or leaping (the
+    /// group's also where the device lacks subgroup arithmetic).
+    lookups: Option<(f64, Option<f64>)>,
     image: voltex::frame::RgbaImage,
 }
 
@@ -64,10 +68,12 @@ fn measure(ctx: &Context, sh: &ShaderCompiler, scene: &Scene, prep: &Prepared) -
     let f = frames.pop().unwrap();
     let (mean_samples, max_samples) =
         sample_count_stats(f.sample_counts.as_ref().unwrap(), f.passes[0].occlusion_samples);
-    let group_samples = f
-        .group_sample_counts
-        .as_ref()
-        .map(|g| group_sample_stats(f.sample_counts.as_ref().unwrap(), g, f.passes[0].occlusion_samples).0);
+    let rays = f.passes[0].occlusion_samples;
+    let group_samples =
+        f.group_sample_counts.as_ref().map(|g| group_sample_stats(f.sample_counts.as_ref().unwrap(), g, rays).0);
+    let lookups = f.lookup_counts.as_ref().map(|l| {
+        (sample_count_stats(l, rays).0, f.group_lookup_counts.as_ref().map(|g| group_sample_stats(l, g, rays).0))
+    });
     Row {
         median: ms[FRAMES / 2],
         min: ms[0],
@@ -76,13 +82,14 @@ fn measure(ctx: &Context, sh: &ShaderCompiler, scene: &Scene, prep: &Prepared) -
         mean_samples,
         max_samples,
         group_samples,
+        lookups,
         image: f.image,
     }
 }
 
 fn header() {
-    println!("| configuration | GPU ms (median, min-max) | speed-up | fragment invocations | samples/ray mean | max | SIMD group's mean | image vs first row |");
-    println!("|---|---|---|---|---|---|---|---|");
+    println!("| configuration | GPU ms (median, min-max) | speed-up | fragment invocations | samples/ray mean | max | SIMD group's mean | look-ups/ray mean (group's) | image vs first row |");
+    println!("|---|---|---|---|---|---|---|---|---|");
 }
 
 fn table(ctx: &Context, sh: &ShaderCompiler, rows: &[(&str, Scene)]) -> Vec<Row> {
@@ -94,7 +101,7 @@ fn table(ctx: &Context, sh: &ShaderCompiler, rows: &[(&str, Scene)]) -> Vec<Row>
         let base = out.first().map(|b| b.median).unwrap_or(r.median);
         let diff = out.first().map(|b| format!("max diff {:.1e}", r.image.error(&b.image, 2.0 / 255.0).max_abs));
         println!(
-            "| {name} | {:.1} ({:.1}-{:.1}) | {:.2}x | {} | {:.1} | {} | {} | {} |",
+            "| {name} | {:.1} ({:.1}-{:.1}) | {:.2}x | {} | {:.1} | {} | {} | {} | {} |",
             r.median,
             r.min,
             r.max,
@@ -103,6 +110,11 @@ fn table(ctx: &Context, sh: &ShaderCompiler, rows: &[(&str, Scene)]) -> Vec<Row>
             r.mean_samples,
             r.max_samples,
             r.group_samples.map_or("-".into(), |g| format!("{g:.1}")),
+            match r.lookups {
+                Some((l, Some(g))) => format!("{l:.1} ({g:.1})"),
+                Some((l, None)) => format!("{l:.1}"),
+                None => "-".into(),
+            },
             diff.unwrap_or_else(|| "-".into())
         );
         out.push(r);
