@@ -1,5 +1,5 @@
 //! Cost as it happens: the panel's rolling series (GPU time per frame and per pass kind,
-//! fragment invocations, mean samples per ray) and, when a choice changes, the median of the
+//! fragment invocations, mean samples and look-ups per ray) and, when a choice changes, the median of the
 //! frames before it next to the median of the frames after it. Plain logic; the panel plots
 //! it.
 
@@ -21,18 +21,48 @@ pub struct Sample {
     /// of it the rays took (`frame::group_sample_stats`).
     pub group_samples_per_ray: Option<f64>,
     pub simd_use: Option<f64>,
+    /// Where the scene skips or leaps, the mean look-ups of the skip map and the leap
+    /// distance a ray made, and its SIMD group's most, over the same rays.
+    pub lookups_per_ray: Option<f64>,
+    pub group_lookups_per_ray: Option<f64>,
+}
+
+/// A frame's per-ray counters as `FrameResult` holds them (each None where not counted).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Counts<'a> {
+    pub samples: Option<&'a [u32]>,
+    pub group_samples: Option<&'a [u32]>,
+    pub lookups: Option<&'a [u32]>,
+    pub group_lookups: Option<&'a [u32]>,
+}
+
+impl<'a> Counts<'a> {
+    pub fn of(f: &'a crate::render::FrameResult) -> Self {
+        Self {
+            samples: f.sample_counts.as_deref(),
+            group_samples: f.group_sample_counts.as_deref(),
+            lookups: f.lookup_counts.as_deref(),
+            group_lookups: f.group_lookup_counts.as_deref(),
+        }
+    }
 }
 
 impl Sample {
-    pub fn new(passes: &[PassResult], sample_counts: Option<&[u32]>, group_counts: Option<&[u32]>) -> Self {
+    pub fn new(passes: &[PassResult], c: Counts) -> Self {
         let mut kinds = BTreeMap::new();
         for p in passes {
             *kinds.entry(super::stats::kind(&p.name).to_string()).or_insert(0.0) += p.gpu_ms;
         }
         let f: Vec<u64> = passes.iter().filter_map(|p| p.fragment_invocations).collect();
-        let counts = sample_counts.filter(|c| !c.is_empty());
+        let counts = c.samples.filter(|c| !c.is_empty());
         let samples_per_ray = counts.map(|c| crate::frame::sample_count_stats(c, None).0);
-        let groups = counts.zip(group_counts).map(|(c, g)| crate::frame::group_sample_stats(c, g, None));
+        let groups = counts.zip(c.group_samples).map(|(c, g)| crate::frame::group_sample_stats(c, g, None));
+        // Over the rays that took a sample, as the samples are.
+        let rays = counts.map(|c| c.iter().filter(|&&n| n > 0).count() as u64);
+        let lookups = c.lookups.filter(|_| rays.is_some());
+        let lookups_per_ray = lookups.map(|l| crate::frame::sample_count_stats(l, rays).0);
+        let group_lookups_per_ray =
+            lookups.zip(c.group_lookups).map(|(l, g)| crate::frame::group_sample_stats(l, g, rays).0);
         Self {
             gpu_ms: passes.iter().map(|p| p.gpu_ms).sum(),
             kinds,
@@ -40,6 +70,8 @@ impl Sample {
             samples_per_ray,
             group_samples_per_ray: groups.map(|g| g.0),
             simd_use: groups.map(|g| g.1),
+            lookups_per_ray,
+            group_lookups_per_ray,
         }
     }
 }
@@ -125,19 +157,24 @@ mod tests {
 
     #[test]
     fn a_sample_sums_passes_by_kind_and_averages_rays_that_ran() {
-        let s = Sample::new(
-            &[pass("main 0", 2.0, Some(10)), pass("main 1", 3.0, Some(5))],
-            Some(&[0, 4, 8]),
-            Some(&[0, 8, 8]),
-        );
+        let counts = Counts {
+            samples: Some(&[0, 4, 8]),
+            group_samples: Some(&[0, 8, 8]),
+            lookups: Some(&[1, 3, 5]),
+            group_lookups: Some(&[1, 5, 5]),
+        };
+        let s = Sample::new(&[pass("main 0", 2.0, Some(10)), pass("main 1", 3.0, Some(5))], counts);
         assert_eq!(s.gpu_ms, 5.0);
         assert_eq!(s.kinds["main"], 5.0);
         assert_eq!(s.fragments, Some(15));
         assert_eq!(s.samples_per_ray, Some(6.0), "rays that missed the volume are left out");
         assert_eq!(s.group_samples_per_ray, Some(8.0), "the longest of the group, for each of its rays");
         assert_eq!(s.simd_use, Some(0.75), "12 of the 16 samples the groups ran");
-        let n = Sample::new(&[pass("raycast", 1.0, None)], None, None);
+        assert_eq!(s.lookups_per_ray, Some(4.5), "over the two rays that took samples, a skipped ray's look-up too");
+        assert_eq!(s.group_lookups_per_ray, Some(5.5));
+        let n = Sample::new(&[pass("raycast", 1.0, None)], Counts::default());
         assert_eq!((n.fragments, n.samples_per_ray, n.group_samples_per_ray), (None, None, None));
+        assert_eq!((n.lookups_per_ray, n.group_lookups_per_ray), (None, None));
     }
 
     #[test]

@@ -403,6 +403,15 @@ fn cost(ui: &mut Ui, h: &History) {
             [(h.series(|s| s.samples_per_ray), Color32::GOLD), (h.series(|s| s.group_samples_per_ray), Color32::KHAKI)];
         plot(ui, &lines, "");
     }
+    if let Some(l) = last.lookups_per_ray {
+        let group = last.group_lookups_per_ray.map(|g| format!(", their SIMD groups made {g:.1}")).unwrap_or_default();
+        ui.label(format!("look-ups per ray of the skip map and the leap distance {l:.1}{group}"));
+        let lines = [
+            (h.series(|s| s.lookups_per_ray), Color32::LIGHT_BLUE),
+            (h.series(|s| s.group_lookups_per_ray), Color32::LIGHT_GRAY),
+        ];
+        plot(ui, &lines, "");
+    }
     for c in h.changes.iter().rev() {
         let f = |v: Option<f64>| v.map_or("measuring".into(), |v| format!("{v:.1} ms"));
         ui.label(format!("{}: {} -> {}", c.what, f(c.before_ms), f(c.after_ms)));

@@ -29,7 +29,7 @@ mod script;
 use super::budget::{self, Budget, LEVELS};
 use super::clock::Clock;
 use super::controls::{self, Command, Outcome};
-use super::cost::{History, Sample};
+use super::cost::{Counts, History, Sample};
 use super::overlay::{Overlay, OverlayError};
 use super::panel::{Action, Panel, View};
 use super::stats::Rolling;
@@ -379,11 +379,7 @@ impl App {
         let ms: f64 = frame.passes.iter().map(|p| p.gpu_ms).sum();
         if level == 0 {
             self.stats.push(&frame.passes);
-            self.history.push(Sample::new(
-                &frame.passes,
-                frame.sample_counts.as_deref(),
-                frame.group_sample_counts.as_deref(),
-            ));
+            self.history.push(Sample::new(&frame.passes, Counts::of(&frame)));
         } else if warmed && level == self.budget.level().max(1) {
             // An interactive frame at the level in use (not one left in flight from before a
             // switch, which would pull the level back): its time picks the next level.

@@ -433,10 +433,14 @@ def voltex_samples(a, name, sets=()):
     r = subprocess.run(cmd, capture_output=True, text=True)
     m = re.search(r"samples per ray: mean ([\d.]+) over the (\d+) rays that entered the volume, max (\d+)", r.stdout + r.stderr)
     g = re.search(r"samples per ray its SIMD group ran \(subgroupMax, subgroupSize (\d+)\): mean ([\d.]+)", r.stdout + r.stderr)
+    # Where the scene skips or leaps: the look-ups of the skip map and the leap distance.
+    k = re.search(r"look-ups per ray of the skip map and the leap distance: mean ([\d.]+), max (\d+)"
+                  r"(?:; its SIMD group made ([\d.]+))?", r.stdout + r.stderr)
     if r.returncode != 0 or not m or not g:
         raise Fail(f"voltex --samples-out failed on {scene} (exit {r.returncode}):\n{(r.stdout + r.stderr).strip()}")
     return {"mean": float(m.group(1)), "rays": int(m.group(2)), "max": int(m.group(3)),
-            "group": float(g.group(2)), "lanes": int(g.group(1))}
+            "group": float(g.group(2)), "lanes": int(g.group(1)),
+            "lookups": (float(k.group(1)), float(k.group(3)) if k.group(3) else None) if k else None}
 
 
 # ---------------------------------------------------------------------------------------
@@ -938,14 +942,18 @@ def profile(a, spec, label, dims, spacing):
     out += ["Samples per ray come from the ray caster's counter in one separate, untimed frame; they and the "
             "fragment invocations are counts, independent of the clock and of the load. Beside them, what each "
             "ray's SIMD group ran (the mean of its subgroup's longest count, `subgroupMax`): a loop runs until its "
-            "longest lane ends, so the time follows that count when rays diverge.", "",
-            "| change from the base | submit-to-fence median (min-max) ms | time vs base | GPU passes (median ms) | fragment invocations | samples per ray: mean (max), rays | SIMD group's mean (lanes) | samples vs base | load at start, at end |",
-            "|---|---|---|---|---|---|---|---|---|"]
+            "longest lane ends, so the time follows that count when rays diverge. Where a change skips or leaps, the "
+            "look-ups of the skip map and the leap distance a ray made, and its group's most: the acceleration's own "
+            "work, which the samples leave out.", "",
+            "| change from the base | submit-to-fence median (min-max) ms | time vs base | GPU passes (median ms) | fragment invocations | samples per ray: mean (max), rays | SIMD group's mean (lanes) | samples vs base | look-ups per ray (group's) | load at start, at end |",
+            "|---|---|---|---|---|---|---|---|---|---|"]
     for what, r in rows:
         passes = ", ".join(f"{n} {t}" for n, t in r["passes"])
         spr = r["spr"]
+        looks = spr["lookups"]
+        looks = "-" if looks is None else f"{looks[0]:.1f}" + ("" if looks[1] is None else f" ({looks[1]:.1f})")
         out.append(f"| {what} | {r['median']:.1f} ({r['min']:.1f}-{r['max']:.1f}) | {r['median'] / base:.2f}x | {passes} | {r['fragments']} | "
-                   f"{spr['mean']:.1f} ({spr['max']}), {spr['rays']} | {spr['group']:.1f} ({spr['lanes']}) | {spr['mean'] * spr['rays'] / base_spr:.2f}x | "
+                   f"{spr['mean']:.1f} ({spr['max']}), {spr['rays']} | {spr['group']:.1f} ({spr['lanes']}) | {spr['mean'] * spr['rays'] / base_spr:.2f}x | {looks} | "
                    f"{r['load']['load1']:.2f}{'' if r['load']['idle'] else ' (under load)'}, {r['load_end']:.2f} |")
     text = "\n".join(out) + "\n"
     with open(os.path.join(a.out, "profile.md"), "w") as f:
