@@ -142,3 +142,48 @@ fn auto_storage_is_separate_for_ios_first_hit_iso_alone() {
         assert!(e.rmse <= 1e-5 && e.max_abs <= 1e-3 && ib.coverage() > 0.05, "{e}");
     });
 }
+
+/// `gradient_precision` is the separate gradient texture's own: auto stores a float32
+/// volume's normals in RGBA16 UNORM beside the R32F scalar (and an 8- or 16-bit volume's at its
+/// own precision), an explicit value takes that format; an interleaved gradient shares the
+/// volume's texel, where the key is inert. The images: the float32 volume's first-hit iso (the
+/// scalar unchanged, so the same hits) with 16-bit normals against float32 ones RMSE <= 1e-5
+/// and max <= 1e-3 (a component off by at most 2^-16), and against the f64 reference within
+/// the iso bounds; with 8-bit normals visibly further off (measured RMSE 6.5e-4, max 0.013,
+/// 1.6% of the covered pixels over 2/255: outside the iso bounds against the reference, which
+/// is what that choice costs; bound here at RMSE 2e-3, max 0.03). A deliberate break (the
+/// 16-bit normal read without undoing the UNORM remap) fails the first bound.
+#[test]
+fn gradient_precision_is_the_separate_textures_own() {
+    let f32_iso = |gp: &str| {
+        let keys = if gp.is_empty() { String::new() } else { format!("gradient_precision = \"{gp}\"") };
+        scene("ios", "iso", &format!("volume_precision = \"float32\"\n{keys}"))
+    };
+    use voltex::volume::texture::Precision;
+    assert_eq!(f32_iso("").gradient_texture_precision(), Precision::Unorm16, "auto: at most 16 bits");
+    assert_eq!(scene("ios", "iso", "volume_precision = \"unorm8\"").gradient_texture_precision(), Precision::Unorm8);
+    assert_eq!(f32_iso("float32").gradient_texture_precision(), Precision::Float32);
+    let inter = scene("ios", "post", "gradient_precision = \"unorm8\"");
+    let inert = voltex::scene::inert::inert_keys(&inter);
+    assert!(inert.iter().any(|i| i.key == "gradient_precision"), "interleaved: {inert:?}");
+    assert!(!voltex::scene::inert::inert_keys(&f32_iso("unorm8")).iter().any(|i| i.key == "gradient_precision"));
+    with_gpu(|ctx, sh| {
+        for (gp, format) in
+            [("", "R16G16B16A16_UNORM"), ("float32", "R32G32B32A32_SFLOAT"), ("unorm8", "R8G8B8A8_UNORM")]
+        {
+            let (rs, _) = built(ctx, sh, &f32_iso(gp));
+            assert!(kind(&rs, "volume").unwrap().ends_with("R32_SFLOAT"), "{gp}: {:?}", kind(&rs, "volume"));
+            assert!(kind(&rs, "gradient").unwrap().ends_with(format), "{gp}: {:?}", kind(&rs, "gradient"));
+        }
+        let render = |s: &Scene| gpu_render(ctx, sh, s, &Prepared::new(s).unwrap()).image;
+        let full = render(&f32_iso("float32"));
+        let (auto, eight) = (render(&f32_iso("")), render(&f32_iso("unorm8")));
+        assert!(auto.first_non_finite().is_none() && eight.first_non_finite().is_none());
+        let (e16, e8) = (auto.error(&full, VISIBLE), eight.error(&full, VISIBLE));
+        eprintln!("float32 iso: 16-bit normals vs float32 {e16}; 8-bit {e8}");
+        assert!(e16.rmse <= 1e-5 && e16.max_abs <= 1e-3 && full.coverage() > 0.05, "16-bit normals: {e16}");
+        assert!(e8.rmse > 10.0 * e16.rmse.max(1e-7) && e8.max_abs > 1e-3, "8-bit normals show: {e8} against {e16}");
+        assert!(e8.rmse <= 2e-3 && e8.max_abs <= 0.03, "8-bit normals: {e8}");
+        check_against_reference(ctx, sh, &f32_iso(""), ISO_TOL, 0.05);
+    });
+}

@@ -5,8 +5,8 @@
 //! `ParamDef`s) in the same way. Plain logic.
 
 use crate::scene::{
-    Classification, GradientEstimator, GradientStorage, Leaping, PreintLighting, Reconstruction, Scene, Skipping,
-    Technique,
+    Classification, GradientEstimator, GradientPrecision, GradientStorage, Leaping, PreintLighting, Reconstruction,
+    Scene, Skipping, Technique,
 };
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -88,6 +88,8 @@ const RECONSTRUCTIONS: [Reconstruction; 3] =
     [Reconstruction::Nearest, Reconstruction::Trilinear, Reconstruction::Tricubic];
 const GRADIENT_STORAGE: [GradientStorage; 3] =
     [GradientStorage::Auto, GradientStorage::Interleaved, GradientStorage::Separate];
+const GRADIENT_PRECISION: [GradientPrecision; 4] =
+    [GradientPrecision::Auto, GradientPrecision::Unorm8, GradientPrecision::Unorm16, GradientPrecision::Float32];
 const GRADIENTS: [GradientEstimator; 3] =
     [GradientEstimator::Central, GradientEstimator::Sobel, GradientEstimator::OnTheFly];
 const PREINT_LIGHTING: [PreintLighting; 2] = [PreintLighting::Centre, PreintLighting::Weighted];
@@ -170,6 +172,14 @@ pub const CHOICES: &[Choice] = &[
         widget: Widget::Options(&["auto", "interleaved", "separate"]),
         get: |s| idx(&GRADIENT_STORAGE, s.gradient_storage),
         set: |s, v| s.gradient_storage = pick(&GRADIENT_STORAGE, v),
+        switching: false,
+    },
+    Choice {
+        key: "gradient_precision",
+        group: "rendering",
+        widget: Widget::Options(&["auto", "unorm8", "unorm16", "float32"]),
+        get: |s| idx(&GRADIENT_PRECISION, s.gradient_precision),
+        set: |s, v| s.gradient_precision = pick(&GRADIENT_PRECISION, v),
         switching: false,
     },
     Choice {

@@ -29,7 +29,7 @@ pub fn volume_format(p: Precision, gradient: bool) -> vk::Format {
     }
 }
 
-/// The gradient texture of `gradient_storage = "separate"`: RGBA at the volume's precision.
+/// The gradient texture of `gradient_storage = "separate"`: RGBA at `gradient_precision`.
 fn gradient_resource(p: Precision, extent: [u32; 3]) -> Resource {
     image_resource("gradient", vk::ImageType::TYPE_3D, volume_format(p, true), extent)
 }
@@ -185,7 +185,7 @@ pub fn planned_resources(scene: &Scene) -> Vec<Resource> {
         [nx as u32, ny as u32, nz as u32],
     )];
     if scene.gradient_separate() {
-        out.push(gradient_resource(scene.volume_precision, [nx as u32, ny as u32, nz as u32]));
+        out.push(gradient_resource(scene.gradient_texture_precision(), [nx as u32, ny as u32, nz as u32]));
     }
     for t in table_specs(scene) {
         out.push(image_resource(t.name, t.ty, t.format, t.extent));

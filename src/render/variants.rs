@@ -38,7 +38,8 @@ pub fn classification_defines(fs: Variant, scene: &Scene) -> Variant {
         fs = fs.define("GRADIENT_ON_THE_FLY", 1);
     }
     if scene.gradient_separate() {
-        fs = fs.define("GRADIENT_SEPARATE", 1).define("GRADIENT_REMAPPED", enc.precision.remapped() as u32);
+        let remapped = scene.gradient_texture_precision().remapped();
+        fs = fs.define("GRADIENT_SEPARATE", 1).define("GRADIENT_REMAPPED", remapped as u32);
     }
     fs = match scene.classification {
         Classification::Post => fs.define("CLASSIFY_POST", 1).define("LIGHTING", scene.lighting as u32),

@@ -10,13 +10,13 @@ use super::shared::volume_format;
 use crate::scene::{Prepared, Scene, VolumeLayout};
 use crate::vk::memory::STAGING_BYTES;
 use crate::vk::{Context, Destroy, Image, VkError};
-use crate::volume::texture::{self, Axes, Encoding};
+use crate::volume::texture::{self, Axes, Encoding, Precision};
 use ash::vk;
 use std::sync::Arc;
 
 pub struct VolumeTextures {
     pub volume: Image,
-    /// `gradient_storage = "separate"`: the normals at the volume's precision (RGBA).
+    /// `gradient_storage = "separate"`: the normals at `gradient_precision` (RGBA).
     pub gradient: Option<Image>,
     source: Source,
 }
@@ -31,7 +31,8 @@ struct Source {
     prepared: u64,
     field: (usize, usize),
     normals: Option<(usize, usize)>,
-    gradient: bool,
+    /// The separate gradient texture's precision, None without one.
+    gradient: Option<Precision>,
 }
 
 impl Source {
@@ -43,7 +44,7 @@ impl Source {
             prepared: prep.id(),
             field: addr(prep.field.values.as_ptr().cast(), prep.field.values.len()),
             normals: prep.normals.as_ref().map(|n| addr(n.as_ptr().cast(), n.len())),
-            gradient: scene.gradient_separate(),
+            gradient: scene.gradient_separate().then(|| scene.gradient_texture_precision()),
         }
     }
 }
@@ -62,18 +63,18 @@ impl VolumeTextures {
         // The texture's extent in its axis order (`volume_layout`).
         let [tx, ty, tz] = enc.axes.extent(prep.field.dims);
         let extent = vk::Extent3D { width: tx as u32, height: ty as u32, depth: tz as u32 };
-        let image = |name: &str, gradient: bool| {
+        let image = |name: &str, precision: Precision, gradient: bool| {
             Image::new(
                 ctx,
                 name,
                 vk::ImageType::TYPE_3D,
-                volume_format(enc.precision, gradient),
+                volume_format(precision, gradient),
                 extent,
                 vk::ImageUsageFlags::SAMPLED | vk::ImageUsageFlags::TRANSFER_DST,
             )
         };
         // Every object is guarded until `Self` owns it: an error on the way releases them.
-        let volume = ctx.guard(image("volume", enc.gradient)?);
+        let volume = ctx.guard(image("volume", enc.precision, enc.gradient)?);
         // Packed slab by slab straight into the staging memory (Image::upload_slices).
         let normals = prep.normals.as_deref();
         volume.upload_slices(ctx, STAGING_BYTES, |z, dst| texture::pack_into(&prep.field, normals, enc, z, dst))?;
@@ -81,8 +82,9 @@ impl VolumeTextures {
         // where a sample is lit.
         let gradient = ctx.guard(match (scene.gradient_separate(), normals) {
             (true, Some(normals)) => {
-                let g = ctx.guard(image("gradient", true)?);
-                let (dims, p, axes) = (prep.field.dims, enc.precision, enc.axes);
+                let p = scene.gradient_texture_precision();
+                let g = ctx.guard(image("gradient", p, true)?);
+                let (dims, axes) = (prep.field.dims, enc.axes);
                 g.upload_slices(ctx, STAGING_BYTES, |z, dst| {
                     texture::pack_gradient_into(normals, dims, p, axes, z, dst)
                 })?;

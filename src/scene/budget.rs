@@ -74,7 +74,7 @@ pub fn estimate(scene: &Scene, dims: [usize; 3], ty: VoxelType) -> Estimate {
     let texel = scene.encoding().texel_bytes() as u64;
     parts.push(("texture and its staging", n * texel + staged(n * texel, texel)));
     if scene.gradient_separate() {
-        let texel = 4 * scene.volume_precision.bytes() as u64;
+        let texel = 4 * scene.gradient_texture_precision().bytes() as u64;
         parts.push(("gradient texture and its staging", n * texel + staged(n * texel, texel)));
     }
     if scene.classification == Classification::Pre {

@@ -58,6 +58,11 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
          trilinear only)",
     ),
     (
+        "gradient_precision",
+        "texels of the separate gradient texture: auto (the volume's precision, at most 16 bits: a float32 \
+         volume's normals in unorm16) | unorm8 | unorm16 | float32",
+    ),
+    (
         "volume_layout",
         "memory order of the volume texture's axes: auto (zyx where the camera looks mainly along z) | xyz | zyx; \
          the image is the same",
@@ -195,6 +200,7 @@ pub fn full_scene() -> Scene {
         cubic_c: d.cubic_c,
         gradient: d.gradient,
         gradient_storage: d.gradient_storage,
+        gradient_precision: d.gradient_precision,
         volume_layout: d.volume_layout,
         count_samples: d.count_samples,
         background: d.background,

@@ -75,6 +75,9 @@ pub struct Scene {
     /// Where a pre-computed gradient lives: interleaved with the scalar (RGBA), in its own
     /// texture fetched only where a sample is lit, or auto (`Scene::gradient_separate`).
     pub gradient_storage: GradientStorage,
+    /// Texel precision of the separate gradient texture: auto (the volume's, at most 16
+    /// bits), unorm8, unorm16 or float32 (`Scene::gradient_texture_precision`).
+    pub gradient_precision: GradientPrecision,
     /// Memory order of the volume texture's axes: auto (from the camera), xyz or zyx.
     pub volume_layout: VolumeLayout,
     /// IOS: also count the samples each ray evaluates (thesis Fig 3.11), read back with the
@@ -118,6 +121,7 @@ impl Default for Scene {
             cubic_c: 1.0 / 3.0,
             gradient: GradientEstimator::Central,
             gradient_storage: GradientStorage::Auto,
+            gradient_precision: GradientPrecision::Auto,
             volume_layout: VolumeLayout::Auto,
             count_samples: false,
             background: [0.0; 3],
@@ -239,6 +243,22 @@ impl Scene {
                         && self.reconstruction == Reconstruction::Trilinear
                 }
             }
+    }
+
+    /// The separate gradient texture's texel precision (`gradient_precision`): auto takes the
+    /// volume's precision but stores a float32 volume's normals in 16-bit UNORM, whose error
+    /// (a component off by at most 2^-16) is far below what a colour channel shows, and the
+    /// texture takes half the memory. On the CT distance field and SphereDist (float32,
+    /// first-hit iso, 512^2, lavapipe) shading the hit took about a fifth of a leaping frame,
+    /// and 16-bit normals 0.86-0.97x its time (evidence section 20).
+    pub fn gradient_texture_precision(&self) -> Precision {
+        match self.gradient_precision {
+            GradientPrecision::Auto if self.volume_precision == Precision::Float32 => Precision::Unorm16,
+            GradientPrecision::Auto => self.volume_precision,
+            GradientPrecision::Unorm8 => Precision::Unorm8,
+            GradientPrecision::Unorm16 => Precision::Unorm16,
+            GradientPrecision::Float32 => Precision::Float32,
+        }
     }
 
     /// `gradient_storage` as resolved for this scene (auto never comes out): for a scene that

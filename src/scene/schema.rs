@@ -479,6 +479,20 @@ pub enum VolumeLayout {
     Zyx,
 }
 
+/// The texel precision of the separate gradient texture (`gradient_storage = "separate"`),
+/// apart from the scalar's `volume_precision`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum GradientPrecision {
+    /// The volume's precision, at most 16 bits: a float32 volume's normals in RGBA16 UNORM
+    /// (a component off by at most 2^-16 after the remap), the scalar kept in float32
+    /// (`Scene::gradient_texture_precision`).
+    Auto,
+    Unorm8,
+    Unorm16,
+    Float32,
+}
+
 /// Where a pre-computed gradient is stored (issue 21: fewer channels fetched per sample).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]

@@ -358,11 +358,11 @@ pub struct Row {
 pub fn volume_texture(scene: &Scene) -> String {
     let enc = scene.encoding();
     let kind = if enc.gradient {
-        "interleaved"
+        "interleaved".into()
     } else if scene.gradient_separate() {
-        "separate"
+        format!("separate ({} gradient)", name(scene.gradient_texture_precision()))
     } else {
-        "scalar"
+        "scalar".to_string()
     };
     format!("{kind} {}", name(enc.axes))
 }
@@ -898,7 +898,11 @@ mod tests {
         use crate::scene::{Classification, GradientStorage, Technique, VolumeLayout};
         let lit = Scene { lighting: true, volume_layout: VolumeLayout::Xyz, ..Scene::default() };
         let iso = Scene { classification: Classification::Iso, ..lit.clone() };
-        assert_eq!(volume_texture(&iso), "separate xyz");
+        assert_eq!(volume_texture(&iso), "separate (unorm16 gradient) xyz");
+        let f32_iso = Scene { volume_precision: crate::volume::texture::Precision::Float32, ..iso.clone() };
+        assert_eq!(volume_texture(&f32_iso), "separate (unorm16 gradient) xyz", "auto: at most 16 bits");
+        let full = Scene { gradient_precision: crate::scene::GradientPrecision::Float32, ..f32_iso };
+        assert_eq!(volume_texture(&full), "separate (float32 gradient) xyz");
         assert_eq!(volume_texture(&Scene { technique: Technique::Oop, ..iso.clone() }), "interleaved xyz");
         assert_eq!(volume_texture(&lit), "interleaved xyz");
         let pinned = Scene { gradient_storage: GradientStorage::Interleaved, ..iso.clone() };
