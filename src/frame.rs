@@ -203,6 +203,22 @@ pub fn group_sample_stats(counts: &[u32], groups: &[u32], rays: Option<u64>) -> 
     (if rays == 0 { 0.0 } else { paid as f64 / rays as f64 }, if paid == 0 { 1.0 } else { own as f64 / paid as f64 })
 }
 
+/// The look-ups of the acceleration maps the rays made (`FrameResult::lookup_counts`), beside
+/// their samples: the mean over `rays` (the rays that entered the volume, e.g. the pass's
+/// occlusion count; by default those that took a sample or made a look-up, since a ray that
+/// skipped all the way took no sample), the maximum, and with the groups' counts the mean of
+/// each ray's group maximum over the same rays.
+pub fn lookup_stats(
+    samples: &[u32],
+    lookups: &[u32],
+    groups: Option<&[u32]>,
+    rays: Option<u64>,
+) -> (f64, u32, Option<f64>) {
+    let rays = rays.unwrap_or_else(|| samples.iter().zip(lookups).filter(|(s, l)| **s > 0 || **l > 0).count() as u64);
+    let (mean, max) = sample_count_stats(lookups, Some(rays));
+    (mean, max, groups.map(|g| group_sample_stats(lookups, g, Some(rays)).0))
+}
+
 /// An RGB8 PNG written through a temporary file in the same folder.
 pub fn write_rgb_png(path: &Path, rgb: &[u8], width: u32, height: u32) -> Result<(), crate::fsio::FileError> {
     crate::fsio::write_atomic(path, |w| {
@@ -245,6 +261,15 @@ mod tests {
         // A ray that took no sample waited for its group's 4: it counts, and halves the use.
         assert_eq!(group_sample_stats(&[0, 4], &[4, 4], None), (4.0, 0.5));
         assert_eq!(group_sample_stats(&[0, 0], &[0, 0], None), (0.0, 1.0), "nothing taken, nothing wasted");
+    }
+
+    /// Look-ups over the rays that sampled or looked up: the second ray skipped all the way
+    /// (3 look-ups, no sample) and counts; the last missed the volume.
+    #[test]
+    fn lookups_count_over_the_rays_that_sampled_or_looked_up() {
+        let (samples, lookups, groups) = ([4, 0, 2, 0], [1, 3, 2, 0], [3, 3, 2, 0]);
+        assert_eq!(lookup_stats(&samples, &lookups, Some(&groups), None), (2.0, 3, Some(8.0 / 3.0)));
+        assert_eq!(lookup_stats(&samples, &lookups, None, Some(4)), (1.5, 3, None), "over the rays given");
     }
 
     fn image(w: u32, h: u32, f: impl Fn(u32, u32) -> [f32; 4]) -> RgbaImage {

@@ -119,9 +119,11 @@ fn outputs_are_refused_before_rendering_and_never_truncated() {
     refused(&o, "-o missing folder", &["does not exist"]);
 }
 
-/// A sample counter larger than the device's maxStorageBufferRange (two u32 a pixel) is
-/// refused before any frame, and nothing is written: on lavapipe (128 MiB) a 4097^2 viewport
-/// is past it. A device whose limit the largest viewport (8192^2) cannot pass renders it.
+/// A sample counter larger than the device's maxStorageBufferRange is refused before any
+/// frame, and nothing is written: two u32 a pixel (on lavapipe, 128 MiB, a 4097^2 viewport is
+/// past it), and four where the scene skips, as it then counts the look-ups too (2897^2,
+/// which would fit without them). A device whose limit the largest viewport (8192^2) cannot
+/// pass renders it.
 #[test]
 fn a_sample_counter_past_the_storage_limit_is_refused() {
     use voltex::vk::{Context, ContextOptions, Validation};
@@ -129,21 +131,26 @@ fn a_sample_counter_past_the_storage_limit_is_refused() {
     let ctx = Context::new(&ContextOptions { validation: Validation::Off, ..Default::default() }).unwrap();
     let limit = ctx.limits.max_storage_buffer_range as u64;
     drop(ctx);
-    let side = (((limit / 8) as f64).sqrt() as u64 + 1).min(8192);
-    let d = dir().join("counter");
-    std::fs::create_dir_all(&d).unwrap();
-    let (img, counts) = (d.join("img.png"), d.join("counts.png"));
-    let (w, h) = (format!("viewport.width={side}"), format!("viewport.height={side}"));
-    let args = ["render", "--validation", "off", "--frames", "1", "--set", &w, "--set", &h, "-o"];
-    let mut args: Vec<&str> = args.to_vec();
-    args.extend([img.to_str().unwrap(), "--samples-out", counts.to_str().unwrap()]);
-    let o = run(VOLTEX, &args, &d, None);
-    if 8 * side * side > limit {
-        let at = format!("count_samples at {side}x{side}");
-        refused(&o, "counter past the limit", &[&at, "maxStorageBufferRange", "smaller viewport"]);
-        assert!(!img.exists() && !counts.exists());
-    } else {
-        assert_eq!(o.code, Some(0), "{side}^2 within the device's limit {limit}:\n{}", o.stderr);
+    for (bytes, extra) in [(8u64, None), (16, Some("accel.skipping=tf"))] {
+        let side = (((limit / bytes) as f64).sqrt() as u64 + 1).min(8192);
+        let d = dir().join(format!("counter-{bytes}"));
+        std::fs::create_dir_all(&d).unwrap();
+        let (img, counts) = (d.join("img.png"), d.join("counts.png"));
+        let (w, h) = (format!("viewport.width={side}"), format!("viewport.height={side}"));
+        let args = ["render", "--validation", "off", "--frames", "1", "--set", &w, "--set", &h, "-o"];
+        let mut args: Vec<&str> = args.to_vec();
+        args.extend([img.to_str().unwrap(), "--samples-out", counts.to_str().unwrap()]);
+        if let Some(x) = extra {
+            args.extend(["--set", x]);
+        }
+        let o = run(VOLTEX, &args, &d, None);
+        if bytes * side * side > limit {
+            let at = format!("count_samples at {side}x{side}");
+            refused(&o, "counter past the limit", &[&at, "maxStorageBufferRange", "smaller viewport"]);
+            assert!(!img.exists() && !counts.exists());
+        } else {
+            assert_eq!(o.code, Some(0), "{side}^2 within the device's limit {limit}:\n{}", o.stderr);
+        }
     }
 }
 

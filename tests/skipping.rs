@@ -25,6 +25,10 @@ const BUCKY: &str =
 /// Anisotropic 1:1:2, odd sizes, plateaus whose values are voxel values.
 const STEPS: &str = "tf = \"spiky\"\nsamples = 160\n[dataset]\nkind = \"steps\"\ndims = [24, 20, 13]\nlevels = 4\nspacing = [1.0, 1.0, 2.0]\n[viewport]\nwidth = 64\nheight = 64\n[camera]\nyaw = 60.0\npitch = 20.0\n";
 
+/// The fireball hypertexture on SphereDist (assets/scenes/sphere-dist-fireball.toml, small):
+/// post-classification leaping toward the effect's soft region (Sect. 4.3.6).
+const FIREBALL: &str = "technique = \"ios\"\nclassification = \"post\"\nsamples = 160\ntf = \"fire\"\nvolume_precision = \"float32\"\n[accel]\nleaping = \"distance\"\n[dataset]\nkind = \"sphere-dist\"\nsize = 48\ninvert = true\n[viewport]\nwidth = 64\nheight = 64\n[camera]\nyaw = 20.0\npitch = 15.0\n[[effects]]\nkind = \"hypertexture\"\ndmf = \"fireball\"\nr_i = 0.59\nr_o = 0.42\nbias = 0.3\nfrequency = 4.0\noctaves = 6\n";
+
 fn render_counts(ctx: &voltex::vk::Context, sh: &voltex::vk::ShaderCompiler, s: &Scene) -> voltex::render::FrameResult {
     let mut s = s.clone();
     s.count_samples = true;
@@ -294,7 +298,8 @@ fn assert_counts_agree(what: &str, gpu: &[u32], reference: &[u32]) {
     assert!(exact > 0.98 && far <= off.len() / 200, "{what}: {:.2}% exact, {far} off by more than 1", 100.0 * exact);
 }
 
-/// With skipping (and first-hit iso with leaping): the GPU's counts agree with the
+/// With skipping (and leaping: first-hit iso, and post-classification toward a
+/// hypertexture's soft region): the GPU's counts agree with the
 /// reference's model of the samples a skipping ray caster takes, box to box (`SkipBoxes` on
 /// the GPU's own map). The images cannot show a skip or leap that lands a sample late inside
 /// the margins of the boxes and distances (that sample is transparent, or holds no hit), so
@@ -304,7 +309,7 @@ fn assert_counts_agree(what: &str, gpu: &[u32], reference: &[u32]) {
 #[test]
 fn skipping_sample_counts_agree_with_the_reference() {
     with_gpu(|ctx, sh| {
-        let cases: [(&str, Vec<&str>); 10] = [
+        let cases: [(&str, Vec<&str>); 11] = [
             (SPIKY, vec![]),
             // Sub-blocks of 3 voxels, and the uneven grid of the steps volume.
             (SPIKY, vec!["accel.skip_block=6"]),
@@ -316,6 +321,8 @@ fn skipping_sample_counts_agree_with_the_reference() {
             (STEPS, vec!["classification=multi-iso", "isos=[{value = 0.33333333333333331, front = [1, 1, 1]}]"]),
             (BUCKY, vec!["classification=iso", "iso=0.4", "accel.leaping=distance", "camera.yaw=20"]),
             (BUCKY, vec!["classification=iso", "iso=0.4", "accel.leaping=distance", "accel.skipping=off"]),
+            // Post-classification leaping toward a hypertexture's soft region.
+            (FIREBALL, vec!["accel.skipping=off"]),
         ];
         for (base, set) in cases {
             let mut set = set.clone();

@@ -571,10 +571,8 @@ fn render(a: &RenderArgs) -> Result<()> {
             );
         }
         if let Some(looks) = &last.lookup_counts {
-            // Over the same rays as the samples (a ray that skipped all the way took none).
-            let rays = rays.or_else(|| Some(counts.iter().filter(|&&c| c > 0).count() as u64));
-            let (mean, max) = voltex::frame::sample_count_stats(looks, rays);
-            let group = last.group_lookup_counts.as_ref().map(|g| voltex::frame::group_sample_stats(looks, g, rays).0);
+            let groups = last.group_lookup_counts.as_deref();
+            let (mean, max, group) = voltex::frame::lookup_stats(counts, looks, groups, rays);
             out!(
                 "look-ups per ray of the skip map and the leap distance: mean {mean:.1}, max {max}{}",
                 group.map(|g| format!("; its SIMD group made {g:.1}")).unwrap_or_default()

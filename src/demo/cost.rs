@@ -22,7 +22,8 @@ pub struct Sample {
     pub group_samples_per_ray: Option<f64>,
     pub simd_use: Option<f64>,
     /// Where the scene skips or leaps, the mean look-ups of the skip map and the leap
-    /// distance a ray made, and its SIMD group's most, over the same rays.
+    /// distance a ray made, and its SIMD group's most, over the rays that sampled or looked
+    /// up (`frame::lookup_stats`).
     pub lookups_per_ray: Option<f64>,
     pub group_lookups_per_ray: Option<f64>,
 }
@@ -57,12 +58,8 @@ impl Sample {
         let counts = c.samples.filter(|c| !c.is_empty());
         let samples_per_ray = counts.map(|c| crate::frame::sample_count_stats(c, None).0);
         let groups = counts.zip(c.group_samples).map(|(c, g)| crate::frame::group_sample_stats(c, g, None));
-        // Over the rays that took a sample, as the samples are.
-        let rays = counts.map(|c| c.iter().filter(|&&n| n > 0).count() as u64);
-        let lookups = c.lookups.filter(|_| rays.is_some());
-        let lookups_per_ray = lookups.map(|l| crate::frame::sample_count_stats(l, rays).0);
-        let group_lookups_per_ray =
-            lookups.zip(c.group_lookups).map(|(l, g)| crate::frame::group_sample_stats(l, g, rays).0);
+        // Over the rays that sampled or looked up (one that skipped all the way took no sample).
+        let looks = counts.zip(c.lookups).map(|(s, l)| crate::frame::lookup_stats(s, l, c.group_lookups, None));
         Self {
             gpu_ms: passes.iter().map(|p| p.gpu_ms).sum(),
             kinds,
@@ -70,8 +67,8 @@ impl Sample {
             samples_per_ray,
             group_samples_per_ray: groups.map(|g| g.0),
             simd_use: groups.map(|g| g.1),
-            lookups_per_ray,
-            group_lookups_per_ray,
+            lookups_per_ray: looks.map(|l| l.0),
+            group_lookups_per_ray: looks.and_then(|l| l.2),
         }
     }
 }
@@ -170,8 +167,8 @@ mod tests {
         assert_eq!(s.samples_per_ray, Some(6.0), "rays that missed the volume are left out");
         assert_eq!(s.group_samples_per_ray, Some(8.0), "the longest of the group, for each of its rays");
         assert_eq!(s.simd_use, Some(0.75), "12 of the 16 samples the groups ran");
-        assert_eq!(s.lookups_per_ray, Some(4.5), "over the two rays that took samples, a skipped ray's look-up too");
-        assert_eq!(s.group_lookups_per_ray, Some(5.5));
+        assert_eq!(s.lookups_per_ray, Some(3.0), "over the three rays that sampled or looked up");
+        assert_eq!(s.group_lookups_per_ray, Some(11.0 / 3.0));
         let n = Sample::new(&[pass("raycast", 1.0, None)], Counts::default());
         assert_eq!((n.fragments, n.samples_per_ray, n.group_samples_per_ray), (None, None, None));
         assert_eq!((n.lookups_per_ray, n.group_lookups_per_ray), (None, None));

@@ -67,7 +67,11 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
         "memory order of the volume texture's axes: auto (zyx where the camera looks mainly along z) | xyz | zyx; \
          the image is the same",
     ),
-    ("count_samples", "IOS: count samples per ray (voltex render --samples-out)"),
+    (
+        "count_samples",
+        "IOS: count samples per ray (voltex render --samples-out), and where the scene skips or leaps the look-ups \
+         of the skip map and the leap distance",
+    ),
     ("background", "colour the PNG is composited over"),
     ("time", "scene time, seconds: every effect stage reads it (animation, 4D noise)"),
     ("effects", "effects applied in order, `[[effects]]` entries (`voltex effects` lists them)"),

@@ -248,9 +248,7 @@ impl Scene {
     /// The separate gradient texture's texel precision (`gradient_precision`): auto takes the
     /// volume's precision but stores a float32 volume's normals in 16-bit UNORM, whose error
     /// (a component off by at most 2^-16) is far below what a colour channel shows, and the
-    /// texture takes half the memory. On the CT distance field and SphereDist (float32,
-    /// first-hit iso, 512^2, lavapipe) shading the hit took about a fifth of a leaping frame,
-    /// and 16-bit normals 0.86-0.97x its time (evidence section 20).
+    /// texture takes half the memory (no time saving is claimed: evidence section 20).
     pub fn gradient_texture_precision(&self) -> Precision {
         match self.gradient_precision {
             GradientPrecision::Auto if self.volume_precision == Precision::Float32 => Precision::Unorm16,

@@ -491,12 +491,11 @@ fn measure(
             Some(crate::frame::group_sample_stats(f.sample_counts.as_ref()?, f.group_sample_counts.as_ref()?, rays).0)
         })
         .filter(|_| spr_max > 0);
-    // Look-ups over the rays the samples are counted over (those that entered the volume).
+    // Look-ups over the rays that entered the volume, as the samples.
     let looks = counting.as_ref().and_then(|f| {
-        let rays = rays.or_else(|| Some(f.sample_counts.as_ref()?.iter().filter(|&&c| c > 0).count() as u64));
-        let looks = f.lookup_counts.as_ref()?;
-        let group = f.group_lookup_counts.as_ref().map(|g| crate::frame::group_sample_stats(looks, g, rays).0);
-        Some((crate::frame::sample_count_stats(looks, rays).0, group))
+        let (samples, looks) = (f.sample_counts.as_ref()?, f.lookup_counts.as_ref()?);
+        let (mean, _, group) = crate::frame::lookup_stats(samples, looks, f.group_lookup_counts.as_deref(), rays);
+        Some((mean, group))
     });
     // The ceiling depends on the volume texture, the view and the samples, not on the
     // technique or classification.

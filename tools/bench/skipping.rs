@@ -5,7 +5,8 @@
 //!    plain first-hit iso vs distance-field leaping (Eq 3.3), TF (iso-rule) skipping, both;
 //!    last, leaping with one distance a voxel (`accel.leap_cell = 1`) against the default cells.
 //!    (Deferred shading is always on in the iso variant; ERT is inherent in first-hit iso.)
-//!    1b. The same plain-against-leaping rows on SphereDist 256^3, a second dataset.
+//!    1b. The same plain-against-leaping rows on SphereDist 256^3, a second dataset, and TF
+//!    skipping alone and with leaping.
 //! 2. TF skipping on a sparse fuzzy TF: the CT under ct-bone, lit post-classification.
 //! 3. The performance bar: a 256^3 float volume with about half its voxels transparent under
 //!    the TF, lit composite, 512^2, 256 samples; plain, ERT, ERT + TF skipping.
@@ -22,7 +23,7 @@
 //! and the leap distance a ray made, and its group's most: the acceleration's own work.
 
 use std::path::Path;
-use voltex::frame::{group_sample_stats, sample_count_stats};
+use voltex::frame::{group_sample_stats, lookup_stats, sample_count_stats};
 use voltex::render::Renderer;
 use voltex::scene::file::{load, parse};
 use voltex::scene::{Prepared, Scene};
@@ -72,7 +73,9 @@ fn measure(ctx: &Context, sh: &ShaderCompiler, scene: &Scene, prep: &Prepared) -
     let group_samples =
         f.group_sample_counts.as_ref().map(|g| group_sample_stats(f.sample_counts.as_ref().unwrap(), g, rays).0);
     let lookups = f.lookup_counts.as_ref().map(|l| {
-        (sample_count_stats(l, rays).0, f.group_lookup_counts.as_ref().map(|g| group_sample_stats(l, g, rays).0))
+        let (mean, _, group) =
+            lookup_stats(f.sample_counts.as_ref().unwrap(), l, f.group_lookup_counts.as_deref(), rays);
+        (mean, group)
     });
     Row {
         median: ms[FRAMES / 2],
@@ -224,6 +227,10 @@ fn main() {
                     "+ leaping, a distance a voxel (leap_cell 1)",
                     with(&sd_iso, &["accel.leaping=distance", "accel.leap_cell=1"]),
                 ),
+                // Whether the pair beats each alone on a second dataset (on the CT distance
+                // field it did not: evidence section 20).
+                ("+ TF skipping (iso rule)", with(&sd_iso, &["accel.skipping=tf"])),
+                ("+ leaping + TF skipping", with(&sd_iso, &["accel.leaping=distance", "accel.skipping=tf"])),
             ],
         );
         leap_verdict("SphereDist", &rows);
