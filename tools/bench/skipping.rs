@@ -11,7 +11,7 @@
 //! 3. The performance bar: a 256^3 float volume with about half its voxels transparent under
 //!    the TF, lit composite, 512^2, 256 samples; plain, ERT, ERT + TF skipping.
 //! 4. Plain IOS against the fetch-throughput ceiling (the study's micro-benchmark) at the same
-//!    sample count.
+//!    sample count, in rounds that alternate the two.
 //! 5. A TF edit with skipping on (the demo's TF editor): `Prepared::with_tf` and
 //!    `Renderer::update_tf`, wall time, on SphereDist 256^3 and 512^3 and the CT.
 //!
@@ -30,6 +30,8 @@ use voltex::scene::{Prepared, Scene};
 use voltex::vk::{Context, ContextOptions, ShaderCompiler, Sources, Validation};
 
 const FRAMES: usize = 7;
+/// Section 4's rounds of the ceiling and the march, in alternating order.
+const ROUNDS: usize = 3;
 
 struct Row {
     median: f64,
@@ -282,24 +284,45 @@ fn main() {
         println!("## 4. Plain IOS against the fetch-throughput ceiling, same scene and samples\n");
         println!("The ceiling marches every sample of the same volume texture (R32F unlit, RGBA32F gradient");
         println!("layout lit) with no classification; plain IOS adds the TF fetch, opacity correction,");
-        println!("compositing and, lit, the gradient normal and Blinn-Phong.\n");
-        println!("| configuration | GPU ms (median, min-max) | ceiling ms | ratio | samples/ray mean | max |");
+        println!("compositing and, lit, the gradient normal and Blinn-Phong. {ROUNDS} rounds, the ceiling and");
+        println!("the march in alternating order, each a median of {FRAMES} frames: a load that comes and goes");
+        println!("between the two measurements moves one round's ratio, not the median's.\n");
+        println!("| configuration | GPU ms median of rounds (min-max) | ceiling ms (M samples/s) | ratio median (min-max) | samples/ray mean | max |");
         println!("|---|---|---|---|---|---|");
         for (name, s) in [
             ("plain IOS post, unlit", with(&bar, &["accel.ert=1", "lighting=false"])),
             ("plain IOS post, lit", with(&bar, &["accel.ert=1"])),
         ] {
             let prep = Prepared::new(&s).unwrap();
-            let (rate, samples) = voltex::study::ceiling::fetch_ceiling(&ctx, &sh, &s, &prep, FRAMES as u32).unwrap();
-            let ceiling_ms = samples as f64 / rate * 1e3;
-            let r = measure(&ctx, &sh, &s, &prep);
+            let (mut march, mut ceiling, mut ratio) = (Vec::new(), Vec::new(), Vec::new());
+            let mut last = None;
+            for round in 0..ROUNDS {
+                let ceiling_first = round % 2 == 0;
+                let fetch = || {
+                    let (rate, samples) =
+                        voltex::study::ceiling::fetch_ceiling(&ctx, &sh, &s, &prep, FRAMES as u32).unwrap();
+                    (rate, samples as f64 / rate * 1e3)
+                };
+                let c = if ceiling_first { Some(fetch()) } else { None };
+                let r = measure(&ctx, &sh, &s, &prep);
+                let (rate, c_ms) = c.unwrap_or_else(fetch);
+                march.push(r.median);
+                ceiling.push((c_ms, rate));
+                ratio.push(r.median / c_ms);
+                last = Some(r);
+            }
+            let r = last.expect("at least one round");
+            let median = |v: &mut Vec<f64>| {
+                v.sort_by(f64::total_cmp);
+                (v[v.len() / 2], v[0], v[v.len() - 1])
+            };
+            let (m, m_lo, m_hi) = median(&mut march);
+            let (q, q_lo, q_hi) = median(&mut ratio);
+            ceiling.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let (c_ms, rate) = ceiling[ceiling.len() / 2];
             println!(
-                "| {name} | {:.1} ({:.1}-{:.1}) | {ceiling_ms:.1} ({:.1} M samples/s) | {:.2}x | {:.1} | {} |",
-                r.median,
-                r.min,
-                r.max,
+                "| {name} | {m:.1} ({m_lo:.1}-{m_hi:.1}) | {c_ms:.1} ({:.1}) | {q:.2}x ({q_lo:.2}-{q_hi:.2}) | {:.1} | {} |",
                 rate * 1e-6,
-                r.median / ceiling_ms,
                 r.mean_samples,
                 r.max_samples
             );
