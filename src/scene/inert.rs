@@ -132,22 +132,18 @@ pub fn inert_keys(scene: &Scene) -> Vec<Inert> {
         add("gradient", "this scene lights nothing (lighting = false, no effect reads the gradient)".into());
     }
     if !scene.stores_gradient() {
-        add(
-            "gradient_storage",
-            "no gradient is stored (nothing is lit, or gradient = \"on-the-fly\" computes it in the shader)".into(),
-        );
-    }
-    if scene.stores_gradient() && !scene.gradient_separate() {
+        for key in ["gradient_storage", "gradient_precision"] {
+            add(
+                key,
+                "no gradient is stored (nothing is lit, or gradient = \"on-the-fly\" computes it in the shader)".into(),
+            );
+        }
+    } else if !scene.gradient_separate() {
         add(
             "gradient_precision",
             "only a separate gradient texture has a precision of its own (gradient_storage = \"separate\", \
              which auto picks for IOS first-hit iso); an interleaved gradient shares volume_precision"
                 .into(),
-        );
-    } else if !scene.stores_gradient() {
-        add(
-            "gradient_precision",
-            "no gradient is stored (nothing is lit, or gradient = \"on-the-fly\" computes it in the shader)".into(),
         );
     }
 

@@ -358,7 +358,7 @@ pub struct Row {
 pub fn volume_texture(scene: &Scene) -> String {
     let enc = scene.encoding();
     let kind = if enc.gradient {
-        "interleaved".into()
+        "interleaved".to_string()
     } else if scene.gradient_separate() {
         format!("separate ({} gradient)", name(scene.gradient_texture_precision()))
     } else {
